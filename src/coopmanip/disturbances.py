@@ -5,7 +5,9 @@ the applied one (``apply``), may act on the plant itself before each step (``bef
 a joint brake, a moving obstacle), and may need the plant built a certain way
 (``plant_requirements``: lockable joints, obstacles, a different payload). What it did is
 reported as ``effect`` (the joint torque it removed or added, (N,)), which the runner logs;
-external wrenches and contact forces are logged as their own series.
+external wrenches and contact forces are logged as their own series. The joint-torque
+disturbances also give their ``apply`` as a compiled rule (``torque_rule``) for the compiled
+closed loop (coopmanip.sim.compiled); a test holds the two forms equal.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .geometry import Array
+from .kernels import RULE_BIAS, RULE_RECORD, RULE_SATURATE, RULE_ZERO
 from .model.team import TeamModel
 from .plant.base import PlantInput
 
@@ -52,6 +55,10 @@ class TorqueSaturation:
 
     def index(self, team: TeamModel) -> int:
         return team.arm_slices[self.arm].start + self.joint
+
+    def torque_rule(self, team: TeamModel) -> tuple[float, ...]:
+        """This disturbance as a compiled rule (coopmanip.kernels.apply_torque_rules)."""
+        return (RULE_SATURATE, self.index(team), self.t_start_s, self.t_end_s, self.limit_nm)
 
     def apply(self, t: float, u: PlantInput, team: TeamModel) -> tuple[PlantInput, Array]:
         effect = np.zeros(team.N)
@@ -130,6 +137,10 @@ class JointFailure:
     def plant_requirements(self, team: TeamModel) -> dict[str, Any]:
         return {"lockable_joints": [self.index(team)]} if self.mode == "locked" else {}
 
+    def torque_rule(self, team: TeamModel) -> tuple[float, ...]:
+        kind = RULE_ZERO if self.mode == "free" else RULE_RECORD
+        return (kind, self.index(team), self.t_start_s, self.t_end_s, 0.0)
+
     def before_step(self, t: float, plant: Any, team: TeamModel) -> None:
         if self.mode == "locked":
             plant.set_joint_lock(self.index(team), _active(self, t))
@@ -164,6 +175,10 @@ class TorqueBias:
         if not np.isfinite(self.bias_nm):
             raise ConfigError("disturbance.bias_nm", self.bias_nm, "a finite torque [N m]")
         _window("disturbance", self.t_start_s, self.t_end_s)
+
+    def torque_rule(self, team: TeamModel) -> tuple[float, ...]:
+        k = team.arm_slices[self.arm].start + self.joint
+        return (RULE_BIAS, k, self.t_start_s, self.t_end_s, self.bias_nm)
 
     def apply(self, t: float, u: PlantInput, team: TeamModel) -> tuple[PlantInput, Array]:
         effect = np.zeros(team.N)

@@ -21,6 +21,131 @@ def wrap(a: float) -> float:
     return math.pi if w == -math.pi else w
 
 
+# -- small dense linear algebra -------------------------------------------------------------
+# Plain loops: for the 3x3 to 6x12 blocks of one control step they beat numba's BLAS/LAPACK
+# calls (which copy to contiguous/Fortran order and allocate per call) several times over, and
+# they take strided views (blocks of J, B) without copies. Tested against numpy.
+
+
+@njit(cache=True)
+def mv(A, x):
+    """A x, A (m, n), x (n,) -> (m,)."""
+    m, n = A.shape
+    y = np.empty(m)
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            acc += A[i, j] * x[j]
+        y[i] = acc
+    return y
+
+
+@njit(cache=True)
+def mtv(A, x):
+    """A^T x, A (m, n), x (m,) -> (n,)."""
+    m, n = A.shape
+    y = np.zeros(n)
+    for i in range(m):
+        xi = x[i]
+        for j in range(n):
+            y[j] += A[i, j] * xi
+    return y
+
+
+@njit(cache=True)
+def mv_into(out, o, A, x):
+    """out[o : o + m] = A x, in place (no temporaries), A (m, n), x (n,)."""
+    m, n = A.shape
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            acc += A[i, j] * x[j]
+        out[o + i] = acc
+
+
+@njit(cache=True)
+def mtv_add(out, o, A, x, scale):
+    """out[o : o + n] += scale A^T x, in place, A (m, n), x (m,)."""
+    m, n = A.shape
+    for i in range(m):
+        xi = scale * x[i]
+        for j in range(n):
+            out[o + j] += A[i, j] * xi
+
+
+@njit(cache=True)
+def mm(A, B):
+    """A B, A (m, k), B (k, n) -> (m, n)."""
+    m, kk = A.shape
+    n = B.shape[1]
+    C = np.zeros((m, n))
+    for i in range(m):
+        for k in range(kk):
+            a = A[i, k]
+            for j in range(n):
+                C[i, j] += a * B[k, j]
+    return C
+
+
+@njit(cache=True)
+def cholesky(A):
+    """Lower Cholesky factor L of a symmetric positive definite A (n, n), A = L L^T. A matrix
+    that is not positive definite gives NaN entries (which the loop's check then catches as a
+    non-finite command) instead of an exception."""
+    n = A.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        L[j, j] = math.sqrt(d) if d > 0.0 else math.nan
+        for i in range(j + 1, n):
+            acc = A[i, j]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = acc / L[j, j]
+    return L
+
+
+@njit(cache=True)
+def cholesky_solve(L, b):
+    """x with L L^T x = b, b (n,)."""
+    n = L.shape[0]
+    y = np.empty(n)
+    for i in range(n):
+        acc = b[i]
+        for k in range(i):
+            acc -= L[i, k] * y[k]
+        y[i] = acc / L[i, i]
+    x = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        acc = y[i]
+        for k in range(i + 1, n):
+            acc -= L[k, i] * x[k]
+        x[i] = acc / L[i, i]
+    return x
+
+
+@njit(cache=True)
+def spd_solve(A, b):
+    """A^-1 b for symmetric positive definite A (n, n), b (n,)."""
+    return cholesky_solve(cholesky(A), b)
+
+
+@njit(cache=True)
+def spd_inverse(A):
+    """A^-1 for symmetric positive definite A (n, n)."""
+    n = A.shape[0]
+    L = cholesky(A)
+    out = np.empty((n, n))
+    e = np.zeros(n)
+    for j in range(n):
+        e[j] = 1.0
+        out[:, j] = cholesky_solve(L, e)
+        e[j] = 0.0
+    return out
+
+
 @njit(cache=True)
 def rpy_matrices(eta):
     """R(eta) and T(eta) (coopmanip.geometry.rpy_to_matrix / rpy_rate_matrix), compiled."""
@@ -78,13 +203,13 @@ def load_terms(eta, omega, r_b, mass, I_b, grav):
     Ti[2, 0] = cp * st / ct
     Ti[2, 1] = sp * st / ct
     Ti[2, 2] = 1.0
-    deta = Ti @ omega
+    deta = mv(Ti, omega)
     dT = rpy_rate_matrix_dot(eta, deta)
     n = r_b.shape[0]
     G = np.zeros((6, 6 * n))
     r_w = np.empty((n, 3))
     for i in range(n):
-        r = R @ r_b[i]
+        r = mv(R, r_b[i])
         r_w[i] = r
         for k in range(6):
             G[k, 6 * i + k] = 1.0
@@ -94,9 +219,9 @@ def load_terms(eta, omega, r_b, mass, I_b, grav):
         G[4, 6 * i + 2] = -r[0]
         G[5, 6 * i + 0] = -r[1]
         G[5, 6 * i + 1] = r[0]
-    Gp = G.T @ np.linalg.inv(G @ G.T)
-    I_w = R @ I_b @ R.T
-    Iw_om = I_w @ omega
+    Gp = mm(G.T, spd_inverse(mm(G, G.T)))
+    I_w = mm(mm(R, I_b), R.T)
+    Iw_om = mv(I_w, omega)
     b_L = np.zeros(6)
     b_L[2] = mass * grav
     b_L[3] = omega[1] * Iw_om[2] - omega[2] * Iw_om[1]
@@ -147,7 +272,7 @@ def weld_rows_kernel(
             for c in range(6):
                 gen[c] += efc_J[r, la + c] * efc_force[r]
         f = gen[:3]
-        m_com = R @ gen[3:]
+        m_com = mv(R, gen[3:])
         ri = site_pos[i] - p_L
         h[6 * i : 6 * i + 3] = f
         h[6 * i + 3 : 6 * i + 6] = m_com - cross3(ri, f)
@@ -187,6 +312,18 @@ def sinusoid_reference(t, x0, amplitude, period_s, phase_rad, blend_s):
 
 
 @njit(cache=True)
+def sinusoid_table(times, x0, amplitude, period_s, phase_rad, blend_s):
+    """sinusoid_reference at each of times (K,), stacked as (K, 18) rows [x, dx, ddx]."""
+    out = np.empty((times.shape[0], 18))
+    for k in range(times.shape[0]):
+        x, dx, ddx = sinusoid_reference(times[k], x0, amplitude, period_s, phase_rad, blend_s)
+        out[k, :6] = x
+        out[k, 6:12] = dx
+        out[k, 12:] = ddx
+    return out
+
+
+@njit(cache=True)
 def guard_kernel(qvel, qpos, d0, d1, la_q, p0, max_speed, max_excursion):
     """The plant's per-step divergence check. Returns (code, value, index): code 0 ok,
     1 non-finite state, 2 a joint (index) faster than max_speed, 3 the load farther than
@@ -213,13 +350,9 @@ def guard_kernel(qvel, qpos, d0, d1, la_q, p0, max_speed, max_excursion):
 
 
 @njit(cache=True)
-def measure_kernel(qpos, qvel, q0, q1, d0, d1, la_q, la_v):
-    """Joint angles and rates, load position, roll-pitch-yaw and world twist from MuJoCo's
-    state (the free joint's angular velocity is body-local: omega_w = R omega_b)."""
-    q = qpos[q0:q1].copy()
-    dq = qvel[d0:d1].copy()
-    p = qpos[la_q : la_q + 3].copy()
-    w, x, y, z = qpos[la_q + 3], qpos[la_q + 4], qpos[la_q + 5], qpos[la_q + 6]
+def quat_to_matrix(buf, a):
+    """Rotation matrix of the (normalised) quaternion [w, x, y, z] = buf[a : a + 4], (3, 3)."""
+    w, x, y, z = buf[a], buf[a + 1], buf[a + 2], buf[a + 3]
     nrm = math.sqrt(w * w + x * x + y * y + z * z)
     w, x, y, z = w / nrm, x / nrm, y / nrm, z / nrm
     R = np.empty((3, 3))
@@ -232,11 +365,53 @@ def measure_kernel(qpos, qvel, q0, q1, d0, d1, la_q, la_v):
     R[2, 0] = 2 * (x * z - y * w)
     R[2, 1] = 2 * (y * z + x * w)
     R[2, 2] = 1 - 2 * (x * x + y * y)
+    return R
+
+
+@njit(cache=True)
+def measure_kernel(qpos, qvel, q0, q1, d0, d1, la_q, la_v):
+    """Joint angles and rates, load position, roll-pitch-yaw and world twist from MuJoCo's
+    state (the free joint's angular velocity is body-local: omega_w = R omega_b)."""
+    q = qpos[q0:q1].copy()
+    dq = qvel[d0:d1].copy()
+    p = qpos[la_q : la_q + 3].copy()
+    R = quat_to_matrix(qpos, la_q + 3)
     eta = np.empty(3)
     eta[1] = math.asin(max(-1.0, min(1.0, -R[2, 0])))
     eta[0] = math.atan2(R[2, 1], R[2, 2])
     eta[2] = math.atan2(R[1, 0], R[0, 0])
     v = np.empty(6)
     v[:3] = qvel[la_v : la_v + 3]
-    v[3:] = R @ qvel[la_v + 3 : la_v + 6]
+    v[3:] = mv(R, qvel[la_v + 3 : la_v + 6])
     return q, dq, p, eta, v
+
+
+# Torque rules: the joint-torque disturbances in compiled form, one row each of
+# (kind, joint index k in gamma, t_start_s, t_end_s, value), applied in order.
+RULE_SATURATE = 0  # tau_k <- clip(tau_k, -value, value); effect: the torque removed
+RULE_BIAS = 1  # tau_k <- tau_k + value; effect: value
+RULE_ZERO = 2  # tau_k <- 0 (a free joint failure); effect: the commanded torque
+RULE_RECORD = 3  # tau_k unchanged (a locked joint: it acts against the brake); effect: tau_k
+
+
+@njit(cache=True)
+def apply_torque_rules(t, tau, rules, effect):
+    """Apply the active rules (rows of ``rules``, (R, 5)) to tau (N,) in place, in order, and
+    add each one's effect into ``effect`` (N,). Holds coopmanip.disturbances' ``apply`` chain
+    (tested)."""
+    for r in range(rules.shape[0]):
+        if not (rules[r, 2] <= t < rules[r, 3]):
+            continue
+        kind, k, value = int(rules[r, 0]), int(rules[r, 1]), rules[r, 4]
+        if kind == RULE_SATURATE:
+            out = min(max(tau[k], -value), value)
+            effect[k] += tau[k] - out
+            tau[k] = out
+        elif kind == RULE_BIAS:
+            tau[k] += value
+            effect[k] += value
+        elif kind == RULE_ZERO:
+            effect[k] += tau[k]
+            tau[k] = 0.0
+        else:
+            effect[k] += tau[k]

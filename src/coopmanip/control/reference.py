@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry import Array, rpy_rate_matrix, rpy_rate_matrix_dot, rpy_to_matrix
-from ..kernels import sinusoid_reference
+from ..kernels import sinusoid_reference, sinusoid_table
 
 
 class Reference(Protocol):
@@ -82,6 +82,17 @@ class Sinusoid:
     def __call__(self, t: float) -> tuple[Array, Array, Array]:
         return sinusoid_reference(
             float(t), self.x0, self.amplitude, self.period_s, self.phase_rad, self.blend_s
+        )
+
+    def table(self, times: Array) -> Array:
+        """[x_r, dx_r, ddx_r] at each time, (len(times), 18), in one compiled call."""
+        return sinusoid_table(
+            np.asarray(times, float),
+            self.x0,
+            self.amplitude,
+            self.period_s,
+            self.phase_rad,
+            self.blend_s,
         )
 
     def reference_numpy(self, t: float) -> tuple[Array, Array, Array]:

@@ -281,6 +281,43 @@ class TeamModel:
         )
         return Jf[:, self.arm_slices[i]]
 
+    # -- zero-copy access for the compiled closed loop -------------------------------------
+    def compiled_views(self) -> PinocchioViews:
+        """Numpy views onto this model's Pinocchio data (no copies: they follow every
+        algorithm call), for :mod:`coopmanip.sim.compiled`. Raises ModelError when this
+        Pinocchio build does not lay its data out as expected (checked, not assumed)."""
+        model, data = self.model, self.data
+        views = PinocchioViews(
+            J=data.J,
+            dJ=data.dJ,
+            M=data.M,
+            nle=data.nle,
+            oMi=_se3_vector_view(data.oMi, model.njoints),
+            frame_parent=np.array(
+                [model.frames[f].parentJoint for f in self.grasp_frame_ids], np.int64
+            ),
+            frame_t=np.ascontiguousarray(
+                [model.frames[f].placement.translation for f in self.grasp_frame_ids], float
+            ),
+            support=np.zeros((self.n, self.N), np.bool_),
+        )
+        for i, f in enumerate(self.grasp_frame_ids):
+            for j in model.supports[model.frames[f].parentJoint]:
+                if j > 0:
+                    views.support[i, model.joints[j].idx_v] = True
+        for name in ("J", "dJ", "M", "nle"):
+            if not np.shares_memory(getattr(views, name), getattr(data, name)):
+                raise ModelError(f"Pinocchio's data.{name} is not exposed as a view")
+        return views
+
+    def compute_in_place(self, q: Array, dq: Array) -> None:
+        """The three Pinocchio algorithms of :meth:`update` (joint Jacobians and their rates,
+        placements, crba, nonLinearEffects), results left in :attr:`data` (read them through
+        :meth:`compiled_views`)."""
+        pin.computeJointJacobiansTimeVariation(self.model, self.data, q, dq)
+        pin.crba(self.model, self.data, q)
+        pin.nonLinearEffects(self.model, self.data, q, dq)
+
     # -- the per-step update --------------------------------------------------------------
     def update(self, s: TeamState) -> TeamQuantities:
         """All model quantities at the measured state ``s`` (one call per control step)."""
@@ -335,6 +372,51 @@ class TeamModel:
             T_inv=T_inv,
             I_w=I_w,
         )
+
+
+@dataclass(frozen=True)
+class PinocchioViews:
+    """Views onto one Pinocchio Data (see :meth:`TeamModel.compiled_views`).
+
+    Attributes:
+        J, dJ (6, N): joint Jacobians and their rates, world frame (data.J, data.dJ).
+        M (N, N): joint-space inertia, upper triangle (data.M after crba). nle (N,): data.nle.
+        oMi (njoints, 12): joint placements, row j = [R_j column-major (9); p_j (3)].
+        frame_parent (n,): the joint each grasp frame hangs on. frame_t (n, 3): the frame's
+            translation in that joint's frame. support (n, N): columns of J that move frame i.
+    """
+
+    J: Array
+    dJ: Array
+    M: Array
+    nle: Array
+    oMi: Array
+    frame_parent: Array
+    frame_t: Array
+    support: Array
+
+
+def _address(a: Array) -> int:
+    return int(a.__array_interface__["data"][0])
+
+
+def _se3_vector_view(vec: object, count: int) -> Array:
+    """One (count, 12) float view of a std::vector<SE3> (rotation column-major, then
+    translation), after checking element by element that this is how it is stored."""
+    import ctypes
+
+    first = vec[0]  # type: ignore[index]
+    base = _address(first.rotation)
+    for j in range(count):
+        X = vec[j]  # type: ignore[index]
+        if not (
+            X.rotation.flags["F_CONTIGUOUS"]
+            and _address(X.rotation) == base + 96 * j
+            and _address(X.translation) == base + 96 * j + 72
+        ):
+            raise ModelError("Pinocchio's SE3 vector is not laid out as 12 doubles per element")
+    buf = (ctypes.c_double * (12 * count)).from_address(base)
+    return np.frombuffer(buf, dtype=float).reshape(count, 12)
 
 
 @functools.cache

@@ -79,6 +79,29 @@ class MujocoSettings:
             )
 
 
+@dataclass(frozen=True)
+class MujocoViews:
+    """See :meth:`MujocoPlant.compiled_views`. index = [q0, q1, d0, d1, load qpos adr, load dof
+    adr]: arm joints are qpos[q0:q1], qvel[d0:d1], ctrl[:N]. guard = [max joint speed, max load
+    excursion]."""
+
+    qpos: Array
+    qvel: Array
+    ctrl: Array
+    actuator_force: Array
+    site_xpos: Array
+    load_xfrc: Array
+    warning_number: Array
+    index: Array
+    load_sites: Array
+    eq_ids: Array
+    eq_type: int
+    badqacc: int
+    load_p0: Array
+    guard: Array
+    nv: int
+
+
 def _body_inertial(body: mujoco.MjsBody, mass: float, com: Array, inertia: Array) -> None:
     """Set a body's inertial frame explicitly (pitfall: leaving ipos/iquat unset moves the CoM)."""
     body.explicitinertial = True
@@ -444,7 +467,7 @@ class MujocoPlant:
         the bound or a load far from its start (compiled check: coopmanip.kernels)."""
         d, s = self.data, self.settings
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
-            raise DivergenceError(float(d.time), "MuJoCo warning mjWARN_BADQACC")
+            raise self.divergence(4, 0.0, -1)
         code, value, k = guard_kernel(
             d.qvel,
             d.qpos,
@@ -455,16 +478,61 @@ class MujocoPlant:
             s.max_joint_speed_rad_s,
             s.max_load_excursion_m,
         )
-        if code == 0:
-            return
-        t = float(d.time)
+        if code != 0:
+            raise self.divergence(code, value, k)
+
+    check_state = _guard
+
+    def divergence(self, code: int, value: float, k: int) -> DivergenceError:
+        """The error for a failed state check (codes of coopmanip.kernels.guard_kernel, and 4
+        for MuJoCo's bad-acceleration warning), at the current time."""
+        t, s = float(self.data.time), self.settings
+        if code == 4:
+            return DivergenceError(t, "MuJoCo warning mjWARN_BADQACC")
         if code == 1:
-            raise DivergenceError(t, "qpos/qvel not finite")
+            return DivergenceError(t, "qpos/qvel not finite")
         if code == 2:
-            raise DivergenceError(
+            return DivergenceError(
                 t, f"joint {k} speed {value:.3g} rad/s exceeds {s.max_joint_speed_rad_s}"
             )
-        raise DivergenceError(t, f"load moved {value:.3g} m from its start")
+        return DivergenceError(t, f"load moved {value:.3g} m from its start")
+
+    # -- zero-copy access for the compiled closed loop ------------------------------------
+    def compiled_views(self) -> MujocoViews:
+        """Views onto this plant's MjData (fixed buffers: valid for the plant's life) and the
+        indices the compiled loop (coopmanip.sim.compiled) needs."""
+        d, s = self.data, self.settings
+        return MujocoViews(
+            qpos=d.qpos,
+            qvel=d.qvel,
+            ctrl=d.ctrl,
+            actuator_force=d.actuator_force,
+            site_xpos=d.site_xpos,
+            load_xfrc=d.xfrc_applied[self.load_body],
+            warning_number=d.warning.number,
+            index=np.array(
+                [self._q0i, self._q1i, self._d0, self._d1, self.load_qadr, self.load_dadr],
+                np.int64,
+            ),
+            load_sites=np.array(self.load_sites, np.int64),
+            eq_ids=self._eq_id_arr,
+            eq_type=int(mujoco.mjtConstraint.mjCNSTR_EQUALITY),
+            badqacc=int(mujoco.mjtWarning.mjWARN_BADQACC),
+            load_p0=self._load_p0,
+            guard=np.array([s.max_joint_speed_rad_s, s.max_load_excursion_m]),
+            nv=int(self.model.nv),
+        )
+
+    def raw_step(self) -> None:
+        """One mj_step with the ctrl and xfrc already in MjData, without the guard (the
+        compiled loop checks the state itself; everyone else calls :meth:`step`)."""
+        mujoco.mj_step(self.model, self.data)
+
+    def constraint_rows(self) -> tuple[Array, Array, Array, Array, Array]:
+        """The last solve's constraint rows (efc_J flat, efc_force, efc_pos, efc_type,
+        efc_id): new views every step (MuJoCo reallocates them)."""
+        d = self.data
+        return d.efc_J, d.efc_force, d.efc_pos, d.efc_type, d.efc_id
 
     # -- analysis-only quantities -------------------------------------------------------------
     def _weld_rows(self) -> tuple[bool, Array, Array, Array]:

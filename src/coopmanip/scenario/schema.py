@@ -180,6 +180,11 @@ class Scenario(_Strict):
     controller: ControllerConfig = ControllerConfig()
     windows: dict[str, Window] = {}
     notes: dict[str, str] = {}
+    loop: Literal["auto", "compiled", "python"] = Field(
+        "auto",
+        description="the closed-loop engine (coopmanip.sim.runner.run_closed_loop): auto takes "
+        "the compiled loop where it applies; both give the same logs to rounding",
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:

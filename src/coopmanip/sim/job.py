@@ -79,6 +79,7 @@ def run_scenario(
         b.disturbances,
         progress=progress,
         stop_on_divergence=False,
+        loop=sc.loop,
     )
     wall = time.perf_counter() - t0
     sat = [

@@ -62,41 +62,11 @@ def substeps(control_period_s: float, physics_step_s: float) -> int:
     return k
 
 
-ESTIMATE_BOUND = 1e6  # |u^_d| or |u_c| beyond this is a diverged run, not a result
-
-
-def _check_controller(t: float, u_c: Array, du: Array) -> None:
-    peak = float(np.abs(u_c).max())
-    if not (peak <= ESTIMATE_BOUND and math.isfinite(float(du.sum()))):  # NaN fails both
-        if not (np.isfinite(u_c).all() and np.isfinite(du).all()):
-            raise DivergenceError(t, "controller output or estimate rate not finite")
-        raise DivergenceError(
-            t, f"controller command reached {peak:.3g} (bound {ESTIMATE_BOUND:g})"
-        )
-
-
-def run_closed_loop(
-    plant: Plant,
-    controller: AdaptiveController,
-    t_end_s: float,
-    control_period_s: float,
-    disturbances: Sequence[Any] = (),
-    *,
-    progress: Callable[[float], None] | None = None,
-    stop_on_divergence: bool = True,
-) -> RunLog:
-    """Run the loop for t in [0, t_end_s). Raises DivergenceError, unless stop_on_divergence is
-    False, in which case the log is truncated at the failure and ``meta['diverged']`` is set."""
-    if not (np.isfinite(t_end_s) and t_end_s > 0):
-        raise ConfigError("t_end_s", t_end_s, "a positive duration [s]")
-    nsub = substeps(control_period_s, plant.timestep_s)
-    team = controller.team
-    for d in disturbances:
-        d.validate(team)
-    n, N = team.n, team.N
+def log_shapes(controller: Any) -> dict[str, tuple[int, ...]]:
+    """The logged series and the shape of one row of each (both loops log exactly these)."""
+    n, N = controller.team.n, controller.team.N
     S = controller.case.integral_size
-    K = int(round(t_end_s / control_period_s))
-    shapes = {
+    return {
         "t": (),
         "x_L": (6,),
         "x_r": (6,),
@@ -119,6 +89,68 @@ def run_closed_loop(
         "load_wrench_ext": (6,),
         "contact_force": (),
     }
+
+
+LOOPS = ("auto", "compiled", "python")
+
+ESTIMATE_BOUND = 1e6  # |u^_d| or |u_c| beyond this is a diverged run, not a result
+
+
+def _check_controller(t: float, u_c: Array, du: Array) -> None:
+    peak = float(np.abs(u_c).max())
+    if not (peak <= ESTIMATE_BOUND and math.isfinite(float(du.sum()))):  # NaN fails both
+        if not (np.isfinite(u_c).all() and np.isfinite(du).all()):
+            raise DivergenceError(t, "controller output or estimate rate not finite")
+        raise DivergenceError(
+            t, f"controller command reached {peak:.3g} (bound {ESTIMATE_BOUND:g})"
+        )
+
+
+def run_closed_loop(
+    plant: Plant,
+    controller: AdaptiveController,
+    t_end_s: float,
+    control_period_s: float,
+    disturbances: Sequence[Any] = (),
+    *,
+    progress: Callable[[float], None] | None = None,
+    stop_on_divergence: bool = True,
+    loop: str = "auto",
+) -> RunLog:
+    """Run the loop for t in [0, t_end_s). Raises DivergenceError, unless stop_on_divergence is
+    False, in which case the log is truncated at the failure and ``meta['diverged']`` is set.
+
+    loop: "python" runs the loop below (any plant, controller and disturbance); "compiled"
+    runs :func:`coopmanip.sim.compiled.run_compiled` (the framework's controller on the MuJoCo
+    plant, same logs to rounding, several times faster) and raises ConfigError naming what it
+    does not support; "auto" (default) takes the compiled loop where it applies.
+    ``meta['loop']`` says which one ran."""
+    if not (np.isfinite(t_end_s) and t_end_s > 0):
+        raise ConfigError("t_end_s", t_end_s, "a positive duration [s]")
+    if loop not in LOOPS:
+        raise ConfigError("loop", loop, f"one of {LOOPS}")
+    nsub = substeps(control_period_s, plant.timestep_s)
+    team = controller.team
+    for d in disturbances:
+        d.validate(team)
+    if loop != "python":
+        from .compiled import run_compiled, unsupported
+
+        reason = unsupported(plant, controller, disturbances)
+        if reason is None:
+            return run_compiled(
+                plant,
+                controller,
+                t_end_s,
+                control_period_s,
+                disturbances,
+                progress=progress,
+                stop_on_divergence=stop_on_divergence,
+            )
+        if loop == "compiled":
+            raise ConfigError("loop", loop, f"'python' here: the compiled loop {reason}")
+    K = int(round(t_end_s / control_period_s))
+    shapes = log_shapes(controller)
     data = {k: np.full((K, *shape), np.nan) for k, shape in shapes.items()}
     has_wrench = hasattr(plant, "grasp_wrenches")
     has_obstacles = bool(getattr(plant, "obstacles", None))
@@ -127,6 +159,7 @@ def run_closed_loop(
         "control_period_s": control_period_s,
         "physics_step_s": plant.timestep_s,
         "steps": K,
+        "loop": "python",
     }
     k = 0
     try:
@@ -140,7 +173,7 @@ def run_closed_loop(
             controller.internal.e_I = controller.internal.e_I + control_period_s * de_I
             controller.internal.u_hat = controller.internal.u_hat + control_period_s * du
             u = PlantInput(tau=cmd.tau.copy(), h=cmd.h_c.copy())
-            effect = np.zeros(N)
+            effect = np.zeros(team.N)
             for d in disturbances:
                 u, eff = d.apply(t, u, team)
                 effect += eff
@@ -155,7 +188,7 @@ def run_closed_loop(
             data["dx_L"][k, 3:] = q.deta
             data["dx_r"][k] = dx_r
             data["e_P"][k] = cmd.terms.e_P
-            data["e_D"][k] = cmd.terms.e_D[:S]
+            data["e_D"][k] = cmd.terms.e_D[: controller.case.integral_size]
             data["q"][k] = s.q
             data["dq"][k] = s.dq
             data["tau_cmd"][k] = cmd.tau

@@ -1,0 +1,480 @@
+"""The compiled closed loop: the loop of :func:`coopmanip.sim.runner.run_closed_loop`, with
+everything between MuJoCo's step and Pinocchio's algorithms in two compiled calls per step.
+
+Per control step k (t_k = k T_c), the same sequence as the Python loop:
+
+1. Pinocchio, at the measured joint state (views of MuJoCo's qpos/qvel, no copies):
+   computeJointJacobiansTimeVariation, crba, nonLinearEffects (three C++ calls; results are
+   read in place through :meth:`~coopmanip.model.team.TeamModel.compiled_views`).
+2. :func:`control_step` (one compiled call): measurement (quaternion -> roll-pitch-yaw, world
+   twist), the grasp-frame Jacobians J, dJ (LOCAL_WORLD_ALIGNED) from Pinocchio's world-frame
+   joint Jacobians, B, b_R, the load terms, the reference (a table computed before the run by
+   the controller's own reference), law (5) and update law (6) by *the same kernels* as
+   ``AdaptiveController(implementation="fast")``, the controller's divergence check, the
+   joint-torque disturbances (:func:`coopmanip.kernels.apply_torque_rules`), ctrl, forward Euler
+   of e_I and u^_d, and the pre-step part of log row k.
+3. Python hooks only for disturbances that act on the plant itself (load wrench, obstacle,
+   brake), as in the Python loop.
+4. mj_step, T_c / dt times (the guard after each).
+5. :func:`after_step` (one compiled call): the plant's divergence guard, the applied torques,
+   the grasp wrenches and weld residuals from the constraint rows: the post-step part of row k.
+
+So the loop costs MuJoCo + three Pinocchio calls + two compiled calls per step, with no Python
+objects made per step. The controller object is used for its configuration and its internal
+state (copied back at the end), never stepped: this module is the runner's, like the Python
+loop, and the controller still never imports the simulator. tests/test_compiled.py holds every
+logged series of both loops equal on the same scenarios, and each piece (Jacobians, torque
+rules) against its reference.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ..control.controller import AdaptiveController
+from ..control.fast import case_a_kernel, case_b_kernel, grasp_point_reference_kernel
+from ..disturbances import LoadWrench
+from ..errors import DivergenceError
+from ..geometry import Array
+from ..kernels import (
+    apply_torque_rules,
+    guard_kernel,
+    load_terms,
+    measure_kernel,
+    quat_to_matrix,
+    weld_rows_kernel,
+)
+from ..model.team import GRAVITY_MPS2
+from .runner import ESTIMATE_BOUND, RunLog, log_shapes, substeps
+
+# ruff: noqa: N803, N806  (the paper's upper-case matrix names)
+
+# Column blocks of the log, in the order of runner.log_shapes (indices into ``lo``).
+(
+    F_T,
+    F_XL,
+    F_XR,
+    F_DXL,
+    F_DXR,
+    F_EP,
+    F_ED,
+    F_Q,
+    F_DQ,
+    F_TAU_CMD,
+    F_TAU_APP,
+    F_EFFECT,
+    F_HC,
+    F_HMEAS,
+    F_UHAT,
+    F_WELD_POS,
+    F_WELD_ANG,
+    F_V,
+    F_P,
+    F_WRENCH,
+    F_CONTACT,
+) = range(21)
+LOG_ORDER = (
+    "t x_L x_r dx_L dx_r e_P e_D q dq tau_cmd tau_applied dist_effect h_c h_meas u_hat "
+    "weld_pos_m weld_ang_rad V p load_wrench_ext contact_force"
+).split()
+
+PLANT_ONLY = ("load_wrench", "payload_mismatch", "collision")
+
+
+def unsupported(plant: Any, controller: Any, disturbances: Sequence[Any]) -> str | None:
+    """Why the compiled loop cannot run this combination, or None when it can."""
+    if not hasattr(plant, "compiled_views"):
+        return f"needs the MuJoCo plant (got {type(plant).__name__})"
+    if type(controller) is not AdaptiveController:
+        return f"runs the framework's controller only (got {type(controller).__name__})"
+    if controller.implementation != "fast":
+        return "runs the fast implementation only (implementation='reference' is the check)"
+    for d in disturbances:
+        if not (hasattr(d, "torque_rule") or getattr(d, "kind", None) in PLANT_ONLY):
+            return f"does not know the disturbance {getattr(d, 'kind', type(d).__name__)!r}"
+    return None
+
+
+@njit(cache=True)
+def grasp_kinematics(Jw, dJw, oMi, frame_parent, frame_t, support, dq):
+    """J (6n, N), dJ (6n, N) and p (3n,) of the grasp frames, LOCAL_WORLD_ALIGNED (what
+    pin.getFrameJacobian / getFrameJacobianTimeVariation return), from the world-frame joint
+    Jacobians Jw, dJw (6, N) and the joint placements oMi (njoints, 12).
+
+    Column c of Jw is the twist [v_c; w_c] of the world origin; at the frame origin p_f:
+    J_c = [v_c + w_c x p_f; w_c], and its rate dJ_c = [dv_c + dw_c x p_f + w_c x dp_f; dw_c]
+    with dp_f = J_lin dq. Columns outside the frame's support are zero."""
+    n = frame_parent.shape[0]
+    N = dq.shape[0]
+    J = np.zeros((6 * n, N))
+    dJ = np.zeros((6 * n, N))
+    p = np.empty(3 * n)
+    for i in range(n):
+        j = frame_parent[i]
+        for r in range(3):  # p_f = R_j t + p_j, R_j stored column-major
+            p[3 * i + r] = (
+                oMi[j, r] * frame_t[i, 0]
+                + oMi[j, 3 + r] * frame_t[i, 1]
+                + oMi[j, 6 + r] * frame_t[i, 2]
+                + oMi[j, 9 + r]
+            )
+        px, py, pz = p[3 * i], p[3 * i + 1], p[3 * i + 2]
+        vx = vy = vz = 0.0  # dp_f = J_lin dq
+        for c in range(N):
+            if support[i, c]:
+                wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
+                lx = Jw[0, c] + wy * pz - wz * py
+                ly = Jw[1, c] + wz * px - wx * pz
+                lz = Jw[2, c] + wx * py - wy * px
+                J[6 * i, c], J[6 * i + 1, c], J[6 * i + 2, c] = lx, ly, lz
+                J[6 * i + 3, c], J[6 * i + 4, c], J[6 * i + 5, c] = wx, wy, wz
+                vx += lx * dq[c]
+                vy += ly * dq[c]
+                vz += lz * dq[c]
+        for c in range(N):
+            if support[i, c]:
+                wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
+                ax, ay, az = dJw[3, c], dJw[4, c], dJw[5, c]
+                dJ[6 * i, c] = dJw[0, c] + ay * pz - az * py + wy * vz - wz * vy
+                dJ[6 * i + 1, c] = dJw[1, c] + az * px - ax * pz + wz * vx - wx * vz
+                dJ[6 * i + 2, c] = dJw[2, c] + ax * py - ay * px + wx * vy - wy * vx
+                dJ[6 * i + 3, c], dJ[6 * i + 4, c], dJ[6 * i + 5, c] = ax, ay, az
+    return J, dJ, p
+
+
+@njit(cache=True)
+def _put(row, lo, f, v):
+    a = lo[f]
+    for i in range(v.shape[0]):
+        row[a + i] = v[i]
+
+
+# -- the run's constants, packed ------------------------------------------------------------
+# Every argument costs ~0.1 us of dispatch per call, so the constants of a run travel as one
+# float and one int array; pack_parameters (Python) and _unpack (compiled) are the single place
+# that knows the order (held together by a round-trip test).
+FP_SCALARS = 10  # mass, g, null-space damping, T_c, bound, max joint speed, max excursion, p0
+IP_SCALARS = 17  # n N S U case_b adaptive paper_ff pd_identity q0 q1 d0 d1 la_q la_v nv eq bad
+
+
+def pack_parameters(controller: AdaptiveController, mv: Any, pv: Any, Tc: float) -> tuple:
+    """(fp, ip): float and int constants of the run, in _unpack's order."""
+    c, tm = controller, controller.team
+    n, N = tm.n, tm.N
+    case = c.case
+    if case.name == "a":
+        first = (case.K_I, case.K_P, case.K_D, case.gains.G1, case.gains.G2)
+        g7 = np.zeros(N)
+        k_null, paper_ff = case.null_space_damping, case.feedforward == "paper"
+    else:
+        first = (case.K_I, case.K_P, case.K_D, case.gains.G4, case.gains.G5)
+        g7 = np.asarray(case.gains.G7, float)
+        k_null, paper_ff = 0.0, False
+    S, U = case.integral_size, 6 * n + N
+    fp = np.concatenate(
+        [
+            [tm.mass_kg, GRAVITY_MPS2, k_null, Tc, ESTIMATE_BOUND, mv.guard[0], mv.guard[1]],
+            mv.load_p0,
+            tm.r_b.ravel(),
+            tm.inertia_b.ravel(),
+            pv.frame_t.ravel(),
+            *[np.asarray(a, float) for a in first],
+            g7,
+            np.asarray(c.gamma_d_eff, float),
+            np.asarray(c.sigma, float),
+        ]
+    ).astype(float)
+    ip = np.concatenate(
+        [
+            [n, N, S, U, case.name == "b", c.adaptive, paper_ff, c.pd_identity],
+            mv.index,
+            [mv.nv, mv.eq_type, mv.badqacc],
+            tm.arm_offsets,
+            pv.frame_parent,
+            mv.eq_ids,
+            mv.load_sites,
+        ]
+    ).astype(np.int64)
+    return fp, ip
+
+
+@njit(cache=True)
+def _unpack(fp, ip):
+    """Named views of the packed constants (see pack_parameters)."""
+    n, N, S, U = ip[0], ip[1], ip[2], ip[3]
+    o = 10
+    r_b = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    inertia_b = fp[o : o + 9].reshape((3, 3))
+    o += 9
+    frame_t = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    gains = fp[o : o + 5 * S].reshape((5, S))
+    o += 5 * S
+    g7 = fp[o : o + N]
+    o += N
+    gamma = fp[o : o + U]
+    sigma = fp[o + U : o + 2 * U]
+    j = IP_SCALARS
+    offs = ip[j : j + n + 1]
+    frame_parent = ip[j + n + 1 : j + 2 * n + 1]
+    eq_ids = ip[j + 2 * n + 1 : j + 3 * n + 1]
+    load_sites = ip[j + 3 * n + 1 : j + 4 * n + 1]
+    return r_b, inertia_b, frame_t, gains, g7, gamma, sigma, offs, frame_parent, eq_ids, load_sites
+
+
+@njit(cache=True)
+def control_step(k, t, ref, qpos, qvel, ctrl, Jw, dJw, Mw, nle, oMi, support, fp, ip, rules,
+                 state, log, lo):  # fmt: skip
+    """Measurement, model, law and update law, disturbances, ctrl, Euler update and the
+    pre-step part of log row k (module docstring, step 2).
+
+    ref (K, 18): [x_r, dx_r, ddx_r] per step; qpos, qvel, ctrl: MuJoCo's; Jw, dJw, Mw, nle,
+    oMi, support: Pinocchio's (PinocchioViews); fp, ip: pack_parameters; rules (R, 5): torque
+    rules; state = [e_I (S); u^_d (6n+N)], advanced in place; log (K, W), lo: column offsets.
+    Returns (code, value): 0 ok, 1 non-finite output or rate, 2 |u_c| beyond the bound."""
+    r_b, inertia_b, frame_t, gains, g7, gamma, sigma, offs, frame_parent, _, _ = _unpack(fp, ip)
+    N, S = ip[1], ip[2]
+    case_b, adaptive, paper_ff, pd_identity = ip[4] != 0, ip[5] != 0, ip[6] != 0, ip[7] != 0
+    q0, q1, d0, d1, la_q, la_v = ip[8], ip[9], ip[10], ip[11], ip[12], ip[13]
+    mass, grav, k_null, Tc, bound = fp[0], fp[1], fp[2], fp[3], fp[4]
+    e_I = state[:S]
+    u_hat = state[S:]
+    q, dq, p_L, eta, v_L = measure_kernel(qpos, qvel, q0, q1, d0, d1, la_q, la_v)
+    J, dJ, p = grasp_kinematics(Jw, dJw, oMi, frame_parent, frame_t, support, dq)
+    B = np.empty((N, N))
+    for r in range(N):  # crba fills the upper triangle
+        for c in range(r, N):
+            B[r, c] = Mw[r, c]
+            B[c, r] = Mw[r, c]
+    b_R = nle.copy()
+    _, T, Ti, dT, deta, G, Gp, I_w, b_L, _ = load_terms(
+        eta, v_L[3:].copy(), r_b, mass, inertia_b, grav
+    )
+    xr, dxr, ddxr = ref[k, 0:6].copy(), ref[k, 6:12].copy(), ref[k, 12:18].copy()
+    uh = u_hat.copy() if adaptive else np.zeros(u_hat.shape[0])
+    eI = e_I.copy()
+    if case_b:
+        u, du, e_P, e_D, z1, z2 = case_b_kernel(
+            offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, B, b_R, p_L, eta, v_L, dq,
+            xr, dxr, ddxr, eI, uh, gains[0], gains[1], gains[2], gains[3], gains[4], g7,
+            gamma, sigma, adaptive, pd_identity,
+        )  # fmt: skip
+    else:
+        pr, dpr, ddpr = grasp_point_reference_kernel(xr, dxr, ddxr, r_b)
+        u, du, e_P, e_D, z1, z2 = case_a_kernel(
+            offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, p, p_L, eta, v_L, dq,
+            xr, dxr, ddxr, pr, dpr, ddpr, eI, uh, gains[0], gains[1], gains[2], gains[3],
+            gains[4], gamma, sigma, adaptive, paper_ff, k_null, pd_identity,
+        )  # fmt: skip
+    peak = np.max(np.abs(u))
+    if not (peak <= bound and np.isfinite(np.sum(du))):
+        if not (np.all(np.isfinite(u)) and np.all(np.isfinite(du))):
+            return 1, peak
+        return 2, peak
+    n6 = u.shape[0] - N
+    tau = u[n6:].copy()
+    effect = np.zeros(N)
+    apply_torque_rules(t, tau, rules, effect)
+    ctrl[:N] = tau
+    row = log[k]
+    row[lo[F_T]] = t
+    _put(row, lo, F_XL, p_L)
+    row[lo[F_XL] + 3 : lo[F_XL] + 6] = eta
+    _put(row, lo, F_XR, xr)
+    _put(row, lo, F_DXL, v_L[:3])
+    row[lo[F_DXL] + 3 : lo[F_DXL] + 6] = deta
+    _put(row, lo, F_DXR, dxr)
+    _put(row, lo, F_EP, e_P[:S])
+    _put(row, lo, F_ED, e_D[:S])
+    _put(row, lo, F_Q, q)
+    _put(row, lo, F_DQ, dq)
+    _put(row, lo, F_TAU_CMD, u[n6:])
+    _put(row, lo, F_EFFECT, effect)
+    _put(row, lo, F_HC, u[:n6])
+    _put(row, lo, F_UHAT, uh)
+    v = lo[F_V]
+    row[v] = 0.5 * np.dot(eI, eI)
+    row[v + 1] = 0.5 * np.dot(z1, z1)
+    row[v + 2] = 0.5 * np.dot(z2, z2)
+    row[v + 3] = 0.5 * np.dot(dq, dq) if case_b else 0.0
+    _put(row, lo, F_P, p)
+    _put(row, lo, F_WRENCH, np.zeros(6))
+    for i in range(S):
+        e_I[i] += Tc * e_P[i]
+    for i in range(u_hat.shape[0]):
+        u_hat[i] += Tc * du[i]
+    return 0, 0.0
+
+
+@njit(cache=True)
+def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, efc_pos,
+               efc_type, efc_id, site_xpos, fp, ip, log, lo):  # fmt: skip
+    """The plant's guard, then the post-step part of log row k (module docstring, step 5).
+    Returns (code, value, joint, rows_ok): code as MujocoPlant.divergence; rows_ok False when
+    the constraint rows are not the welds' (the caller then logs through the plant)."""
+    _, _, _, _, _, _, _, _, _, eq_ids, load_sites = _unpack(fp, ip)
+    N = ip[1]
+    d0, d1, la_q, la_v, nv, eq_type, badqacc = (
+        ip[10],
+        ip[11],
+        ip[12],
+        ip[13],
+        ip[14],
+        ip[15],
+        ip[16],
+    )
+    if warning_number[badqacc] > 0:
+        return 4, 0.0, -1, True
+    code, value, j = guard_kernel(qvel, qpos, d0, d1, la_q, fp[7:10], fp[5], fp[6])
+    if code != 0:
+        return code, value, j, True
+    row = log[k]
+    _put(row, lo, F_TAU_APP, actuator_force[:N])
+    nefc = efc_force.shape[0]
+    if nefc == 0:
+        return 0, 0.0, -1, False
+    sp = np.empty((load_sites.shape[0], 3))
+    for i in range(load_sites.shape[0]):
+        sp[i] = site_xpos[load_sites[i]]
+    ok, h, pos, ang = weld_rows_kernel(
+        efc_J.reshape((nefc, nv)),
+        efc_force,
+        efc_pos,
+        efc_type,
+        efc_id,
+        eq_ids,
+        eq_type,
+        la_v,
+        quat_to_matrix(qpos, la_q + 3),
+        sp,
+        qpos[la_q : la_q + 3].copy(),
+    )
+    if ok:
+        _put(row, lo, F_HMEAS, h)
+        _put(row, lo, F_WELD_POS, pos)
+        _put(row, lo, F_WELD_ANG, ang)
+    return 0, 0.0, -1, ok
+
+
+def run_compiled(
+    plant: Any,
+    controller: AdaptiveController,
+    t_end_s: float,
+    control_period_s: float,
+    disturbances: Sequence[Any] = (),
+    *,
+    progress: Callable[[float], None] | None = None,
+    stop_on_divergence: bool = True,
+) -> RunLog:
+    """The compiled loop (module docstring); arguments and result as run_closed_loop. Call it
+    through run_closed_loop(loop="compiled"|"auto"), which validates and dispatches."""
+    team = controller.team
+    n = team.n
+    Tc = control_period_s
+    nsub = substeps(Tc, plant.timestep_s)
+    K = int(round(t_end_s / Tc))
+    shapes = log_shapes(controller)
+    assert tuple(shapes) == tuple(LOG_ORDER)  # the F_* indices follow runner.log_shapes
+    widths = [int(np.prod(sh)) for sh in shapes.values()]
+    lo = np.concatenate([[0], np.cumsum(widths)[:-1]]).astype(np.int64)
+    log = np.full((K, int(sum(widths))), np.nan)
+    pv, mv = team.compiled_views(), plant.compiled_views()
+    fp, ip = pack_parameters(controller, mv, pv, Tc)
+    ref = reference_table(controller.reference, K, Tc)
+    rules = np.array(
+        [d.torque_rule(team) for d in disturbances if hasattr(d, "torque_rule")], float
+    ).reshape(-1, 5)
+    wrenches = [d for d in disturbances if isinstance(d, LoadWrench)]
+    hooks = [d for d in disturbances if hasattr(d, "before_step")]
+    has_obstacles = bool(getattr(plant, "obstacles", None))
+    S = controller.case.integral_size
+    state = np.concatenate([controller.internal.e_I, controller.internal.u_hat]).astype(float)
+    q0, q1, d0, d1 = (int(v) for v in mv.index[:4])
+    qv, dqv = mv.qpos[q0:q1], mv.qvel[d0:d1]
+    every = max(1, int(round(0.01 / Tc)))
+    ctrl_args = (mv.qpos, mv.qvel, mv.ctrl, pv.J, pv.dJ, pv.M, pv.nle, pv.oMi, pv.support,
+                 fp, ip, rules, state, log, lo)  # fmt: skip
+    compute, raw_step, rows = team.compute_in_place, plant.raw_step, plant.constraint_rows
+    qpos, qvel, act, warn, sxp = (
+        mv.qpos,
+        mv.qvel,
+        mv.actuator_force,
+        mv.warning_number,
+        mv.site_xpos,
+    )
+    meta: dict[str, Any] = {
+        "diverged": False,
+        "control_period_s": Tc,
+        "physics_step_s": plant.timestep_s,
+        "steps": K,
+        "loop": "compiled",
+    }
+    k = 0
+    try:
+        for k in range(K):
+            t = k * Tc
+            compute(qv, dqv)
+            code, value = control_step(k, t, ref, *ctrl_args)
+            if code != 0:
+                if code == 1:
+                    raise DivergenceError(t, "controller output or estimate rate not finite")
+                raise DivergenceError(
+                    t, f"controller command reached {value:.3g} (bound {ESTIMATE_BOUND:g})"
+                )
+            if wrenches:
+                w = sum((d.wrench_at(t) for d in wrenches), np.zeros(6))
+                mv.load_xfrc[:] = w
+                log[k, lo[F_WRENCH] : lo[F_WRENCH] + 6] = w
+            for d in hooks:
+                d.before_step(t, plant, team)
+            for _ in range(nsub - 1):
+                raw_step()
+                plant.check_state()
+            raw_step()
+            code, value, j, ok = after_step(k, qpos, qvel, act, warn, *rows(), sxp, fp, ip, log, lo)
+            if code != 0:
+                raise plant.divergence(code, value, j)
+            if not ok:
+                log[k, lo[F_HMEAS] : lo[F_HMEAS] + 6 * n] = plant.grasp_wrenches()
+                pos, ang = plant.weld_violation()
+                log[k, lo[F_WELD_POS] : lo[F_WELD_POS] + n] = pos
+                log[k, lo[F_WELD_ANG] : lo[F_WELD_ANG] + n] = ang
+            if has_obstacles:
+                log[k, lo[F_CONTACT]] = plant.obstacle_contact_force()
+            if progress is not None and k % every == 0:
+                progress(t)
+        k = K
+    except DivergenceError as exc:
+        if not stop_on_divergence:
+            meta.update(diverged=True, diverged_at_s=exc.time_s, diverged_where=exc.where)
+        else:
+            _store_state(controller, state, S)
+            raise
+    _store_state(controller, state, S)
+    data = {
+        name: log[:k, a : a + w].reshape((k, *shape)).copy()
+        for (name, shape), a, w in zip(shapes.items(), lo, widths, strict=True)
+    }
+    return RunLog(data, meta)
+
+
+def _store_state(controller: AdaptiveController, state: Array, S: int) -> None:
+    controller.internal.e_I = state[:S].copy()
+    controller.internal.u_hat = state[S:].copy()
+
+
+def reference_table(reference: Any, K: int, Tc: float) -> Array:
+    """[x_r, dx_r, ddx_r] at t_k = k T_c, (K, 18), from the reference's own ``table`` when it
+    has one (compiled), else by calling it K times."""
+    if hasattr(reference, "table"):
+        return reference.table(np.arange(K) * Tc)
+    ref = np.empty((K, 18))
+    for k in range(K):
+        x, dx, ddx = reference(k * Tc)
+        ref[k, :6], ref[k, 6:12], ref[k, 12:] = x, dx, ddx
+    return ref

@@ -1,0 +1,271 @@
+"""The compiled closed loop (coopmanip.sim.compiled) against the Python loop and its pieces
+against their references: small linear algebra vs numpy, grasp-frame Jacobians vs Pinocchio,
+torque rules vs the disturbances' apply chain, packed constants round trip, whole runs equal."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from coopmanip.control.controller import AdaptiveController
+from coopmanip.control.reference import MinimumJerk, Sinusoid
+from coopmanip.disturbances import JointFailure, TorqueBias, TorqueSaturation
+from coopmanip.errors import ConfigError
+from coopmanip.kernels import (
+    apply_torque_rules,
+    cholesky,
+    mm,
+    mtv,
+    mtv_add,
+    mv,
+    mv_into,
+    spd_inverse,
+    spd_solve,
+)
+from coopmanip.plant.base import PlantInput
+from coopmanip.plant.mujoco_plant import MujocoPlant
+from coopmanip.scenario.schema import load_scenario
+from coopmanip.sim import compiled
+from coopmanip.sim.build import build
+from coopmanip.sim.runner import run_closed_loop
+
+from .conftest import random_state
+
+
+def test_small_linear_algebra_equals_numpy():
+    rng = np.random.default_rng(50)
+    for m, n in ((3, 3), (6, 6), (6, 12), (3, 7)):
+        big = rng.normal(size=(2 * m + 1, 3 * n))
+        A = big[1 : 1 + 2 * m : 2, n : 2 * n]  # a strided view, as the kernels take blocks
+        x, y = rng.normal(size=n), rng.normal(size=m)
+        np.testing.assert_allclose(mv(A, x), A @ x, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(mtv(A, y), A.T @ y, rtol=1e-13, atol=1e-13)
+        Bm = rng.normal(size=(n, 4))
+        np.testing.assert_allclose(mm(A, Bm), A @ Bm, rtol=1e-13, atol=1e-13)
+        out = rng.normal(size=m + 5)
+        ref = out.copy()
+        ref[2 : 2 + m] = A @ x
+        mv_into(out, 2, A, x)
+        np.testing.assert_allclose(out, ref, rtol=1e-13, atol=1e-13)
+        out2 = rng.normal(size=n + 3)
+        ref2 = out2.copy()
+        ref2[1 : 1 + n] += 0.7 * A.T @ y
+        mtv_add(out2, 1, A, y, 0.7)
+        np.testing.assert_allclose(out2, ref2, rtol=1e-13, atol=1e-13)
+    for n in (3, 6, 7):
+        X = rng.normal(size=(n, n))
+        S = X @ X.T + 0.1 * np.eye(n)
+        b = rng.normal(size=n)
+        L = cholesky(S)
+        np.testing.assert_allclose(L @ L.T, S, atol=1e-12)
+        assert np.abs(np.triu(L, 1)).max() == 0.0
+        np.testing.assert_allclose(spd_solve(S, b), np.linalg.solve(S, b), rtol=1e-9)
+        np.testing.assert_allclose(spd_inverse(S), np.linalg.inv(S), rtol=1e-9, atol=1e-12)
+    # not positive definite: NaN (caught by the loop as a non-finite command), no exception
+    assert np.isnan(spd_solve(-np.eye(3), np.ones(3))).all()
+
+
+def test_grasp_kinematics_equals_pinocchio(any_team):
+    rng = np.random.default_rng(51)
+    tm = any_team.model
+    pv = tm.compiled_views()
+    for _ in range(10):
+        s = random_state(any_team, rng)
+        q = tm.update(s)  # getFrameJacobian / getFrameJacobianTimeVariation, LWA
+        tm.compute_in_place(s.q, s.dq)
+        J, dJ, p = compiled.grasp_kinematics(
+            pv.J, pv.dJ, pv.oMi, pv.frame_parent, pv.frame_t, pv.support, s.dq
+        )
+        assert np.abs(J - q.J).max() < 1e-13
+        assert np.abs(dJ - q.dJ).max() < 1e-12 * max(1.0, np.abs(q.dJ).max())
+        assert np.abs(p - q.p).max() < 1e-14
+        B = np.triu(pv.M) + np.triu(pv.M, 1).T
+        assert np.abs(B - q.B).max() < 1e-14
+        assert np.abs(pv.nle - q.b_R).max() < 1e-14
+
+
+def test_placement_view_follows_pinocchio(paper):
+    tm = paper.model
+    pv = tm.compiled_views()
+    q = paper.q0 + 0.3
+    pin.forwardKinematics(tm.model, tm.data, q)
+    for j in range(tm.model.njoints):
+        X = tm.data.oMi[j]
+        np.testing.assert_array_equal(pv.oMi[j, :9].reshape(3, 3).T, X.rotation)
+        np.testing.assert_array_equal(pv.oMi[j, 9:], X.translation)
+
+
+def test_torque_rules_equal_the_apply_chain(paper):
+    tm = paper.model
+    ds = [
+        TorqueSaturation(0, 2, 3.0, 0.2, 0.6),
+        TorqueBias(0, 2, 1.5, 0.4, 0.8),  # overlaps the saturation: order matters
+        JointFailure(1, 1, "free", 0.1, 0.5),
+        JointFailure(1, 3, "locked", 0.3, 0.9),
+        TorqueBias(1, 5, -0.7, 0.0, 1.0),
+    ]
+    rules = np.array([d.torque_rule(tm) for d in ds], float)
+    rng = np.random.default_rng(52)
+    for t in np.linspace(0.0, 1.0, 41):
+        tau = rng.normal(scale=6.0, size=tm.N)
+        u, effect = PlantInput(tau.copy()), np.zeros(tm.N)
+        for d in ds:
+            u, eff = d.apply(t, u, tm)
+            effect += eff
+        tau_k, effect_k = tau.copy(), np.zeros(tm.N)
+        apply_torque_rules(t, tau_k, rules, effect_k)
+        np.testing.assert_array_equal(tau_k, u.tau)
+        np.testing.assert_allclose(effect_k, effect, atol=1e-15)
+
+
+@pytest.mark.parametrize("case", ["a", "b"])
+def test_packed_constants_round_trip(paper, case):
+    tm = paper.model
+    ref = Sinusoid.create(np.r_[paper.spec.load_position0_m, 0, 0, 0], 0.05, 5.0)
+    c = AdaptiveController(tm, case, ref, null_space_damping=2.5 if case == "a" else 0.0)
+    plant = MujocoPlant(tm, paper.q0)
+    pv, mv_ = tm.compiled_views(), plant.compiled_views()
+    fp, ip = compiled.pack_parameters(c, mv_, pv, 0.002)
+    r_b, I_b, frame_t, gains, g7, gamma, sigma, offs, parent, eq, sites = compiled._unpack(fp, ip)
+    np.testing.assert_array_equal(r_b, tm.r_b)
+    np.testing.assert_array_equal(I_b, tm.inertia_b)
+    np.testing.assert_array_equal(frame_t, pv.frame_t)
+    np.testing.assert_array_equal(gains[0], c.case.K_I)
+    np.testing.assert_array_equal(gains[2], c.case.K_D)
+    np.testing.assert_array_equal(gamma, c.gamma_d_eff)
+    np.testing.assert_array_equal(sigma, c.sigma)
+    np.testing.assert_array_equal(offs, tm.arm_offsets)
+    np.testing.assert_array_equal(parent, pv.frame_parent)
+    np.testing.assert_array_equal(eq, mv_.eq_ids)
+    np.testing.assert_array_equal(sites, mv_.load_sites)
+    if case == "b":
+        np.testing.assert_array_equal(g7, c.case.gains.G7)
+    assert fp[2] == (2.5 if case == "a" else 0.0) and fp[3] == 0.002
+    assert list(ip[:8]) == [2, tm.N, c.case.integral_size, 6 * 2 + tm.N, case == "b", 1, 0, 0]
+    assert list(ip[8:14]) == list(mv_.index)
+
+
+def test_reference_table_equals_calls():
+    sin = Sinusoid.create(np.r_[0.1, 0.2, 0.3, 0, 0, 0], [0.05] * 3 + [0.1] * 3, 5.0, 0.3, 1.0)
+    mj = MinimumJerk.create(np.zeros(6), np.ones(6) * 0.1, 0.2, 1.0)
+    for r in (sin, mj):
+        tab = compiled.reference_table(r, 300, 0.005)
+        for k in (0, 1, 57, 199, 299):
+            np.testing.assert_allclose(tab[k], np.concatenate(r(k * 0.005)), atol=1e-15)
+
+
+# Each series of both loops, on scenarios that exercise every branch of the compiled one.
+DIST = "disturbances="
+EQUAL_RUNS = {
+    "a-adaptive-saturation": (
+        "paper",
+        ["disturbances.0.t_start_s=0.2", "disturbances.0.t_end_s=0.45"],
+    ),
+    "b-adaptive": ("paper", [DIST + "[]", "controller.case=b"]),
+    "a-variants": (
+        "paper",
+        [
+            DIST + "[]",
+            "controller.feedforward=paper",
+            "controller.null_space_damping=3.0",
+            "controller.disturbance_map=identity",
+        ],
+    ),
+    "a-base-trio-bias-free": (
+        "trio",
+        [
+            "controller.adaptive=false",
+            DIST + "[{kind: torque_bias, arm: 2, joint: 1, bias_nm: 2.0, t_start_s: 0.1, "
+            "t_end_s: 0.4}, {kind: joint_failure, arm: 0, joint: 3, mode: free, "
+            "t_start_s: 0.2, t_end_s: 0.5}]",
+        ],
+    ),
+    "mixed-plant-hooks": (
+        "mixed",
+        [
+            DIST + "[{kind: load_wrench, wrench_w: [3, 0, -2, 0, 0.2, 0], t_start_s: 0.1, "
+            "t_end_s: 0.5, pulse_period_s: 0.1, duty: 0.5}, {kind: joint_failure, arm: 1, "
+            "joint: 2, mode: locked, t_start_s: 0.2, t_end_s: 0.4}, {kind: collision, arm: 0, "
+            "joint: 2, t_start_s: 0.1, t_end_s: 0.35, ramp_s: 0.05}, "
+            "{kind: payload_mismatch, mass_scale: 1.3}]",
+        ],
+    ),
+}
+
+
+def _both(name, overrides, duration):
+    sc = load_scenario(name, [f"duration_s={duration}", "windows={}", *overrides])
+    out = {}
+    for loop in ("python", "compiled"):
+        b = build(sc)
+        log = run_closed_loop(
+            b.plant,
+            b.controller,
+            sc.duration_s,
+            sc.control_period_s,
+            b.disturbances,
+            stop_on_divergence=False,
+            loop=loop,
+        )
+        assert log.meta["loop"] == loop
+        out[loop] = (log, b.controller.internal.copy())
+    return out
+
+
+def _assert_logs_equal(a, b, rtol):
+    assert set(a.data) == set(b.data)
+    for key in a.data:
+        x, y = a[key], b[key]
+        assert x.shape == y.shape, key
+        assert (np.isnan(x) == np.isnan(y)).all(), key
+        finite = ~np.isnan(x)
+        if not finite.any():
+            continue
+        scale = max(1e-9, np.abs(x[finite]).max())
+        err = np.abs(x[finite] - y[finite]).max()
+        assert err <= rtol * scale, f"{key}: {err:.3g} vs scale {scale:.3g}"
+
+
+@pytest.mark.parametrize("run", sorted(EQUAL_RUNS))
+def test_compiled_loop_equals_python_loop(run):
+    name, overrides = EQUAL_RUNS[run]
+    out = _both(name, overrides, 0.5)
+    (a, ia), (b, ib) = out["python"], out["compiled"]
+    assert not a.meta["diverged"] and not b.meta["diverged"]
+    _assert_logs_equal(a, b, 1e-7)
+    assert np.abs(ia.e_I - ib.e_I).max() < 1e-9
+    assert np.abs(ia.u_hat - ib.u_hat).max() < 1e-7 * max(1.0, np.abs(ia.u_hat).max())
+    if "saturation" in run:  # the rule acted: effect logged in the window only
+        eff = b["dist_effect"]
+        t = b["t"]
+        assert np.abs(eff[(t >= 0.2) & (t < 0.45)]).max() > 0.1
+        assert np.abs(eff[(t < 0.2) | (t >= 0.45)]).max() == 0.0
+    if run == "mixed-plant-hooks":
+        assert np.nanmax(b["contact_force"]) > 1.0  # the obstacle struck
+        assert np.abs(b["load_wrench_ext"]).max() == 3.0
+
+
+def test_compiled_loop_stops_where_the_python_loop_stops():
+    # the inverse reading of Gamma_d diverges within tens of ms in case B (docs/reproduction)
+    out = _both(
+        "paper", [DIST + "[]", "controller.case=b", "controller.gamma_d_reading=inverse"], 0.3
+    )
+    (a, _), (b, _) = out["python"], out["compiled"]
+    assert a.meta["diverged"] and b.meta["diverged"]
+    assert a.meta["diverged_at_s"] == b.meta["diverged_at_s"]
+    assert a.meta["diverged_where"] == b.meta["diverged_where"]
+    assert len(a["t"]) == len(b["t"]) > 0
+    _assert_logs_equal(a, b, 1e-6)
+
+
+def test_loop_choice_is_validated(paper):
+    sc = load_scenario("paper", ["duration_s=0.05", "windows={}", DIST + "[]"])
+    b = build(sc)
+    with pytest.raises(ConfigError, match="loop"):
+        run_closed_loop(b.plant, b.controller, 0.05, 0.001, loop="fast")
+    b.controller.implementation = "reference"
+    with pytest.raises(ConfigError, match="implementation='reference'"):
+        run_closed_loop(b.plant, b.controller, 0.05, 0.001, loop="compiled")
+    log = run_closed_loop(b.plant, b.controller, 0.05, 0.001)  # auto: falls back
+    assert log.meta["loop"] == "python"
+    with pytest.raises(ConfigError, match="loop"):
+        load_scenario("paper", ["loop=numba"])
