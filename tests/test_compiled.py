@@ -269,3 +269,38 @@ def test_loop_choice_is_validated(paper):
     assert log.meta["loop"] == "python"
     with pytest.raises(ConfigError, match="loop"):
         load_scenario("paper", ["loop=numba"])
+
+
+def test_bench_writes_the_promised_keys(monkeypatch):
+    from coopmanip import bench
+
+    res = bench.run_benchmarks((2,), reps=20, warmup=5, closed_loop_s=0.2, repeats=1, by_n_s=0.05)
+    names = {(r["name"], r["case"]) for r in res["results"]}
+    assert names == {
+        ("model_update", None),
+        ("controller_step", "a"),
+        ("controller_step", "b"),
+        ("controller_step_compiled", "a"),
+        ("controller_step_compiled", "b"),
+        ("plant_step", None),
+    }
+    for r in res["results"]:
+        assert r["n_arms"] == 2 and 0 < r["median_us"] <= r["p99_us"]
+    assert res["realtime_factor"] > 0 and res["closed_loop_over_plant"] > 0
+    assert res["realtime_factor_python_loop"] > 0
+    assert [r["n_arms"] for r in res["closed_loop_by_n"]] == [2, 3, 4]
+    assert res["closed_loop"]["simulated_s"] == pytest.approx(0.2)
+    assert "cpu" in res["machine"] and "mujoco" in res["versions"]
+    assert "controller_step_compiled" in bench.format_table(res)
+
+
+def test_bench_cli_rejects_bad_team_sizes():
+    from typer.testing import CliRunner
+
+    from coopmanip.cli import app
+
+    # (coopmanip.cli.main turns a ConfigError into "error: ..." and exit status 2)
+    res = CliRunner().invoke(app, ["bench", "--arms", "2,x"])
+    assert isinstance(res.exception, ConfigError) and "--arms" in str(res.exception)
+    res = CliRunner().invoke(app, ["bench", "--arms", "1"])
+    assert isinstance(res.exception, ConfigError) and "2 to 16" in str(res.exception)

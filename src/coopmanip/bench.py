@@ -1,10 +1,21 @@
 """``coopmanip bench``: medians and 99th percentiles of the hot paths, measured in one run.
 
 Results (keys kept stable for other tools): ``results`` = list of {name, case, n_arms,
-median_us, p99_us} with names model_update, controller_step, plant_step; top-level
-``realtime_factor`` and ``closed_loop_over_plant`` for the paper scenario end to end. Timing is
-wall-clock (perf_counter_ns) per call after a warm-up; machines are shared, so compare numbers
-from one run, not across runs.
+median_us, p99_us} with names
+
+- ``model_update``: TeamModel.update (every quantity of SPEC sections 1-2, the Python API);
+- ``controller_step``: AdaptiveController.step (model update + law + adaptation, Python API:
+  what a hardware loop calling the controller pays);
+- ``controller_step_compiled``: the same step inside the compiled loop (three Pinocchio calls
+  and one compiled call, coopmanip.sim.compiled.CompiledLoop.controller_step);
+- ``plant_step``: one bare mj_step of the scene (the floor no closed loop beats);
+
+and top-level ``realtime_factor`` and ``closed_loop_over_plant`` for the paper scenario end to
+end (compiled loop, full logging; median of ``repeats`` runs after a warm-up run), with the
+Python loop's figure beside it (``realtime_factor_python_loop``) and the compiled loop's
+real-time factor per team size (``closed_loop_by_n``). Timing is wall-clock
+(perf_counter_ns) per call after a warm-up; machines are shared, so compare numbers from one
+run, not across runs.
 """
 
 from __future__ import annotations
@@ -24,6 +35,7 @@ from .model.scenes import paper_load, ring_team
 from .model.team import TeamModel
 from .plant.base import PlantInput
 from .plant.mujoco_plant import MujocoPlant
+from .sim.compiled import CompiledLoop
 
 
 def _cpu_model() -> str:
@@ -76,6 +88,19 @@ def _bench_team(
         out.append(
             {"name": "controller_step", "case": case, "n_arms": n, "median_us": med, "p99_us": p99}
         )
+    for case in ("a", "b"):
+        c = AdaptiveController(tm, case, ref, adaptive=True)
+        loop = CompiledLoop(plant, c, 1, 0.001)
+        med, p99 = _time(lambda loop=loop: loop.controller_step(0), reps, warmup)
+        out.append(
+            {
+                "name": "controller_step_compiled",
+                "case": case,
+                "n_arms": n,
+                "median_us": med,
+                "p99_us": p99,
+            }
+        )
     u = PlantInput(tm.update(s).b_R)
     med, p99 = _time(lambda: plant.step(u), reps, warmup)
     out.append({"name": "plant_step", "case": None, "n_arms": n, "median_us": med, "p99_us": p99})
@@ -87,6 +112,8 @@ def run_benchmarks(
     reps: int = 2000,
     warmup: int = 200,
     closed_loop_s: float = 10.0,
+    repeats: int = 3,
+    by_n_s: float = 2.0,
 ) -> dict[str, Any]:
     import mujoco
     import pinocchio
@@ -103,7 +130,11 @@ def run_benchmarks(
             plant.step(PlantInput(q.b_R + q.J.T @ q.G_pinv @ q.b_L))
         s = plant.measure()
         results += _bench_team(tm, plant, ref, s, n, reps, warmup)
-    closed = closed_loop_paper(closed_loop_s)
+    closed = closed_loop_paper(closed_loop_s, repeats)
+    closed["closed_loop_by_n"] = [
+        {"n_arms": n, "scenario": name, "realtime_factor": closed_loop_rtf(name, by_n_s)}
+        for n, name in ((2, "paper-nominal"), (3, "trio"), (4, "quad"))
+    ]
     return {
         "machine": {
             "cpu": _cpu_model(),
@@ -123,13 +154,10 @@ def run_benchmarks(
     }
 
 
-def closed_loop_paper(duration_s: float = 10.0) -> dict[str, Any]:
-    """The paper scenario (case A, adaptive) end to end, with logging, on the MuJoCo plant."""
+def _paper(duration_s: float) -> Any:
     from .scenario.schema import load_scenario
-    from .sim.build import build
-    from .sim.runner import run_closed_loop
 
-    sc = load_scenario(
+    return load_scenario(
         "paper",
         [
             f"duration_s={duration_s}",
@@ -138,6 +166,13 @@ def closed_loop_paper(duration_s: float = 10.0) -> dict[str, Any]:
             f"disturbances.0.t_start_s={min(4.0, duration_s / 2)}",
         ],
     )
+
+
+def _timed_run(sc: Any, loop: str) -> tuple[float, int, bool]:
+    """(wall seconds, control steps, diverged) of one run of sc, build excluded."""
+    from .sim.build import build
+    from .sim.runner import run_closed_loop
+
     b = build(sc)
     t0 = time.perf_counter()
     log = run_closed_loop(
@@ -147,9 +182,36 @@ def closed_loop_paper(duration_s: float = 10.0) -> dict[str, Any]:
         sc.control_period_s,
         b.disturbances,
         stop_on_divergence=False,
+        loop=loop,
     )
-    wall = time.perf_counter() - t0
-    steps = len(log["t"])
+    return time.perf_counter() - t0, len(log["t"]), bool(log.meta["diverged"])
+
+
+def closed_loop_rtf(name: str, duration_s: float) -> float:
+    """Real-time factor of a built-in scenario (compiled loop), after a warm-up run."""
+    from .scenario.schema import load_scenario
+
+    sc = load_scenario(name, [f"duration_s={duration_s}", "windows={}"])
+    _timed_run(load_scenario(name, ["duration_s=0.2", "windows={}"]), "compiled")
+    wall, steps, _ = _timed_run(sc, "compiled")
+    return steps * sc.control_period_s / wall
+
+
+def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, Any]:
+    """The paper scenario (case A, adaptive, the saturation) end to end, full logging, on the
+    MuJoCo plant: the compiled loop (median of ``repeats`` runs after a warm-up run) and the
+    Python loop (one run), against the same number of bare MuJoCo steps."""
+    from .sim.build import build
+
+    sc = _paper(duration_s)
+    _timed_run(_paper(0.5), "compiled")  # warm-up: numba's cache, allocator, branch history
+    walls, steps, diverged = [], 0, False
+    for _ in range(max(1, repeats)):
+        wall, steps, div = _timed_run(sc, "compiled")
+        walls.append(wall)
+        diverged |= div
+    wall = float(np.median(walls))
+    wall_py, steps_py, _ = _timed_run(sc, "python")
     # the floor: the same number of bare MuJoCo steps from the same start
     b2 = build(sc)
     u = PlantInput(np.zeros(b2.team.N))
@@ -162,12 +224,15 @@ def closed_loop_paper(duration_s: float = 10.0) -> dict[str, Any]:
     return {
         "realtime_factor": steps * sc.control_period_s / wall,
         "closed_loop_over_plant": wall / bare,
+        "realtime_factor_python_loop": steps_py * sc.control_period_s / wall_py,
         "closed_loop": {
             "simulated_s": steps * sc.control_period_s,
             "wall_s": wall,
+            "wall_s_runs": walls,
             "us_per_control_step": wall / steps * 1e6,
+            "us_per_control_step_python_loop": wall_py / steps_py * 1e6,
             "us_per_bare_plant_step": bare / steps * 1e6,
-            "diverged": bool(log.meta["diverged"]),
+            "diverged": diverged,
         },
     }
 
@@ -182,9 +247,15 @@ def format_table(res: dict[str, Any]) -> str:
     cl = res["closed_loop"]
     lines.append("")
     lines.append(
-        f"paper scenario, case A adaptive, 1 kHz: real-time factor "
-        f"{res['realtime_factor']:.2f}, {cl['us_per_control_step']:.0f} us per control "
-        f"step vs {cl['us_per_bare_plant_step']:.0f} us per bare MuJoCo step "
+        f"paper scenario, case A adaptive, 1 kHz, full logging: real-time factor "
+        f"{res['realtime_factor']:.1f} (compiled loop; Python loop "
+        f"{res['realtime_factor_python_loop']:.1f}), {cl['us_per_control_step']:.0f} us per "
+        f"control step vs {cl['us_per_bare_plant_step']:.0f} us per bare MuJoCo step "
         f"(ratio {res['closed_loop_over_plant']:.1f})"
     )
+    by_n = ", ".join(
+        f"n={r['n_arms']}: {r['realtime_factor']:.1f}" for r in res.get("closed_loop_by_n", [])
+    )
+    if by_n:
+        lines.append(f"real-time factor by team size: {by_n}")
     return "\n".join(lines)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import typer
 
-from .errors import CoopmanipError
+from .errors import ConfigError, CoopmanipError
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -211,13 +211,21 @@ def bench(
     out: Path = typer.Option(Path("out/bench.json"), "--out", help="JSON results file"),
     reps: int = typer.Option(2000, help="timed repetitions per benchmark"),
     arms: str = typer.Option("2,3,4,8", help="team sizes"),
+    repeats: int = typer.Option(3, help="timed runs of the 10-s closed loop (median)"),
 ) -> None:
     """Benchmarks: model update, controller step, plant step, closed loop (medians, p99)."""
     from .analysis.io import write_json_atomic
     from .bench import format_table, run_benchmarks
 
-    ns = tuple(int(x) for x in arms.split(","))
-    res = run_benchmarks(ns, reps=reps, warmup=max(50, reps // 10))
+    try:
+        ns = tuple(int(x) for x in arms.split(","))
+    except ValueError:
+        raise ConfigError("--arms", arms, "comma-separated team sizes, e.g. 2,3,4,8") from None
+    if not all(2 <= n <= 16 for n in ns):
+        raise ConfigError("--arms", arms, "team sizes from 2 to 16")
+    if reps < 10 or repeats < 1:
+        raise ConfigError("--reps/--repeats", (reps, repeats), "reps >= 10, repeats >= 1")
+    res = run_benchmarks(ns, reps=reps, warmup=max(50, reps // 10), repeats=repeats)
     write_json_atomic(out, res)
     typer.echo(format_table(res))
     typer.echo(f"results: {out}")

@@ -336,7 +336,7 @@ def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, 
     row = log[k]
     _put(row, lo, F_TAU_APP, actuator_force[:N])
     nefc = efc_force.shape[0]
-    if nefc == 0:
+    if nefc == 0 or efc_J.shape[0] != nefc * nv:  # none, or not the dense Jacobian
         return 0, 0.0, -1, False
     sp = np.empty((load_sites.shape[0], 3))
     for i in range(load_sites.shape[0]):
@@ -361,6 +361,131 @@ def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, 
     return 0, 0.0, -1, ok
 
 
+class CompiledLoop:
+    """One run of the compiled loop, prepared: log buffer, views, packed constants, reference
+    table, torque rules. :meth:`run` runs it; :meth:`controller_step` is one control step
+    alone (Pinocchio + control_step, what ``coopmanip bench`` times)."""
+
+    def __init__(
+        self,
+        plant: Any,
+        controller: AdaptiveController,
+        steps: int,
+        control_period_s: float,
+        disturbances: Sequence[Any] = (),
+    ) -> None:
+        team = controller.team
+        self.plant, self.controller, self.team = plant, controller, team
+        self.disturbances = list(disturbances)
+        self.K, self.Tc = int(steps), float(control_period_s)
+        self.nsub = substeps(self.Tc, plant.timestep_s)
+        self.shapes = log_shapes(controller)
+        assert tuple(self.shapes) == tuple(LOG_ORDER)  # F_* follow runner.log_shapes
+        self.widths = [int(np.prod(sh)) for sh in self.shapes.values()]
+        self.lo = np.concatenate([[0], np.cumsum(self.widths)[:-1]]).astype(np.int64)
+        self.log = np.full((self.K, int(sum(self.widths))), np.nan)
+        self.pv, self.mv = team.compiled_views(), plant.compiled_views()
+        self.fp, self.ip = pack_parameters(controller, self.mv, self.pv, self.Tc)
+        self.ref = reference_table(controller.reference, self.K, self.Tc)
+        self.rules = np.array(
+            [d.torque_rule(team) for d in disturbances if hasattr(d, "torque_rule")], float
+        ).reshape(-1, 5)
+        self.S = controller.case.integral_size
+        self.state = np.concatenate([controller.internal.e_I, controller.internal.u_hat]).astype(
+            float
+        )
+        q0, q1, d0, d1 = (int(v) for v in self.mv.index[:4])
+        self.qv, self.dqv = self.mv.qpos[q0:q1], self.mv.qvel[d0:d1]
+        mv, pv = self.mv, self.pv
+        self.ctrl_args = (mv.qpos, mv.qvel, mv.ctrl, pv.J, pv.dJ, pv.M, pv.nle, pv.oMi,
+                          pv.support, self.fp, self.ip, self.rules, self.state, self.log,
+                          self.lo)  # fmt: skip
+
+    def controller_step(self, k: int) -> None:
+        """Model (Pinocchio) and control_step at step k, raising DivergenceError on a bad
+        command (the plant is not stepped)."""
+        t = k * self.Tc
+        self.team.compute_in_place(self.qv, self.dqv)
+        code, value = control_step(k, t, self.ref, *self.ctrl_args)
+        if code != 0:
+            raise _controller_divergence(t, code, value)
+
+    def run(
+        self,
+        progress: Callable[[float], None] | None = None,
+        stop_on_divergence: bool = True,
+    ) -> RunLog:
+        plant, team, mv, lo, log = self.plant, self.team, self.mv, self.lo, self.log
+        n, K, Tc, nsub, ref, ctrl_args = (
+            team.n,
+            self.K,
+            self.Tc,
+            self.nsub,
+            self.ref,
+            self.ctrl_args,
+        )
+        fp, ip = self.fp, self.ip
+        wrenches = [d for d in self.disturbances if isinstance(d, LoadWrench)]
+        hooks = [d for d in self.disturbances if hasattr(d, "before_step")]
+        has_obstacles = bool(getattr(plant, "obstacles", None))
+        every = max(1, int(round(0.01 / Tc)))
+        compute, raw_step, rows = team.compute_in_place, plant.raw_step, plant.constraint_rows
+        qv, dqv = self.qv, self.dqv
+        qpos, qvel, act, warn = mv.qpos, mv.qvel, mv.actuator_force, mv.warning_number
+        sxp = mv.site_xpos
+        meta: dict[str, Any] = {
+            "diverged": False,
+            "control_period_s": Tc,
+            "physics_step_s": plant.timestep_s,
+            "steps": K,
+            "loop": "compiled",
+        }
+        k = 0
+        try:
+            for k in range(K):
+                t = k * Tc
+                compute(qv, dqv)
+                code, value = control_step(k, t, ref, *ctrl_args)
+                if code != 0:
+                    raise _controller_divergence(t, code, value)
+                if wrenches:
+                    w = sum((d.wrench_at(t) for d in wrenches), np.zeros(6))
+                    mv.load_xfrc[:] = w
+                    log[k, lo[F_WRENCH] : lo[F_WRENCH] + 6] = w
+                for d in hooks:
+                    d.before_step(t, plant, team)
+                for _ in range(nsub - 1):
+                    raw_step()
+                    plant.check_state()
+                raw_step()
+                code, value, j, ok = after_step(
+                    k, qpos, qvel, act, warn, *rows(), sxp, fp, ip, log, lo
+                )
+                if code != 0:
+                    raise plant.divergence(code, value, j)
+                if not ok:
+                    log[k, lo[F_HMEAS] : lo[F_HMEAS] + 6 * n] = plant.grasp_wrenches()
+                    pos, ang = plant.weld_violation()
+                    log[k, lo[F_WELD_POS] : lo[F_WELD_POS] + n] = pos
+                    log[k, lo[F_WELD_ANG] : lo[F_WELD_ANG] + n] = ang
+                if has_obstacles:
+                    log[k, lo[F_CONTACT]] = plant.obstacle_contact_force()
+                if progress is not None and k % every == 0:
+                    progress(t)
+            k = K
+        except DivergenceError as exc:
+            if stop_on_divergence:
+                _store_state(self.controller, self.state, self.S)
+                raise
+            meta.update(diverged=True, diverged_at_s=exc.time_s, diverged_where=exc.where)
+        _store_state(self.controller, self.state, self.S)
+        data = {
+            name: log[:k, a : a + w].reshape((k, *shape)).copy()
+            for (name, shape), a, w in zip(self.shapes.items(), lo, self.widths, strict=True)
+        }
+        return RunLog(data, meta)
+
+
 def run_compiled(
     plant: Any,
     controller: AdaptiveController,
@@ -373,94 +498,15 @@ def run_compiled(
 ) -> RunLog:
     """The compiled loop (module docstring); arguments and result as run_closed_loop. Call it
     through run_closed_loop(loop="compiled"|"auto"), which validates and dispatches."""
-    team = controller.team
-    n = team.n
-    Tc = control_period_s
-    nsub = substeps(Tc, plant.timestep_s)
-    K = int(round(t_end_s / Tc))
-    shapes = log_shapes(controller)
-    assert tuple(shapes) == tuple(LOG_ORDER)  # the F_* indices follow runner.log_shapes
-    widths = [int(np.prod(sh)) for sh in shapes.values()]
-    lo = np.concatenate([[0], np.cumsum(widths)[:-1]]).astype(np.int64)
-    log = np.full((K, int(sum(widths))), np.nan)
-    pv, mv = team.compiled_views(), plant.compiled_views()
-    fp, ip = pack_parameters(controller, mv, pv, Tc)
-    ref = reference_table(controller.reference, K, Tc)
-    rules = np.array(
-        [d.torque_rule(team) for d in disturbances if hasattr(d, "torque_rule")], float
-    ).reshape(-1, 5)
-    wrenches = [d for d in disturbances if isinstance(d, LoadWrench)]
-    hooks = [d for d in disturbances if hasattr(d, "before_step")]
-    has_obstacles = bool(getattr(plant, "obstacles", None))
-    S = controller.case.integral_size
-    state = np.concatenate([controller.internal.e_I, controller.internal.u_hat]).astype(float)
-    q0, q1, d0, d1 = (int(v) for v in mv.index[:4])
-    qv, dqv = mv.qpos[q0:q1], mv.qvel[d0:d1]
-    every = max(1, int(round(0.01 / Tc)))
-    ctrl_args = (mv.qpos, mv.qvel, mv.ctrl, pv.J, pv.dJ, pv.M, pv.nle, pv.oMi, pv.support,
-                 fp, ip, rules, state, log, lo)  # fmt: skip
-    compute, raw_step, rows = team.compute_in_place, plant.raw_step, plant.constraint_rows
-    qpos, qvel, act, warn, sxp = (
-        mv.qpos,
-        mv.qvel,
-        mv.actuator_force,
-        mv.warning_number,
-        mv.site_xpos,
-    )
-    meta: dict[str, Any] = {
-        "diverged": False,
-        "control_period_s": Tc,
-        "physics_step_s": plant.timestep_s,
-        "steps": K,
-        "loop": "compiled",
-    }
-    k = 0
-    try:
-        for k in range(K):
-            t = k * Tc
-            compute(qv, dqv)
-            code, value = control_step(k, t, ref, *ctrl_args)
-            if code != 0:
-                if code == 1:
-                    raise DivergenceError(t, "controller output or estimate rate not finite")
-                raise DivergenceError(
-                    t, f"controller command reached {value:.3g} (bound {ESTIMATE_BOUND:g})"
-                )
-            if wrenches:
-                w = sum((d.wrench_at(t) for d in wrenches), np.zeros(6))
-                mv.load_xfrc[:] = w
-                log[k, lo[F_WRENCH] : lo[F_WRENCH] + 6] = w
-            for d in hooks:
-                d.before_step(t, plant, team)
-            for _ in range(nsub - 1):
-                raw_step()
-                plant.check_state()
-            raw_step()
-            code, value, j, ok = after_step(k, qpos, qvel, act, warn, *rows(), sxp, fp, ip, log, lo)
-            if code != 0:
-                raise plant.divergence(code, value, j)
-            if not ok:
-                log[k, lo[F_HMEAS] : lo[F_HMEAS] + 6 * n] = plant.grasp_wrenches()
-                pos, ang = plant.weld_violation()
-                log[k, lo[F_WELD_POS] : lo[F_WELD_POS] + n] = pos
-                log[k, lo[F_WELD_ANG] : lo[F_WELD_ANG] + n] = ang
-            if has_obstacles:
-                log[k, lo[F_CONTACT]] = plant.obstacle_contact_force()
-            if progress is not None and k % every == 0:
-                progress(t)
-        k = K
-    except DivergenceError as exc:
-        if not stop_on_divergence:
-            meta.update(diverged=True, diverged_at_s=exc.time_s, diverged_where=exc.where)
-        else:
-            _store_state(controller, state, S)
-            raise
-    _store_state(controller, state, S)
-    data = {
-        name: log[:k, a : a + w].reshape((k, *shape)).copy()
-        for (name, shape), a, w in zip(shapes.items(), lo, widths, strict=True)
-    }
-    return RunLog(data, meta)
+    K = int(round(t_end_s / control_period_s))
+    loop = CompiledLoop(plant, controller, K, control_period_s, disturbances)
+    return loop.run(progress, stop_on_divergence)
+
+
+def _controller_divergence(t: float, code: int, value: float) -> DivergenceError:
+    if code == 1:
+        return DivergenceError(t, "controller output or estimate rate not finite")
+    return DivergenceError(t, f"controller command reached {value:.3g} (bound {ESTIMATE_BOUND:g})")
 
 
 def _store_state(controller: AdaptiveController, state: Array, S: int) -> None:
