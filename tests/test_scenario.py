@@ -242,3 +242,26 @@ def test_reproduce_saturated_overrides_touch_only_the_saturated_runs():
     assert m["paper/a-base"].disturbances[0].limit_nm == 6.5
     assert m["paper-nominal/a-base"].disturbances == []
     assert len(m) == 12
+
+
+def test_demo_passes_every_option_of_reproduce(monkeypatch, tmp_path):
+    # demo calls the reproduce command as a function: a parameter it forgets arrives as
+    # typer's OptionInfo default (that broke `make demo` once); run it with the work stubbed.
+    import json
+
+    from typer.testing import CliRunner
+
+    import coopmanip.sim.reproduce as rep
+    from coopmanip.cli import app
+
+    seen = {}
+
+    def fake(out, **kw):
+        seen.update(kw)
+        (tmp_path / "claims.json").write_text(json.dumps({"claims": []}))
+        return {"claims": str(tmp_path / "claims.json")}
+
+    monkeypatch.setattr(rep, "reproduce", fake)
+    res = CliRunner().invoke(app, ["demo", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    assert seen["overrides"] == () and seen["saturated_overrides"] == ()

@@ -235,7 +235,12 @@ def bench(
 def demo(out: Path = typer.Option(Path("out/demo"), "--out", help="output folder")) -> None:
     """The main job on the built-in default: reproduce the paper's test bench."""
     reproduce(
-        out=out, jobs=max(1, min(2, os.cpu_count() or 1)), force=False, report_only=False, set_=[]
+        out=out,
+        jobs=max(1, min(2, os.cpu_count() or 1)),
+        force=False,
+        report_only=False,
+        set_=[],
+        set_saturated=[],
     )
 
 
