@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 OUT ?= out
 
-.PHONY: install demo test test-all bench lint clean
+.PHONY: install demo test test-all bench lint clean clean-cache
 
 $(BIN)/python:
 	@command -v $(PY) >/dev/null 2>&1 || { echo "need $(PY) on PATH (set PY=...)"; exit 1; }
@@ -35,5 +35,10 @@ lint: install
 	$(BIN)/ruff check src tests
 	$(BIN)/ruff format --check src tests
 
-clean:
+clean: clean-cache
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache .hypothesis
+
+# numba's on-disk cache is keyed on each function's own source file: after editing a kernel,
+# the compiled callers in other files keep the old code until this runs.
+clean-cache:
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -89,10 +89,11 @@ def test_overrides_and_yaml_roundtrip(tmp_path):
                     }
                 ]
             },
-            "scenario",
+            "scenario.disturbances.0.arm",
             "the team has 2 arms",
         ),
-        ({"control_period_s": 0.0015}, "scenario", "whole multiple"),
+        ({"control_period_s": 0.0015}, "scenario.control_period_s", "whole multiple"),
+        ({"duration_s": 1.0}, "scenario.disturbances.0", "ends after the run"),
         (
             {"reference": {"kind": "sinusoid", "amplitude": [0.1, 0.1]}},
             "reference.sinusoid.amplitude",
@@ -105,6 +106,8 @@ def test_malformed_scenarios_name_the_field(patch, field, msg):
     with pytest.raises(ConfigError, match=msg) as exc:
         parse_scenario(data, source="scenario")
     assert field in exc.value.field
+    # the value shown is the offending one, never the whole scenario
+    assert not (isinstance(exc.value.value, dict) and "team" in exc.value.value)
 
 
 def test_unknown_joint_index_fails_before_simulation():

@@ -6,6 +6,7 @@ unknown keys, wrong types and out-of-range values fail with the field's dotted p
 from __future__ import annotations
 
 import math
+import re
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -209,11 +210,11 @@ class Scenario(_Strict):
         ratio = self.control_period_s / self.plant.timestep_s
         if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
             raise ValueError(
-                f"control_period_s = {self.control_period_s} is not a whole multiple of "
-                f"plant.timestep_s = {self.plant.timestep_s}"
+                f"control_period_s: must be a whole multiple of plant.timestep_s = "
+                f"{self.plant.timestep_s}"
             )
         if not math.isfinite(self.duration_s):
-            raise ValueError("duration_s must be finite")
+            raise ValueError("duration_s: must be finite")
         return self
 
 
@@ -292,8 +293,27 @@ def parse_scenario(data: dict[str, Any], source: str = "scenario") -> Scenario:
         err = exc.errors()[0]
         loc = ".".join(str(x) for x in err["loc"] if not str(x).startswith("function-"))
         msg = err["msg"].removeprefix("Value error, ")
+        value = err.get("input")
+        if not loc:  # a check across fields: its message starts with the field it is about
+            m = re.match(r"([A-Za-z_][\w.]*?)(?: = [^:]*)?: (.*)$", msg, re.S)
+            if m:
+                loc, msg = m.group(1), m.group(2)
+                value = _lookup(data, loc)
         field = f"{source}.{loc}" if loc else source
-        raise ConfigError(field, err.get("input"), msg) from None
+        raise ConfigError(field, value, msg) from None
+
+
+def _lookup(data: Any, dotted: str) -> Any:
+    """The value at a dotted path of nested dicts/lists, or "?" when there is none."""
+    node = data
+    for part in dotted.split("."):
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        else:
+            return "?"
+    return node
 
 
 def load_scenario(
