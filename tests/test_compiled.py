@@ -83,6 +83,35 @@ def test_grasp_kinematics_equals_pinocchio(any_team):
         assert np.abs(pv.nle - q.b_R).max() < 1e-14
 
 
+def test_traditional_kernel_equals_the_python_baseline(any_team):
+    from coopmanip.control.baselines import TraditionalController
+    from coopmanip.control.fast import traditional_kernel
+    from coopmanip.control.reference import Sinusoid as Sin
+
+    rng = np.random.default_rng(53)
+    tm = any_team.model
+    ref = Sin.create(np.r_[any_team.spec.load_position0_m, 0, 0, 0], 0.05, 5.0, 0.4, 1.0)
+    c = TraditionalController(tm, ref)
+    g = c.gains
+    for _ in range(8):
+        s = random_state(any_team, rng)
+        q = tm.update(s)
+        e_I = rng.normal(size=6) * 0.02
+        t = rng.uniform(0, 10)
+        cmd, de_I, _ = c.evaluate(s, t, type(c.internal)(e_I, c.internal.u_hat))
+        x_r, dx_r, ddx_r = ref(t)
+        u, e_P, e_D, z1, z2 = traditional_kernel(
+            tm.arm_offsets, tm.mass_kg, q.T, q.dT, q.deta, q.I_w, q.b_L, q.G, q.G_pinv, q.J,
+            q.dJ, q.B, q.b_R, q.r, s.p_L, s.eta_L, s.v_L, s.dq, x_r, dx_r, ddx_r, e_I,
+            c.K_I, c.K_P, c.K_D, g.G4, g.G5,
+        )  # fmt: skip
+        assert np.abs(u - cmd.u_c).max() < 1e-9 * max(1.0, np.abs(cmd.u_c).max())
+        np.testing.assert_allclose(e_P, cmd.terms.e_P, atol=1e-14)
+        np.testing.assert_allclose(e_D, cmd.terms.e_D, atol=1e-13)
+        np.testing.assert_allclose(z2, cmd.terms.z2, atol=1e-12)
+        np.testing.assert_array_equal(de_I, cmd.terms.e_P)
+
+
 def test_placement_view_follows_pinocchio(paper):
     tm = paper.model
     pv = tm.compiled_views()
@@ -179,6 +208,14 @@ EQUAL_RUNS = {
             "t_start_s: 0.2, t_end_s: 0.5}]",
         ],
     ),
+    "traditional-saturation": (
+        "paper",
+        [
+            "controller.kind=traditional",
+            "disturbances.0.t_start_s=0.2",
+            "disturbances.0.t_end_s=0.45",
+        ],
+    ),
     "mixed-plant-hooks": (
         "mixed",
         [
@@ -265,6 +302,10 @@ def test_loop_choice_is_validated(paper):
     b.controller.implementation = "reference"
     with pytest.raises(ConfigError, match="implementation='reference'"):
         run_closed_loop(b.plant, b.controller, 0.05, 0.001, loop="compiled")
+    d = build(load_scenario("paper", ["duration_s=0.05", "windows={}", DIST + "[]",
+                                      "controller.kind=decentralized"]))  # fmt: skip
+    with pytest.raises(ConfigError, match="DecentralizedAdaptiveController"):
+        run_closed_loop(d.plant, d.controller, 0.05, 0.001, loop="compiled")
     log = run_closed_loop(b.plant, b.controller, 0.05, 0.001)  # auto: falls back
     assert log.meta["loop"] == "python"
     with pytest.raises(ConfigError, match="loop"):

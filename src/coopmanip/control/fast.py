@@ -283,6 +283,74 @@ def case_b_kernel(
 
 
 @njit(cache=True)
+def traditional_kernel(
+    offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq, xr, dxr,
+    ddxr, e_I, K_I, K_P, K_D, G4, G5,
+):  # fmt: skip
+    """The traditional baseline (coopmanip.control.baselines), one step: load-pose PID,
+    dv_L = TT ddx_cmd + dTT dx_L, h = G^+ (M dv_L + b_L), and per arm the rigid-grasp
+    acceleration J_i ddgamma_i = G_i^T dv_L + [omega x (omega x r_i); 0] - dJ_i dgamma_i
+    solved in the least-squares / minimum-norm sense (numpy's lstsq for a full-rank J_i),
+    tau_i = B_i ddgamma_i + b_R,i + J_i^T h_i. Returns u_c = [h; tau], e_P, e_D, z1, z2."""
+    n = offs.shape[0] - 1
+    N = dq.shape[0]
+    e_P = np.empty(6)
+    e_D = np.empty(6)
+    _load_errors(xr, dxr, p_L, eta, v_L, deta, e_P, e_D)
+    ddx = np.empty(6)
+    for k in range(6):
+        ddx[k] = ddxr[k] + K_D[k] * e_D[k] + K_P[k] * e_P[k] + K_I[k] * e_I[k]
+    dv = np.empty(6)  # TT ddx_cmd + dTT dx_L
+    dv[:3] = ddx[:3]
+    dv[3:] = mv(T, ddx[3:]) + mv(dT, deta)
+    w = np.empty(6)  # M dv_L + b_L
+    w[:3] = mass * dv[:3]
+    w[3:] = mv(I_w, dv[3:])
+    for k in range(6):
+        w[k] += b_L[k]
+    h = mv(Gp, w)
+    omega = v_L[3:]
+    u = np.empty(6 * n + N)
+    u[: 6 * n] = h
+    for i in range(n):
+        a0, a1 = offs[i], offs[i + 1]
+        Ji = J[6 * i : 6 * i + 6, a0:a1]
+        ri = r[i]
+        rhs = dv.copy()
+        rhs[:3] += cross3(dv[3:], ri) + cross3(omega, cross3(omega, ri))
+        rhs -= mv(dJ[6 * i : 6 * i + 6, a0:a1], dq[a0:a1])
+        m = a1 - a0
+        if m >= 6:  # minimum norm: J^T (J J^T)^-1 rhs
+            JJt = np.empty((6, 6))
+            for a in range(6):
+                for b in range(6):
+                    acc = 0.0
+                    for j in range(m):
+                        acc += Ji[a, j] * Ji[b, j]
+                    JJt[a, b] = acc
+            ddq = mtv(Ji, spd_solve(JJt, rhs))
+        else:  # least squares: (J^T J)^-1 J^T rhs
+            JtJ = np.empty((m, m))
+            for a in range(m):
+                for b in range(m):
+                    acc = 0.0
+                    for j in range(6):
+                        acc += Ji[j, a] * Ji[j, b]
+                    JtJ[a, b] = acc
+            ddq = spd_solve(JtJ, mtv(Ji, rhs))
+        mv_into(u, 6 * n + a0, B[a0:a1, a0:a1], ddq)
+        mtv_add(u, 6 * n + a0, Ji, h[6 * i : 6 * i + 6], 1.0)
+        for k in range(a0, a1):
+            u[6 * n + k] += b_R[k]
+    z1 = np.empty(6)
+    z2 = np.empty(6)
+    for k in range(6):
+        z1[k] = -G4[k] * e_I[k] - e_P[k]
+        z2[k] = -G5[k] * z1[k] + e_I[k] + G4[k] * e_P[k] + e_D[k]
+    return u, e_P, e_D, z1, z2
+
+
+@njit(cache=True)
 def grasp_point_reference_kernel(x_r, dx_r, ddx_r, r_b):
     """Compiled :func:`coopmanip.control.reference.grasp_point_reference` (same formulas)."""
     n = r_b.shape[0]

@@ -10,7 +10,8 @@ Per control step k (t_k = k T_c), the same sequence as the Python loop:
    twist), the grasp-frame Jacobians J, dJ (LOCAL_WORLD_ALIGNED) from Pinocchio's world-frame
    joint Jacobians, B, b_R, the load terms, the reference (a table computed before the run by
    the controller's own reference), law (5) and update law (6) by *the same kernels* as
-   ``AdaptiveController(implementation="fast")``, the controller's divergence check, the
+   ``AdaptiveController(implementation="fast")`` (or the traditional baseline's kernel,
+   held to coopmanip.control.baselines by a test), the controller's divergence check, the
    joint-torque disturbances (:func:`coopmanip.kernels.apply_torque_rules`), ctrl, forward Euler
    of e_I and u^_d, and the pre-step part of log row k.
 3. Python hooks only for disturbances that act on the plant itself (load wrench, obstacle,
@@ -35,8 +36,14 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..control.baselines import TraditionalController
 from ..control.controller import AdaptiveController
-from ..control.fast import case_a_kernel, case_b_kernel, grasp_point_reference_kernel
+from ..control.fast import (
+    case_a_kernel,
+    case_b_kernel,
+    grasp_point_reference_kernel,
+    traditional_kernel,
+)
 from ..disturbances import LoadWrench
 from ..errors import DivergenceError
 from ..geometry import Array
@@ -89,9 +96,12 @@ def unsupported(plant: Any, controller: Any, disturbances: Sequence[Any]) -> str
     """Why the compiled loop cannot run this combination, or None when it can."""
     if not hasattr(plant, "compiled_views"):
         return f"needs the MuJoCo plant (got {type(plant).__name__})"
-    if type(controller) is not AdaptiveController:
-        return f"runs the framework's controller only (got {type(controller).__name__})"
-    if controller.implementation != "fast":
+    if type(controller) not in (AdaptiveController, TraditionalController):
+        return (
+            "runs the framework's controller and the traditional baseline only "
+            f"(got {type(controller).__name__})"
+        )
+    if isinstance(controller, AdaptiveController) and controller.implementation != "fast":
         return "runs the fast implementation only (implementation='reference' is the check)"
     for d in disturbances:
         if not (hasattr(d, "torque_rule") or getattr(d, "kind", None) in PLANT_ONLY):
@@ -157,24 +167,30 @@ def _put(row, lo, f, v):
 # Every argument costs ~0.1 us of dispatch per call, so the constants of a run travel as one
 # float and one int array; pack_parameters (Python) and _unpack (compiled) are the single place
 # that knows the order (held together by a round-trip test).
+CASE_A, CASE_B, CASE_TRADITIONAL = 0, 1, 2  # ip[4]
 FP_SCALARS = 10  # mass, g, null-space damping, T_c, bound, max joint speed, max excursion, p0
-IP_SCALARS = 17  # n N S U case_b adaptive paper_ff pd_identity q0 q1 d0 d1 la_q la_v nv eq bad
+IP_SCALARS = 17  # n N S U case adaptive paper_ff pd_identity q0 q1 d0 d1 la_q la_v nv eq bad
 
 
-def pack_parameters(controller: AdaptiveController, mv: Any, pv: Any, Tc: float) -> tuple:
+def pack_parameters(controller: Any, mv: Any, pv: Any, Tc: float) -> tuple:
     """(fp, ip): float and int constants of the run, in _unpack's order."""
     c, tm = controller, controller.team
     n, N = tm.n, tm.N
     case = c.case
-    if case.name == "a":
+    S, U = case.integral_size, 6 * n + N
+    if isinstance(c, TraditionalController):
+        first = (c.K_I, c.K_P, c.K_D, c.gains.G4, c.gains.G5)
+        g7, gamma, sigma = np.zeros(N), np.zeros(U), np.zeros(U)
+        k_null, paper_ff, code, pd_identity = 0.0, False, CASE_TRADITIONAL, False
+    elif case.name == "a":
         first = (case.K_I, case.K_P, case.K_D, case.gains.G1, case.gains.G2)
-        g7 = np.zeros(N)
-        k_null, paper_ff = case.null_space_damping, case.feedforward == "paper"
+        g7, gamma, sigma = np.zeros(N), c.gamma_d_eff, c.sigma
+        k_null, paper_ff, code = case.null_space_damping, case.feedforward == "paper", CASE_A
+        pd_identity = c.pd_identity
     else:
         first = (case.K_I, case.K_P, case.K_D, case.gains.G4, case.gains.G5)
-        g7 = np.asarray(case.gains.G7, float)
-        k_null, paper_ff = 0.0, False
-    S, U = case.integral_size, 6 * n + N
+        g7, gamma, sigma = np.asarray(case.gains.G7, float), c.gamma_d_eff, c.sigma
+        k_null, paper_ff, code, pd_identity = 0.0, False, CASE_B, c.pd_identity
     fp = np.concatenate(
         [
             [tm.mass_kg, GRAVITY_MPS2, k_null, Tc, ESTIMATE_BOUND, mv.guard[0], mv.guard[1]],
@@ -184,13 +200,13 @@ def pack_parameters(controller: AdaptiveController, mv: Any, pv: Any, Tc: float)
             pv.frame_t.ravel(),
             *[np.asarray(a, float) for a in first],
             g7,
-            np.asarray(c.gamma_d_eff, float),
-            np.asarray(c.sigma, float),
+            np.asarray(gamma, float),
+            np.asarray(sigma, float),
         ]
     ).astype(float)
     ip = np.concatenate(
         [
-            [n, N, S, U, case.name == "b", c.adaptive, paper_ff, c.pd_identity],
+            [n, N, S, U, code, c.adaptive, paper_ff, pd_identity],
             mv.index,
             [mv.nv, mv.eq_type, mv.badqacc],
             tm.arm_offsets,
@@ -239,7 +255,7 @@ def control_step(k, t, ref, qpos, qvel, ctrl, Jw, dJw, Mw, nle, oMi, support, fp
     Returns (code, value): 0 ok, 1 non-finite output or rate, 2 |u_c| beyond the bound."""
     r_b, inertia_b, frame_t, gains, g7, gamma, sigma, offs, frame_parent, _, _ = _unpack(fp, ip)
     N, S = ip[1], ip[2]
-    case_b, adaptive, paper_ff, pd_identity = ip[4] != 0, ip[5] != 0, ip[6] != 0, ip[7] != 0
+    case, adaptive, paper_ff, pd_identity = ip[4], ip[5] != 0, ip[6] != 0, ip[7] != 0
     q0, q1, d0, d1, la_q, la_v = ip[8], ip[9], ip[10], ip[11], ip[12], ip[13]
     mass, grav, k_null, Tc, bound = fp[0], fp[1], fp[2], fp[3], fp[4]
     e_I = state[:S]
@@ -252,13 +268,19 @@ def control_step(k, t, ref, qpos, qvel, ctrl, Jw, dJw, Mw, nle, oMi, support, fp
             B[r, c] = Mw[r, c]
             B[c, r] = Mw[r, c]
     b_R = nle.copy()
-    _, T, Ti, dT, deta, G, Gp, I_w, b_L, _ = load_terms(
+    _, T, Ti, dT, deta, G, Gp, I_w, b_L, r = load_terms(
         eta, v_L[3:].copy(), r_b, mass, inertia_b, grav
     )
     xr, dxr, ddxr = ref[k, 0:6].copy(), ref[k, 6:12].copy(), ref[k, 12:18].copy()
     uh = u_hat.copy() if adaptive else np.zeros(u_hat.shape[0])
     eI = e_I.copy()
-    if case_b:
+    if case == CASE_TRADITIONAL:
+        u, e_P, e_D, z1, z2 = traditional_kernel(
+            offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq,
+            xr, dxr, ddxr, eI, gains[0], gains[1], gains[2], gains[3], gains[4],
+        )  # fmt: skip
+        du = np.zeros(u_hat.shape[0])
+    elif case == CASE_B:
         u, du, e_P, e_D, z1, z2 = case_b_kernel(
             offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, B, b_R, p_L, eta, v_L, dq,
             xr, dxr, ddxr, eI, uh, gains[0], gains[1], gains[2], gains[3], gains[4], g7,
@@ -301,7 +323,7 @@ def control_step(k, t, ref, qpos, qvel, ctrl, Jw, dJw, Mw, nle, oMi, support, fp
     row[v] = 0.5 * np.dot(eI, eI)
     row[v + 1] = 0.5 * np.dot(z1, z1)
     row[v + 2] = 0.5 * np.dot(z2, z2)
-    row[v + 3] = 0.5 * np.dot(dq, dq) if case_b else 0.0
+    row[v + 3] = 0.5 * np.dot(dq, dq) if case == CASE_B else 0.0
     _put(row, lo, F_P, p)
     _put(row, lo, F_WRENCH, np.zeros(6))
     for i in range(S):
@@ -369,7 +391,7 @@ class CompiledLoop:
     def __init__(
         self,
         plant: Any,
-        controller: AdaptiveController,
+        controller: Any,
         steps: int,
         control_period_s: float,
         disturbances: Sequence[Any] = (),
@@ -488,7 +510,7 @@ class CompiledLoop:
 
 def run_compiled(
     plant: Any,
-    controller: AdaptiveController,
+    controller: AdaptiveController | TraditionalController,
     t_end_s: float,
     control_period_s: float,
     disturbances: Sequence[Any] = (),
@@ -509,7 +531,7 @@ def _controller_divergence(t: float, code: int, value: float) -> DivergenceError
     return DivergenceError(t, f"controller command reached {value:.3g} (bound {ESTIMATE_BOUND:g})")
 
 
-def _store_state(controller: AdaptiveController, state: Array, S: int) -> None:
+def _store_state(controller: Any, state: Array, S: int) -> None:
     controller.internal.e_I = state[:S].copy()
     controller.internal.u_hat = state[S:].copy()
 
