@@ -112,6 +112,49 @@ def test_traditional_kernel_equals_the_python_baseline(any_team):
         np.testing.assert_array_equal(de_I, cmd.terms.e_P)
 
 
+def test_decentralized_kernel_equals_the_python_baseline(any_team):
+    from coopmanip.control.decentralized import DecentralizedAdaptiveController
+    from coopmanip.control.fast import decentralized_kernel
+    from coopmanip.model.team import GRAVITY_MPS2
+
+    rng = np.random.default_rng(54)
+    tm = any_team.model
+    ref = Sinusoid.create(np.r_[any_team.spec.load_position0_m, 0, 0, 0], 0.05, 5.0, 0.4, 1.0)
+    c = DecentralizedAdaptiveController(tm, ref)
+    g = c.gains
+    for trial in range(8):
+        s = random_state(any_team, rng)
+        q = tm.update(s)
+        a_hat = rng.normal(size=7 * tm.n)
+        if trial == 0:
+            a_hat[0] = 0.0  # the mass projection: this agent's m^ cannot go below zero
+        internal = type(c.internal)(np.zeros(6), a_hat)
+        t = rng.uniform(0, 10)
+        cmd, _, du_ref = c.evaluate(s, t, internal)
+        x_r, dx_r, ddx_r = ref(t)
+        u, du, e_P, e_D, z1, z2 = decentralized_kernel(
+            tm.arm_offsets, q.R_L, q.J, q.dJ, q.B, q.b_R, q.r, s.p_L, s.eta_L, s.v_L, q.deta,
+            s.dq, x_r, dx_r, ddx_r, a_hat, g.lam_p, g.lam_R, np.asarray(g.K_D),
+            np.asarray(g.Gamma), GRAVITY_MPS2,
+        )  # fmt: skip
+        assert np.abs(u - cmd.u_c).max() < 1e-9 * max(1.0, np.abs(cmd.u_c).max())
+        assert np.abs(du - du_ref).max() < 1e-10 * max(1.0, np.abs(du_ref).max())
+        np.testing.assert_allclose(e_P, cmd.terms.e_P, atol=1e-14)
+        np.testing.assert_allclose(z2, cmd.terms.z2, atol=1e-12)
+        np.testing.assert_allclose(z1, cmd.terms.z1, atol=1e-14)
+
+
+def test_rotation_log_kernel():
+    from coopmanip.geometry import rotation_log, rpy_to_matrix
+    from coopmanip.kernels import rotation_log3
+
+    rng = np.random.default_rng(55)
+    angles = [rng.uniform(-3, 3, 3) for _ in range(30)] + [np.zeros(3), np.r_[np.pi - 1e-8, 0, 0]]
+    for eta in angles:
+        R = rpy_to_matrix(eta)
+        np.testing.assert_allclose(rotation_log3(R), rotation_log(R), atol=1e-9)
+
+
 def test_placement_view_follows_pinocchio(paper):
     tm = paper.model
     pv = tm.compiled_views()
@@ -216,6 +259,10 @@ EQUAL_RUNS = {
             "disturbances.0.t_end_s=0.45",
         ],
     ),
+    "decentralized-payload": (
+        "trio",
+        ["controller.kind=decentralized", DIST + "[{kind: payload_mismatch, mass_scale: 1.5}]"],
+    ),
     "mixed-plant-hooks": (
         "mixed",
         [
@@ -303,8 +350,8 @@ def test_loop_choice_is_validated(paper):
     with pytest.raises(ConfigError, match="implementation='reference'"):
         run_closed_loop(b.plant, b.controller, 0.05, 0.001, loop="compiled")
     d = build(load_scenario("paper", ["duration_s=0.05", "windows={}", DIST + "[]",
-                                      "controller.kind=decentralized"]))  # fmt: skip
-    with pytest.raises(ConfigError, match="DecentralizedAdaptiveController"):
+                                      "plant.kind=ideal"]))  # fmt: skip
+    with pytest.raises(ConfigError, match="needs the MuJoCo plant"):
         run_closed_loop(d.plant, d.controller, 0.05, 0.001, loop="compiled")
     log = run_closed_loop(b.plant, b.controller, 0.05, 0.001)  # auto: falls back
     assert log.meta["loop"] == "python"

@@ -147,6 +147,29 @@ def spd_inverse(A):
 
 
 @njit(cache=True)
+def rotation_log3(R):
+    """coopmanip.geometry.rotation_log, compiled: rotation vector (axis * angle) of R, (3,)."""
+    c = min(1.0, max(-1.0, (R[0, 0] + R[1, 1] + R[2, 2] - 1.0) / 2.0))
+    angle = math.acos(c)
+    out = np.empty(3)
+    out[0] = R[2, 1] - R[1, 2]
+    out[1] = R[0, 2] - R[2, 0]
+    out[2] = R[1, 0] - R[0, 1]
+    if angle < 1e-9:
+        return 0.5 * out
+    if math.pi - angle < 1e-6:  # near pi: axis from the largest diagonal entry of (R + I) / 2
+        k = 0
+        for j in range(1, 3):
+            if R[j, j] > R[k, k]:
+                k = j
+        bkk = (R[k, k] + 1.0) / 2.0
+        for j in range(3):
+            out[j] = ((R[j, k] + (1.0 if j == k else 0.0)) / 2.0) / math.sqrt(bkk) * angle
+        return out
+    return angle / (2.0 * math.sin(angle)) * out
+
+
+@njit(cache=True)
 def rpy_matrices(eta):
     """R(eta) and T(eta) (coopmanip.geometry.rpy_to_matrix / rpy_rate_matrix), compiled."""
     phi, th, ps = eta[0], eta[1], eta[2]

@@ -24,10 +24,12 @@ from ..kernels import (
     cholesky,
     cholesky_solve,
     cross3,
+    mm,
     mtv,
     mtv_add,
     mv,
     mv_into,
+    rotation_log3,
     rpy_matrices,
     rpy_rate_matrix_dot,
     spd_solve,
@@ -283,35 +285,12 @@ def case_b_kernel(
 
 
 @njit(cache=True)
-def traditional_kernel(
-    offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq, xr, dxr,
-    ddxr, e_I, K_I, K_P, K_D, G4, G5,
-):  # fmt: skip
-    """The traditional baseline (coopmanip.control.baselines), one step: load-pose PID,
-    dv_L = TT ddx_cmd + dTT dx_L, h = G^+ (M dv_L + b_L), and per arm the rigid-grasp
-    acceleration J_i ddgamma_i = G_i^T dv_L + [omega x (omega x r_i); 0] - dJ_i dgamma_i
-    solved in the least-squares / minimum-norm sense (numpy's lstsq for a full-rank J_i),
-    tau_i = B_i ddgamma_i + b_R,i + J_i^T h_i. Returns u_c = [h; tau], e_P, e_D, z1, z2."""
+def _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, dq, dv, h, u):
+    """Open-loop allocation for a rigid grasp (coopmanip.control.baselines.rigid_grasp_torques)
+    into u[6n:]: J_i ddgamma_i = G_i^T dv_L + [omega x (omega x r_i); 0] - dJ_i dgamma_i solved
+    in the least-squares / minimum-norm sense (numpy's lstsq for a full-rank J_i), then
+    tau_i = B_i ddgamma_i + b_R,i + J_i^T h_i."""
     n = offs.shape[0] - 1
-    N = dq.shape[0]
-    e_P = np.empty(6)
-    e_D = np.empty(6)
-    _load_errors(xr, dxr, p_L, eta, v_L, deta, e_P, e_D)
-    ddx = np.empty(6)
-    for k in range(6):
-        ddx[k] = ddxr[k] + K_D[k] * e_D[k] + K_P[k] * e_P[k] + K_I[k] * e_I[k]
-    dv = np.empty(6)  # TT ddx_cmd + dTT dx_L
-    dv[:3] = ddx[:3]
-    dv[3:] = mv(T, ddx[3:]) + mv(dT, deta)
-    w = np.empty(6)  # M dv_L + b_L
-    w[:3] = mass * dv[:3]
-    w[3:] = mv(I_w, dv[3:])
-    for k in range(6):
-        w[k] += b_L[k]
-    h = mv(Gp, w)
-    omega = v_L[3:]
-    u = np.empty(6 * n + N)
-    u[: 6 * n] = h
     for i in range(n):
         a0, a1 = offs[i], offs[i + 1]
         Ji = J[6 * i : 6 * i + 6, a0:a1]
@@ -342,6 +321,98 @@ def traditional_kernel(
         mtv_add(u, 6 * n + a0, Ji, h[6 * i : 6 * i + 6], 1.0)
         for k in range(a0, a1):
             u[6 * n + k] += b_R[k]
+
+
+@njit(cache=True)
+def decentralized_kernel(
+    offs, R, J, dJ, B, b_R, r, p_L, eta, v_L, deta, dq, xr, dxr, ddxr, u_hat, lam_p, lam_R,
+    K_D, Gamma, grav,
+):  # fmt: skip
+    """The decentralized adaptive baseline (coopmanip.control.decentralized), one step: the
+    agents' wrenches F_i = Y a^_i - K_D s at the CoM, h_i = G_i^-1 F_i, the rigid-grasp
+    allocation of dv_r, and da^_i/dt = -Gamma Y^T s (m^_i kept >= 0). u_hat = [a^_1; ...] (7n,).
+    Returns u_c, du (7n,), e_P, e_D, z1 = -e_P, z2 = s."""
+    n = offs.shape[0] - 1
+    N = dq.shape[0]
+    Rr, Tr = rpy_matrices(xr[3:6].copy())
+    omega_r = mv(Tr, dxr[3:6])
+    alpha_r = mv(Tr, ddxr[3:6]) + mv(rpy_rate_matrix_dot(xr[3:6].copy(), dxr[3:6].copy()), dxr[3:6])
+    omega = v_L[3:]
+    e_R = rotation_log3(mm(Rr, R.T))
+    v_r = np.empty(6)
+    dv_r = np.empty(6)
+    for k in range(3):
+        v_r[k] = dxr[k] + lam_p * (xr[k] - p_L[k])
+        v_r[3 + k] = omega_r[k] + lam_R * e_R[k]
+        dv_r[k] = ddxr[k] + lam_p * (dxr[k] - v_L[k])
+        dv_r[3 + k] = alpha_r[k] + lam_R * (omega_r[k] - omega[k])
+    sl = v_L - v_r
+    # regressor Y (6 x 7): Y a = [m (dv_lin + g e_z); I_w domega_r + omega x (I_w omega_r)]
+    Y = np.zeros((6, 7))
+    Y[0, 0], Y[1, 0], Y[2, 0] = dv_r[0], dv_r[1], dv_r[2] + grav
+    E = np.zeros((3, 3))
+    pairs = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+    for k in range(6):
+        a, b = pairs[k]
+        E[:, :] = 0.0
+        E[a, b] = 1.0
+        E[b, a] = 1.0
+        Ew = mm(mm(R, E), R.T)
+        col = mv(Ew, dv_r[3:6]) + cross3(omega, mv(Ew, v_r[3:6]))
+        Y[3, 1 + k], Y[4, 1 + k], Y[5, 1 + k] = col[0], col[1], col[2]
+    u = np.empty(6 * n + N)
+    h = np.empty(6 * n)
+    for i in range(n):
+        F = mv(Y, u_hat[7 * i : 7 * i + 7]) - K_D * sl
+        m_ = F[3:] - cross3(r[i], F[:3])
+        for k in range(3):
+            h[6 * i + k] = F[k]
+            h[6 * i + 3 + k] = m_[k]
+    u[: 6 * n] = h
+    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, dq, dv_r, h, u)
+    g = mtv(Y, sl)
+    du = np.empty(7 * n)
+    for i in range(n):
+        for k in range(7):
+            du[7 * i + k] = -g[k] * Gamma[k]
+        if u_hat[7 * i] <= 0.0 and du[7 * i] < 0.0:  # no mass estimate below zero
+            du[7 * i] = 0.0
+    e_P = np.empty(6)
+    e_D = np.empty(6)
+    _load_errors(xr, dxr, p_L, eta, v_L, deta, e_P, e_D)
+    return u, du, e_P, e_D, -e_P, sl
+
+
+@njit(cache=True)
+def traditional_kernel(
+    offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq, xr, dxr,
+    ddxr, e_I, K_I, K_P, K_D, G4, G5,
+):  # fmt: skip
+    """The traditional baseline (coopmanip.control.baselines), one step: load-pose PID,
+    dv_L = TT ddx_cmd + dTT dx_L, h = G^+ (M dv_L + b_L), and per arm the rigid-grasp
+    acceleration J_i ddgamma_i = G_i^T dv_L + [omega x (omega x r_i); 0] - dJ_i dgamma_i
+    solved in the least-squares / minimum-norm sense (numpy's lstsq for a full-rank J_i),
+    tau_i = B_i ddgamma_i + b_R,i + J_i^T h_i. Returns u_c = [h; tau], e_P, e_D, z1, z2."""
+    n = offs.shape[0] - 1
+    N = dq.shape[0]
+    e_P = np.empty(6)
+    e_D = np.empty(6)
+    _load_errors(xr, dxr, p_L, eta, v_L, deta, e_P, e_D)
+    ddx = np.empty(6)
+    for k in range(6):
+        ddx[k] = ddxr[k] + K_D[k] * e_D[k] + K_P[k] * e_P[k] + K_I[k] * e_I[k]
+    dv = np.empty(6)  # TT ddx_cmd + dTT dx_L
+    dv[:3] = ddx[:3]
+    dv[3:] = mv(T, ddx[3:]) + mv(dT, deta)
+    w = np.empty(6)  # M dv_L + b_L
+    w[:3] = mass * dv[:3]
+    w[3:] = mv(I_w, dv[3:])
+    for k in range(6):
+        w[k] += b_L[k]
+    h = mv(Gp, w)
+    u = np.empty(6 * n + N)
+    u[: 6 * n] = h
+    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], dq, dv, h, u)
     z1 = np.empty(6)
     z2 = np.empty(6)
     for k in range(6):

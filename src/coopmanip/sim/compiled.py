@@ -10,8 +10,9 @@ Per control step k (t_k = k T_c), the same sequence as the Python loop:
    twist), the grasp-frame Jacobians J, dJ (LOCAL_WORLD_ALIGNED) from Pinocchio's world-frame
    joint Jacobians, B, b_R, the load terms, the reference (a table computed before the run by
    the controller's own reference), law (5) and update law (6) by *the same kernels* as
-   ``AdaptiveController(implementation="fast")`` (or the traditional baseline's kernel,
-   held to coopmanip.control.baselines by a test), the controller's divergence check, the
+   ``AdaptiveController(implementation="fast")`` (or the baselines' kernels, traditional
+   and decentralized, each held to its Python class by a test), the controller's divergence
+   check, the
    joint-torque disturbances (:func:`coopmanip.kernels.apply_torque_rules`), ctrl, forward Euler
    of e_I and u^_d, and the pre-step part of log row k.
 3. Python hooks only for disturbances that act on the plant itself (load wrench, obstacle,
@@ -38,9 +39,11 @@ from numba import njit
 
 from ..control.baselines import TraditionalController
 from ..control.controller import AdaptiveController
+from ..control.decentralized import DecentralizedAdaptiveController
 from ..control.fast import (
     case_a_kernel,
     case_b_kernel,
+    decentralized_kernel,
     grasp_point_reference_kernel,
     traditional_kernel,
 )
@@ -90,17 +93,16 @@ LOG_ORDER = (
 ).split()
 
 PLANT_ONLY = ("load_wrench", "payload_mismatch", "collision")
+COMPILED_CONTROLLERS = (AdaptiveController, TraditionalController, DecentralizedAdaptiveController)
 
 
 def unsupported(plant: Any, controller: Any, disturbances: Sequence[Any]) -> str | None:
     """Why the compiled loop cannot run this combination, or None when it can."""
     if not hasattr(plant, "compiled_views"):
         return f"needs the MuJoCo plant (got {type(plant).__name__})"
-    if type(controller) not in (AdaptiveController, TraditionalController):
-        return (
-            "runs the framework's controller and the traditional baseline only "
-            f"(got {type(controller).__name__})"
-        )
+    if type(controller) not in COMPILED_CONTROLLERS:
+        names = ", ".join(c.__name__ for c in COMPILED_CONTROLLERS)
+        return f"runs {names} only (got {type(controller).__name__})"
     if isinstance(controller, AdaptiveController) and controller.implementation != "fast":
         return "runs the fast implementation only (implementation='reference' is the check)"
     for d in disturbances:
@@ -167,7 +169,7 @@ def _put(row, lo, f, v):
 # Every argument costs ~0.1 us of dispatch per call, so the constants of a run travel as one
 # float and one int array; pack_parameters (Python) and _unpack (compiled) are the single place
 # that knows the order (held together by a round-trip test).
-CASE_A, CASE_B, CASE_TRADITIONAL = 0, 1, 2  # ip[4]
+CASE_A, CASE_B, CASE_TRADITIONAL, CASE_DECENTRALIZED = 0, 1, 2, 3  # ip[4]
 FP_SCALARS = 10  # mass, g, null-space damping, T_c, bound, max joint speed, max excursion, p0
 IP_SCALARS = 17  # n N S U case adaptive paper_ff pd_identity q0 q1 d0 d1 la_q la_v nv eq bad
 
@@ -177,8 +179,13 @@ def pack_parameters(controller: Any, mv: Any, pv: Any, Tc: float) -> tuple:
     c, tm = controller, controller.team
     n, N = tm.n, tm.N
     case = c.case
-    S, U = case.integral_size, 6 * n + N
-    if isinstance(c, TraditionalController):
+    S, U = case.integral_size, len(c.internal.u_hat)
+    if isinstance(c, DecentralizedAdaptiveController):  # gains rows 0, 1: [lam_p, lam_R], K_D
+        g = c.gains
+        first = ([g.lam_p, g.lam_R, 0, 0, 0, 0], g.K_D, np.zeros(6), np.zeros(6), np.zeros(6))
+        g7, gamma, sigma = np.zeros(N), np.tile(g.Gamma, n), np.zeros(U)
+        k_null, paper_ff, code, pd_identity = 0.0, False, CASE_DECENTRALIZED, False
+    elif isinstance(c, TraditionalController):
         first = (c.K_I, c.K_P, c.K_D, c.gains.G4, c.gains.G5)
         g7, gamma, sigma = np.zeros(N), np.zeros(U), np.zeros(U)
         k_null, paper_ff, code, pd_identity = 0.0, False, CASE_TRADITIONAL, False
@@ -268,13 +275,18 @@ def control_step(k, t, ref, qpos, qvel, ctrl, Jw, dJw, Mw, nle, oMi, support, fp
             B[r, c] = Mw[r, c]
             B[c, r] = Mw[r, c]
     b_R = nle.copy()
-    _, T, Ti, dT, deta, G, Gp, I_w, b_L, r = load_terms(
+    R, T, Ti, dT, deta, G, Gp, I_w, b_L, r = load_terms(
         eta, v_L[3:].copy(), r_b, mass, inertia_b, grav
     )
     xr, dxr, ddxr = ref[k, 0:6].copy(), ref[k, 6:12].copy(), ref[k, 12:18].copy()
     uh = u_hat.copy() if adaptive else np.zeros(u_hat.shape[0])
     eI = e_I.copy()
-    if case == CASE_TRADITIONAL:
+    if case == CASE_DECENTRALIZED:
+        u, du, e_P, e_D, z1, z2 = decentralized_kernel(
+            offs, R, J, dJ, B, b_R, r, p_L, eta, v_L, deta, dq, xr, dxr, ddxr, uh,
+            gains[0, 0], gains[0, 1], gains[1], gamma[:7], grav,
+        )  # fmt: skip
+    elif case == CASE_TRADITIONAL:
         u, e_P, e_D, z1, z2 = traditional_kernel(
             offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq,
             xr, dxr, ddxr, eI, gains[0], gains[1], gains[2], gains[3], gains[4],
@@ -326,8 +338,9 @@ def control_step(k, t, ref, qpos, qvel, ctrl, Jw, dJw, Mw, nle, oMi, support, fp
     row[v + 3] = 0.5 * np.dot(dq, dq) if case == CASE_B else 0.0
     _put(row, lo, F_P, p)
     _put(row, lo, F_WRENCH, np.zeros(6))
-    for i in range(S):
-        e_I[i] += Tc * e_P[i]
+    if case != CASE_DECENTRALIZED:  # (no integral action)
+        for i in range(S):
+            e_I[i] += Tc * e_P[i]
     for i in range(u_hat.shape[0]):
         u_hat[i] += Tc * du[i]
     return 0, 0.0
