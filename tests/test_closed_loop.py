@@ -104,3 +104,39 @@ def test_log_roundtrip(tmp_path, paper):
     np.testing.assert_array_equal(back["x_L"], log["x_L"])
     assert back.meta == log.meta
     assert not list(tmp_path.glob("*.part"))
+
+
+def _error_series_per_step(log):
+    """The per-step form of coopmanip.analysis.metrics.error_series (the readable one)."""
+    from coopmanip.geometry import rotation_log, rpy_to_matrix, skew
+
+    r_b = np.asarray(log.meta["r_b"], float)
+    n = r_b.shape[0]
+    x, xr = log["x_L"], log["x_r"]
+    out = {k: np.empty(len(x)) for k in ("att", "grasp", "internal_cmd", "internal_meas")}
+    for k in range(len(x)):
+        R, Rr = rpy_to_matrix(x[k, 3:]), rpy_to_matrix(xr[k, 3:])
+        out["att"][k] = np.linalg.norm(rotation_log(Rr.T @ R))
+        p_r = xr[k, :3] + r_b @ Rr.T
+        out["grasp"][k] = np.linalg.norm(log["p"][k].reshape(n, 3) - p_r, axis=1).max()
+        G = np.zeros((6, 6 * n))
+        for i, ri in enumerate(r_b @ R.T):
+            G[:, 6 * i : 6 * i + 6] = np.eye(6)
+            G[3:, 6 * i : 6 * i + 3] = skew(ri)
+        Gp = G.T @ np.linalg.inv(G @ G.T)
+        for key, h in (("internal_cmd", log["h_c"][k]), ("internal_meas", log["h_meas"][k])):
+            out[key][k] = np.linalg.norm(h - Gp @ (G @ h)) if np.isfinite(h).all() else np.nan
+    return out
+
+
+def test_vectorised_error_series_equals_the_per_step_form(a_base, paper):
+    from coopmanip.analysis.metrics import error_series
+
+    log = RunLog({k: v[:2000].copy() for k, v in a_base.data.items()}, dict(a_base.meta))
+    log.meta["r_b"] = paper.model.r_b.tolist()
+    log.data["h_meas"][7] = np.nan  # a step without a measurement
+    log.data["x_L"][11, 3:] += [0.4, -0.3, 2.9]  # a large attitude error too
+    fast, slow = error_series(log), _error_series_per_step(log)
+    for key, ref in slow.items():
+        np.testing.assert_allclose(fast[key], ref, rtol=1e-9, atol=1e-12, err_msg=key)
+    assert np.isnan(fast["internal_meas"][7]) and fast["att"][11] > 1.0

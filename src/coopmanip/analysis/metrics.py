@@ -6,43 +6,78 @@ from typing import Any
 
 import numpy as np
 
-from ..geometry import Array, rotation_log, rpy_to_matrix, skew
+from ..geometry import Array
+
+
+def rpy_to_matrices(eta: Array) -> Array:
+    """coopmanip.geometry.rpy_to_matrix for each row of eta (K, 3): (K, 3, 3)."""
+    cf, sf = np.cos(eta[:, 0]), np.sin(eta[:, 0])
+    ct, st = np.cos(eta[:, 1]), np.sin(eta[:, 1])
+    cp, sp = np.cos(eta[:, 2]), np.sin(eta[:, 2])
+    R = np.empty((len(eta), 3, 3))
+    R[:, 0, 0] = cp * ct
+    R[:, 0, 1] = cp * st * sf - sp * cf
+    R[:, 0, 2] = cp * st * cf + sp * sf
+    R[:, 1, 0] = sp * ct
+    R[:, 1, 1] = sp * st * sf + cp * cf
+    R[:, 1, 2] = sp * st * cf - cp * sf
+    R[:, 2, 0] = -st
+    R[:, 2, 1] = ct * sf
+    R[:, 2, 2] = ct * cf
+    return R
+
+
+def geodesic_angles(Ra: Array, Rb: Array) -> Array:
+    """|rotation_log(Ra_k^T Rb_k)| for stacks (K, 3, 3): atan2(|vee(E - E^T)| / 2,
+    (tr E - 1) / 2) with E = Ra^T Rb, accurate at small and large angles alike."""
+    E = np.einsum("kba,kbc->kac", Ra, Rb)
+    v = np.stack([E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0], E[:, 1, 0] - E[:, 0, 1]], 1)
+    return np.arctan2(0.5 * np.linalg.norm(v, axis=1), 0.5 * (np.trace(E, axis1=1, axis2=2) - 1))
+
+
+def internal_wrench_norms(R: Array, r_b: Array, h: Array) -> Array:
+    """|P_G h_k| = |h_k - G^+ G h_k| per step, G = G(R_k r_b), h (K, 6n); NaN where h is."""
+    K, n = len(R), r_b.shape[0]
+    r = np.einsum("kab,ib->kia", R, r_b)  # (K, n, 3) world grasp vectors
+    G = np.zeros((K, 6, 6 * n))
+    for i in range(n):
+        G[:, :, 6 * i : 6 * i + 6] = np.eye(6)
+        x, y, z = r[:, i, 0], r[:, i, 1], r[:, i, 2]
+        G[:, 3, 6 * i + 1], G[:, 3, 6 * i + 2] = -z, y
+        G[:, 4, 6 * i + 0], G[:, 4, 6 * i + 2] = z, -x
+        G[:, 5, 6 * i + 0], G[:, 5, 6 * i + 1] = -y, x
+    ok = np.isfinite(h).all(axis=1)
+    out = np.full(K, np.nan)
+    if ok.any():
+        Gk, hk = G[ok], h[ok]
+        GGt = np.einsum("kab,kcb->kac", Gk, Gk)
+        z = np.linalg.solve(GGt, np.einsum("kab,kb->ka", Gk, hk)[..., None])[..., 0]
+        out[ok] = np.linalg.norm(hk - np.einsum("kba,kb->ka", Gk, z), axis=1)
+    return out
 
 
 def error_series(log: Any) -> dict[str, Array]:
     """Per-step scalars: load position error [m], attitude error (geodesic angle) [rad],
     worst grasp-point error [m], joint torque norm [N m], internal wrench norms |P_G h|
-    (commanded, transmitted), worst weld violation [m, rad]."""
+    (commanded, transmitted), worst weld violation [m, rad]. Vectorised over the steps (the
+    per-step form is held against it by tests/test_closed_loop.py)."""
     meta = log.meta
     r_b = np.asarray(meta["r_b"], float)
     n = r_b.shape[0]
     x, xr = log["x_L"], log["x_r"]
     K = len(x)
     pos = np.linalg.norm(xr[:, :3] - x[:, :3], axis=1)
-    att = np.empty(K)
-    grasp = np.empty(K)
-    int_c = np.empty(K)
-    int_m = np.empty(K)
-    for k in range(K):
-        R = rpy_to_matrix(x[k, 3:])
-        Rr = rpy_to_matrix(xr[k, 3:])
-        att[k] = np.linalg.norm(rotation_log(Rr.T @ R))
-        p_r = xr[k, :3] + r_b @ Rr.T
-        grasp[k] = np.linalg.norm(log["p"][k].reshape(n, 3) - p_r, axis=1).max()
-        G = np.zeros((6, 6 * n))
-        for i, ri in enumerate(r_b @ R.T):
-            G[:, 6 * i : 6 * i + 6] = np.eye(6)
-            G[3:, 6 * i : 6 * i + 3] = skew(ri)
-        Gp = G.T @ np.linalg.inv(G @ G.T)
-        for h, out in ((log["h_c"][k], int_c), (log["h_meas"][k], int_m)):
-            out[k] = np.linalg.norm(h - Gp @ (G @ h)) if np.isfinite(h).all() else np.nan
+    R, Rr = rpy_to_matrices(x[:, 3:]), rpy_to_matrices(xr[:, 3:])
+    att = geodesic_angles(Rr, R)
+    p_r = xr[:, None, :3] + np.einsum("kab,ib->kia", Rr, r_b)
+    grasp = np.linalg.norm(log["p"].reshape(K, n, 3) - p_r, axis=2).max(axis=1)
     return {
         "pos": pos,
         "att": att,
         "grasp": grasp,
         "torque": np.linalg.norm(log["tau_applied"], axis=1),
-        "internal_cmd": int_c,
-        "internal_meas": int_m,
+        "internal_cmd": internal_wrench_norms(R, r_b, log["h_c"]),
+        "internal_meas": internal_wrench_norms(R, r_b, log["h_meas"]),
         "weld_pos": np.nanmax(log["weld_pos_m"], axis=1)
         if np.isfinite(log["weld_pos_m"]).any()
         else np.full(K, np.nan),
