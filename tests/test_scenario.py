@@ -268,3 +268,20 @@ def test_demo_passes_every_option_of_reproduce(monkeypatch, tmp_path):
     res = CliRunner().invoke(app, ["demo", "--out", str(tmp_path)])
     assert res.exit_code == 0, res.output
     assert seen["overrides"] == () and seen["saturated_overrides"] == ()
+
+
+def test_ik_is_solved_once_per_team_and_copied_out():
+    from coopmanip.sim import build as build_mod
+
+    sc = load_scenario("paper", ["duration_s=0.1", "windows={}", "disturbances=[]"])
+    build_mod._IK_CACHE.clear()
+    _, ik1 = build_mod.build_team(sc)
+    assert len(build_mod._IK_CACHE) == 1
+    ik1.q[:] = 0.0  # a caller's changes do not reach the cache
+    _, ik2 = build_mod.build_team(sc)
+    assert len(build_mod._IK_CACHE) == 1 and np.abs(ik2.q).max() > 0.1
+    other = load_scenario("paper-nominal", ["load.mass_kg=3.0"])
+    build_mod.build_team(other)  # mass is not geometry, but the key is conservative
+    wide = load_scenario("paper-nominal", ["team.base_radius_m=0.8"])
+    _, ik3 = build_mod.build_team(wide)
+    assert len(build_mod._IK_CACHE) == 3 and np.abs(ik3.q - ik2.q).max() > 1e-3

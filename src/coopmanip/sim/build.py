@@ -83,7 +83,19 @@ def build_team(sc: Scenario) -> tuple[TeamModel, IKResult]:
         first_angle_rad=sc.team.first_angle_rad,
     )
     team = TeamModel(spec)
-    return team, solve_initial_configuration(team)
+    key = sc.team.model_dump_json() + sc.load.model_dump_json()
+    ik = _IK_CACHE.get(key)
+    if ik is None:
+        ik = solve_initial_configuration(team)
+        if len(_IK_CACHE) >= 32:
+            _IK_CACHE.pop(next(iter(_IK_CACHE)))
+        _IK_CACHE[key] = ik
+    return team, dataclasses.replace(ik, q=ik.q.copy(), sigma_min=ik.sigma_min.copy())
+
+
+# IK is deterministic and a sweep builds the same team for every run: solve it once per
+# process (keyed on the team and load configuration, the only inputs of the IK).
+_IK_CACHE: dict[str, IKResult] = {}
 
 
 def disturbance(d: Any) -> Any:
