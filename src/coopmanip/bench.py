@@ -1,7 +1,7 @@
 """``coopmanip bench``: medians and 99th percentiles of the hot paths, measured in one run.
 
 Results (keys kept stable for other tools): ``results`` = list of {name, case, n_arms,
-median_us, p99_us} with names
+median_us, p99_us} (over all calls of ROUNDS interleaved rounds) with names
 
 - ``model_update``: TeamModel.update (every quantity of SPEC sections 1-2, the Python API);
 - ``controller_step``: AdaptiveController.step (model update + law + adaptation, Python API:
@@ -53,15 +53,32 @@ def _stats(samples_ns: list[int]) -> tuple[float, float]:
     return float(np.median(a)), float(np.percentile(a, 99))
 
 
-def _time(fn: Any, reps: int, warmup: int) -> tuple[float, float]:
-    for _ in range(warmup):
-        fn()
-    out = []
-    for _ in range(reps):
-        t0 = time.perf_counter_ns()
-        fn()
-        out.append(time.perf_counter_ns() - t0)
-    return _stats(out)
+ROUNDS = 5
+
+
+def _time_interleaved(
+    benches: list[tuple[dict[str, Any], Any]], reps: int, warmup: int
+) -> list[dict[str, Any]]:
+    """Time each (row, fn) for ``reps`` calls in ROUNDS rounds that take turns, so that a
+    burst of load from elsewhere on this shared machine hits every benchmark a little rather
+    than one of them entirely; median and p99 over all the calls."""
+    samples: list[list[int]] = [[] for _ in benches]
+    for _, fn in benches:
+        for _ in range(warmup):
+            fn()
+    per_round = max(1, reps // ROUNDS)
+    for _ in range(ROUNDS):
+        for b, (_, fn) in enumerate(benches):
+            out = samples[b]
+            for _ in range(per_round):
+                t0 = time.perf_counter_ns()
+                fn()
+                out.append(time.perf_counter_ns() - t0)
+    rows = []
+    for (row, _), out in zip(benches, samples, strict=True):
+        med, p99 = _stats(out)
+        rows.append({**row, "median_us": med, "p99_us": p99})
+    return rows
 
 
 def _team(n: int) -> tuple[TeamModel, np.ndarray]:
@@ -73,9 +90,10 @@ def _team(n: int) -> tuple[TeamModel, np.ndarray]:
 def _bench_team(
     tm: TeamModel, plant: MujocoPlant, ref: Sinusoid, s: Any, n: int, reps: int, warmup: int
 ) -> list[dict[str, Any]]:
-    out = []
-    med, p99 = _time(lambda: tm.update(s), reps, warmup)
-    out.append({"name": "model_update", "case": None, "n_arms": n, "median_us": med, "p99_us": p99})
+    def row(name: str, case: str | None) -> dict[str, Any]:
+        return {"name": name, "case": case, "n_arms": n}
+
+    benches: list[tuple[dict[str, Any], Any]] = [(row("model_update", None), lambda: tm.update(s))]
     for case in ("a", "b"):
         c = AdaptiveController(tm, case, ref, adaptive=True)
         clock = [0.0]
@@ -84,27 +102,15 @@ def _bench_team(
             c.step(s, clock[0], 0.001)
             clock[0] += 0.001
 
-        med, p99 = _time(step, reps, warmup)
-        out.append(
-            {"name": "controller_step", "case": case, "n_arms": n, "median_us": med, "p99_us": p99}
-        )
+        benches.append((row("controller_step", case), step))
     for case in ("a", "b"):
-        c = AdaptiveController(tm, case, ref, adaptive=True)
-        loop = CompiledLoop(plant, c, 1, 0.001)
-        med, p99 = _time(lambda loop=loop: loop.controller_step(0), reps, warmup)
-        out.append(
-            {
-                "name": "controller_step_compiled",
-                "case": case,
-                "n_arms": n,
-                "median_us": med,
-                "p99_us": p99,
-            }
+        loop = CompiledLoop(plant, AdaptiveController(tm, case, ref, adaptive=True), 1, 0.001)
+        benches.append(
+            (row("controller_step_compiled", case), lambda lp=loop: lp.controller_step(0))
         )
     u = PlantInput(tm.update(s).b_R)
-    med, p99 = _time(lambda: plant.step(u), reps, warmup)
-    out.append({"name": "plant_step", "case": None, "n_arms": n, "median_us": med, "p99_us": p99})
-    return out
+    benches.append((row("plant_step", None), lambda: plant.step(u)))
+    return _time_interleaved(benches, reps, warmup)
 
 
 def run_benchmarks(
@@ -132,7 +138,7 @@ def run_benchmarks(
         results += _bench_team(tm, plant, ref, s, n, reps, warmup)
     closed = closed_loop_paper(closed_loop_s, repeats)
     closed["closed_loop_by_n"] = [
-        {"n_arms": n, "scenario": name, "realtime_factor": closed_loop_rtf(name, by_n_s)}
+        {"n_arms": n, "scenario": name, "realtime_factor": closed_loop_rtf(name, by_n_s, repeats)}
         for n, name in ((2, "paper-nominal"), (3, "trio"), (4, "quad"))
     ]
     return {
@@ -187,14 +193,18 @@ def _timed_run(sc: Any, loop: str) -> tuple[float, int, bool]:
     return time.perf_counter() - t0, len(log["t"]), bool(log.meta["diverged"])
 
 
-def closed_loop_rtf(name: str, duration_s: float) -> float:
-    """Real-time factor of a built-in scenario (compiled loop), after a warm-up run."""
+def closed_loop_rtf(name: str, duration_s: float, repeats: int = 3) -> float:
+    """Real-time factor of a built-in scenario (compiled loop): the median of ``repeats``
+    runs after a warm-up run."""
     from .scenario.schema import load_scenario
 
     sc = load_scenario(name, [f"duration_s={duration_s}", "windows={}"])
     _timed_run(load_scenario(name, ["duration_s=0.2", "windows={}"]), "compiled")
-    wall, steps, _ = _timed_run(sc, "compiled")
-    return steps * sc.control_period_s / wall
+    rtf = []
+    for _ in range(max(1, repeats)):
+        wall, steps, _ = _timed_run(sc, "compiled")
+        rtf.append(steps * sc.control_period_s / wall)
+    return float(np.median(rtf))
 
 
 def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, Any]:
