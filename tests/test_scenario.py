@@ -141,6 +141,7 @@ def test_cli_run_writes_every_file_and_plot_redraws(tmp_path):
     for name in ("log.npz", "metrics.json", "scenario.yaml", "run.png"):
         assert (out / name).is_file(), name
     m = json.loads((out / "metrics.json").read_text())
+    assert m["loop"] == "compiled"  # auto picks the compiled loop for this run
     assert (m["scenario"], m["case"], m["adaptive"], m["plant"], m["diverged"]) == (
         "paper",
         "b",

@@ -41,6 +41,7 @@ def metrics_from_log(log: RunLog, sc: Scenario) -> dict[str, Any]:
         "feedforward": sc.controller.feedforward,
         "wall_time_s": meta.get("wall_time_s"),
         "realtime_factor": meta.get("realtime_factor"),
+        "loop": meta.get("loop"),
     }
     if out["diverged"]:
         out.update(
