@@ -207,6 +207,36 @@ def compare(
 
 
 @app.command()
+def sweep(
+    scenario: str = typer.Argument(..., help="built-in name or YAML path"),
+    vary: list[str] = typer.Option(
+        [], "--vary", help="key=v1,v2,... (repeat for a grid), e.g. disturbances.0.limit_nm=4,6"
+    ),
+    out: Path = typer.Option(Path("out/sweep"), "--out", help="output folder"),
+    set_: list[str] = typer.Option([], "--set", help="override a field of every run"),
+    jobs: int = typer.Option(max(1, os.cpu_count() or 1), help="parallel runs"),
+) -> None:
+    """One scenario over a grid of field values: results.csv, a row per run (resumable)."""
+    from rich.progress import Progress
+
+    from .sim.sweep import cells, parse_vary
+    from .sim.sweep import sweep as _sweep
+
+    total = len(cells(parse_vary(vary)))
+    with Progress() as prog:
+        task = prog.add_task("runs", total=total)
+
+        def done(cell: dict, k: int, n: int) -> None:
+            prog.update(
+                task, completed=k, description=" ".join(f"{a}={b}" for a, b in cell.items())
+            )
+
+        table = _sweep(scenario, out, vary, overrides=tuple(set_), jobs=jobs, on_done=done)
+        prog.update(task, completed=total)
+    typer.echo(f"table: {table}")
+
+
+@app.command()
 def bench(
     out: Path = typer.Option(Path("out/bench.json"), "--out", help="JSON results file"),
     reps: int = typer.Option(2000, help="timed repetitions per benchmark"),

@@ -1,0 +1,169 @@
+"""``coopmanip sweep``: one scenario, any fields varied over a grid of values.
+
+``--vary disturbances.0.limit_nm=4,5,6 --vary controller.case=a,b`` runs the 6 combinations of
+the scenario (values parsed as YAML, as ``--set`` does). Each finished run appends one row to
+``results.csv`` (flushed and fsynced): the varied values, whether it diverged (and when), the
+RMS and peak position and attitude errors of every window of the scenario, the RMS applied
+torque, wall time and real-time factor. An interrupted sweep loses at most the runs in flight
+and a restart skips the rows already in the table (a row is identified by its varied values).
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import os
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+from ..scenario.schema import load_scenario
+
+MAX_RUNS = 100_000
+
+
+def split_values(text: str) -> list[str]:
+    """Split "a,b,[1, 2],{k: v}" at the commas outside brackets and braces."""
+    out, depth, cur = [], 0, ""
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        if ch == "," and depth == 0:
+            out.append(cur.strip())
+            cur = ""
+        else:
+            cur += ch
+    out.append(cur.strip())
+    return out
+
+
+def parse_vary(specs: list[str] | tuple[str, ...]) -> list[tuple[str, list[str]]]:
+    """["key=v1,v2", ...] -> [(key, [v1, v2]), ...], each key once, each value non-empty."""
+    axes: list[tuple[str, list[str]]] = []
+    for spec in specs:
+        key, sep, values = spec.partition("=")
+        key = key.strip()
+        vals = split_values(values) if sep else []
+        if not key or not vals or any(v == "" for v in vals):
+            raise ConfigError("--vary", spec, "key=v1,v2,... e.g. disturbances.0.limit_nm=4,6,8")
+        if len(set(vals)) != len(vals):
+            raise ConfigError("--vary", spec, "each value once")
+        if any(key == k for k, _ in axes):
+            raise ConfigError("--vary", spec, f"{key} is varied twice: give its values once")
+        axes.append((key, vals))
+    if not axes:
+        raise ConfigError("--vary", specs, "at least one key=v1,v2,...")
+    return axes
+
+
+def cells(axes: list[tuple[str, list[str]]]) -> list[dict[str, str]]:
+    """Every combination of the values, first axis slowest."""
+    n = 1
+    for _, vals in axes:
+        n *= len(vals)
+    if n > MAX_RUNS:
+        raise ConfigError("--vary", n, f"at most {MAX_RUNS} runs in one sweep")
+    keys = [k for k, _ in axes]
+    return [
+        dict(zip(keys, combo, strict=True)) for combo in itertools.product(*(v for _, v in axes))
+    ]
+
+
+def fields(
+    scenario: str, axes: list[tuple[str, list[str]]], overrides: tuple[str, ...]
+) -> list[str]:
+    """The table's columns (the windows are those of the scenario's first cell)."""
+    first = cells(axes)[0]
+    sc = load_scenario(scenario, [*overrides, *(f"{k}={v}" for k, v in first.items())])
+    out = [k for k, _ in axes] + ["diverged", "diverged_at_s", "diverged_where"]
+    for w in sc.windows:
+        out += [f"rms_pos_{w}_m", f"peak_pos_{w}_m", f"rms_att_{w}_rad", f"peak_att_{w}_rad"]
+        out += [f"rms_torque_{w}_nm"]
+    return out + ["wall_time_s", "realtime_factor", "loop"]
+
+
+def run_cell(scenario: str, cell: dict[str, str], overrides: tuple[str, ...]) -> dict[str, Any]:
+    """One combination: build, run, return its row (a diverged run has no error columns)."""
+    from .job import run_scenario
+
+    sc = load_scenario(scenario, [*overrides, *(f"{k}={v}" for k, v in cell.items())])
+    _, m = run_scenario(sc, None, figure=False)
+    row: dict[str, Any] = {
+        **cell,
+        "diverged": m["diverged"],
+        "diverged_at_s": m.get("diverged_at_s"),
+        "diverged_where": m.get("diverged_where"),
+        "wall_time_s": m["wall_time_s"],
+        "realtime_factor": m["realtime_factor"],
+        "loop": m.get("loop"),
+    }
+    for w, v in m.get("windows", {}).items():
+        row[f"rms_pos_{w}_m"] = v["rms_pos_error_m"]
+        row[f"peak_pos_{w}_m"] = v["peak_pos_error_m"]
+        row[f"rms_att_{w}_rad"] = v["rms_att_error_rad"]
+        row[f"peak_att_{w}_rad"] = v["peak_att_error_rad"]
+        row[f"rms_torque_{w}_nm"] = v["rms_torque_nm"]
+    return row
+
+
+def _append(path: Path, names: list[str], row: dict[str, Any]) -> None:
+    new = not path.is_file() or path.stat().st_size == 0
+    with open(path, "a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=names, extrasaction="ignore")
+        if new:
+            w.writeheader()
+        w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in names})
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def sweep(
+    scenario: str,
+    out_dir: str | Path,
+    vary: list[str] | tuple[str, ...],
+    overrides: tuple[str, ...] = (),
+    jobs: int = 2,
+    on_done: Callable[[dict[str, str], int, int], None] | None = None,
+) -> Path:
+    """Run every combination not yet in ``out_dir/results.csv``; return the table's path.
+    Every combination's scenario is validated before the first run starts."""
+    axes = parse_vary(vary)
+    todo_all = cells(axes)
+    for cell in todo_all:  # fail on a bad value now, not after hours of runs
+        load_scenario(scenario, [*overrides, *(f"{k}={v}" for k, v in cell.items())])
+    names = fields(scenario, axes, overrides)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    table = out / "results.csv"
+    keys = [k for k, _ in axes]
+    if table.is_file() and table.stat().st_size > 0:
+        with open(table, newline="") as f:
+            reader = csv.DictReader(f)
+            if reader.fieldnames != names:
+                raise ConfigError(
+                    "--out", str(table), "a table of this sweep (its columns differ: new folder?)"
+                )
+            done_keys = {tuple(r[k] for k in keys) for r in reader}
+    else:
+        done_keys = set()
+    todo = [c for c in todo_all if tuple(c[k] for k in keys) not in done_keys]
+    done = len(todo_all) - len(todo)
+    if jobs <= 1:
+        for c in todo:
+            _append(table, names, run_cell(scenario, c, overrides))
+            done += 1
+            if on_done:
+                on_done(c, done, len(todo_all))
+    elif todo:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futs = {pool.submit(run_cell, scenario, c, overrides): c for c in todo}
+            for fut in as_completed(futs):
+                _append(table, names, fut.result())
+                done += 1
+                if on_done:
+                    on_done(futs[fut], done, len(todo_all))
+    return table
