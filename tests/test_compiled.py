@@ -263,6 +263,10 @@ EQUAL_RUNS = {
         "trio",
         ["controller.kind=decentralized", DIST + "[{kind: payload_mismatch, mass_scale: 1.5}]"],
     ),
+    "a-two-physics-steps-per-control-step": (
+        "paper",
+        [DIST + "[]", "plant.timestep_s=0.0005", "plant.weld_timeconst_s=0.002"],
+    ),
     "mixed-plant-hooks": (
         "mixed",
         [
@@ -326,6 +330,34 @@ def test_compiled_loop_equals_python_loop(run):
     if run == "mixed-plant-hooks":
         assert np.nanmax(b["contact_force"]) > 1.0  # the obstacle struck
         assert np.abs(b["load_wrench_ext"]).max() == 3.0
+
+
+def test_unexpected_constraint_rows_fall_back_to_the_plant(monkeypatch):
+    """When the weld rows are not where the kernel expects them, the post-step log comes from
+    the plant's own (general) methods: same values."""
+    sc = load_scenario("paper", ["duration_s=0.2", "windows={}", DIST + "[]"])
+    ref_log = run_closed_loop(*_run_args(sc), loop="python")
+    b = build(sc)
+    rows = b.plant.constraint_rows
+
+    def shifted():
+        J, f, pos, typ, ids = rows()
+        return J, f, pos, typ, ids + 1  # ids the kernel does not recognise
+
+    monkeypatch.setattr(b.plant, "constraint_rows", shifted)
+    calls = []
+    wrenches = b.plant.grasp_wrenches
+    monkeypatch.setattr(b.plant, "grasp_wrenches", lambda: calls.append(1) or wrenches())
+    log = run_closed_loop(
+        b.plant, b.controller, sc.duration_s, sc.control_period_s, b.disturbances, loop="compiled"
+    )
+    _assert_logs_equal(ref_log, log, 1e-7)
+    assert np.isfinite(log["h_meas"]).all() and len(calls) == len(log["t"])
+
+
+def _run_args(sc):
+    b = build(sc)
+    return b.plant, b.controller, sc.duration_s, sc.control_period_s, b.disturbances
 
 
 def test_compiled_loop_stops_where_the_python_loop_stops():
