@@ -65,22 +65,29 @@ def test_small_linear_algebra_equals_numpy():
 
 
 def test_grasp_kinematics_equals_pinocchio(any_team):
+    """TeamModel.update's grasp-frame J, dJ, p, R (compiled, from the joint quantities)
+    against Pinocchio's own frame functions, LOCAL_WORLD_ALIGNED."""
     rng = np.random.default_rng(51)
     tm = any_team.model
-    pv = tm.compiled_views()
+    model, data = tm.model, tm.data
     for _ in range(10):
         s = random_state(any_team, rng)
-        q = tm.update(s)  # getFrameJacobian / getFrameJacobianTimeVariation, LWA
-        tm.compute_in_place(s.q, s.dq)
-        J, dJ, p = compiled.grasp_kinematics(
-            pv.J, pv.dJ, pv.oMi, pv.frame_parent, pv.frame_t, pv.support, s.dq
-        )
-        assert np.abs(J - q.J).max() < 1e-13
-        assert np.abs(dJ - q.dJ).max() < 1e-12 * max(1.0, np.abs(q.dJ).max())
-        assert np.abs(p - q.p).max() < 1e-14
-        B = np.triu(pv.M) + np.triu(pv.M, 1).T
-        assert np.abs(B - q.B).max() < 1e-14
-        assert np.abs(pv.nle - q.b_R).max() < 1e-14
+        q = tm.update(s)
+        pin.computeJointJacobiansTimeVariation(model, data, s.q, s.dq)
+        pin.updateFramePlacements(model, data)
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        for i, fid in enumerate(tm.grasp_frame_ids):
+            rows = slice(6 * i, 6 * i + 6)
+            J_ref = pin.getFrameJacobian(model, data, fid, lwa)
+            dJ_ref = pin.getFrameJacobianTimeVariation(model, data, fid, lwa)
+            assert np.abs(q.J[rows] - J_ref).max() < 1e-13
+            assert np.abs(q.dJ[rows] - dJ_ref).max() < 1e-12 * max(1.0, np.abs(dJ_ref).max())
+            assert np.abs(q.p[3 * i : 3 * i + 3] - data.oMf[fid].translation).max() < 1e-14
+            assert np.abs(q.R_grasp[i] - data.oMf[fid].rotation).max() < 1e-14
+        M_ref = pin.crba(model, data, s.q)
+        B_ref = np.triu(M_ref) + np.triu(M_ref, 1).T
+        assert np.abs(q.B - B_ref).max() < 1e-14 and q.B.flags["C_CONTIGUOUS"]
+        assert np.abs(q.b_R - pin.nonLinearEffects(model, data, s.q, s.dq)).max() < 1e-13
 
 
 def test_traditional_kernel_equals_the_python_baseline(any_team):

@@ -254,12 +254,79 @@ def load_terms(eta, omega, r_b, mass, I_b, grav):
 
 
 @njit(cache=True)
+def grasp_kinematics(Jw, dJw, oMi, frame_parent, frame_t, support, dq):
+    """J (6n, N), dJ (6n, N) and p (3n,) of the grasp frames, LOCAL_WORLD_ALIGNED (what
+    pin.getFrameJacobian / getFrameJacobianTimeVariation return), from the world-frame joint
+    Jacobians Jw, dJw (6, N) and the joint placements oMi (njoints, 12).
+
+    Column c of Jw is the twist [v_c; w_c] of the world origin; at the frame origin p_f:
+    J_c = [v_c + w_c x p_f; w_c], and its rate dJ_c = [dv_c + dw_c x p_f + w_c x dp_f; dw_c]
+    with dp_f = J_lin dq. Columns outside the frame's support are zero."""
+    n = frame_parent.shape[0]
+    N = dq.shape[0]
+    J = np.zeros((6 * n, N))
+    dJ = np.zeros((6 * n, N))
+    p = np.empty(3 * n)
+    for i in range(n):
+        j = frame_parent[i]
+        for r in range(3):  # p_f = R_j t + p_j, R_j stored column-major
+            p[3 * i + r] = (
+                oMi[j, r] * frame_t[i, 0]
+                + oMi[j, 3 + r] * frame_t[i, 1]
+                + oMi[j, 6 + r] * frame_t[i, 2]
+                + oMi[j, 9 + r]
+            )
+        px, py, pz = p[3 * i], p[3 * i + 1], p[3 * i + 2]
+        vx = vy = vz = 0.0  # dp_f = J_lin dq
+        for c in range(N):
+            if support[i, c]:
+                wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
+                lx = Jw[0, c] + wy * pz - wz * py
+                ly = Jw[1, c] + wz * px - wx * pz
+                lz = Jw[2, c] + wx * py - wy * px
+                J[6 * i, c], J[6 * i + 1, c], J[6 * i + 2, c] = lx, ly, lz
+                J[6 * i + 3, c], J[6 * i + 4, c], J[6 * i + 5, c] = wx, wy, wz
+                vx += lx * dq[c]
+                vy += ly * dq[c]
+                vz += lz * dq[c]
+        for c in range(N):
+            if support[i, c]:
+                wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
+                ax, ay, az = dJw[3, c], dJw[4, c], dJw[5, c]
+                dJ[6 * i, c] = dJw[0, c] + ay * pz - az * py + wy * vz - wz * vy
+                dJ[6 * i + 1, c] = dJw[1, c] + az * px - ax * pz + wz * vx - wx * vz
+                dJ[6 * i + 2, c] = dJw[2, c] + ax * py - ay * px + wx * vy - wy * vx
+                dJ[6 * i + 3, c], dJ[6 * i + 4, c], dJ[6 * i + 5, c] = ax, ay, az
+    return J, dJ, p
+
+
+@njit(cache=True)
+def grasp_rotations(oMi, frame_parent, frame_R):
+    """World orientation of each grasp frame, (n, 3, 3): R_f = R_j R_local, R_j from the joint
+    placements oMi (njoints, 12, rotation column-major), frame_R (n, 3, 3) the local ones."""
+    n = frame_parent.shape[0]
+    out = np.empty((n, 3, 3))
+    for i in range(n):
+        j = frame_parent[i]
+        for r in range(3):
+            for c in range(3):
+                out[i, r, c] = (
+                    oMi[j, r] * frame_R[i, 0, c]
+                    + oMi[j, 3 + r] * frame_R[i, 1, c]
+                    + oMi[j, 6 + r] * frame_R[i, 2, c]
+                )
+    return out
+
+
+@njit(cache=True)
 def symmetrize_upper(M):
+    """The symmetric matrix whose upper triangle is M's (crba fills only that), C order."""
     N = M.shape[0]
-    out = M.copy()
+    out = np.empty((N, N))
     for i in range(N):
-        for j in range(i):
-            out[i, j] = M[j, i]
+        for j in range(i, N):
+            out[i, j] = M[i, j]
+            out[j, i] = M[i, j]
     return out
 
 

@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from ..errors import ConfigError, ModelError
 from ..geometry import Array, rpy_to_matrix
-from ..kernels import load_terms, symmetrize_upper
+from ..kernels import grasp_kinematics, grasp_rotations, load_terms, symmetrize_upper
 from .arms import ArmDescription, prepared_urdf
 from .load import Grasp, LoadSpec
 
@@ -282,6 +282,11 @@ class TeamModel:
         return Jf[:, self.arm_slices[i]]
 
     # -- zero-copy access for the compiled closed loop -------------------------------------
+    @functools.cached_property
+    def views(self) -> PinocchioViews:
+        """:meth:`compiled_views`, made once."""
+        return self.compiled_views()
+
     def compiled_views(self) -> PinocchioViews:
         """Numpy views onto this model's Pinocchio data (no copies: they follow every
         algorithm call), for :mod:`coopmanip.sim.compiled`. Raises ModelError when this
@@ -298,6 +303,9 @@ class TeamModel:
             ),
             frame_t=np.ascontiguousarray(
                 [model.frames[f].placement.translation for f in self.grasp_frame_ids], float
+            ),
+            frame_R=np.ascontiguousarray(
+                [model.frames[f].placement.rotation for f in self.grasp_frame_ids], float
             ),
             support=np.zeros((self.n, self.N), np.bool_),
         )
@@ -320,25 +328,19 @@ class TeamModel:
 
     # -- the per-step update --------------------------------------------------------------
     def update(self, s: TeamState) -> TeamQuantities:
-        """All model quantities at the measured state ``s`` (one call per control step)."""
-        model, data, n, N = self.model, self.data, self.n, self.N
-        q, dq = s.q, s.dq
-        pin.computeJointJacobiansTimeVariation(model, data, q, dq)  # also J and placements
-        pin.updateFramePlacements(model, data)
-        J = np.empty((6 * n, N))
-        dJ = np.empty((6 * n, N))
-        p = np.empty(3 * n)
-        R_grasp = np.empty((n, 3, 3))
-        for i, fid in enumerate(self.grasp_frame_ids):
-            J[6 * i : 6 * i + 6] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-            dJ[6 * i : 6 * i + 6] = pin.getFrameJacobianTimeVariation(
-                model, data, fid, pin.LOCAL_WORLD_ALIGNED
-            )
-            oMf = data.oMf[fid]
-            p[3 * i : 3 * i + 3] = oMf.translation
-            R_grasp[i] = oMf.rotation
-        B = symmetrize_upper(pin.crba(model, data, q))
-        b_R = np.array(pin.nonLinearEffects(model, data, q, dq))
+        """All model quantities at the measured state ``s`` (one call per control step):
+        three Pinocchio algorithms (:meth:`compute_in_place`), then the grasp frames' J, dJ,
+        positions and orientations from Pinocchio's joint quantities (compiled, held to
+        pin.getFrameJacobian / getFrameJacobianTimeVariation by tests/test_compiled.py)."""
+        n, N = self.n, self.N
+        q = np.ascontiguousarray(s.q, dtype=float)
+        dq = np.ascontiguousarray(s.dq, dtype=float)
+        self.compute_in_place(q, dq)
+        v = self.views
+        J, dJ, p = grasp_kinematics(v.J, v.dJ, v.oMi, v.frame_parent, v.frame_t, v.support, dq)
+        R_grasp = grasp_rotations(v.oMi, v.frame_parent, v.frame_R)
+        B = symmetrize_upper(v.M)
+        b_R = v.nle.copy()
         omega = np.ascontiguousarray(s.v_L[3:], dtype=float)
         R_L, T, T_inv, dT, deta, G, G_pinv, I_w, b_L, r = load_terms(
             np.ascontiguousarray(s.eta_L, dtype=float),
@@ -382,8 +384,9 @@ class PinocchioViews:
         J, dJ (6, N): joint Jacobians and their rates, world frame (data.J, data.dJ).
         M (N, N): joint-space inertia, upper triangle (data.M after crba). nle (N,): data.nle.
         oMi (njoints, 12): joint placements, row j = [R_j column-major (9); p_j (3)].
-        frame_parent (n,): the joint each grasp frame hangs on. frame_t (n, 3): the frame's
-            translation in that joint's frame. support (n, N): columns of J that move frame i.
+        frame_parent (n,): the joint each grasp frame hangs on. frame_t (n, 3), frame_R
+            (n, 3, 3): the frame's placement in that joint's frame. support (n, N): columns of
+            J that move frame i.
     """
 
     J: Array
@@ -393,6 +396,7 @@ class PinocchioViews:
     oMi: Array
     frame_parent: Array
     frame_t: Array
+    frame_R: Array
     support: Array
 
 

@@ -52,6 +52,7 @@ from ..errors import DivergenceError
 from ..geometry import Array
 from ..kernels import (
     apply_torque_rules,
+    grasp_kinematics,
     guard_kernel,
     load_terms,
     measure_kernel,
@@ -109,53 +110,6 @@ def unsupported(plant: Any, controller: Any, disturbances: Sequence[Any]) -> str
         if not (hasattr(d, "torque_rule") or getattr(d, "kind", None) in PLANT_ONLY):
             return f"does not know the disturbance {getattr(d, 'kind', type(d).__name__)!r}"
     return None
-
-
-@njit(cache=True)
-def grasp_kinematics(Jw, dJw, oMi, frame_parent, frame_t, support, dq):
-    """J (6n, N), dJ (6n, N) and p (3n,) of the grasp frames, LOCAL_WORLD_ALIGNED (what
-    pin.getFrameJacobian / getFrameJacobianTimeVariation return), from the world-frame joint
-    Jacobians Jw, dJw (6, N) and the joint placements oMi (njoints, 12).
-
-    Column c of Jw is the twist [v_c; w_c] of the world origin; at the frame origin p_f:
-    J_c = [v_c + w_c x p_f; w_c], and its rate dJ_c = [dv_c + dw_c x p_f + w_c x dp_f; dw_c]
-    with dp_f = J_lin dq. Columns outside the frame's support are zero."""
-    n = frame_parent.shape[0]
-    N = dq.shape[0]
-    J = np.zeros((6 * n, N))
-    dJ = np.zeros((6 * n, N))
-    p = np.empty(3 * n)
-    for i in range(n):
-        j = frame_parent[i]
-        for r in range(3):  # p_f = R_j t + p_j, R_j stored column-major
-            p[3 * i + r] = (
-                oMi[j, r] * frame_t[i, 0]
-                + oMi[j, 3 + r] * frame_t[i, 1]
-                + oMi[j, 6 + r] * frame_t[i, 2]
-                + oMi[j, 9 + r]
-            )
-        px, py, pz = p[3 * i], p[3 * i + 1], p[3 * i + 2]
-        vx = vy = vz = 0.0  # dp_f = J_lin dq
-        for c in range(N):
-            if support[i, c]:
-                wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
-                lx = Jw[0, c] + wy * pz - wz * py
-                ly = Jw[1, c] + wz * px - wx * pz
-                lz = Jw[2, c] + wx * py - wy * px
-                J[6 * i, c], J[6 * i + 1, c], J[6 * i + 2, c] = lx, ly, lz
-                J[6 * i + 3, c], J[6 * i + 4, c], J[6 * i + 5, c] = wx, wy, wz
-                vx += lx * dq[c]
-                vy += ly * dq[c]
-                vz += lz * dq[c]
-        for c in range(N):
-            if support[i, c]:
-                wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
-                ax, ay, az = dJw[3, c], dJw[4, c], dJw[5, c]
-                dJ[6 * i, c] = dJw[0, c] + ay * pz - az * py + wy * vz - wz * vy
-                dJ[6 * i + 1, c] = dJw[1, c] + az * px - ax * pz + wz * vx - wx * vz
-                dJ[6 * i + 2, c] = dJw[2, c] + ax * py - ay * px + wx * vy - wy * vx
-                dJ[6 * i + 3, c], dJ[6 * i + 4, c], dJ[6 * i + 5, c] = ax, ay, az
-    return J, dJ, p
 
 
 @njit(cache=True)
