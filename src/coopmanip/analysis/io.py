@@ -46,3 +46,20 @@ def savefig_atomic(fig: Any, path: str | Path, **kw: Any) -> Path:
     with atomic_output(path) as tmp:
         fig.savefig(tmp, format=Path(path).suffix.lstrip(".") or "png", **kw)
     return Path(path)
+
+
+def append_csv_row(path: str | Path, fieldnames: list[str], row: dict[str, Any]) -> None:
+    """Append one row to a CSV table (header first if the file is new or empty), flushed and
+    fsynced: a table that a kill interrupts keeps every row written before it. Missing values
+    are written empty."""
+    import csv
+
+    path = Path(path)
+    new = not path.is_file() or path.stat().st_size == 0
+    with open(path, "a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fieldnames, extrasaction="ignore")
+        if new:
+            w.writeheader()
+        w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in fieldnames})
+        f.flush()
+        os.fsync(f.fileno())

@@ -13,13 +13,12 @@ them apart (the rows must then agree: a check of determinism).
 from __future__ import annotations
 
 import csv
-import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from ..analysis.io import write_text_atomic
+from ..analysis.io import append_csv_row, write_text_atomic
 from ..analysis.report import table_cell
 from ..errors import ConfigError
 from ..scenario.schema import load_scenario
@@ -173,17 +172,6 @@ def read_table(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
-def _append(path: Path, row: dict[str, Any]) -> None:
-    new = not path.is_file() or path.stat().st_size == 0
-    with open(path, "a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS, extrasaction="ignore")
-        if new:
-            w.writeheader()
-        w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in FIELDS})
-        f.flush()
-        os.fsync(f.fileno())
-
-
 def compare(
     out_dir: str | Path,
     teams: list[str],
@@ -206,7 +194,7 @@ def compare(
     if todo:
         if jobs <= 1:
             for c in todo:
-                _append(table, run_cell(c, overrides))
+                append_csv_row(table, FIELDS, run_cell(c, overrides))
                 done += 1
                 if on_done:
                     on_done(c, done, len(cells))
@@ -214,7 +202,7 @@ def compare(
             with ProcessPoolExecutor(max_workers=jobs) as pool:
                 futs = {pool.submit(run_cell, c, overrides): c for c in todo}
                 for f in as_completed(futs):
-                    _append(table, f.result())
+                    append_csv_row(table, FIELDS, f.result())
                     done += 1
                     if on_done:
                         on_done(futs[f], done, len(cells))

@@ -60,7 +60,7 @@ from ..kernels import (
     weld_rows_kernel,
 )
 from ..model.team import GRAVITY_MPS2
-from .runner import ESTIMATE_BOUND, RunLog, log_shapes, substeps
+from .runner import ESTIMATE_BOUND, RunLog, log_shapes, run_meta, substeps
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
@@ -422,13 +422,7 @@ class CompiledLoop:
         qv, dqv = self.qv, self.dqv
         qpos, qvel, act, warn = mv.qpos, mv.qvel, mv.actuator_force, mv.warning_number
         sxp = mv.site_xpos
-        meta: dict[str, Any] = {
-            "diverged": False,
-            "control_period_s": Tc,
-            "physics_step_s": plant.timestep_s,
-            "steps": K,
-            "loop": "compiled",
-        }
+        meta = run_meta(Tc, plant.timestep_s, K, "compiled")
         k = 0
         try:
             for k in range(K):

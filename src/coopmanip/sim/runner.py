@@ -93,6 +93,18 @@ def log_shapes(controller: Any) -> dict[str, tuple[int, ...]]:
 
 LOOPS = ("auto", "compiled", "python")
 
+
+def run_meta(control_period_s: float, physics_step_s: float, steps: int, loop: str) -> dict:
+    """A run log's ``meta`` at the start (both loops): divergence facts are added on failure."""
+    return {
+        "diverged": False,
+        "control_period_s": control_period_s,
+        "physics_step_s": physics_step_s,
+        "steps": steps,
+        "loop": loop,
+    }
+
+
 ESTIMATE_BOUND = 1e6  # |u^_d| or |u_c| beyond this is a diverged run, not a result
 
 
@@ -154,13 +166,7 @@ def run_closed_loop(
     data = {k: np.full((K, *shape), np.nan) for k, shape in shapes.items()}
     has_wrench = hasattr(plant, "grasp_wrenches")
     has_obstacles = bool(getattr(plant, "obstacles", None))
-    meta: dict[str, Any] = {
-        "diverged": False,
-        "control_period_s": control_period_s,
-        "physics_step_s": plant.timestep_s,
-        "steps": K,
-        "loop": "python",
-    }
+    meta = run_meta(control_period_s, plant.timestep_s, K, "python")
     k = 0
     try:
         for k in range(K):

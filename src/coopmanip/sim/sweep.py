@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import csv
 import itertools
-import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
+from ..analysis.io import append_csv_row
 from ..errors import ConfigError
 from ..scenario.schema import load_scenario
 
@@ -110,17 +110,6 @@ def run_cell(scenario: str, cell: dict[str, str], overrides: tuple[str, ...]) ->
     return row
 
 
-def _append(path: Path, names: list[str], row: dict[str, Any]) -> None:
-    new = not path.is_file() or path.stat().st_size == 0
-    with open(path, "a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=names, extrasaction="ignore")
-        if new:
-            w.writeheader()
-        w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in names})
-        f.flush()
-        os.fsync(f.fileno())
-
-
 def sweep(
     scenario: str,
     out_dir: str | Path,
@@ -154,7 +143,7 @@ def sweep(
     done = len(todo_all) - len(todo)
     if jobs <= 1:
         for c in todo:
-            _append(table, names, run_cell(scenario, c, overrides))
+            append_csv_row(table, names, run_cell(scenario, c, overrides))
             done += 1
             if on_done:
                 on_done(c, done, len(todo_all))
@@ -162,7 +151,7 @@ def sweep(
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             futs = {pool.submit(run_cell, scenario, c, overrides): c for c in todo}
             for fut in as_completed(futs):
-                _append(table, names, fut.result())
+                append_csv_row(table, names, fut.result())
                 done += 1
                 if on_done:
                     on_done(futs[fut], done, len(todo_all))
