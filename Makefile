@@ -32,8 +32,8 @@ bench: install
 	$(BIN)/coopmanip bench --out $(OUT)/bench.json
 
 lint: install
-	$(BIN)/ruff check src tests
-	$(BIN)/ruff format --check src tests
+	$(BIN)/ruff check src tests examples
+	$(BIN)/ruff format --check src tests examples
 
 clean: clean-cache
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache .hypothesis

@@ -1,6 +1,74 @@
-"""coopmanip: adaptive cooperative manipulation of one rigid load by n >= 2 arms."""
+"""coopmanip: adaptive cooperative manipulation of one rigid load by n >= 2 arms.
+
+The public API, flat (imported on first use, so that ``import coopmanip`` stays light)::
+
+    from coopmanip import TeamModel, paper_team, solve_initial_configuration
+    from coopmanip import AdaptiveController, Sinusoid, MujocoPlant, PlantInput
+    from coopmanip import load_scenario, build, run_closed_loop, run_scenario
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 from .errors import ConfigError, CoopmanipError, DivergenceError, IKError, ModelError
 
-__all__ = ["CoopmanipError", "ConfigError", "DivergenceError", "IKError", "ModelError"]
-__version__ = "0.1.0"
+_LAZY = {
+    # model
+    "TeamModel": "coopmanip.model.team",
+    "TeamSpec": "coopmanip.model.team",
+    "TeamState": "coopmanip.model.team",
+    "TeamQuantities": "coopmanip.model.team",
+    "ArmMount": "coopmanip.model.team",
+    "LoadSpec": "coopmanip.model.load",
+    "Grasp": "coopmanip.model.load",
+    "builtin_arm": "coopmanip.model.arms",
+    "custom_arm": "coopmanip.model.arms",
+    "paper_team": "coopmanip.model.scenes",
+    "paper_load": "coopmanip.model.scenes",
+    "ring_team": "coopmanip.model.scenes",
+    "solve_initial_configuration": "coopmanip.model.ik",
+    # control
+    "AdaptiveController": "coopmanip.control.controller",
+    "Command": "coopmanip.control.controller",
+    "GainsA": "coopmanip.control.gains",
+    "GainsB": "coopmanip.control.gains",
+    "Sinusoid": "coopmanip.control.reference",
+    "MinimumJerk": "coopmanip.control.reference",
+    "TraditionalController": "coopmanip.control.baselines",
+    "DecentralizedAdaptiveController": "coopmanip.control.decentralized",
+    # plants and disturbances
+    "MujocoPlant": "coopmanip.plant.mujoco_plant",
+    "MujocoSettings": "coopmanip.plant.mujoco_plant",
+    "IdealPlant": "coopmanip.plant.ideal",
+    "PlantInput": "coopmanip.plant.base",
+    "TorqueSaturation": "coopmanip.disturbances",
+    "TorqueBias": "coopmanip.disturbances",
+    "JointFailure": "coopmanip.disturbances",
+    "LoadWrench": "coopmanip.disturbances",
+    "PayloadMismatch": "coopmanip.disturbances",
+    "Collision": "coopmanip.disturbances",
+    # scenarios and runs
+    "load_scenario": "coopmanip.scenario.schema",
+    "Scenario": "coopmanip.scenario.schema",
+    "build": "coopmanip.sim.build",
+    "run_closed_loop": "coopmanip.sim.runner",
+    "RunLog": "coopmanip.sim.runner",
+    "run_scenario": "coopmanip.sim.job",
+}
+
+__all__ = ["CoopmanipError", "ConfigError", "DivergenceError", "IKError", "ModelError", *_LAZY]
+__version__ = "0.2.0"
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'coopmanip' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -1,0 +1,33 @@
+"""The examples run alone, and the flat public API resolves every name it lists."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.mark.parametrize(
+    "script,arg,expect",
+    [
+        ("controller_in_your_loop.py", "0.3", "controller.step: median"),
+        ("sweep_payload.py", "0.3", "1.50 | True"),
+    ],
+)
+def test_example_runs(script, arg, expect):
+    res = subprocess.run(
+        [sys.executable, str(EXAMPLES / script), arg], capture_output=True, text=True, timeout=300
+    )
+    assert res.returncode == 0, res.stderr
+    assert expect in res.stdout
+
+
+def test_public_api_resolves():
+    import coopmanip
+
+    for name in coopmanip.__all__:
+        assert getattr(coopmanip, name) is not None, name
+    with pytest.raises(AttributeError, match="no attribute"):
+        coopmanip.NoSuchThing  # noqa: B018
