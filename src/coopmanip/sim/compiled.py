@@ -57,10 +57,11 @@ from ..kernels import (
     load_terms,
     measure_kernel,
     quat_to_matrix,
+    symmetrize_upper,
     weld_rows_kernel,
 )
 from ..model.team import GRAVITY_MPS2
-from .runner import ESTIMATE_BOUND, RunLog, log_shapes, run_meta, substeps
+from .runner import ESTIMATE_BOUND, RunLog, controller_divergence, log_shapes, run_meta, substeps
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
@@ -223,18 +224,14 @@ def control_step(k, t, ref, qpos, qvel, ctrl, Jw, dJw, Mw, nle, oMi, support, fp
     u_hat = state[S:]
     q, dq, p_L, eta, v_L = measure_kernel(qpos, qvel, q0, q1, d0, d1, la_q, la_v)
     J, dJ, p = grasp_kinematics(Jw, dJw, oMi, frame_parent, frame_t, support, dq)
-    B = np.empty((N, N))
-    for r in range(N):  # crba fills the upper triangle
-        for c in range(r, N):
-            B[r, c] = Mw[r, c]
-            B[c, r] = Mw[r, c]
-    b_R = nle.copy()
+    B = symmetrize_upper(Mw)  # crba fills the upper triangle
+    b_R = nle
     R, T, Ti, dT, deta, G, Gp, I_w, b_L, r = load_terms(
         eta, v_L[3:].copy(), r_b, mass, inertia_b, grav
     )
     xr, dxr, ddxr = ref[k, 0:6].copy(), ref[k, 6:12].copy(), ref[k, 12:18].copy()
-    uh = u_hat.copy() if adaptive else np.zeros(u_hat.shape[0])
-    eI = e_I.copy()
+    uh = u_hat if adaptive else np.zeros(u_hat.shape[0])  # read here, advanced at the end
+    eI = e_I
     if case == CASE_DECENTRALIZED:
         u, du, e_P, e_D, z1, z2 = decentralized_kernel(
             offs, R, J, dJ, B, b_R, r, p_L, eta, v_L, deta, dq, xr, dxr, ddxr, uh,
@@ -397,7 +394,7 @@ class CompiledLoop:
         self.team.compute_in_place(self.qv, self.dqv)
         code, value = control_step(k, t, self.ref, *self.ctrl_args)
         if code != 0:
-            raise _controller_divergence(t, code, value)
+            raise controller_divergence(t, code, value)
 
     def run(
         self,
@@ -430,7 +427,7 @@ class CompiledLoop:
                 compute(qv, dqv)
                 code, value = control_step(k, t, ref, *ctrl_args)
                 if code != 0:
-                    raise _controller_divergence(t, code, value)
+                    raise controller_divergence(t, code, value)
                 if wrenches:
                     w = sum((d.wrench_at(t) for d in wrenches), np.zeros(6))
                     mv.load_xfrc[:] = w
@@ -484,12 +481,6 @@ def run_compiled(
     K = int(round(t_end_s / control_period_s))
     loop = CompiledLoop(plant, controller, K, control_period_s, disturbances)
     return loop.run(progress, stop_on_divergence)
-
-
-def _controller_divergence(t: float, code: int, value: float) -> DivergenceError:
-    if code == 1:
-        return DivergenceError(t, "controller output or estimate rate not finite")
-    return DivergenceError(t, f"controller command reached {value:.3g} (bound {ESTIMATE_BOUND:g})")
 
 
 def _store_state(controller: Any, state: Array, S: int) -> None:

@@ -108,14 +108,19 @@ def run_meta(control_period_s: float, physics_step_s: float, steps: int, loop: s
 ESTIMATE_BOUND = 1e6  # |u^_d| or |u_c| beyond this is a diverged run, not a result
 
 
+def controller_divergence(t: float, code: int, peak: float) -> DivergenceError:
+    """The error for a failed controller check: code 1 non-finite output or estimate rate,
+    2 |u_c| beyond ESTIMATE_BOUND (the codes of the compiled loop's check too)."""
+    if code == 1:
+        return DivergenceError(t, "controller output or estimate rate not finite")
+    return DivergenceError(t, f"controller command reached {peak:.3g} (bound {ESTIMATE_BOUND:g})")
+
+
 def _check_controller(t: float, u_c: Array, du: Array) -> None:
     peak = float(np.abs(u_c).max())
     if not (peak <= ESTIMATE_BOUND and math.isfinite(float(du.sum()))):  # NaN fails both
-        if not (np.isfinite(u_c).all() and np.isfinite(du).all()):
-            raise DivergenceError(t, "controller output or estimate rate not finite")
-        raise DivergenceError(
-            t, f"controller command reached {peak:.3g} (bound {ESTIMATE_BOUND:g})"
-        )
+        finite = np.isfinite(u_c).all() and np.isfinite(du).all()
+        raise controller_divergence(t, 2 if finite else 1, peak)
 
 
 def run_closed_loop(
