@@ -455,14 +455,14 @@ class MujocoPlant:
             d.xfrc_applied[self.load_body] = 0.0
         for _ in range(n_steps):
             mujoco.mj_step(self.model, d)
-            self._guard()
+            self.check_state()
 
     def applied_torque(self) -> Array:
         """Joint torques the motors applied in the last step (ctrl clamped to the effort
         limits by MuJoCo), (N,)."""
         return self.data.actuator_force[self.act_ids]
 
-    def _guard(self) -> None:
+    def check_state(self) -> None:
         """Raise DivergenceError on a MuJoCo warning, a non-finite state, a joint faster than
         the bound or a load far from its start (compiled check: coopmanip.kernels)."""
         d, s = self.data, self.settings
@@ -480,8 +480,6 @@ class MujocoPlant:
         )
         if code != 0:
             raise self.divergence(code, value, k)
-
-    check_state = _guard
 
     def divergence(self, code: int, value: float, k: int) -> DivergenceError:
         """The error for a failed state check (codes of coopmanip.kernels.guard_kernel, and 4

@@ -370,7 +370,7 @@ class CompiledLoop:
         self.widths = [int(np.prod(sh)) for sh in self.shapes.values()]
         self.lo = np.concatenate([[0], np.cumsum(self.widths)[:-1]]).astype(np.int64)
         self.log = np.full((self.K, int(sum(self.widths))), np.nan)
-        self.pv, self.mv = team.compiled_views(), plant.compiled_views()
+        self.pv, self.mv = team.views, plant.compiled_views()
         self.fp, self.ip = pack_parameters(controller, self.mv, self.pv, self.Tc)
         self.ref = reference_table(controller.reference, self.K, self.Tc)
         self.rules = np.array(
