@@ -58,5 +58,14 @@ def test_sweep_writes_one_row_per_run_and_resumes(tmp_path):
     sweep("paper-nominal", tmp_path, vary, tuple(SHORT), jobs=1)
     again = list(csv.DictReader(open(table)))
     assert len(again) == 2 and again[1]["rms_pos_all_m"] == "marker"
+    summary = (tmp_path / "summary.md").read_text()
+    assert summary.count("\n| a |") + summary.count("\n| b |") == 2
+    assert not (tmp_path / "summary.png").exists()  # the first varied field is not numeric
     with pytest.raises(ConfigError, match="columns differ"):
         sweep("paper-nominal", tmp_path, ["load.mass_kg=2"], tuple(SHORT), jobs=1)
+
+
+def test_numeric_sweep_draws_its_figure(tmp_path):
+    sweep("paper-nominal", tmp_path, ["load.mass_kg=2.0,2.5"], tuple(SHORT), jobs=1)
+    assert (tmp_path / "summary.png").stat().st_size > 1000
+    assert "| 2.5 |" in (tmp_path / "summary.md").read_text()

@@ -234,6 +234,9 @@ def sweep(
         table = _sweep(scenario, out, vary, overrides=tuple(set_), jobs=jobs, on_done=done)
         prog.update(task, completed=total)
     typer.echo(f"table: {table}")
+    for name in ("summary.md", "summary.png"):
+        if (table.parent / name).is_file():
+            typer.echo(f"{name}: {table.parent / name}")
 
 
 @app.command()

@@ -153,3 +153,49 @@ def compare_figure(
     out = savefig_atomic(fig, path, dpi=100, bbox_inches="tight")
     plt.close(fig)
     return out
+
+
+def _numbers(row: dict[str, str], window: str) -> bool:
+    try:
+        float(row[f"rms_pos_{window}_m"]), float(row[f"rms_att_{window}_rad"])
+    except ValueError:
+        return False
+    return True
+
+
+def sweep_figure(
+    rows: list[dict[str, str]], x_key: str, line_keys: list[str], window: str, path: str | Path
+) -> Path:
+    """RMS position and attitude error in ``window`` against the numeric field ``x_key``, one
+    line per combination of ``line_keys``; diverged runs drawn as red crosses on the x axis."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    groups: dict[tuple[str, ...], list[dict[str, str]]] = {}
+    for r in rows:
+        groups.setdefault(tuple(r[k] for k in line_keys), []).append(r)
+    for label, rs in sorted(groups.items()):
+        rs = sorted(rs, key=lambda r: float(r[x_key]))
+        ok = [r for r in rs if r["diverged"] != "True" and _numbers(r, window)]
+        bad = [float(r[x_key]) for r in rs if r["diverged"] == "True"]
+        name = ", ".join(f"{k}={v}" for k, v in zip(line_keys, label, strict=True)) or None
+        for ax, col, scale in (
+            (axes[0], f"rms_pos_{window}_m", 1e3),
+            (axes[1], f"rms_att_{window}_rad", 1e3),
+        ):
+            ax.plot(
+                [float(r[x_key]) for r in ok], [scale * float(r[col]) for r in ok], "o-", label=name
+            )
+            if bad:
+                ax.plot(bad, [0.0] * len(bad), "x", color="red", ms=9, clip_on=False)
+    for ax, what in zip(
+        axes, ("RMS position error [mm]", "RMS attitude error [mrad]"), strict=True
+    ):
+        ax.set_xlabel(x_key)
+        ax.set_ylabel(f"{what}, window '{window}'")
+        ax.set_yscale("symlog", linthresh=0.1)
+        ax.grid(True, alpha=0.3)
+    if line_keys:
+        axes[0].legend(fontsize=7)
+    fig.suptitle("sweep (red x: diverged, not scored)", fontsize=10)
+    out = savefig_atomic(fig, path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return out

@@ -1,5 +1,8 @@
 """``coopmanip sweep``: one scenario, any fields varied over a grid of values.
 
+Outputs: results.csv (described below), then summary.md (a row per combination) and, when the
+first varied field is numeric, summary.png (errors against it), both from the table alone.
+
 ``--vary disturbances.0.limit_nm=4,5,6 --vary controller.case=a,b`` runs the 6 combinations of
 the scenario (values parsed as YAML, as ``--set`` does). Each finished run appends one row to
 ``results.csv`` (flushed and fsynced): the varied values, whether it diverged (and when), the
@@ -155,4 +158,59 @@ def sweep(
                 done += 1
                 if on_done:
                     on_done(futs[fut], done, len(todo_all))
+    summarize(out, axes, todo_all)
     return table
+
+
+def _mm(text: str) -> str:
+    """A value in m or rad shown in mm or mrad; a cell that is not a number shown as it is."""
+    return f"{1e3 * float(text):.3g}" if _is_number(text) else text
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def summarize(out: Path, axes: list[tuple[str, list[str]]], grid: list[dict[str, str]]) -> dict:
+    """summary.md (one row per combination, in grid order) and, when the first varied field
+    is numeric and the others give at most 8 lines, summary.png; both from results.csv only."""
+    from ..analysis.io import write_text_atomic
+
+    with open(out / "results.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    keys = [k for k, _ in axes]
+    by_key = {tuple(r[k] for k in keys): r for r in rows}
+    windows = [c[len("rms_pos_") : -len("_m")] for c in rows[0] if c.startswith("rms_pos_")]
+    head = keys + [f"{w}: pos [mm] / att [mrad]" for w in windows]
+    lines = [
+        "# Sweep",
+        "",
+        "RMS load position / attitude error per window; `div at t` = diverged (not scored).",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|---" * len(head) + "|",
+    ]
+    for cell in grid:
+        r = by_key.get(tuple(cell[k] for k in keys))
+        if r is None:
+            continue
+        if r["diverged"] == "True":
+            vals = [f"div at {float(r['diverged_at_s']):.3g} s"] * len(windows)
+        else:
+            vals = [f"{_mm(r[f'rms_pos_{w}_m'])} / {_mm(r[f'rms_att_{w}_rad'])}" for w in windows]
+        lines.append("| " + " | ".join([cell[k] for k in keys] + vals) + " |")
+    paths = {"summary.md": write_text_atomic(out / "summary.md", "\n".join(lines) + "\n")}
+    x_key, x_vals = axes[0]
+    n_lines = 1
+    for _, vals in axes[1:]:
+        n_lines *= len(vals)
+    if windows and len(x_vals) > 1 and all(_is_number(v) for v in x_vals) and n_lines <= 8:
+        from ..analysis.figures import sweep_figure
+
+        window = next((w for w in ("during", "all") if w in windows), windows[0])
+        paths["summary.png"] = sweep_figure(rows, x_key, keys[1:], window, out / "summary.png")
+    return paths
