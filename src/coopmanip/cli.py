@@ -158,6 +158,23 @@ def plot(
 
 
 @app.command()
+def video(
+    run_dir: Path = typer.Argument(..., help="a folder written by `run`"),
+    out: Path | None = typer.Option(None, "--out", help="GIF file (default: RUN_DIR/run.gif)"),
+    fps: float = typer.Option(20.0, help="frames per second of the animation"),
+    speed: float = typer.Option(1.0, help="simulated seconds per second of animation"),
+    width: int = typer.Option(480, help="pixels"),
+    height: int = typer.Option(360, help="pixels"),
+) -> None:
+    """Animate a saved run (replayed from its log, not simulated again) into a GIF."""
+    from .analysis.video import render_run
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    path = render_run(run_dir, out, fps=fps, speed=speed, width=width, height=height)
+    typer.echo(f"video: {path}")
+
+
+@app.command()
 def scenarios() -> None:
     """List the built-in scenarios."""
     from .scenario.schema import builtin_names, load_scenario

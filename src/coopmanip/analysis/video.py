@@ -1,0 +1,75 @@
+"""An animation of a saved run (``coopmanip video RUN_DIR``): the log's joint angles and load
+poses replayed through MuJoCo's renderer, the time and any active disturbance written on each
+frame, saved as an animated GIF (Pillow, already installed with matplotlib)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError, CoopmanipError
+from .io import atomic_output
+
+
+def render_run(
+    run_dir: str | Path,
+    out_path: str | Path | None = None,
+    fps: float = 20.0,
+    speed: float = 1.0,
+    width: int = 480,
+    height: int = 360,
+) -> Path:
+    """Write ``run_dir/run.gif`` (or out_path) from run_dir's log.npz and scenario.yaml: one
+    frame every speed / fps seconds of simulated time. Returns the path."""
+    from PIL import Image, ImageDraw
+
+    from ..plant.render import render_states
+    from ..scenario.schema import load_scenario
+    from ..sim.build import build
+    from ..sim.runner import RunLog
+
+    run = Path(run_dir)
+    log_path, sc_path = run / "log.npz", run / "scenario.yaml"
+    if not (log_path.is_file() and sc_path.is_file()):
+        raise CoopmanipError(f"{run} holds no log.npz and scenario.yaml (a `coopmanip run` folder)")
+    for name, v, ok in (
+        ("--fps", fps, 0 < fps <= 120),
+        ("--speed", speed, 0 < speed <= 100),
+        ("--width/--height", (width, height), 16 <= width <= 4096 and 16 <= height <= 4096),
+    ):
+        if not ok:
+            raise ConfigError(name, v, "fps in (0, 120], speed in (0, 100], sizes 16-4096 px")
+    log = RunLog.load(log_path)
+    sc = load_scenario(sc_path)
+    if sc.plant.kind != "mujoco":
+        raise ConfigError("plant.kind", sc.plant.kind, "mujoco (the ideal plant has no geometry)")
+    t = log["t"]
+    if len(t) == 0:
+        raise CoopmanipError(f"{log_path} has no steps to show")
+    step = max(1, int(round(speed / (fps * float(log.meta.get("control_period_s", 0.001))))))
+    idx = np.arange(0, len(t), step)
+    frames = render_states(
+        build(sc).plant, log["q"][idx], log["x_L"][idx], width, height, times=t[idx]
+    )
+    windows = [(d.kind, d.t_start_s, d.t_end_s) for d in sc.disturbances]
+    images = []
+    for k, img in zip(idx, frames, strict=True):
+        im = Image.fromarray(img)
+        draw = ImageDraw.Draw(im)
+        active = [kind for kind, a, b in windows if a <= t[k] < b]
+        draw.text((8, 6), f"{sc.name}  t = {t[k]:5.2f} s", fill=(255, 255, 255))
+        if active:
+            draw.text((8, 20), " + ".join(active), fill=(255, 90, 90))
+        images.append(im)
+    out = Path(out_path) if out_path is not None else run / "run.gif"
+    with atomic_output(out) as tmp:
+        images[0].save(
+            tmp,
+            format="GIF",
+            save_all=True,
+            append_images=images[1:],
+            duration=int(round(1000.0 / fps)),
+            loop=0,
+        )
+    return out

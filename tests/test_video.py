@@ -1,0 +1,49 @@
+"""coopmanip video: a saved run replayed through MuJoCo's offscreen renderer into a GIF."""
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from coopmanip.analysis.video import render_run
+from coopmanip.errors import ConfigError, CoopmanipError
+from coopmanip.scenario.schema import load_scenario
+from coopmanip.sim.job import run_scenario
+
+SHORT = [
+    "duration_s=0.4",
+    "windows={all: {t0: 0.0, t1: 0.4}}",
+    "disturbances=[{kind: torque_saturation, arm: 0, joint: 2, limit_nm: 4.0, "
+    "t_start_s: 0.2, t_end_s: 0.3}]",
+]
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    run_scenario(load_scenario("paper", SHORT), out, figure=False)
+    return out
+
+
+def test_video_has_one_frame_per_interval_and_shows_the_run(run_dir):
+    path = render_run(run_dir, fps=20, speed=1.0, width=96, height=72)
+    assert path == run_dir / "run.gif"
+    im = Image.open(path)
+    assert im.n_frames == 8  # 0.4 s at 20 frames per simulated second
+    frames = []
+    for k in range(im.n_frames):
+        im.seek(k)
+        frames.append(np.asarray(im.convert("RGB"), float))
+    assert frames[0].shape == (72, 96, 3)
+    assert frames[0].mean() > 5  # not a black picture: the team and the floor are drawn
+    assert np.abs(frames[5] - frames[0]).max() > 0  # the time (and the saturation) overlay
+
+
+def test_video_rejects_bad_input(run_dir, tmp_path):
+    with pytest.raises(CoopmanipError, match="no log.npz"):
+        render_run(tmp_path)
+    with pytest.raises(ConfigError, match="--fps"):
+        render_run(run_dir, fps=0)
+    ideal = tmp_path / "ideal"
+    run_scenario(load_scenario("paper", [*SHORT, "plant.kind=ideal"]), ideal, figure=False)
+    with pytest.raises(ConfigError, match="plant.kind"):
+        render_run(ideal)
