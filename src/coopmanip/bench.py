@@ -175,22 +175,11 @@ def _paper(duration_s: float) -> Any:
 
 
 def _timed_run(sc: Any, loop: str) -> tuple[float, int, bool]:
-    """(wall seconds, control steps, diverged) of one run of sc, build excluded."""
-    from .sim.build import build
-    from .sim.runner import run_closed_loop
+    """(wall seconds of the loop alone, control steps, diverged) of one run of sc."""
+    from .sim.job import run_scenario
 
-    b = build(sc)
-    t0 = time.perf_counter()
-    log = run_closed_loop(
-        b.plant,
-        b.controller,
-        sc.duration_s,
-        sc.control_period_s,
-        b.disturbances,
-        stop_on_divergence=False,
-        loop=loop,
-    )
-    return time.perf_counter() - t0, len(log["t"]), bool(log.meta["diverged"])
+    log, m = run_scenario(sc.model_copy(update={"loop": loop}), None, figure=False)
+    return float(m["wall_time_s"]), len(log["t"]), bool(m["diverged"])
 
 
 def closed_loop_rtf(name: str, duration_s: float, repeats: int = 3) -> float:

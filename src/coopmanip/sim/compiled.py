@@ -166,6 +166,7 @@ def pack_parameters(controller: Any, mv: Any, pv: Any, Tc: float) -> tuple:
             np.asarray(sigma, float),
         ]
     ).astype(float)
+    assert fp.size == FP_SCALARS + 3 * n + 9 + 3 * n + 5 * S + N + 2 * U  # _unpack's layout
     ip = np.concatenate(
         [
             [n, N, S, U, code, c.adaptive, paper_ff, pd_identity],
@@ -177,6 +178,7 @@ def pack_parameters(controller: Any, mv: Any, pv: Any, Tc: float) -> tuple:
             mv.load_sites,
         ]
     ).astype(np.int64)
+    assert ip.size == IP_SCALARS + 4 * n + 1  # _unpack's layout
     return fp, ip
 
 
@@ -184,7 +186,7 @@ def pack_parameters(controller: Any, mv: Any, pv: Any, Tc: float) -> tuple:
 def _unpack(fp, ip):
     """Named views of the packed constants (see pack_parameters)."""
     n, N, S, U = ip[0], ip[1], ip[2], ip[3]
-    o = 10
+    o = FP_SCALARS
     r_b = fp[o : o + 3 * n].reshape((n, 3))
     o += 3 * n
     inertia_b = fp[o : o + 9].reshape((3, 3))
