@@ -270,6 +270,41 @@ EQUAL_RUNS = {
         "trio",
         ["controller.kind=decentralized", DIST + "[{kind: payload_mismatch, mass_scale: 1.5}]"],
     ),
+    "traditional-sensed-allocation-noisy-sensors": (
+        "paper",
+        [
+            "controller.kind=traditional",
+            "controller.allocation=sensed",
+            "controller.allocation_detect_nm=0.05",
+            "plant.torque_noise_nm=0.01",
+            "plant.torque_bias_nm=0.002",
+            "plant.torque_sensor_seed=3",
+            "disturbances.0.t_start_s=0.2",
+            "disturbances.0.t_end_s=0.45",
+        ],
+    ),
+    "b-adaptive-sensed-allocation-infeasible": (
+        "paper",
+        [
+            "controller.case=b",
+            "controller.allocation=sensed",
+            # every joint held to 1 N m for 50 ms: no internal wrench can help, the QP has no
+            # feasible point, the least violation is sent and integrators/estimates freeze
+            DIST
+            + "["
+            + ", ".join(
+                f"{{kind: torque_saturation, arm: {a}, joint: {j}, limit_nm: 1.0, "
+                "t_start_s: 0.1, t_end_s: 0.15}"
+                for a in (0, 1)
+                for j in range(6)
+            )
+            + "]",
+        ],
+    ),
+    "decentralized-limits-allocation": (
+        "mixed",
+        ["controller.kind=decentralized", "controller.allocation=limits", DIST + "[]"],
+    ),
     "a-two-physics-steps-per-control-step": (
         "paper",
         [DIST + "[]", "plant.timestep_s=0.0005", "plant.weld_timeconst_s=0.002"],
@@ -316,6 +351,8 @@ def _assert_logs_equal(a, b, rtol):
         if not finite.any():
             continue
         scale = max(1e-9, np.abs(x[finite]).max())
+        if key == "h_int_cmd":  # P_G h_c: zero up to rounding unless allocated, so relative
+            scale = max(scale, np.abs(a["h_c"]).max())  # to the wrench it is a part of
         err = np.abs(x[finite] - y[finite]).max()
         assert err <= rtol * scale, f"{key}: {err:.3g} vs scale {scale:.3g}"
 
@@ -334,6 +371,10 @@ def test_compiled_loop_equals_python_loop(run):
         t = b["t"]
         assert np.abs(eff[(t >= 0.2) & (t < 0.45)]).max() > 0.1
         assert np.abs(eff[(t < 0.2) | (t >= 0.45)]).max() == 0.0
+    if "allocation" in run:  # the layer acted (and, where named, found no feasible point)
+        status = b["alloc_status"]
+        assert (status > 0).any() == ("limits" not in run)
+        assert (status == 2).any() == ("infeasible" in run)
     if run == "mixed-plant-hooks":
         assert np.nanmax(b["contact_force"]) > 1.0  # the obstacle struck
         assert np.abs(b["load_wrench_ext"]).max() == 3.0

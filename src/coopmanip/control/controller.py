@@ -15,6 +15,7 @@ the controller as a continuous-time system (the Lyapunov tests on the ideal plan
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -54,6 +55,8 @@ class Command:
         terms: the law terms (e, z_1, z_2, ...). u_hat: the estimate used, (6n+N,).
         du_hat: its rate, (6n+N,). lyapunov: the error part of V_A.
         x_r, dx_r: the load-pose reference and its rate at this step, (6,).
+        allocation: what the allocation layer did (coopmanip.control.allocation.
+            AllocationStep), or None without the layer; tau is then the allocated torque.
     """
 
     tau: Array
@@ -65,6 +68,7 @@ class Command:
     lyapunov: dict[str, float] = field(default_factory=dict)
     x_r: Array | None = None
     dx_r: Array | None = None
+    allocation: Any = None
 
 
 class AdaptiveController:

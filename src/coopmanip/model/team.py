@@ -93,6 +93,8 @@ class TeamState:
         p_L: load CoM position, world [m], (3,).
         eta_L: load roll-pitch-yaw [rad], (3,).
         v_L: load twist [dp_L/dt; omega_L], world [m/s, rad/s], (6,).
+        tau_sensed: the joint torques the joint torque sensors measured over the last control
+            period [N m], (N,), or None for a plant without them.
     """
 
     q: Array
@@ -100,10 +102,16 @@ class TeamState:
     p_L: Array
     eta_L: Array
     v_L: Array
+    tau_sensed: Array | None = None
 
     def copy(self) -> TeamState:
         return TeamState(
-            self.q.copy(), self.dq.copy(), self.p_L.copy(), self.eta_L.copy(), self.v_L.copy()
+            self.q.copy(),
+            self.dq.copy(),
+            self.p_L.copy(),
+            self.eta_L.copy(),
+            self.v_L.copy(),
+            None if self.tau_sensed is None else self.tau_sensed.copy(),
         )
 
     @property

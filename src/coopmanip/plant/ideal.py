@@ -54,7 +54,10 @@ class IdealPlant:
         self._tau = np.zeros(self.team.N)
 
     def measure(self) -> TeamState:
-        return unpack(self.y, self.team.N)
+        """The state, with exact joint torque sensors (tau_sensed: the torque last applied)."""
+        s = unpack(self.y, self.team.N)
+        s.tau_sensed = self._tau.copy()
+        return s
 
     def derivative(self, y: Array, u: PlantInput) -> Array:
         """dy/dt of the ideal plant for the input u (h = 0 when u.h is None)."""

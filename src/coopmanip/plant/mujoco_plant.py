@@ -50,6 +50,9 @@ class MujocoSettings:
         solver_iterations / solver_tolerance: Newton solver settings.
         collisions: enable contacts (arm-arm and arm-load).
         max_joint_speed_rad_s / max_load_excursion_m: bounds of the divergence guard.
+        torque_noise_nm / torque_bias_nm / torque_sensor_seed: the joint torque sensors
+            (:meth:`MujocoPlant.measure` reports tau_sensed = delivered torque + bias + white
+            Gaussian noise of this standard deviation, drawn from a generator of this seed).
     """
 
     timestep_s: float = 0.001
@@ -62,8 +65,17 @@ class MujocoSettings:
     collisions: bool = True
     max_joint_speed_rad_s: float = 50.0
     max_load_excursion_m: float = 2.0
+    torque_noise_nm: float = 0.0
+    torque_bias_nm: float = 0.0
+    torque_sensor_seed: int = 0
 
     def __post_init__(self) -> None:
+        if not (np.isfinite(self.torque_noise_nm) and self.torque_noise_nm >= 0):
+            raise ConfigError(
+                "plant.torque_noise_nm", self.torque_noise_nm, "a finite torque >= 0 [N m]"
+            )
+        if not np.isfinite(self.torque_bias_nm):
+            raise ConfigError("plant.torque_bias_nm", self.torque_bias_nm, "a finite torque [N m]")
         if not (np.isfinite(self.timestep_s) and 0 < self.timestep_s <= 0.01):
             raise ConfigError("plant.timestep_s", self.timestep_s, "in (0, 0.01] s")
         if self.integrator not in ("implicitfast", "euler", "rk4", "implicit"):
@@ -360,6 +372,7 @@ class MujocoPlant:
     # -- state --------------------------------------------------------------------------
     def reset(self) -> None:
         self._weld_cache = None
+        self._sensor_rng = np.random.default_rng(self.settings.torque_sensor_seed)
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[self.qadr] = self._q0
         mujoco.mj_forward(self.model, self.data)
@@ -436,7 +449,26 @@ class MujocoPlant:
             int(self.load_qadr),
             int(self.load_dadr),
         )
-        return TeamState(q=q, dq=dq, p_L=p, eta_L=eta, v_L=v)
+        return TeamState(q=q, dq=dq, p_L=p, eta_L=eta, v_L=v, tau_sensed=self.sense_torque())
+
+    def sense_torque(self) -> Array:
+        """What the joint torque sensors read, (N,) [N m]: the torque each motor delivered
+        over the last step (MuJoCo's actuator_force: ctrl after every disturbance and the
+        effort limits), plus the sensors' bias and noise (one draw per call)."""
+        s = self.settings
+        tau = self.data.actuator_force[self.act_ids] + s.torque_bias_nm
+        if s.torque_noise_nm > 0:
+            tau = tau + s.torque_noise_nm * self._sensor_rng.standard_normal(self.team.N)
+        return tau
+
+    def sensor_noise_table(self, steps: int) -> Array:
+        """The sensors' bias + noise for the next ``steps`` calls of :meth:`sense_torque`, (steps,
+        N): the same draws, in the same order (the compiled loop reads them from this table)."""
+        s = self.settings
+        out = np.full((steps, self.team.N), s.torque_bias_nm)
+        if s.torque_noise_nm > 0:
+            out += s.torque_noise_nm * self._sensor_rng.standard_normal((steps, self.team.N))
+        return out
 
     def load_rotation(self) -> Array:
         a = self.load_qadr

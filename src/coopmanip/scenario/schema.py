@@ -147,6 +147,11 @@ class PlantConfig(_Strict):
     weld_timeconst_s: float = Field(0.002, gt=0)
     weld_dampratio: float = Field(1.0, gt=0)
     collisions: bool = True
+    torque_noise_nm: float = Field(
+        0.0, ge=0, description="joint torque sensors: white noise, standard deviation [N m]"
+    )
+    torque_bias_nm: float = Field(0.0, description="joint torque sensors: bias [N m]")
+    torque_sensor_seed: int = Field(0, ge=0, description="seed of the sensors' noise")
 
 
 class ControllerConfig(_Strict):
@@ -157,6 +162,18 @@ class ControllerConfig(_Strict):
     feedforward: Literal["exact", "paper"] = "exact"
     gamma_d_reading: Literal["literal", "inverse"] = "literal"
     null_space_damping: float = Field(0.0, ge=0)
+    allocation: Literal["none", "limits", "sensed"] = Field(
+        "none",
+        description="torque allocation after the controller (coopmanip.control.allocation): "
+        "none; limits (the actuator limits as bounds); sensed (bounds from the joint torque "
+        "sensors)",
+    )
+    allocation_detect_nm: float = Field(
+        0.02, ge=0, description="shortfall [N m] that marks a joint as unable to deliver"
+    )
+    allocation_recover_nm_per_s: float = Field(
+        10.0, gt=0, description="rate [N m/s] at which a tightened bound grows back"
+    )
     gains_a: dict[str, dict[str, float]] | None = None
     gains_b: dict[str, dict[str, Any]] | None = None
 

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ..control.allocation import AllocatedController, AllocationSettings
 from ..control.baselines import TraditionalController
 from ..control.controller import AdaptiveController
 from ..control.decentralized import DecentralizedAdaptiveController
@@ -163,6 +164,12 @@ def build(sc: Scenario, team_ik: tuple[TeamModel, IKResult] | None = None) -> Bu
             null_space_damping=c.null_space_damping,
             disturbance_map=c.disturbance_map,
         )
+    if c.allocation != "none":
+        ctrl = AllocatedController(
+            ctrl,
+            AllocationSettings(c.allocation, c.allocation_detect_nm, c.allocation_recover_nm_per_s),
+            sc.control_period_s,
+        )
     dist = [disturbance(d) for d in sc.disturbances]
     for d in dist:
         d.validate(team)
@@ -175,6 +182,9 @@ def build(sc: Scenario, team_ik: tuple[TeamModel, IKResult] | None = None) -> Bu
             weld_timeconst_s=p.weld_timeconst_s,
             weld_dampratio=p.weld_dampratio,
             collisions=p.collisions,
+            torque_noise_nm=p.torque_noise_nm,
+            torque_bias_nm=p.torque_bias_nm,
+            torque_sensor_seed=p.torque_sensor_seed,
         )
         plant: Any = MujocoPlant(
             team,

@@ -37,6 +37,14 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..control.allocation import (
+    STATUS_LEAST_VIOLATION,
+    AllocatedController,
+    breaks_bounds,
+    internal_torque_map,
+    solve_allocation,
+    update_capacity,
+)
 from ..control.baselines import TraditionalController
 from ..control.controller import AdaptiveController
 from ..control.decentralized import DecentralizedAdaptiveController
@@ -60,6 +68,8 @@ from ..kernels import (
     symmetrize_upper,
     weld_rows_kernel,
 )
+from ..kernels import mv as matvec
+from ..model.rigid_chain import internal_wrench_basis
 from ..model.team import GRAVITY_MPS2
 from .runner import ESTIMATE_BOUND, RunLog, controller_divergence, log_shapes, run_meta, substeps
 
@@ -88,11 +98,20 @@ from .runner import ESTIMATE_BOUND, RunLog, controller_divergence, log_shapes, r
     F_P,
     F_WRENCH,
     F_CONTACT,
-) = range(21)
+    F_TAU_SENT,
+    F_TAU_LO,
+    F_TAU_HI,
+    F_ALLOC_STATUS,
+    F_ALLOC_SLACK,
+    F_HINT_CMD,
+    F_TAU_SENSED,
+) = range(28)
 LOG_ORDER = (
     "t x_L x_r dx_L dx_r e_P e_D q dq tau_cmd tau_applied dist_effect h_c h_meas u_hat "
-    "weld_pos_m weld_ang_rad V p load_wrench_ext contact_force"
+    "weld_pos_m weld_ang_rad V p load_wrench_ext contact_force "
+    "tau_sent tau_lo tau_hi alloc_status alloc_slack h_int_cmd tau_sensed"
 ).split()
+NEEDS_QP = 3  # control_step's code: the command breaks a bound, the caller solves the QP
 
 PLANT_ONLY = ("load_wrench", "payload_mismatch", "collision")
 COMPILED_CONTROLLERS = (AdaptiveController, TraditionalController, DecentralizedAdaptiveController)
@@ -102,6 +121,7 @@ def unsupported(plant: Any, controller: Any, disturbances: Sequence[Any]) -> str
     """Why the compiled loop cannot run this combination, or None when it can."""
     if not hasattr(plant, "compiled_views"):
         return f"needs the MuJoCo plant (got {type(plant).__name__})"
+    controller = unwrapped(controller)
     if type(controller) not in COMPILED_CONTROLLERS:
         names = ", ".join(c.__name__ for c in COMPILED_CONTROLLERS)
         return f"runs {names} only (got {type(controller).__name__})"
@@ -111,6 +131,30 @@ def unsupported(plant: Any, controller: Any, disturbances: Sequence[Any]) -> str
         if not (hasattr(d, "torque_rule") or getattr(d, "kind", None) in PLANT_ONLY):
             return f"does not know the disturbance {getattr(d, 'kind', type(d).__name__)!r}"
     return None
+
+
+def unwrapped(controller: Any) -> Any:
+    """The controller inside the allocation layer (AllocatedController), or the controller."""
+    return controller.inner if isinstance(controller, AllocatedController) else controller
+
+
+def allocation_arrays(controller: Any, S: int, U: int) -> tuple[Array, Array, Array]:
+    """(aconst, astate, scratch) of the allocation layer for control_step / finish_step:
+    aconst = [mode, detect_nm, recover_nm_per_s, limits (N)]; astate = [capacity (N), last
+    sent (N), has-last flag]; scratch = [tau_c (N), e_P (S), du (U), r (3n), D (N m)]."""
+    team = controller.team
+    n, N = team.n, team.N
+    limits = np.where(team.effort_limit > 0, team.effort_limit, np.inf).astype(float)
+    if isinstance(controller, AllocatedController):
+        st = controller.settings
+        head = [float(controller.mode_code), st.detect_nm, st.recover_nm_per_s]
+        cap = controller.capacity
+    else:
+        head, cap = [0.0, 0.0, 1.0], limits
+    aconst = np.concatenate([head, limits])
+    astate = np.concatenate([cap, np.zeros(N), [0.0]])
+    scratch = np.zeros(N + S + U + 3 * n + N * 6 * (n - 1))
+    return aconst, astate, scratch
 
 
 @njit(cache=True)
@@ -131,7 +175,7 @@ IP_SCALARS = 17  # n N S U case adaptive paper_ff pd_identity q0 q1 d0 d1 la_q l
 
 def pack_parameters(controller: Any, mv: Any, pv: Any, Tc: float) -> tuple:
     """(fp, ip): float and int constants of the run, in _unpack's order."""
-    c, tm = controller, controller.team
+    c, tm = unwrapped(controller), controller.team
     n, N = tm.n, tm.N
     case = c.case
     S, U = case.integral_size, len(c.internal.u_hat)
@@ -208,15 +252,19 @@ def _unpack(fp, ip):
 
 
 @njit(cache=True)
-def control_step(k, t, ref, qpos, qvel, ctrl, Jw, dJw, Mw, nle, oMi, support, fp, ip, rules,
-                 state, log, lo):  # fmt: skip
-    """Measurement, model, law and update law, disturbances, ctrl, Euler update and the
-    pre-step part of log row k (module docstring, step 2).
+def control_step(k, t, ref, qpos, qvel, ctrl, act, noise, Jw, dJw, Mw, nle, oMi, support, fp,
+                 ip, rules, state, aconst, astate, scratch, log, lo):  # fmt: skip
+    """Measurement, model, law and update law, the allocation layer's bounds, disturbances,
+    ctrl, Euler update and the pre-step part of log row k (module docstring, step 2).
 
-    ref (K, 18): [x_r, dx_r, ddx_r] per step; qpos, qvel, ctrl: MuJoCo's; Jw, dJw, Mw, nle,
-    oMi, support: Pinocchio's (PinocchioViews); fp, ip: pack_parameters; rules (R, 5): torque
-    rules; state = [e_I (S); u^_d (6n+N)], advanced in place; log (K, W), lo: column offsets.
-    Returns (code, value): 0 ok, 1 non-finite output or rate, 2 |u_c| beyond the bound."""
+    ref (K, 18): [x_r, dx_r, ddx_r] per step; qpos, qvel, ctrl, act (actuator_force): MuJoCo's;
+    noise (K, N): the torque sensors' bias + noise per step; Jw, dJw, Mw, nle, oMi, support:
+    Pinocchio's (PinocchioViews); fp, ip: pack_parameters; rules (R, 5): torque rules;
+    state = [e_I (S); u^_d (6n+N)], advanced in place; aconst, astate, scratch: the
+    allocation layer's (allocation_arrays); log (K, W), lo: column offsets.
+    Returns (code, value): 0 ok, 1 non-finite output or rate, 2 |u_c| beyond the bound,
+    NEEDS_QP: the command breaks a bound; scratch then holds tau_c, D and the rest, and the
+    caller solves the allocation QP and calls finish_step."""
     r_b, inertia_b, frame_t, gains, g7, gamma, sigma, offs, frame_parent, _, _ = _unpack(fp, ip)
     N, S = ip[1], ip[2]
     case, adaptive, paper_ff, pd_identity = ip[4], ip[5] != 0, ip[6] != 0, ip[7] != 0
@@ -265,9 +313,6 @@ def control_step(k, t, ref, qpos, qvel, ctrl, Jw, dJw, Mw, nle, oMi, support, fp
         return 2, peak
     n6 = u.shape[0] - N
     tau = u[n6:].copy()
-    effect = np.zeros(N)
-    apply_torque_rules(t, tau, rules, effect)
-    ctrl[:N] = tau
     row = log[k]
     row[lo[F_T]] = t
     _put(row, lo, F_XL, p_L)
@@ -281,7 +326,6 @@ def control_step(k, t, ref, qpos, qvel, ctrl, Jw, dJw, Mw, nle, oMi, support, fp
     _put(row, lo, F_Q, q)
     _put(row, lo, F_DQ, dq)
     _put(row, lo, F_TAU_CMD, u[n6:])
-    _put(row, lo, F_EFFECT, effect)
     _put(row, lo, F_HC, u[:n6])
     _put(row, lo, F_UHAT, uh)
     v = lo[F_V]
@@ -291,12 +335,61 @@ def control_step(k, t, ref, qpos, qvel, ctrl, Jw, dJw, Mw, nle, oMi, support, fp
     row[v + 3] = 0.5 * np.dot(dq, dq) if case == CASE_B else 0.0
     _put(row, lo, F_P, p)
     _put(row, lo, F_WRENCH, np.zeros(6))
+    # the allocation layer (coopmanip.control.allocation): bounds, and whether the QP is needed
+    hc = u[:n6]
+    _put(row, lo, F_HINT_CMD, hc - matvec(Gp, matvec(G, hc)))  # P_G h_c
+    sensed = act[:N] + noise[k]
+    _put(row, lo, F_TAU_SENSED, sensed)
+    mode = int(aconst[0])
+    limits = aconst[3 : 3 + N]
+    cap = astate[:N]
+    if mode == 2 and astate[2 * N] > 0:
+        update_capacity(cap, limits, astate[N : 2 * N], sensed, aconst[1], aconst[2], Tc, 2)
+    elif mode == 1:
+        cap[:] = limits
+    for i in range(N):
+        row[lo[F_TAU_LO] + i] = -cap[i]
+        row[lo[F_TAU_HI] + i] = cap[i]
+    U = u_hat.shape[0]
+    scratch[:N] = tau
+    scratch[N : N + S] = e_P[:S]
+    scratch[N + S : N + S + U] = du
+    if mode != 0 and breaks_bounds(tau, cap):
+        o = N + S + U
+        scratch[o : o + r.size] = r.ravel()
+        o += r.size
+        scratch[o:] = internal_torque_map(J, offs, r).ravel()
+        return NEEDS_QP, 0.0
+    finish_step(k, t, tau, 0, 0.0, ctrl, ip, fp, rules, state, astate, scratch, log, lo)
+    return 0, 0.0
+
+
+@njit(cache=True)
+def finish_step(k, t, tau, status, slack, ctrl, ip, fp, rules, state, astate, scratch, log, lo):
+    """The rest of control step k once the torque to send, tau (N,), is known (allocated or
+    not): the torque disturbances, ctrl, the log's tau_sent, effect and allocation status, and
+    the Euler update of e_I and u^_d (not on a least-violation step: no wind-up)."""
+    N, S, case = ip[1], ip[2], ip[4]
+    Tc = fp[3]
+    U = state.shape[0] - S
+    sent = tau.copy()
+    effect = np.zeros(N)
+    apply_torque_rules(t, sent, rules, effect)
+    ctrl[:N] = sent
+    row = log[k]
+    _put(row, lo, F_EFFECT, effect)
+    _put(row, lo, F_TAU_SENT, tau)
+    row[lo[F_ALLOC_STATUS]] = status
+    row[lo[F_ALLOC_SLACK]] = slack
+    astate[N : 2 * N] = tau
+    astate[2 * N] = 1.0
+    if status == STATUS_LEAST_VIOLATION:
+        return
     if case != CASE_DECENTRALIZED:  # (no integral action)
         for i in range(S):
-            e_I[i] += Tc * e_P[i]
-    for i in range(u_hat.shape[0]):
-        u_hat[i] += Tc * du[i]
-    return 0, 0.0
+            state[i] += Tc * scratch[N + i]
+    for i in range(U):
+        state[S + i] += Tc * scratch[N + S + i]
 
 
 @njit(cache=True)
@@ -382,20 +475,46 @@ class CompiledLoop:
         self.state = np.concatenate([controller.internal.e_I, controller.internal.u_hat]).astype(
             float
         )
+        U = len(controller.internal.u_hat)
+        self.aconst, self.astate, self.scratch = allocation_arrays(controller, self.S, U)
+        self.noise = plant.sensor_noise_table(self.K)
         q0, q1, d0, d1 = (int(v) for v in self.mv.index[:4])
         self.qv, self.dqv = self.mv.qpos[q0:q1], self.mv.qvel[d0:d1]
         mv, pv = self.mv, self.pv
-        self.ctrl_args = (mv.qpos, mv.qvel, mv.ctrl, pv.J, pv.dJ, pv.M, pv.nle, pv.oMi,
-                          pv.support, self.fp, self.ip, self.rules, self.state, self.log,
+        self.ctrl_args = (mv.qpos, mv.qvel, mv.ctrl, mv.actuator_force, self.noise, pv.J, pv.dJ,
+                          pv.M, pv.nle, pv.oMi, pv.support, self.fp, self.ip, self.rules,
+                          self.state, self.aconst, self.astate, self.scratch, self.log,
                           self.lo)  # fmt: skip
+        self.finish_args = (mv.ctrl, self.ip, self.fp, self.rules, self.state, self.astate,
+                            self.scratch, self.log, self.lo)  # fmt: skip
+        N, n = team.N, team.n
+        o = N + self.S + U
+        self._r_slice = slice(o, o + 3 * n)
+        self._D_slice = slice(o + 3 * n, None)
+        self._hint = slice(int(self.lo[F_HINT_CMD]), int(self.lo[F_HINT_CMD]) + 6 * n)
+        self.limits = self.aconst[3 : 3 + N]
+
+    def _allocate(self, k: int, t: float) -> None:
+        """The allocation QP of step k (control_step returned NEEDS_QP), then finish_step."""
+        N, n = self.team.N, self.team.n
+        sc = self.scratch
+        tau_c = sc[:N].copy()
+        D = sc[self._D_slice].reshape(N, 6 * (n - 1))
+        cap = self.astate[:N]
+        res = solve_allocation(tau_c, D, -cap, cap, self.limits)
+        r = sc[self._r_slice].reshape(n, 3)
+        self.log[k, self._hint] += internal_wrench_basis(r) @ res.z
+        finish_step(k, t, res.tau, res.status, res.slack_nm, *self.finish_args)
 
     def controller_step(self, k: int) -> None:
-        """Model (Pinocchio) and control_step at step k, raising DivergenceError on a bad
-        command (the plant is not stepped)."""
+        """Model (Pinocchio), control_step and (when needed) the allocation QP at step k,
+        raising DivergenceError on a bad command (the plant is not stepped)."""
         t = k * self.Tc
         self.team.compute_in_place(self.qv, self.dqv)
         code, value = control_step(k, t, self.ref, *self.ctrl_args)
-        if code != 0:
+        if code == NEEDS_QP:
+            self._allocate(k, t)
+        elif code != 0:
             raise controller_divergence(t, code, value)
 
     def run(
@@ -428,7 +547,9 @@ class CompiledLoop:
                 t = k * Tc
                 compute(qv, dqv)
                 code, value = control_step(k, t, ref, *ctrl_args)
-                if code != 0:
+                if code == NEEDS_QP:
+                    self._allocate(k, t)
+                elif code != 0:
                     raise controller_divergence(t, code, value)
                 if wrenches:
                     w = sum((d.wrench_at(t) for d in wrenches), np.zeros(6))
@@ -458,9 +579,11 @@ class CompiledLoop:
         except DivergenceError as exc:
             if stop_on_divergence:
                 _store_state(self.controller, self.state, self.S)
+                _store_allocation(self.controller, self.astate)
                 raise
             meta.update(diverged=True, diverged_at_s=exc.time_s, diverged_where=exc.where)
         _store_state(self.controller, self.state, self.S)
+        _store_allocation(self.controller, self.astate)
         data = {
             name: log[:k, a : a + w].reshape((k, *shape)).copy()
             for (name, shape), a, w in zip(self.shapes.items(), lo, self.widths, strict=True)
@@ -488,6 +611,15 @@ def run_compiled(
 def _store_state(controller: Any, state: Array, S: int) -> None:
     controller.internal.e_I = state[:S].copy()
     controller.internal.u_hat = state[S:].copy()
+
+
+def _store_allocation(controller: Any, astate: Array) -> None:
+    """Hand the layer's bound state back to an AllocatedController (as the Python loop
+    leaves it)."""
+    if isinstance(controller, AllocatedController):
+        N = controller.team.N
+        controller.capacity = astate[:N].copy()
+        controller.sent_prev = astate[N : 2 * N].copy() if astate[2 * N] > 0 else None
 
 
 def reference_table(reference: Any, K: int, Tc: float) -> Array:

@@ -88,6 +88,15 @@ def log_shapes(controller: Any) -> dict[str, tuple[int, ...]]:
         "p": (3 * n,),
         "load_wrench_ext": (6,),
         "contact_force": (),
+        # the allocation layer (coopmanip.control.allocation); without it: tau_sent = tau_cmd,
+        # the actuator limits as bounds, status 0
+        "tau_sent": (N,),
+        "tau_lo": (N,),
+        "tau_hi": (N,),
+        "alloc_status": (),
+        "alloc_slack": (),
+        "h_int_cmd": (6 * n,),
+        "tau_sensed": (N,),
     }
 
 
@@ -170,6 +179,7 @@ def run_closed_loop(
     shapes = log_shapes(controller)
     data = {k: np.full((K, *shape), np.nan) for k, shape in shapes.items()}
     has_wrench = hasattr(plant, "grasp_wrenches")
+    limits = np.where(team.effort_limit > 0, team.effort_limit, np.inf)
     has_obstacles = bool(getattr(plant, "obstacles", None))
     meta = run_meta(control_period_s, plant.timestep_s, K, "python")
     k = 0
@@ -202,7 +212,24 @@ def run_closed_loop(
             data["e_D"][k] = cmd.terms.e_D[: controller.case.integral_size]
             data["q"][k] = s.q
             data["dq"][k] = s.dq
-            data["tau_cmd"][k] = cmd.tau
+            al = cmd.allocation
+            if al is None:
+                data["tau_cmd"][k] = cmd.tau
+                data["tau_lo"][k] = -limits
+                data["tau_hi"][k] = limits
+                data["alloc_status"][k] = 0
+                data["alloc_slack"][k] = 0.0
+                data["h_int_cmd"][k] = cmd.h_c - q.G_pinv @ (q.G @ cmd.h_c)
+            else:
+                data["tau_cmd"][k] = al.tau_c
+                data["tau_lo"][k] = al.lo
+                data["tau_hi"][k] = al.hi
+                data["alloc_status"][k] = al.status
+                data["alloc_slack"][k] = al.slack_nm
+                data["h_int_cmd"][k] = al.h_int_cmd
+            data["tau_sent"][k] = cmd.tau
+            if s.tau_sensed is not None:
+                data["tau_sensed"][k] = s.tau_sensed
             data["tau_applied"][k] = plant.applied_torque()
             data["dist_effect"][k] = effect
             data["load_wrench_ext"][k] = 0.0 if u.load_wrench_w is None else u.load_wrench_w

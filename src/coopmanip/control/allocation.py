@@ -1,0 +1,295 @@
+"""Fault-aware torque allocation across the team (SPEC section 11): a layer after any controller.
+
+With rigid grasps, tau -> tau + D z, D = J^T N_G (N_G a basis of ker G), changes only the
+internal wrench: A D = G N_G = 0, so the load and every joint move exactly as they would
+under tau (:mod:`coopmanip.model.rigid_chain`). Each control step, when the controller's command
+tau_c breaks a bound, this layer picks
+
+    z* = argmin |D z|^2_W   subject to   lo <= tau_c + D z <= hi,    W = diag(1 / limit^2),
+
+the least change of the joint torques, each measured relative to its actuator's limit (so a
+UR5 shoulder and a Jaco2 wrist count alike), and sends tau_c + D z*. Where no z is feasible
+it sends the least violation instead: argmin |s|^2_W + 1e-6 |D z|^2_W with
+lo <= tau_c + D z - s <= hi, logged (status 2, the largest |s|), never an exception. The QP is
+solved by DAQP (a dual active-set solver, ~6 us for these 6(n-1)-variable problems here;
+through qpsolvers' generic call it took ~21 us, so the hot path calls daqp directly and the
+tests hold the answer to a second solver, ProxQP, through qpsolvers).
+
+Bounds (:func:`update_capacity`): lo = -c, hi = c with c the capacity of each joint. Mode
+``limits``: c = the actuator (URDF effort) limits. Mode ``sensed``: the joint torque sensors
+show what each joint delivered during the last control period; a joint that delivered less
+than commanded by more than ``detect_nm`` gets c = |what it delivered|; otherwise c grows back
+toward its limit at ``recover_nm_per_s``, so that the end of a fault is found (a joint still
+clipped shows its shortfall again and is tightened again).
+
+No wind-up: when the command cannot be brought inside the bounds (status 2), the load moves
+differently from what the controller asked for, so its integrators and adaptive estimates are
+not advanced on that step (conditional integration). Inside the bounds the applied torque has
+exactly the commanded load-space effect and nothing needs to be frozen.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import daqp
+import numpy as np
+from numba import njit
+
+from ..errors import ConfigError
+from ..geometry import Array
+from ..model.rigid_chain import internal_wrench_basis
+from ..model.team import TeamModel, TeamQuantities, TeamState
+
+# ruff: noqa: N803, N806  (the paper's upper-case matrix names)
+
+ALLOCATION_MODES = ("none", "limits", "sensed")
+MODE_CODES = {"none": 0, "limits": 1, "sensed": 2}
+STATUS_NONE, STATUS_CORRECTED, STATUS_LEAST_VIOLATION = 0, 1, 2
+LEAST_VIOLATION_REG = 1e-6  # weight of |D z|^2_W beside |s|^2_W when infeasible
+_DAQP_OPTIMAL = (1, 2)  # DAQP's exit flags for an optimal (2: soft-optimal) solution
+
+
+@dataclass(frozen=True)
+class AllocationSettings:
+    """The allocation layer's configuration.
+
+    Attributes:
+        mode: "none" (send tau_c), "limits" (bounds = actuator limits), "sensed" (bounds from
+            the joint torque sensors, see the module docstring).
+        detect_nm: a joint that delivered less than commanded by more than this [N m] is taken
+            as unable to deliver more (keep it above the sensor noise).
+        recover_nm_per_s: rate [N m/s] at which a tightened capacity grows back to its limit.
+    """
+
+    mode: str = "none"
+    detect_nm: float = 0.02
+    recover_nm_per_s: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.mode not in ALLOCATION_MODES:
+            raise ConfigError("controller.allocation", self.mode, f"one of {ALLOCATION_MODES}")
+        if not (np.isfinite(self.detect_nm) and self.detect_nm >= 0):
+            raise ConfigError(
+                "controller.allocation_detect_nm", self.detect_nm, "a finite torque >= 0 [N m]"
+            )
+        if not (np.isfinite(self.recover_nm_per_s) and self.recover_nm_per_s > 0):
+            raise ConfigError(
+                "controller.allocation_recover_nm_per_s",
+                self.recover_nm_per_s,
+                "a finite rate > 0 [N m/s]",
+            )
+
+
+@njit(cache=True)
+def internal_torque_map(J, offs, r):
+    """D = J^T N_G, (N, 6(n-1)), with N_G of :func:`coopmanip.model.rigid_chain.
+    internal_wrench_basis` (column block j-1: h_j = e, h_1 = -G_1^-1 G_j e), block by block.
+
+    J (6n, N) stacked grasp Jacobians; offs (n+1,) arm column offsets; r (n, 3)."""
+    n = r.shape[0]
+    N = J.shape[1]
+    D = np.zeros((N, 6 * (n - 1)))
+    a0, a1 = offs[0], offs[1]
+    for j in range(1, n):
+        c = 6 * (j - 1)
+        # -G_1^-1 G_j = -[[I, 0], [S(r_j - r_1), I]]
+        d = r[j] - r[0]
+        S = np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
+        b0, b1 = offs[j], offs[j + 1]
+        for col in range(a0, a1):  # arm 1's rows of D: J_1^T (-G_1^-1 G_j)
+            for e in range(6):
+                acc = -J[e, col]
+                if e < 3:
+                    for m in range(3):
+                        acc -= J[3 + m, col] * S[m, e]
+                D[col, c + e] = acc
+        for col in range(b0, b1):  # arm j's rows: J_j^T
+            for e in range(6):
+                D[col, c + e] = J[6 * j + e, col]
+    return D
+
+
+@njit(cache=True)
+def update_capacity(capacity, limits, sent_prev, sensed, detect, rate, dt, mode):
+    """Advance the per-joint capacity c (N,) in place (module docstring) and return nothing.
+
+    mode 1 (limits): c = limits. mode 2 (sensed): sent_prev (N,) is what the layer sent during
+    the last period, sensed (N,) what the sensors measured over it."""
+    N = capacity.shape[0]
+    for k in range(N):
+        if mode != 2:
+            capacity[k] = limits[k]
+            continue
+        delivered = abs(sensed[k])
+        if abs(sent_prev[k]) - delivered > detect:
+            capacity[k] = min(delivered, limits[k])
+        else:
+            capacity[k] = min(limits[k], capacity[k] + rate * dt)
+
+
+@njit(cache=True)
+def breaks_bounds(tau, capacity):
+    """True when some |tau_k| exceeds its capacity."""
+    for k in range(tau.shape[0]):
+        if abs(tau[k]) > capacity[k]:
+            return True
+    return False
+
+
+@dataclass(frozen=True)
+class AllocationResult:
+    """One allocation. tau (N,): what is sent; z (6(n-1),): the internal-wrench coordinates
+    (D z the torque change, N_G z the internal wrench it adds); status: 0 nothing needed,
+    1 corrected inside the bounds, 2 infeasible (least violation); slack_nm: the largest bound
+    violation of tau [N m] (0 unless status 2)."""
+
+    tau: Array
+    z: Array
+    status: int
+    slack_nm: float
+
+
+def solve_allocation(
+    tau_c: Array, D: Array, lo: Array, hi: Array, limits: Array
+) -> AllocationResult:
+    """The allocation QP of the module docstring for the command tau_c (N,), D (N, m), bounds
+    lo, hi (N,), limits (N,) (the weights W = diag(1/limit^2)). Never raises on infeasibility."""
+    N, m = D.shape
+    w = 1.0 / np.maximum(np.asarray(limits, float), 1e-9) ** 2
+    WD = D * w[:, None]
+    H = D.T @ WD + 1e-12 * np.eye(m)
+    upper, lower = hi - tau_c, lo - tau_c
+    z, _, flag, _ = daqp.solve(H, np.zeros(m), np.ascontiguousarray(D), upper, lower)
+    if flag in _DAQP_OPTIMAL:
+        # feasible: inside the bounds to DAQP's primal tolerance (~1e-15 N m here)
+        return AllocationResult(tau_c + D @ z, np.asarray(z, float), STATUS_CORRECTED, 0.0)
+    # infeasible: least violation, variables [z; s]
+    Hf = np.zeros((m + N, m + N))
+    Hf[:m, :m] = LEAST_VIOLATION_REG * H
+    Hf[m:, m:] = np.diag(w)
+    Hf[m:, m:] += 1e-12 * np.eye(N)
+    Af = np.hstack([D, -np.eye(N)])
+    x, _, flag2, _ = daqp.solve(Hf, np.zeros(m + N), Af, upper, lower)
+    if flag2 not in _DAQP_OPTIMAL:  # cannot happen for this always-feasible QP; be safe
+        x = np.zeros(m + N)
+    z = np.asarray(x[:m], float)
+    tau = tau_c + D @ z
+    slack = float(max(0.0, np.max(tau - hi), np.max(lo - tau)))
+    return AllocationResult(tau, z, STATUS_LEAST_VIOLATION, slack)
+
+
+@dataclass(frozen=True)
+class AllocationStep:
+    """What the layer did at one control step (carried by the Command).
+
+    tau_c (N,): the controller's command; lo, hi (N,): the bounds in force; status, slack_nm
+    as AllocationResult; h_int_cmd (6n,): the commanded internal wrench P_G h_c + N_G z."""
+
+    tau_c: Array
+    lo: Array
+    hi: Array
+    status: int
+    slack_nm: float
+    h_int_cmd: Array
+
+
+class AllocatedController:
+    """Any controller followed by the allocation layer (module docstring): the same interface
+    (``evaluate``, ``step``, ``internal``, ``reset``), with the command's tau replaced by the
+    allocated torque and :attr:`Command.allocation` filled. ``evaluate`` advances the layer's
+    bound state (it is called once per control step by the loops).
+
+    Args:
+        inner: the controller (the framework's cases, the baselines, ...).
+        settings: AllocationSettings (mode "none" passes tau_c through, logging the bounds).
+        control_period_s: the period at which evaluate is called (the capacity's clock).
+    """
+
+    def __init__(self, inner: Any, settings: AllocationSettings, control_period_s: float) -> None:
+        self.inner = inner
+        self.settings = settings
+        self.team: TeamModel = inner.team
+        self.control_period_s = float(control_period_s)
+        self.limits = np.asarray(self.team.effort_limit, float).copy()
+        self.limits[self.limits <= 0] = np.inf
+        self.reset_allocation()
+
+    # -- the wrapped controller's interface --------------------------------------------
+    def __getattr__(self, name: str) -> Any:  # reference, case, adaptive, gains, ...
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    @property
+    def internal(self) -> Any:
+        return self.inner.internal
+
+    @internal.setter
+    def internal(self, value: Any) -> None:
+        self.inner.internal = value
+
+    @property
+    def name(self) -> str:
+        return f"{self.inner.name}+{self.settings.mode}"
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self.reset_allocation()
+
+    def reset_allocation(self) -> None:
+        self.capacity = self.limits.copy()
+        self.sent_prev: Array | None = None
+
+    @property
+    def mode_code(self) -> int:
+        return MODE_CODES[self.settings.mode]
+
+    def evaluate(
+        self, s: TeamState, t: float, internal: Any, q: TeamQuantities | None = None
+    ) -> tuple[Any, Array, Array]:
+        if q is None:
+            q = self.team.update(s)
+        cmd, de_I, du = self.inner.evaluate(s, t, internal, q)
+        tau_c = np.asarray(cmd.tau, float).copy()
+        mode = self.mode_code
+        if mode == 2:
+            if s.tau_sensed is None:
+                raise ConfigError(
+                    "controller.allocation",
+                    "sensed",
+                    "needs joint torque sensing from the plant (the MuJoCo plant has it)",
+                )
+            if self.sent_prev is not None:
+                st = self.settings
+                update_capacity(
+                    self.capacity, self.limits, self.sent_prev, s.tau_sensed,
+                    st.detect_nm, st.recover_nm_per_s, self.control_period_s, mode,
+                )  # fmt: skip
+        elif mode == 1:
+            self.capacity[:] = self.limits
+        h_int = cmd.h_c - q.G_pinv @ (q.G @ cmd.h_c)  # P_G h_c
+        if mode != 0 and breaks_bounds(tau_c, self.capacity):
+            D = internal_torque_map(q.J, self.team.arm_offsets, q.r)
+            res = solve_allocation(tau_c, D, -self.capacity, self.capacity, self.limits)
+            h_int = h_int + internal_wrench_basis(q.r) @ res.z
+            tau, status, slack = res.tau, res.status, res.slack_nm
+        else:
+            tau, status, slack = tau_c, STATUS_NONE, 0.0
+        if status == STATUS_LEAST_VIOLATION:  # no wind-up (module docstring)
+            de_I = np.zeros_like(de_I)
+            du = np.zeros_like(du)
+        self.sent_prev = tau.copy()
+        cmd.tau = tau
+        cmd.u_c = np.concatenate([cmd.h_c, tau])
+        cmd.allocation = AllocationStep(
+            tau_c, -self.capacity.copy(), self.capacity.copy(), status, slack, h_int
+        )
+        return cmd, de_I, du
+
+    def step(self, s: TeamState, t: float, dt: float) -> Any:
+        cmd, de_I, du = self.evaluate(s, t, self.internal)
+        self.internal.e_I = self.internal.e_I + dt * de_I
+        self.internal.u_hat = self.internal.u_hat + dt * du
+        return cmd

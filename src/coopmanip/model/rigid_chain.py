@@ -1,0 +1,106 @@
+"""The team as the closed chain it really is (SPEC section 11): rigid grasps, only tau acts.
+
+For n arms with square, nonsingular grasp Jacobians J_i (6-DoF arms away from singularities),
+eliminating the grasp wrenches h and the joint accelerations from (2a), (2b) and the rigid-grasp
+kinematics J ddgamma + dJ dgamma = G^T dv_L + dG^T v_L gives
+
+    M_t dv_L + b_t = A tau (+ w_ext)                                           (SPEC 11a)
+    A   = G J^-T                       (6, N)   load-space effect of the joint torques
+    M_t = M + A B A^T                  (6, 6)   symmetric positive definite
+    b_t = b_L + A (b_R + B J^-1 (dG^T v_L - dJ dgamma)),  dG_i^T v_L = [w x (w x r_i); 0]
+    h   = J^-T (tau - B ddgamma - b_R)          the grasp wrenches that result.
+
+Internal wrenches: N_G (6n, 6(n-1)) is a basis of ker G; tau -> tau + J^T N_G z changes A tau by
+A J^T N_G z = G N_G z = 0, so neither the load nor any joint moves differently: only the
+internal (squeezing) wrench P_G h changes. This is the freedom the allocation layer
+(:mod:`coopmanip.control.allocation`) uses to relieve a joint that cannot deliver its torque.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ModelError
+from ..geometry import Array, skew
+from .team import TeamQuantities, TeamState
+
+
+def internal_wrench_basis(r: Array) -> Array:
+    """N_G, (6n, 6(n-1)): column block j-1 (j = 2..n) is the internal wrench in which arm j
+    pushes with a unit wrench e (at its grasp point) and arm 1 holds it: h_j = e,
+    h_1 = -G_1^-1 G_j e, every other h_i = 0; so G N_G = 0 and the columns are independent.
+
+    r: world vectors load CoM -> grasp point i, (n, 3)."""
+    n = r.shape[0]
+    out = np.zeros((6 * n, 6 * (n - 1)))
+    G1_inv = np.eye(6)
+    G1_inv[3:, :3] = -skew(r[0])
+    for j in range(1, n):
+        Gj = np.eye(6)
+        Gj[3:, :3] = skew(r[j])
+        c = 6 * (j - 1)
+        out[:6, c : c + 6] = -G1_inv @ Gj
+        out[6 * j : 6 * j + 6, c : c + 6] = np.eye(6)
+    return out
+
+
+@dataclass(frozen=True)
+class RigidChain:
+    """The rigid-chain quantities at one state (SPEC section 11); shapes for n arms, N joints.
+
+    Attributes:
+        A (6, N): G J^-T. M_t (6, 6): M + A B A^T. b_t (6,): the bias of (11a).
+        N_G (6n, 6(n-1)): basis of ker G. D (N, 6(n-1)): J^T N_G, the joint torques of the
+            internal wrenches (A D = 0). J_inv (N, 6n): J^-1 (block-diagonal).
+    """
+
+    A: Array
+    M_t: Array
+    b_t: Array
+    N_G: Array
+    D: Array
+    J_inv: Array
+
+    def load_acceleration(self, tau: Array, w_ext: Array | None = None) -> Array:
+        """dv_L from (11a) for joint torques tau (N,) and an external load wrench (6,)."""
+        rhs = self.A @ tau - self.b_t
+        if w_ext is not None:
+            rhs = rhs + w_ext
+        return np.linalg.solve(self.M_t, rhs)
+
+
+def square_jacobian_blocks(q: TeamQuantities, arm_slices: list[slice]) -> None:
+    """Raise ModelError unless every arm's grasp Jacobian J_i is square (6 joints): the
+    rigid-chain form (11a) eliminates the joint accelerations through J_i^-1."""
+    for i, sl in enumerate(arm_slices):
+        if sl.stop - sl.start != 6:
+            raise ModelError(
+                f"the rigid-chain quantities need square grasp Jacobians: arm {i} has "
+                f"{sl.stop - sl.start} joints (6 are needed); redundant arms are not supported"
+            )
+
+
+def rigid_chain(q: TeamQuantities, s: TeamState, arm_slices: list[slice]) -> RigidChain:
+    """A, M_t, b_t, N_G, J^T N_G at the state s whose model quantities are q (SPEC 11a).
+
+    Raises ModelError for an arm that is not 6-DoF or a J_i that is singular."""
+    square_jacobian_blocks(q, arm_slices)
+    n, N = q.n, q.N
+    J_inv = np.zeros((N, 6 * n))
+    for i, sl in enumerate(arm_slices):
+        Ji = q.J[6 * i : 6 * i + 6, sl]
+        cond = np.linalg.cond(Ji)
+        if not np.isfinite(cond) or cond > 1e8:
+            raise ModelError(f"arm {i}'s grasp Jacobian is singular (condition number {cond:.3g})")
+        J_inv[sl, 6 * i : 6 * i + 6] = np.linalg.inv(Ji)
+    A = q.G @ J_inv.T
+    M_t = q.M + A @ q.B @ A.T
+    omega = s.v_L[3:]
+    dGv = np.zeros(6 * n)  # dG^T v_L: [omega x (omega x r_i); 0] per arm
+    for i in range(n):
+        dGv[6 * i : 6 * i + 3] = np.cross(omega, np.cross(omega, q.r[i]))
+    b_t = q.b_L + A @ (q.b_R + q.B @ (J_inv @ (dGv - q.dJ @ s.dq)))
+    N_G = internal_wrench_basis(q.r)
+    return RigidChain(A=A, M_t=0.5 * (M_t + M_t.T), b_t=b_t, N_G=N_G, D=q.J.T @ N_G, J_inv=J_inv)
