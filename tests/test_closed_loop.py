@@ -136,7 +136,15 @@ def test_vectorised_error_series_equals_the_per_step_form(a_base, paper):
     log.meta["r_b"] = paper.model.r_b.tolist()
     log.data["h_meas"][7] = np.nan  # a step without a measurement
     log.data["x_L"][11, 3:] += [0.4, -0.3, 2.9]  # a large attitude error too
-    fast, slow = error_series(log), _error_series_per_step(log)
+    slow = _error_series_per_step(log)
+    # the loop's own commanded internal wrench P_G h_c (+ N_G z), logged as h_int_cmd: equal
+    # to the per-step projection of h_c to rounding (this run has no allocation)
+    logged = error_series(log)["internal_cmd"]
+    scale = np.abs(log["h_c"]).max()
+    keep = np.arange(len(logged)) != 11  # (step 11's attitude was altered after the run)
+    np.testing.assert_allclose(logged[keep], slow["internal_cmd"][keep], rtol=0, atol=1e-12 * scale)
+    del log.data["h_int_cmd"]  # a log without it: the projection computed from h_c
+    fast = error_series(log)
     for key, ref in slow.items():
         np.testing.assert_allclose(fast[key], ref, rtol=1e-9, atol=1e-12, err_msg=key)
     assert np.isnan(fast["internal_meas"][7]) and fast["att"][11] > 1.0

@@ -229,7 +229,8 @@ def test_reproduce_end_to_end_on_a_short_horizon(tmp_path):
     assert all({"id", "statement", "values", "holds"} <= set(c) for c in claims["claims"])
     assert (out / "fig3.png").is_file() and (out / "REPORT.md").is_file()
     assert "| A-base-tracks |" in (out / "REPORT.md").read_text()
-    assert len(list(out.glob("*/*/metrics.json"))) == 12
+    assert len(list(out.glob("*/*/metrics.json"))) == 16  # 12 + 4 with the allocation
+    assert len(claims["claims_with_allocation"]) == 8
     # resume: a finished run is not redone; a removed one is
     keep = out / "paper" / "a-base" / "log.npz"
     stamp = keep.stat().st_mtime_ns
@@ -245,7 +246,7 @@ def test_reproduce_saturated_overrides_touch_only_the_saturated_runs():
     m = dict(run_matrix((), saturated_overrides=("disturbances.0.limit_nm=6.5",)))
     assert m["paper/a-base"].disturbances[0].limit_nm == 6.5
     assert m["paper-nominal/a-base"].disturbances == []
-    assert len(m) == 12
+    assert len(m) == 16
 
 
 def test_demo_passes_every_option_of_reproduce(monkeypatch, tmp_path):

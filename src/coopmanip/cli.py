@@ -127,9 +127,13 @@ def reproduce(
         )
         prog.update(task, completed=total)
     claims = json.loads(Path(paths["claims"]).read_text())
+    with_alloc = {c["id"]: c["holds"] for c in claims.get("claims_with_allocation", [])}
+    typer.echo(f"  {'claim':<32} {'published law':<15} with sensed allocation")
     for c in claims["claims"]:
         mark = "holds" if c["holds"] else "DOES NOT HOLD"
-        typer.echo(f"  {c['id']:<32} {mark}")
+        alloc = with_alloc.get(c["id"])
+        other = "-" if alloc is None else ("holds" if alloc else "DOES NOT HOLD")
+        typer.echo(f"  {c['id']:<32} {mark:<15} {other}")
     for name in ("fig3.png", "claims", "report"):
         if name in paths:
             label = {"fig3.png": "figure", "claims": "claims", "report": "report"}[name]

@@ -76,7 +76,10 @@ def error_series(log: Any) -> dict[str, Array]:
         "att": att,
         "grasp": grasp,
         "torque": np.linalg.norm(log["tau_applied"], axis=1),
-        "internal_cmd": internal_wrench_norms(R, r_b, log["h_c"]),
+        # the commanded internal wrench P_G h_c + N_G z (the allocation's squeeze included)
+        "internal_cmd": np.linalg.norm(log["h_int_cmd"], axis=1)
+        if "h_int_cmd" in log.data
+        else internal_wrench_norms(R, r_b, log["h_c"]),
         "internal_meas": internal_wrench_norms(R, r_b, log["h_meas"]),
         "weld_pos": np.nanmax(log["weld_pos_m"], axis=1)
         if np.isfinite(log["weld_pos_m"]).any()
@@ -121,5 +124,10 @@ def window_metrics(log: Any, windows: dict[str, tuple[float, float]]) -> dict[st
             "max_weld_violation_m": _peak(es["weld_pos"][m]),
             "max_weld_violation_rad": _peak(es["weld_ang"][m]),
         }
+        if "alloc_status" in log.data:  # the allocation layer (coopmanip.control.allocation)
+            st = log["alloc_status"][m]
+            w["alloc_share_corrected"] = float(np.mean(st > 0)) if len(st) else float("nan")
+            w["alloc_share_infeasible"] = float(np.mean(st == 2)) if len(st) else float("nan")
+            w["alloc_max_slack_nm"] = _peak(log["alloc_slack"][m])
         out[name] = {k: (_clean(v) if isinstance(v, float) else v) for k, v in w.items()}
     return out

@@ -47,6 +47,24 @@ def render_report(metrics: dict[str, Any], claims: dict[str, Any], matrix: list[
     ]
     for c in claims.get("claims", []):
         lines.append(f"| {c['id']} | {'yes' if c['holds'] else '**no**'} | {c['statement']} |")
+    alloc = claims.get("claims_with_allocation", [])
+    if alloc:
+        lines += [
+            "",
+            "## Claims with the sensed torque allocation",
+            "",
+            "The same claims, each run followed by the allocation layer (`controller.allocation:"
+            " sensed`, coopmanip.control.allocation): internal wrenches relieve the saturated "
+            "joint, read from the joint torque sensors.",
+            "",
+            "| id | holds | measured |",
+            "|---|---|---|",
+        ]
+        for c in alloc:
+            vals = ", ".join(
+                f"{k} {v:.3g}" for k, v in c["values"].items() if isinstance(v, (int, float))
+            )
+            lines.append(f"| {c['id']} | {'yes' if c['holds'] else '**no**'} | {vals} |")
     lines += ["", "## Claims (inverse reading of Gamma_d)", "", "| id | holds |", "|---|---|"]
     for c in claims.get("claims_inverse", []):
         lines.append(f"| {c['id']} | {'yes' if c['holds'] else '**no**'} |")

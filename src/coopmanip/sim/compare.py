@@ -37,6 +37,14 @@ CONTROLLERS: dict[str, list[str]] = {
     "B-adaptive": ["controller.case=b", "controller.adaptive=true"],
     "traditional": ["controller.kind=traditional"],
     "decentralized": ["controller.kind=decentralized"],
+    # followed by the allocation layer (coopmanip.control.allocation)
+    "traditional+sensed": ["controller.kind=traditional", "controller.allocation=sensed"],
+    "traditional+limits": ["controller.kind=traditional", "controller.allocation=limits"],
+    "A-base+sensed": [
+        "controller.case=a",
+        "controller.adaptive=false",
+        "controller.allocation=sensed",
+    ],
 }
 
 
@@ -92,6 +100,8 @@ FIELDS = [
     "peak_att_during_rad",
     "rms_att_late_rad",
     "rms_torque_during_nm",
+    "rms_internal_wrench_during",
+    "alloc_share_corrected_during",
     "wall_time_s",
     "realtime_factor",
 ]
@@ -161,6 +171,8 @@ def run_cell(cell: dict[str, Any], overrides: tuple[str, ...] = ()) -> dict[str,
             peak_att_during_rad=w["during"]["peak_att_error_rad"],
             rms_att_late_rad=w["late"]["rms_att_error_rad"],
             rms_torque_during_nm=w["during"]["rms_torque_nm"],
+            rms_internal_wrench_during=w["during"]["rms_internal_wrench_meas"],
+            alloc_share_corrected_during=w["during"].get("alloc_share_corrected"),
         )
     return row
 

@@ -23,10 +23,14 @@ from .job import METRICS_NAME, finished, run_scenario
 from .runner import RunLog
 
 SCENARIOS = ("paper", "paper-nominal")
-MODES = {
-    "base": (False, "literal"),
-    "adaptive": (True, "literal"),
-    "adaptive-inverse": (True, "inverse"),
+MODES = {  # folder suffix: (adaptive, reading of Gamma_d, allocation)
+    "base": (False, "literal", "none"),
+    "adaptive": (True, "literal", "none"),
+    "adaptive-inverse": (True, "inverse", "none"),
+    # the paper's law followed by the sensed allocation (coopmanip.control.allocation): the
+    # saturated scene only (claims_with_allocation)
+    "base-sensed": (False, "literal", "sensed"),
+    "adaptive-sensed": (True, "literal", "sensed"),
 }
 
 
@@ -40,7 +44,9 @@ def run_matrix(
     out = []
     for folder, scen in zip(SCENARIOS, scenarios, strict=True):
         for case in ("a", "b"):
-            for mode, (adaptive, reading) in MODES.items():
+            for mode, (adaptive, reading, allocation) in MODES.items():
+                if allocation != "none" and folder != "paper":
+                    continue
                 extra = saturated_overrides if folder == "paper" else ()
                 sc = load_scenario(
                     scen,
@@ -50,6 +56,7 @@ def run_matrix(
                         f"controller.case={case}",
                         f"controller.adaptive={str(adaptive).lower()}",
                         f"controller.gamma_d_reading={reading}",
+                        f"controller.allocation={allocation}",
                     ),
                 )
                 out.append((f"{folder}/{case}-{mode}", sc))
@@ -111,6 +118,13 @@ def summarize(out: Path, matrix: list[tuple[str, Scenario]] | None = None) -> di
         runs.update({f"{c}-adaptive": metrics[f"paper/{c}-{suffix}"] for c in "ab"})
         key = "claims" if reading == "literal" else "claims_inverse"
         claims[key] = evaluate_claims(runs)
+    claims["claims_with_allocation"] = evaluate_claims(
+        {
+            f"{c}-{m}": metrics.get(f"paper/{c}-{m}-sensed")
+            for c in "ab"
+            for m in ("base", "adaptive")
+        }
+    )
     claims["gamma_d_effect"] = _gamma_d_effect(metrics)
     claims["saturation"] = _saturation_facts(out, sat_sc)
     paths = {"claims": write_json_atomic(out / "claims.json", claims)}
