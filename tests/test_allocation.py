@@ -16,6 +16,7 @@ from coopmanip.control.allocation import (
     update_capacity,
 )
 from coopmanip.errors import ConfigError
+from coopmanip.experiments.job import run_scenario
 from coopmanip.model.arms import builtin_arm
 from coopmanip.model.rigid_chain import internal_wrench_basis, rigid_chain
 from coopmanip.model.scenes import paper_load, ring_team
@@ -23,7 +24,6 @@ from coopmanip.plant.base import PlantInput
 from coopmanip.plant.mujoco_plant import MujocoPlant
 from coopmanip.scenario.schema import load_scenario
 from coopmanip.sim.build import build
-from coopmanip.sim.job import run_scenario
 from coopmanip.sim.runner import run_closed_loop
 
 from .conftest import Team, random_state

@@ -222,7 +222,7 @@ def test_decentralized_baseline_on_its_own_claims():
 
 
 def test_payload_mismatch_is_reported_in_the_run(tmp_path):
-    from coopmanip.sim.job import run_scenario
+    from coopmanip.experiments.job import run_scenario
 
     sc = load_scenario(
         "paper-nominal",

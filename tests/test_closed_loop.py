@@ -8,7 +8,8 @@ from coopmanip.control.reference import Sinusoid
 from coopmanip.disturbances import TorqueSaturation
 from coopmanip.errors import ConfigError
 from coopmanip.plant.mujoco_plant import MujocoPlant
-from coopmanip.sim.runner import RunLog, run_closed_loop
+from coopmanip.runlog import RunLog
+from coopmanip.sim.runner import run_closed_loop
 
 
 def _loop(team, case="a", adaptive=False, t_end=10.0, disturbances=(), **kw):
@@ -99,11 +100,31 @@ def test_bad_saturation(paper, kw, field):
 
 def test_log_roundtrip(tmp_path, paper):
     log, _ = _loop(paper, t_end=0.05)
+    log.meta.update(peak=np.float64(2.5), bound=float("inf"), sizes=np.array([2, 3]))
     path = log.save(tmp_path / "log.npz")
     back = RunLog.load(path)
     np.testing.assert_array_equal(back["x_L"], log["x_L"])
-    assert back.meta == log.meta
+    assert back.meta == {**log.meta, "sizes": [2, 3]}  # JSON: numpy values as plain ones
+    assert back.meta["bound"] == float("inf") and type(back.meta["peak"]) is float
     assert not list(tmp_path.glob("*.part"))
+
+
+def test_a_damaged_or_foreign_log_is_a_clear_error(tmp_path, paper):
+    from coopmanip.runlog import LogError
+
+    log, _ = _loop(paper, t_end=0.02)
+    good = log.save(tmp_path / "log.npz").read_bytes()
+    cases = {
+        "truncated.npz": good[: len(good) // 2],
+        "flipped.npz": good[:200] + bytes([good[200] ^ 0xFF]) + good[201:],
+        "text.npz": b"not a log at all",
+    }
+    for name, blob in cases.items():
+        (tmp_path / name).write_bytes(blob)
+    np.savez(tmp_path / "foreign.npz", a=np.zeros(3))
+    for name in (*cases, "foreign.npz", "missing.npz"):
+        with pytest.raises(LogError, match=name):
+            RunLog.load(tmp_path / name)
 
 
 def _error_series_per_step(log):

@@ -440,7 +440,7 @@ def test_loop_choice_is_validated(paper):
 
 
 def test_bench_writes_the_promised_keys(monkeypatch):
-    from coopmanip import bench
+    from coopmanip.experiments import bench
 
     res = bench.run_benchmarks((2,), reps=20, warmup=5, closed_loop_s=0.2, repeats=1, by_n_s=0.05)
     names = {(r["name"], r["case"]) for r in res["results"]}

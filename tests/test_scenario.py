@@ -11,6 +11,8 @@ from typer.testing import CliRunner
 from coopmanip.analysis.claims import evaluate_claims
 from coopmanip.cli import app
 from coopmanip.errors import ConfigError
+from coopmanip.experiments.reproduce import reproduce
+from coopmanip.runlog import RunLog
 from coopmanip.scenario.schema import (
     builtin_names,
     dump_scenario,
@@ -18,8 +20,6 @@ from coopmanip.scenario.schema import (
     parse_scenario,
 )
 from coopmanip.sim.build import build
-from coopmanip.sim.reproduce import reproduce
-from coopmanip.sim.runner import RunLog
 
 runner = CliRunner()
 
@@ -241,7 +241,7 @@ def test_reproduce_end_to_end_on_a_short_horizon(tmp_path):
 
 
 def test_reproduce_saturated_overrides_touch_only_the_saturated_runs():
-    from coopmanip.sim.reproduce import run_matrix
+    from coopmanip.experiments.reproduce import run_matrix
 
     m = dict(run_matrix((), saturated_overrides=("disturbances.0.limit_nm=6.5",)))
     assert m["paper/a-base"].disturbances[0].limit_nm == 6.5
@@ -256,7 +256,7 @@ def test_demo_passes_every_option_of_reproduce(monkeypatch, tmp_path):
 
     from typer.testing import CliRunner
 
-    import coopmanip.sim.reproduce as rep
+    import coopmanip.experiments.reproduce as rep
     from coopmanip.cli import app
 
     seen = {}

@@ -5,7 +5,7 @@ import csv
 import pytest
 
 from coopmanip.errors import ConfigError
-from coopmanip.sim.sweep import cells, parse_vary, split_values, sweep
+from coopmanip.experiments.sweep import cells, parse_vary, split_values, sweep
 
 SHORT = ["duration_s=0.3", "windows={all: {t0: 0.0, t1: 0.3}, late: {t0: 0.15, t1: 0.3}}"]
 

@@ -6,8 +6,8 @@ from PIL import Image
 
 from coopmanip.analysis.video import render_run
 from coopmanip.errors import ConfigError, CoopmanipError
+from coopmanip.experiments.job import run_scenario
 from coopmanip.scenario.schema import load_scenario
-from coopmanip.sim.job import run_scenario
 
 SHORT = [
     "duration_s=0.4",

@@ -54,8 +54,8 @@ _LAZY = {
     "Scenario": "coopmanip.scenario.schema",
     "build": "coopmanip.sim.build",
     "run_closed_loop": "coopmanip.sim.runner",
-    "RunLog": "coopmanip.sim.runner",
-    "run_scenario": "coopmanip.sim.job",
+    "RunLog": "coopmanip.runlog",
+    "run_scenario": "coopmanip.experiments.job",
 }
 
 __all__ = ["CoopmanipError", "ConfigError", "DivergenceError", "IKError", "ModelError", *_LAZY]

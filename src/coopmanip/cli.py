@@ -49,8 +49,8 @@ def run(
     set_: list[str] = typer.Option([], "--set", help="override a field: key.sub=value"),
 ) -> None:
     """One simulation: log.npz, metrics.json, scenario.yaml and run.png in OUT."""
+    from .experiments.job import run_scenario
     from .scenario.schema import load_scenario
-    from .sim.job import run_scenario
 
     overrides = list(set_)
     if case is not None:
@@ -104,8 +104,8 @@ def reproduce(
     """The paper's Section IV: Fig. 3's configurations, claims.json, fig3.png, REPORT.md."""
     from rich.progress import Progress
 
-    from .sim.reproduce import reproduce as _reproduce
-    from .sim.reproduce import run_matrix
+    from .experiments.reproduce import reproduce as _reproduce
+    from .experiments.reproduce import run_matrix
 
     total = len(run_matrix(tuple(set_), saturated_overrides=tuple(set_saturated)))
     with Progress() as prog:
@@ -146,14 +146,14 @@ def plot(
 ) -> None:
     """Redraw the figures from saved logs, without simulating again."""
     from .analysis.figures import run_figure
-    from .sim.runner import RunLog
+    from .runlog import RunLog
 
     if (run_dir / "log.npz").is_file():
         path = run_figure(RunLog.load(run_dir / "log.npz"), run_dir / "run.png")
         typer.echo(f"figure: {path}")
         return
     if (run_dir / "paper").is_dir():
-        from .sim.reproduce import summarize
+        from .experiments.reproduce import summarize
 
         paths = summarize(run_dir)
         typer.echo(f"figure: {paths.get('fig3.png')}\nreport: {paths['report']}")
@@ -201,8 +201,8 @@ def compare(
     """Controllers x disturbances x teams: results.csv (resumable), summary.md, summary.png."""
     from rich.progress import Progress
 
-    from .sim.compare import CONTROLLERS, DISTURBANCES, grid
-    from .sim.compare import compare as _compare
+    from .experiments.compare import CONTROLLERS, DISTURBANCES, grid
+    from .experiments.compare import compare as _compare
 
     def split(text: str, default: list[str]) -> list[str]:
         return [x.strip() for x in text.split(",") if x.strip()] or default
@@ -240,8 +240,8 @@ def sweep(
     """One scenario over a grid of field values: results.csv, a row per run (resumable)."""
     from rich.progress import Progress
 
-    from .sim.sweep import cells, parse_vary
-    from .sim.sweep import sweep as _sweep
+    from .experiments.sweep import cells, parse_vary
+    from .experiments.sweep import sweep as _sweep
 
     total = len(cells(parse_vary(vary)))
     with Progress() as prog:
@@ -268,8 +268,8 @@ def bench(
     repeats: int = typer.Option(3, help="timed runs of the 10-s closed loop (median)"),
 ) -> None:
     """Benchmarks: model update, controller step, plant step, closed loop (medians, p99)."""
-    from .analysis.io import write_json_atomic
-    from .bench import format_table, run_benchmarks
+    from .experiments.bench import format_table, run_benchmarks
+    from .io import write_json_atomic
 
     try:
         ns = tuple(int(x) for x in arms.split(","))

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .io import savefig_atomic  # noqa: E402
+from ..io import savefig_atomic  # noqa: E402
 from .metrics import error_series  # noqa: E402
 from .report import table_cell  # noqa: E402
 

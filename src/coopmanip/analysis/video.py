@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, CoopmanipError
-from .io import atomic_output
+from ..io import atomic_output
 
 
 def render_run(
@@ -25,9 +25,9 @@ def render_run(
     from PIL import Image, ImageDraw
 
     from ..plant.render import render_states
+    from ..runlog import RunLog
     from ..scenario.schema import load_scenario
     from ..sim.build import build
-    from ..sim.runner import RunLog
 
     run = Path(run_dir)
     log_path, sc_path = run / "log.npz", run / "scenario.yaml"

@@ -71,7 +71,8 @@ from ..kernels import (
 from ..kernels import mv as matvec
 from ..model.rigid_chain import internal_wrench_basis
 from ..model.team import GRAVITY_MPS2
-from .runner import ESTIMATE_BOUND, RunLog, controller_divergence, log_shapes, run_meta, substeps
+from ..runlog import RunLog
+from .runner import ESTIMATE_BOUND, controller_divergence, log_shapes, run_meta, substeps
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 

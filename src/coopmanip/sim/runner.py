@@ -10,44 +10,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..analysis.io import atomic_output
 from ..control.controller import AdaptiveController
 from ..errors import ConfigError, DivergenceError
 from ..geometry import Array
 from ..plant.base import Plant, PlantInput
-
-
-@dataclass
-class RunLog:
-    """Time series of one closed-loop run (row k at t_k), plus run-level facts in ``meta``."""
-
-    data: dict[str, Array]
-    meta: dict[str, Any] = field(default_factory=dict)
-
-    def __getitem__(self, key: str) -> Array:
-        return self.data[key]
-
-    def save(self, path: str | Path) -> Path:
-        """Write an .npz atomically (temp file + rename): never a half-written log."""
-        path = Path(path)
-        with atomic_output(path) as tmp, open(tmp, "wb") as f:
-            np.savez_compressed(f, __meta__=np.array(repr(self.meta)), **self.data)
-        return path
-
-    @staticmethod
-    def load(path: str | Path) -> RunLog:
-        import ast
-
-        with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files if k != "__meta__"}
-            meta = ast.literal_eval(str(z["__meta__"])) if "__meta__" in z.files else {}
-        return RunLog(data, meta)
+from ..runlog import RunLog
 
 
 def substeps(control_period_s: float, physics_step_s: float) -> int:

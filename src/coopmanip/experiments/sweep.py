@@ -20,8 +20,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from ..analysis.io import append_csv_row
 from ..errors import ConfigError
+from ..io import append_csv_row
 from ..scenario.schema import load_scenario
 
 MAX_RUNS = 100_000
@@ -178,7 +178,7 @@ def _is_number(text: str) -> bool:
 def summarize(out: Path, axes: list[tuple[str, list[str]]], grid: list[dict[str, str]]) -> dict:
     """summary.md (one row per combination, in grid order) and, when the first varied field
     is numeric and the others give at most 8 lines, summary.png; both from results.csv only."""
-    from ..analysis.io import write_text_atomic
+    from ..io import write_text_atomic
 
     with open(out / "results.csv", newline="") as f:
         rows = list(csv.DictReader(f))

@@ -18,9 +18,9 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from ..analysis.io import append_csv_row, write_text_atomic
 from ..analysis.report import table_cell
 from ..errors import ConfigError
+from ..io import append_csv_row, write_text_atomic
 from ..scenario.schema import load_scenario
 
 W0, W1 = 4.0, 6.0  # the disturbance window of every grid cell [s]

@@ -27,15 +27,15 @@ from typing import Any
 
 import numpy as np
 
-from .control.controller import AdaptiveController
-from .control.reference import Sinusoid
-from .model.arms import builtin_arm
-from .model.ik import solve_initial_configuration
-from .model.scenes import paper_load, ring_team
-from .model.team import TeamModel
-from .plant.base import PlantInput
-from .plant.mujoco_plant import MujocoPlant
-from .sim.compiled import CompiledLoop
+from ..control.controller import AdaptiveController
+from ..control.reference import Sinusoid
+from ..model.arms import builtin_arm
+from ..model.ik import solve_initial_configuration
+from ..model.scenes import paper_load, ring_team
+from ..model.team import TeamModel
+from ..plant.base import PlantInput
+from ..plant.mujoco_plant import MujocoPlant
+from ..sim.compiled import CompiledLoop
 
 
 def _cpu_model() -> str:
@@ -161,7 +161,7 @@ def run_benchmarks(
 
 
 def _paper(duration_s: float) -> Any:
-    from .scenario.schema import load_scenario
+    from ..scenario.schema import load_scenario
 
     return load_scenario(
         "paper",
@@ -183,7 +183,7 @@ def load_scenario_copy(sc: Any, allocation: str) -> Any:
 
 def _timed_run(sc: Any, loop: str) -> tuple[float, int, bool]:
     """(wall seconds of the loop alone, control steps, diverged) of one run of sc."""
-    from .sim.job import run_scenario
+    from .job import run_scenario
 
     log, m = run_scenario(sc.model_copy(update={"loop": loop}), None, figure=False)
     return float(m["wall_time_s"]), len(log["t"]), bool(m["diverged"])
@@ -192,7 +192,7 @@ def _timed_run(sc: Any, loop: str) -> tuple[float, int, bool]:
 def closed_loop_rtf(name: str, duration_s: float, repeats: int = 3) -> float:
     """Real-time factor of a built-in scenario (compiled loop): the median of ``repeats``
     runs after a warm-up run."""
-    from .scenario.schema import load_scenario
+    from ..scenario.schema import load_scenario
 
     sc = load_scenario(name, [f"duration_s={duration_s}", "windows={}"])
     _timed_run(load_scenario(name, ["duration_s=0.2", "windows={}"]), "compiled")
@@ -207,7 +207,7 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
     """The paper scenario (case A, adaptive, the saturation) end to end, full logging, on the
     MuJoCo plant: the compiled loop (median of ``repeats`` runs after a warm-up run) and the
     Python loop (one run), against the same number of bare MuJoCo steps."""
-    from .sim.build import build
+    from ..sim.build import build
 
     sc = _paper(duration_s)
     # the same with the sensed allocation layer: the QP runs at every step of the saturation

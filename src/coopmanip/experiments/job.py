@@ -9,11 +9,12 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.io import write_json_atomic, write_text_atomic
 from ..analysis.metrics import window_metrics
+from ..io import write_json_atomic, write_text_atomic
+from ..runlog import RunLog
 from ..scenario.schema import Scenario, dump_scenario
-from .build import build
-from .runner import RunLog, run_closed_loop
+from ..sim.build import build
+from ..sim.runner import run_closed_loop
 
 LOG_NAME, METRICS_NAME, SCENARIO_NAME, FIGURE_NAME = (
     "log.npz",

@@ -16,11 +16,11 @@ from pathlib import Path
 from typing import Any
 
 from ..analysis.claims import evaluate_claims
-from ..analysis.io import write_json_atomic, write_text_atomic
 from ..analysis.report import render_report
+from ..io import write_json_atomic, write_text_atomic
+from ..runlog import RunLog
 from ..scenario.schema import Scenario, load_scenario
 from .job import METRICS_NAME, finished, run_scenario
-from .runner import RunLog
 
 SCENARIOS = ("paper", "paper-nominal")
 MODES = {  # folder suffix: (adaptive, reading of Gamma_d, allocation)

@@ -1,0 +1,80 @@
+"""The log of one closed-loop run: time series (row k at t_k) and run-level facts (``meta``).
+
+Saved as one .npz: every series an array, ``meta`` as JSON text (numbers, strings, lists,
+dicts; numpy scalars and arrays become plain numbers and lists, non-finite floats are kept as
+``NaN`` / ``Infinity``), written atomically (temp file + rename: never a half-written log).
+A file that is not such a log (truncated, corrupted, foreign) raises :class:`LogError`
+naming the file, never a zip, CRC or pickle error.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import CoopmanipError
+from .geometry import Array
+from .io import atomic_output
+
+META_KEY = "__meta_json__"
+
+
+class LogError(CoopmanipError):
+    """A saved run log cannot be read (missing, truncated, corrupted, or not a run log)."""
+
+
+def _plain(obj: Any) -> Any:
+    """JSON-ready copy of meta values: numpy scalars and arrays to Python numbers and lists."""
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _plain(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+@dataclass
+class RunLog:
+    """Time series of one closed-loop run (row k at t_k), plus run-level facts in ``meta``."""
+
+    data: dict[str, Array]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, key: str) -> Array:
+        return self.data[key]
+
+    def save(self, path: str | Path) -> Path:
+        """Write an .npz atomically (temp file + rename): never a half-written log."""
+        path = Path(path)
+        text = json.dumps(_plain(self.meta), allow_nan=True)
+        with atomic_output(path) as tmp, open(tmp, "wb") as f:
+            np.savez_compressed(f, **{META_KEY: np.array(text)}, **self.data)
+        return path
+
+    @staticmethod
+    def load(path: str | Path) -> RunLog:
+        """Read a log written by :meth:`save`; LogError for anything else."""
+        path = Path(path)
+        if not path.is_file():
+            raise LogError(f"{path}: no such run log")
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                if META_KEY not in z.files or "t" not in z.files:
+                    raise LogError(f"{path}: not a coopmanip run log (no meta or time series)")
+                data = {k: z[k] for k in z.files if k != META_KEY}
+                meta = json.loads(str(z[META_KEY]))
+        except LogError:
+            raise
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+            raise LogError(f"{path}: cannot be read as a run log ({exc})") from None
+        if not isinstance(meta, dict):
+            raise LogError(f"{path}: its meta is not a mapping")
+        return RunLog(data, meta)
