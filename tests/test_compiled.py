@@ -198,29 +198,45 @@ def test_torque_rules_equal_the_apply_chain(paper):
 
 @pytest.mark.parametrize("case", ["a", "b"])
 def test_packed_constants_round_trip(paper, case):
+    """The loop's constants (team, plant) and the controller's own (its CompiledLaw, packed by
+    its layout) read back as they went in; a wrong field is an exception, not a silent shift."""
+    from coopmanip.control.base import LayoutError
+    from coopmanip.control.laws import case_a_layout, case_b_layout
+
     tm = paper.model
     ref = Sinusoid.create(np.r_[paper.spec.load_position0_m, 0, 0, 0], 0.05, 5.0)
     c = AdaptiveController(tm, case, ref, null_space_damping=2.5 if case == "a" else 0.0)
     plant = MujocoPlant(tm, paper.q0)
     pv, mv_ = tm.compiled_views(), plant.compiled_views()
     fp, ip = compiled.pack_parameters(c, mv_, pv, 0.002)
-    r_b, I_b, frame_t, gains, g7, gamma, sigma, offs, parent, eq, sites = compiled._unpack(fp, ip)
+    r_b, I_b, frame_t, offs, parent, eq, sites = compiled._unpack(fp, ip)
     np.testing.assert_array_equal(r_b, tm.r_b)
     np.testing.assert_array_equal(I_b, tm.inertia_b)
     np.testing.assert_array_equal(frame_t, pv.frame_t)
-    np.testing.assert_array_equal(gains[0], c.case.K_I)
-    np.testing.assert_array_equal(gains[2], c.case.K_D)
-    np.testing.assert_array_equal(gamma, c.gamma_d_eff)
-    np.testing.assert_array_equal(sigma, c.sigma)
     np.testing.assert_array_equal(offs, tm.arm_offsets)
     np.testing.assert_array_equal(parent, pv.frame_parent)
     np.testing.assert_array_equal(eq, mv_.eq_ids)
     np.testing.assert_array_equal(sites, mv_.load_sites)
-    if case == "b":
-        np.testing.assert_array_equal(g7, c.case.gains.G7)
-    assert fp[2] == (2.5 if case == "a" else 0.0) and fp[3] == 0.002
-    assert list(ip[:8]) == [2, tm.N, c.case.integral_size, 6 * 2 + tm.N, case == "b", 1, 0, 0]
+    assert fp[3] == 0.002
+    S, U = c.integral_size, 6 * 2 + tm.N
+    assert list(ip[:8]) == [2, tm.N, S, U, case == "b", 1, case == "b", 0]
     assert list(ip[8:14]) == list(mv_.index)
+    law = c.compiled_law()
+    layout = case_a_layout(S, U) if case == "a" else case_b_layout(tm.N, U)
+    got = layout.unpack(law.fp, law.ip)
+    np.testing.assert_array_equal(got["K_I"], c.case.K_I)
+    np.testing.assert_array_equal(got["K_D"], c.case.K_D)
+    np.testing.assert_array_equal(got["gamma"], c.gamma_d_eff)
+    np.testing.assert_array_equal(got["sigma"], c.sigma)
+    assert got["adaptive"] == 1
+    if case == "a":
+        assert got["k_null"][0] == 2.5
+    else:
+        np.testing.assert_array_equal(got["G7"], c.case.gains.G7)
+    with pytest.raises(LayoutError, match="K_P"):
+        layout.pack(**{**got, "K_P": np.zeros(S + 1)})
+    with pytest.raises(LayoutError, match="unknown fields"):
+        layout.pack(**got, extra=1.0)
 
 
 def test_reference_table_equals_calls():

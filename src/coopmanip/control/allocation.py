@@ -41,6 +41,7 @@ from ..errors import ConfigError
 from ..geometry import Array
 from ..model.rigid_chain import internal_wrench_basis
 from ..model.team import TeamModel, TeamQuantities, TeamState
+from .base import CompiledLaw, Controller, ControllerInternal
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
@@ -195,11 +196,13 @@ class AllocationStep:
     h_int_cmd: Array
 
 
-class AllocatedController:
-    """Any controller followed by the allocation layer (module docstring): the same interface
-    (``evaluate``, ``step``, ``internal``, ``reset``), with the command's tau replaced by the
-    allocated torque and :attr:`Command.allocation` filled. ``evaluate`` advances the layer's
-    bound state (it is called once per control step by the loops).
+class AllocatedController(Controller):
+    """Any controller followed by the allocation layer (module docstring), itself a
+    :class:`~coopmanip.control.base.Controller`: the command's tau is replaced by the allocated
+    torque and :attr:`Command.allocation` filled. ``evaluate`` advances the layer's bound state
+    (the loops call it once per control step). Its compiled form is the inner controller's,
+    with the layer's constants (:meth:`compiled_allocation`) for the compiled loop's own
+    allocation step.
 
     Args:
         inner: the controller (the framework's cases, the baselines, ...).
@@ -207,32 +210,56 @@ class AllocatedController:
         control_period_s: the period at which evaluate is called (the capacity's clock).
     """
 
-    def __init__(self, inner: Any, settings: AllocationSettings, control_period_s: float) -> None:
+    kind = "allocated"
+
+    def __init__(
+        self, inner: Controller, settings: AllocationSettings, control_period_s: float
+    ) -> None:
         self.inner = inner
         self.settings = settings
         self.team: TeamModel = inner.team
+        self.reference = inner.reference
+        self.adaptive = inner.adaptive
+        self.lyapunov_includes_dq = inner.lyapunov_includes_dq
+        self.integrates_error = inner.integrates_error
         self.control_period_s = float(control_period_s)
         self.limits = np.asarray(self.team.effort_limit, float).copy()
         self.limits[self.limits <= 0] = np.inf
         self.reset_allocation()
 
     # -- the wrapped controller's interface --------------------------------------------
-    def __getattr__(self, name: str) -> Any:  # reference, case, adaptive, gains, ...
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
-
     @property
-    def internal(self) -> Any:
+    def internal(self) -> ControllerInternal:  # type: ignore[override]
         return self.inner.internal
 
     @internal.setter
-    def internal(self, value: Any) -> None:
+    def internal(self, value: ControllerInternal) -> None:
         self.inner.internal = value
 
     @property
     def name(self) -> str:
         return f"{self.inner.name}+{self.settings.mode}"
+
+    @property
+    def integral_size(self) -> int:
+        return self.inner.integral_size
+
+    def initial_internal(self) -> ControllerInternal:
+        return self.inner.initial_internal()
+
+    def compiled_law(self) -> CompiledLaw | None:
+        return self.inner.compiled_law()
+
+    def no_compiled_form(self) -> str:
+        return self.inner.no_compiled_form()
+
+    def compiled_allocation(self) -> tuple[list[float], Array | None]:
+        st = self.settings
+        return [float(self.mode_code), st.detect_nm, st.recover_nm_per_s], self.capacity
+
+    def store_compiled_allocation(self, capacity: Array, sent_prev: Array | None) -> None:
+        self.capacity = capacity
+        self.sent_prev = sent_prev
 
     def reset(self) -> None:
         self.inner.reset()
@@ -247,7 +274,7 @@ class AllocatedController:
         return MODE_CODES[self.settings.mode]
 
     def evaluate(
-        self, s: TeamState, t: float, internal: Any, q: TeamQuantities | None = None
+        self, s: TeamState, t: float, internal: ControllerInternal, q: TeamQuantities | None = None
     ) -> tuple[Any, Array, Array]:
         if q is None:
             q = self.team.update(s)
@@ -287,9 +314,3 @@ class AllocatedController:
             tau_c, -self.capacity.copy(), self.capacity.copy(), status, slack, h_int
         )
         return cmd, de_I, du
-
-    def step(self, s: TeamState, t: float, dt: float) -> Any:
-        cmd, de_I, du = self.evaluate(s, t, self.internal)
-        self.internal.e_I = self.internal.e_I + dt * de_I
-        self.internal.u_hat = self.internal.u_hat + dt * du
-        return cmd

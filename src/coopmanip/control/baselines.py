@@ -20,9 +20,11 @@ import numpy as np
 
 from ..geometry import Array, wrap_angle
 from ..model.team import TeamModel, TeamQuantities, TeamState
-from .controller import Command, ControllerInternal
+from .base import CompiledLaw, Controller, ControllerInternal
+from .controller import Command
 from .gains import GainsB, backstepping_diagonals, paper_gains_b
 from .law import LawTerms, lyapunov_terms
+from .laws import LAW_TRADITIONAL, TRADITIONAL_LAYOUT
 from .reference import Reference
 
 
@@ -45,16 +47,13 @@ def rigid_grasp_torques(
     return tau
 
 
-class _TraditionalCase:
-    name = "traditional"
-    integral_size = 6
-
-
-class TraditionalController:
+class TraditionalController(Controller):
     """Computed-torque load-pose PID with open-loop torque allocation (module docstring)."""
 
+    kind = "traditional"
     adaptive = False
     implementation = "reference"
+    integral_size = 6  # type: ignore[assignment]
 
     def __init__(self, team: TeamModel, reference: Reference, gains: GainsB | None = None):
         dofs = [sl.stop - sl.start for sl in team.arm_slices]
@@ -64,7 +63,6 @@ class TraditionalController:
         self.gains.check(team.n, team.N)
         g = self.gains
         self.K_I, self.K_P, self.K_D, _, _ = backstepping_diagonals(g.G4, g.G5, g.G6)
-        self.case = _TraditionalCase()
         self.internal = self.initial_internal()
 
     name = "traditional"
@@ -72,8 +70,10 @@ class TraditionalController:
     def initial_internal(self) -> ControllerInternal:
         return ControllerInternal(np.zeros(6), np.zeros(6 * self.team.n + self.team.N))
 
-    def reset(self) -> None:
-        self.internal = self.initial_internal()
+    def compiled_law(self) -> CompiledLaw:
+        g = self.gains
+        fp, ip = TRADITIONAL_LAYOUT.pack(K_I=self.K_I, K_P=self.K_P, K_D=self.K_D, G4=g.G4, G5=g.G5)
+        return CompiledLaw(LAW_TRADITIONAL, fp, ip)
 
     def evaluate(
         self, s: TeamState, t: float, internal: ControllerInternal, q: TeamQuantities | None = None
@@ -108,8 +108,3 @@ class TraditionalController:
             dx_r=dx_r,
         )
         return cmd, e_P, zeros
-
-    def step(self, s: TeamState, t: float, dt: float) -> Command:
-        cmd, de_I, _ = self.evaluate(s, t, self.internal)
-        self.internal.e_I = self.internal.e_I + dt * de_I
-        return cmd

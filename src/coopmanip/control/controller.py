@@ -22,26 +22,17 @@ import numpy as np
 from ..errors import ConfigError
 from ..geometry import Array
 from ..model.team import TeamModel, TeamQuantities, TeamState
+from .base import CompiledLaw, Controller, ControllerInternal
 from .case_a import CaseA
 from .case_b import CaseB
 from .fast import case_a_kernel, case_b_kernel, grasp_point_reference_kernel
 from .gains import GainsA, GainsB, paper_gains_a, paper_gains_b
 from .law import LawTerms, control_law, lyapunov_terms, update_law
+from .laws import LAW_CASE_A, LAW_CASE_B, case_a_layout, case_b_layout
 from .reference import Reference
 
 GAMMA_D_READINGS = ("literal", "inverse")
 IMPLEMENTATIONS = ("fast", "reference")
-
-
-@dataclass
-class ControllerInternal:
-    """The controller's state. e_I: (S,) case A or (6,) case B. u_hat: [d^; delta^], (6n+N,)."""
-
-    e_I: Array
-    u_hat: Array
-
-    def copy(self) -> ControllerInternal:
-        return ControllerInternal(self.e_I.copy(), self.u_hat.copy())
 
 
 @dataclass
@@ -71,7 +62,7 @@ class Command:
     allocation: Any = None
 
 
-class AdaptiveController:
+class AdaptiveController(Controller):
     """Law (5) with update law (6) and the sigma-modification, for any n and any team.
 
     Args:
@@ -143,17 +134,46 @@ class AdaptiveController:
         self.sigma = np.asarray(g.sigma, float)
         self.internal = self.initial_internal()
 
+    kind = "framework"
+
     @property
     def name(self) -> str:
         return f"{self.case.name}-{'adaptive' if self.adaptive else 'base'}"
+
+    @property
+    def integral_size(self) -> int:
+        return self.case.integral_size
+
+    @property
+    def lyapunov_includes_dq(self) -> bool:  # type: ignore[override]
+        return self.case.name == "b"
+
+    def no_compiled_form(self) -> str:
+        return "runs the fast implementation only (implementation='reference' is the check)"
+
+    def compiled_law(self) -> CompiledLaw | None:
+        if self.implementation != "fast":
+            return None
+        c, U = self.case, 6 * self.team.n + self.team.N
+        if isinstance(c, CaseA):
+            fp, ip = case_a_layout(c.integral_size, U).pack(
+                K_I=c.K_I, K_P=c.K_P, K_D=c.K_D, G1=c.gains.G1, G2=c.gains.G2,
+                gamma=self.gamma_d_eff, sigma=self.sigma, k_null=c.null_space_damping,
+                adaptive=self.adaptive, paper_ff=c.feedforward == "paper",
+                pd_identity=self.pd_identity,
+            )  # fmt: skip
+            return CompiledLaw(LAW_CASE_A, fp, ip)
+        fp, ip = case_b_layout(self.team.N, U).pack(
+            K_I=c.K_I, K_P=c.K_P, K_D=c.K_D, G4=c.gains.G4, G5=c.gains.G5, G7=c.gains.G7,
+            gamma=self.gamma_d_eff, sigma=self.sigma, adaptive=self.adaptive,
+            pd_identity=self.pd_identity,
+        )  # fmt: skip
+        return CompiledLaw(LAW_CASE_B, fp, ip)
 
     def initial_internal(self) -> ControllerInternal:
         return ControllerInternal(
             np.zeros(self.case.integral_size), np.zeros(6 * self.team.n + self.team.N)
         )
-
-    def reset(self) -> None:
-        self.internal = self.initial_internal()
 
     def evaluate(
         self, s: TeamState, t: float, internal: ControllerInternal, q: TeamQuantities | None = None
@@ -270,10 +290,3 @@ class AdaptiveController:
             e = np.concatenate([e_I, e_P, e_D, -s.dq])
         terms = LawTerms.vectors(e, e_I, e_P, e_D, z1, z2)
         return terms, u, du
-
-    def step(self, s: TeamState, t: float, dt: float) -> Command:
-        """Evaluate the law, then advance e_I and u^_d over the control period dt."""
-        cmd, de_I, du = self.evaluate(s, t, self.internal)
-        self.internal.e_I = self.internal.e_I + dt * de_I
-        self.internal.u_hat = self.internal.u_hat + dt * du
-        return cmd

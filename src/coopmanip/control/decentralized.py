@@ -39,9 +39,11 @@ from ..geometry import (
     wrap_angle,
 )
 from ..model.team import GRAVITY_MPS2, TeamModel, TeamQuantities, TeamState
+from .base import CompiledLaw, Controller, ControllerInternal
 from .baselines import rigid_grasp_torques
-from .controller import Command, ControllerInternal
+from .controller import Command
 from .law import LawTerms, lyapunov_terms
+from .laws import DECENTRALIZED_LAYOUT, LAW_DECENTRALIZED
 from .reference import Reference
 
 _E = [
@@ -74,11 +76,6 @@ class DecentralizedGains:
             raise ConfigError("gains", self, "lam_p, lam_R, K_D and Gamma must be positive")
 
 
-class _Case:
-    name = "decentralized"
-    integral_size = 6  # unused (no integral action); kept for the runner's log shapes
-
-
 def regressor(R: Array, omega: Array, dv_lin: Array, omega_r: Array, domega_r: Array) -> Array:
     """Y (6 x 7) with Y a = [m (dv_lin + g0 e_z); I_w domega_r + omega x (I_w omega_r)]."""
     Y = np.zeros((6, 7))
@@ -90,12 +87,15 @@ def regressor(R: Array, omega: Array, dv_lin: Array, omega_r: Array, domega_r: A
     return Y
 
 
-class DecentralizedAdaptiveController:
+class DecentralizedAdaptiveController(Controller):
     """See the module docstring. Internal state: u_hat holds the n agents' estimates, (7n,)."""
 
+    kind = "decentralized"
     adaptive = True
     implementation = "reference"
-    name = "decentralized"
+    name = "decentralized"  # type: ignore[assignment]
+    integral_size = 6  # type: ignore[assignment]  # (no integral action: e_I stays zero)
+    integrates_error = False
 
     def __init__(
         self, team: TeamModel, reference: Reference, gains: DecentralizedGains | None = None
@@ -104,15 +104,16 @@ class DecentralizedAdaptiveController:
         self.reference = reference
         self.gains = gains or DecentralizedGains()
         self.gains.check()
-        self.case = _Case()
         self.internal = self.initial_internal()
 
     def initial_internal(self) -> ControllerInternal:
         a0 = np.tile(np.asarray(self.gains.a0, float), self.team.n)
         return ControllerInternal(np.zeros(6), a0)
 
-    def reset(self) -> None:
-        self.internal = self.initial_internal()
+    def compiled_law(self) -> CompiledLaw:
+        g = self.gains
+        fp, ip = DECENTRALIZED_LAYOUT.pack(lam=[g.lam_p, g.lam_R], K_D=g.K_D, Gamma=g.Gamma)
+        return CompiledLaw(LAW_DECENTRALIZED, fp, ip)
 
     def estimates(self, internal: ControllerInternal | None = None) -> Array:
         """Each agent's estimate a^_i, (n, 7)."""
@@ -170,8 +171,3 @@ class DecentralizedAdaptiveController:
             dx_r=dx_r,
         )
         return cmd, np.zeros(6), dA.ravel()
-
-    def step(self, s: TeamState, t: float, dt: float) -> Command:
-        cmd, _, du = self.evaluate(s, t, self.internal)
-        self.internal.u_hat = self.internal.u_hat + dt * du
-        return cmd

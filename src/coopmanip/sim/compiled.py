@@ -39,22 +39,13 @@ from numba import njit
 
 from ..control.allocation import (
     STATUS_LEAST_VIOLATION,
-    AllocatedController,
     breaks_bounds,
     internal_torque_map,
     solve_allocation,
     update_capacity,
 )
-from ..control.baselines import TraditionalController
-from ..control.controller import AdaptiveController
-from ..control.decentralized import DecentralizedAdaptiveController
-from ..control.fast import (
-    case_a_kernel,
-    case_b_kernel,
-    decentralized_kernel,
-    grasp_point_reference_kernel,
-    traditional_kernel,
-)
+from ..control.base import CompiledLaw, Controller
+from ..control.laws import law_step
 from ..disturbances import LoadWrench
 from ..errors import DivergenceError
 from ..geometry import Array
@@ -115,45 +106,30 @@ LOG_ORDER = (
 NEEDS_QP = 3  # control_step's code: the command breaks a bound, the caller solves the QP
 
 PLANT_ONLY = ("load_wrench", "payload_mismatch", "collision")
-COMPILED_CONTROLLERS = (AdaptiveController, TraditionalController, DecentralizedAdaptiveController)
 
 
-def unsupported(plant: Any, controller: Any, disturbances: Sequence[Any]) -> str | None:
+def unsupported(plant: Any, controller: Controller, disturbances: Sequence[Any]) -> str | None:
     """Why the compiled loop cannot run this combination, or None when it can."""
     if not hasattr(plant, "compiled_views"):
         return f"needs the MuJoCo plant (got {type(plant).__name__})"
-    controller = unwrapped(controller)
-    if type(controller) not in COMPILED_CONTROLLERS:
-        names = ", ".join(c.__name__ for c in COMPILED_CONTROLLERS)
-        return f"runs {names} only (got {type(controller).__name__})"
-    if isinstance(controller, AdaptiveController) and controller.implementation != "fast":
-        return "runs the fast implementation only (implementation='reference' is the check)"
+    if controller.compiled_law() is None:
+        return controller.no_compiled_form()
     for d in disturbances:
         if not (hasattr(d, "torque_rule") or getattr(d, "kind", None) in PLANT_ONLY):
             return f"does not know the disturbance {getattr(d, 'kind', type(d).__name__)!r}"
     return None
 
 
-def unwrapped(controller: Any) -> Any:
-    """The controller inside the allocation layer (AllocatedController), or the controller."""
-    return controller.inner if isinstance(controller, AllocatedController) else controller
-
-
-def allocation_arrays(controller: Any, S: int, U: int) -> tuple[Array, Array, Array]:
+def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Array, Array]:
     """(aconst, astate, scratch) of the allocation layer for control_step / finish_step:
     aconst = [mode, detect_nm, recover_nm_per_s, limits (N)]; astate = [capacity (N), last
     sent (N), has-last flag]; scratch = [tau_c (N), e_P (S), du (U), r (3n), D (N m)]."""
     team = controller.team
     n, N = team.n, team.N
     limits = np.where(team.effort_limit > 0, team.effort_limit, np.inf).astype(float)
-    if isinstance(controller, AllocatedController):
-        st = controller.settings
-        head = [float(controller.mode_code), st.detect_nm, st.recover_nm_per_s]
-        cap = controller.capacity
-    else:
-        head, cap = [0.0, 0.0, 1.0], limits
+    head, cap = controller.compiled_allocation()
     aconst = np.concatenate([head, limits])
-    astate = np.concatenate([cap, np.zeros(N), [0.0]])
+    astate = np.concatenate([limits if cap is None else cap, np.zeros(N), [0.0]])
     scratch = np.zeros(N + S + U + 3 * n + N * 6 * (n - 1))
     return aconst, astate, scratch
 
@@ -166,55 +142,37 @@ def _put(row, lo, f, v):
 
 
 # -- the run's constants, packed ------------------------------------------------------------
-# Every argument costs ~0.1 us of dispatch per call, so the constants of a run travel as one
-# float and one int array; pack_parameters (Python) and _unpack (compiled) are the single place
-# that knows the order (held together by a round-trip test).
-CASE_A, CASE_B, CASE_TRADITIONAL, CASE_DECENTRALIZED = 0, 1, 2, 3  # ip[4]
-FP_SCALARS = 10  # mass, g, null-space damping, T_c, bound, max joint speed, max excursion, p0
-IP_SCALARS = 17  # n N S U case adaptive paper_ff pd_identity q0 q1 d0 d1 la_q la_v nv eq bad
+# Every argument costs ~0.1 us of dispatch per call, so the loop's constants (the team model's
+# and the plant's, never a controller's: those travel in its CompiledLaw) go as one float and
+# one int array; LOOP_FLOATS / LOOP_INTS are the single description of their order, read back
+# by _unpack (held together by a round-trip test).
+FP_SCALARS = 10  # mass, g, (unused), T_c, bound, max joint speed, max excursion, p0 (3)
+IP_SCALARS = 17  # n N S U law integrates lyap_dq (unused) q0 q1 d0 d1 la_q la_v nv eq bad
 
 
-def pack_parameters(controller: Any, mv: Any, pv: Any, Tc: float) -> tuple:
-    """(fp, ip): float and int constants of the run, in _unpack's order."""
-    c, tm = unwrapped(controller), controller.team
+def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float) -> tuple:
+    """(fp, ip): float and int constants of the run (the team, the plant, the loop), in
+    _unpack's order; the controller contributes only what its interface declares."""
+    tm = controller.team
     n, N = tm.n, tm.N
-    case = c.case
-    S, U = case.integral_size, len(c.internal.u_hat)
-    if isinstance(c, DecentralizedAdaptiveController):  # gains rows 0, 1: [lam_p, lam_R], K_D
-        g = c.gains
-        first = ([g.lam_p, g.lam_R, 0, 0, 0, 0], g.K_D, np.zeros(6), np.zeros(6), np.zeros(6))
-        g7, gamma, sigma = np.zeros(N), np.tile(g.Gamma, n), np.zeros(U)
-        k_null, paper_ff, code, pd_identity = 0.0, False, CASE_DECENTRALIZED, False
-    elif isinstance(c, TraditionalController):
-        first = (c.K_I, c.K_P, c.K_D, c.gains.G4, c.gains.G5)
-        g7, gamma, sigma = np.zeros(N), np.zeros(U), np.zeros(U)
-        k_null, paper_ff, code, pd_identity = 0.0, False, CASE_TRADITIONAL, False
-    elif case.name == "a":
-        first = (case.K_I, case.K_P, case.K_D, case.gains.G1, case.gains.G2)
-        g7, gamma, sigma = np.zeros(N), c.gamma_d_eff, c.sigma
-        k_null, paper_ff, code = case.null_space_damping, case.feedforward == "paper", CASE_A
-        pd_identity = c.pd_identity
-    else:
-        first = (case.K_I, case.K_P, case.K_D, case.gains.G4, case.gains.G5)
-        g7, gamma, sigma = np.asarray(case.gains.G7, float), c.gamma_d_eff, c.sigma
-        k_null, paper_ff, code, pd_identity = 0.0, False, CASE_B, c.pd_identity
+    law = controller.compiled_law()
+    if law is None:
+        raise ValueError(f"the controller {controller.no_compiled_form()}")
+    S, U = controller.integral_size, controller.estimate_size
     fp = np.concatenate(
         [
-            [tm.mass_kg, GRAVITY_MPS2, k_null, Tc, ESTIMATE_BOUND, mv.guard[0], mv.guard[1]],
+            [tm.mass_kg, GRAVITY_MPS2, 0.0, Tc, ESTIMATE_BOUND, mv.guard[0], mv.guard[1]],
             mv.load_p0,
             tm.r_b.ravel(),
             tm.inertia_b.ravel(),
             pv.frame_t.ravel(),
-            *[np.asarray(a, float) for a in first],
-            g7,
-            np.asarray(gamma, float),
-            np.asarray(sigma, float),
         ]
     ).astype(float)
-    assert fp.size == FP_SCALARS + 3 * n + 9 + 3 * n + 5 * S + N + 2 * U  # _unpack's layout
+    if fp.size != FP_SCALARS + 3 * n + 9 + 3 * n:
+        raise ValueError(f"packed floats: {fp.size} values, _unpack reads {FP_SCALARS + 6 * n + 9}")
     ip = np.concatenate(
         [
-            [n, N, S, U, code, c.adaptive, paper_ff, pd_identity],
+            [n, N, S, U, law.code, controller.integrates_error, controller.lyapunov_includes_dq, 0],
             mv.index,
             [mv.nv, mv.eq_type, mv.badqacc],
             tm.arm_offsets,
@@ -223,54 +181,50 @@ def pack_parameters(controller: Any, mv: Any, pv: Any, Tc: float) -> tuple:
             mv.load_sites,
         ]
     ).astype(np.int64)
-    assert ip.size == IP_SCALARS + 4 * n + 1  # _unpack's layout
+    if ip.size != IP_SCALARS + 4 * n + 1:
+        raise ValueError(f"packed ints: {ip.size} values, _unpack reads {IP_SCALARS + 4 * n + 1}")
     return fp, ip
 
 
 @njit(cache=True)
 def _unpack(fp, ip):
     """Named views of the packed constants (see pack_parameters)."""
-    n, N, S, U = ip[0], ip[1], ip[2], ip[3]
+    n = ip[0]
     o = FP_SCALARS
     r_b = fp[o : o + 3 * n].reshape((n, 3))
     o += 3 * n
     inertia_b = fp[o : o + 9].reshape((3, 3))
     o += 9
     frame_t = fp[o : o + 3 * n].reshape((n, 3))
-    o += 3 * n
-    gains = fp[o : o + 5 * S].reshape((5, S))
-    o += 5 * S
-    g7 = fp[o : o + N]
-    o += N
-    gamma = fp[o : o + U]
-    sigma = fp[o + U : o + 2 * U]
     j = IP_SCALARS
     offs = ip[j : j + n + 1]
     frame_parent = ip[j + n + 1 : j + 2 * n + 1]
     eq_ids = ip[j + 2 * n + 1 : j + 3 * n + 1]
     load_sites = ip[j + 3 * n + 1 : j + 4 * n + 1]
-    return r_b, inertia_b, frame_t, gains, g7, gamma, sigma, offs, frame_parent, eq_ids, load_sites
+    return r_b, inertia_b, frame_t, offs, frame_parent, eq_ids, load_sites
 
 
 @njit(cache=True)
 def control_step(k, t, ref, qpos, qvel, ctrl, act, noise, Jw, dJw, Mw, nle, oMi, support, fp,
-                 ip, rules, state, aconst, astate, scratch, log, lo):  # fmt: skip
-    """Measurement, model, law and update law, the allocation layer's bounds, disturbances,
-    ctrl, Euler update and the pre-step part of log row k (module docstring, step 2).
+                 ip, lfp, lip, rules, state, aconst, astate, scratch, log, lo):  # fmt: skip
+    """Measurement, model, the controller's compiled law (coopmanip.control.laws.law_step),
+    the allocation layer's bounds, disturbances, ctrl, Euler update and the pre-step part of
+    log row k (module docstring, step 2).
 
     ref (K, 18): [x_r, dx_r, ddx_r] per step; qpos, qvel, ctrl, act (actuator_force): MuJoCo's;
     noise (K, N): the torque sensors' bias + noise per step; Jw, dJw, Mw, nle, oMi, support:
-    Pinocchio's (PinocchioViews); fp, ip: pack_parameters; rules (R, 5): torque rules;
-    state = [e_I (S); u^_d (6n+N)], advanced in place; aconst, astate, scratch: the
-    allocation layer's (allocation_arrays); log (K, W), lo: column offsets.
+    Pinocchio's (PinocchioViews); fp, ip: pack_parameters; lfp, lip: the controller's
+    CompiledLaw parameters (the law's code is ip[4]); rules (R, 5): torque rules;
+    state = [e_I (S); u^ (U)], advanced in place; aconst, astate, scratch: the allocation
+    layer's (allocation_arrays); log (K, W), lo: column offsets.
     Returns (code, value): 0 ok, 1 non-finite output or rate, 2 |u_c| beyond the bound,
     NEEDS_QP: the command breaks a bound; scratch then holds tau_c, D and the rest, and the
     caller solves the allocation QP and calls finish_step."""
-    r_b, inertia_b, frame_t, gains, g7, gamma, sigma, offs, frame_parent, _, _ = _unpack(fp, ip)
+    r_b, inertia_b, frame_t, offs, frame_parent, _, _ = _unpack(fp, ip)
     N, S = ip[1], ip[2]
-    case, adaptive, paper_ff, pd_identity = ip[4], ip[5] != 0, ip[6] != 0, ip[7] != 0
+    code, lyap_dq = ip[4], ip[6] != 0
     q0, q1, d0, d1, la_q, la_v = ip[8], ip[9], ip[10], ip[11], ip[12], ip[13]
-    mass, grav, k_null, Tc, bound = fp[0], fp[1], fp[2], fp[3], fp[4]
+    mass, grav, Tc, bound = fp[0], fp[1], fp[3], fp[4]
     e_I = state[:S]
     u_hat = state[S:]
     q, dq, p_L, eta, v_L = measure_kernel(qpos, qvel, q0, q1, d0, d1, la_q, la_v)
@@ -281,32 +235,11 @@ def control_step(k, t, ref, qpos, qvel, ctrl, act, noise, Jw, dJw, Mw, nle, oMi,
         eta, v_L[3:].copy(), r_b, mass, inertia_b, grav
     )
     xr, dxr, ddxr = ref[k, 0:6].copy(), ref[k, 6:12].copy(), ref[k, 12:18].copy()
-    uh = u_hat if adaptive else np.zeros(u_hat.shape[0])  # read here, advanced at the end
+    u, du, e_P, e_D, z1, z2, uh = law_step(
+        code, lfp, lip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ,
+        B, b_R, r, p, p_L, eta, v_L, dq, xr, dxr, ddxr, e_I, u_hat,
+    )  # fmt: skip
     eI = e_I
-    if case == CASE_DECENTRALIZED:
-        u, du, e_P, e_D, z1, z2 = decentralized_kernel(
-            offs, R, J, dJ, B, b_R, r, p_L, eta, v_L, deta, dq, xr, dxr, ddxr, uh,
-            gains[0, 0], gains[0, 1], gains[1], gamma[:7], grav,
-        )  # fmt: skip
-    elif case == CASE_TRADITIONAL:
-        u, e_P, e_D, z1, z2 = traditional_kernel(
-            offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq,
-            xr, dxr, ddxr, eI, gains[0], gains[1], gains[2], gains[3], gains[4],
-        )  # fmt: skip
-        du = np.zeros(u_hat.shape[0])
-    elif case == CASE_B:
-        u, du, e_P, e_D, z1, z2 = case_b_kernel(
-            offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, B, b_R, p_L, eta, v_L, dq,
-            xr, dxr, ddxr, eI, uh, gains[0], gains[1], gains[2], gains[3], gains[4], g7,
-            gamma, sigma, adaptive, pd_identity,
-        )  # fmt: skip
-    else:
-        pr, dpr, ddpr = grasp_point_reference_kernel(xr, dxr, ddxr, r_b)
-        u, du, e_P, e_D, z1, z2 = case_a_kernel(
-            offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, p, p_L, eta, v_L, dq,
-            xr, dxr, ddxr, pr, dpr, ddpr, eI, uh, gains[0], gains[1], gains[2], gains[3],
-            gains[4], gamma, sigma, adaptive, paper_ff, k_null, pd_identity,
-        )  # fmt: skip
     peak = np.max(np.abs(u))
     if not (peak <= bound and np.isfinite(np.sum(du))):
         if not (np.all(np.isfinite(u)) and np.all(np.isfinite(du))):
@@ -333,7 +266,7 @@ def control_step(k, t, ref, qpos, qvel, ctrl, act, noise, Jw, dJw, Mw, nle, oMi,
     row[v] = 0.5 * np.dot(eI, eI)
     row[v + 1] = 0.5 * np.dot(z1, z1)
     row[v + 2] = 0.5 * np.dot(z2, z2)
-    row[v + 3] = 0.5 * np.dot(dq, dq) if case == CASE_B else 0.0
+    row[v + 3] = 0.5 * np.dot(dq, dq) if lyap_dq else 0.0
     _put(row, lo, F_P, p)
     _put(row, lo, F_WRENCH, np.zeros(6))
     # the allocation layer (coopmanip.control.allocation): bounds, and whether the QP is needed
@@ -370,7 +303,7 @@ def finish_step(k, t, tau, status, slack, ctrl, ip, fp, rules, state, astate, sc
     """The rest of control step k once the torque to send, tau (N,), is known (allocated or
     not): the torque disturbances, ctrl, the log's tau_sent, effect and allocation status, and
     the Euler update of e_I and u^_d (not on a least-violation step: no wind-up)."""
-    N, S, case = ip[1], ip[2], ip[4]
+    N, S, integrates = ip[1], ip[2], ip[5] != 0
     Tc = fp[3]
     U = state.shape[0] - S
     sent = tau.copy()
@@ -386,7 +319,7 @@ def finish_step(k, t, tau, status, slack, ctrl, ip, fp, rules, state, astate, sc
     astate[2 * N] = 1.0
     if status == STATUS_LEAST_VIOLATION:
         return
-    if case != CASE_DECENTRALIZED:  # (no integral action)
+    if integrates:  # (a controller without integral action leaves e_I alone)
         for i in range(S):
             state[i] += Tc * scratch[N + i]
     for i in range(U):
@@ -399,7 +332,7 @@ def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, 
     """The plant's guard, then the post-step part of log row k (module docstring, step 5).
     Returns (code, value, joint, rows_ok): code as MujocoPlant.divergence; rows_ok False when
     the constraint rows are not the welds' (the caller then logs through the plant)."""
-    _, _, _, _, _, _, _, _, _, eq_ids, load_sites = _unpack(fp, ip)
+    _, _, _, _, _, eq_ids, load_sites = _unpack(fp, ip)
     N = ip[1]
     d0, d1, la_q, la_v, nv, eq_type, badqacc = (
         ip[10],
@@ -468,22 +401,26 @@ class CompiledLoop:
         self.log = np.full((self.K, int(sum(self.widths))), np.nan)
         self.pv, self.mv = team.views, plant.compiled_views()
         self.fp, self.ip = pack_parameters(controller, self.mv, self.pv, self.Tc)
+        law = controller.compiled_law()
+        assert isinstance(law, CompiledLaw)  # pack_parameters raised otherwise
+        self.law = law
         self.ref = reference_table(controller.reference, self.K, self.Tc)
         self.rules = np.array(
             [d.torque_rule(team) for d in disturbances if hasattr(d, "torque_rule")], float
         ).reshape(-1, 5)
-        self.S = controller.case.integral_size
+        self.S = controller.integral_size
         self.state = np.concatenate([controller.internal.e_I, controller.internal.u_hat]).astype(
             float
         )
-        U = len(controller.internal.u_hat)
+        U = controller.estimate_size
         self.aconst, self.astate, self.scratch = allocation_arrays(controller, self.S, U)
         self.noise = plant.sensor_noise_table(self.K)
         q0, q1, d0, d1 = (int(v) for v in self.mv.index[:4])
         self.qv, self.dqv = self.mv.qpos[q0:q1], self.mv.qvel[d0:d1]
         mv, pv = self.mv, self.pv
         self.ctrl_args = (mv.qpos, mv.qvel, mv.ctrl, mv.actuator_force, self.noise, pv.J, pv.dJ,
-                          pv.M, pv.nle, pv.oMi, pv.support, self.fp, self.ip, self.rules,
+                          pv.M, pv.nle, pv.oMi, pv.support, self.fp, self.ip, law.fp, law.ip,
+                          self.rules,
                           self.state, self.aconst, self.astate, self.scratch, self.log,
                           self.lo)  # fmt: skip
         self.finish_args = (mv.ctrl, self.ip, self.fp, self.rules, self.state, self.astate,
@@ -594,7 +531,7 @@ class CompiledLoop:
 
 def run_compiled(
     plant: Any,
-    controller: AdaptiveController | TraditionalController,
+    controller: Controller,
     t_end_s: float,
     control_period_s: float,
     disturbances: Sequence[Any] = (),
@@ -614,13 +551,11 @@ def _store_state(controller: Any, state: Array, S: int) -> None:
     controller.internal.u_hat = state[S:].copy()
 
 
-def _store_allocation(controller: Any, astate: Array) -> None:
-    """Hand the layer's bound state back to an AllocatedController (as the Python loop
-    leaves it)."""
-    if isinstance(controller, AllocatedController):
-        N = controller.team.N
-        controller.capacity = astate[:N].copy()
-        controller.sent_prev = astate[N : 2 * N].copy() if astate[2 * N] > 0 else None
+def _store_allocation(controller: Controller, astate: Array) -> None:
+    """Hand the layer's bound state back to the controller (as the Python loop leaves it)."""
+    N = controller.team.N
+    sent = astate[N : 2 * N].copy() if astate[2 * N] > 0 else None
+    controller.store_compiled_allocation(astate[:N].copy(), sent)
 
 
 def reference_table(reference: Any, K: int, Tc: float) -> Array:

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..control.controller import AdaptiveController
+from ..control.base import Controller
 from ..errors import ConfigError, DivergenceError
 from ..geometry import Array
 from ..plant.base import Plant, PlantInput
@@ -33,10 +33,10 @@ def substeps(control_period_s: float, physics_step_s: float) -> int:
     return k
 
 
-def log_shapes(controller: Any) -> dict[str, tuple[int, ...]]:
+def log_shapes(controller: Controller) -> dict[str, tuple[int, ...]]:
     """The logged series and the shape of one row of each (both loops log exactly these)."""
     n, N = controller.team.n, controller.team.N
-    S = controller.case.integral_size
+    S = controller.integral_size
     return {
         "t": (),
         "x_L": (6,),
@@ -52,7 +52,7 @@ def log_shapes(controller: Any) -> dict[str, tuple[int, ...]]:
         "dist_effect": (N,),
         "h_c": (6 * n,),
         "h_meas": (6 * n,),
-        "u_hat": (len(controller.internal.u_hat),),
+        "u_hat": (controller.estimate_size,),
         "weld_pos_m": (n,),
         "weld_ang_rad": (n,),
         "V": (4,),
@@ -105,7 +105,7 @@ def _check_controller(t: float, u_c: Array, du: Array) -> None:
 
 def run_closed_loop(
     plant: Plant,
-    controller: AdaptiveController,
+    controller: Controller,
     t_end_s: float,
     control_period_s: float,
     disturbances: Sequence[Any] = (),
@@ -162,7 +162,8 @@ def run_closed_loop(
             with np.errstate(over="ignore", invalid="ignore"):
                 cmd, de_I, du = controller.evaluate(s, t, controller.internal, q)
             _check_controller(t, cmd.u_c, du)
-            controller.internal.e_I = controller.internal.e_I + control_period_s * de_I
+            if controller.integrates_error:
+                controller.internal.e_I = controller.internal.e_I + control_period_s * de_I
             controller.internal.u_hat = controller.internal.u_hat + control_period_s * du
             u = PlantInput(tau=cmd.tau.copy(), h=cmd.h_c.copy())
             effect = np.zeros(team.N)
@@ -180,7 +181,7 @@ def run_closed_loop(
             data["dx_L"][k, 3:] = q.deta
             data["dx_r"][k] = dx_r
             data["e_P"][k] = cmd.terms.e_P
-            data["e_D"][k] = cmd.terms.e_D[: controller.case.integral_size]
+            data["e_D"][k] = cmd.terms.e_D[: controller.integral_size]
             data["q"][k] = s.q
             data["dq"][k] = s.dq
             al = cmd.allocation

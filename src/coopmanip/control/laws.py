@@ -1,0 +1,121 @@
+"""The compiled laws, by code: what a controller's :class:`~coopmanip.control.base.CompiledLaw`
+selects. :func:`law_step` is the one compiled entry point the compiled loop calls; each branch
+unpacks that controller's own parameters (packed by its PackedLayout, below) and calls its
+kernel in :mod:`coopmanip.control.fast` (the same kernels as the controller's Python "fast"
+implementation, held to the readable form by tests/test_fast.py).
+
+Adding a compiled controller: its kernel, its layout and code here (one branch), and its class
+returning ``CompiledLaw(code, *layout.pack(...))``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .base import PackedLayout
+from .fast import (
+    case_a_kernel,
+    case_b_kernel,
+    decentralized_kernel,
+    grasp_point_reference_kernel,
+    traditional_kernel,
+)
+
+# ruff: noqa: N803, N806  (the paper's upper-case matrix names)
+
+LAW_CASE_A, LAW_CASE_B, LAW_TRADITIONAL, LAW_DECENTRALIZED = 0, 1, 2, 3
+
+
+def case_a_layout(S: int, U: int) -> PackedLayout:
+    return PackedLayout(
+        [
+            ("K_I", S),
+            ("K_P", S),
+            ("K_D", S),
+            ("G1", S),
+            ("G2", S),
+            ("gamma", U),
+            ("sigma", U),
+            ("k_null", 1),
+        ],  # fmt: skip
+        ["adaptive", "paper_ff", "pd_identity"],
+    )
+
+
+def case_b_layout(N: int, U: int) -> PackedLayout:
+    return PackedLayout(
+        [
+            ("K_I", 6),
+            ("K_P", 6),
+            ("K_D", 6),
+            ("G4", 6),
+            ("G5", 6),
+            ("G7", N),
+            ("gamma", U),
+            ("sigma", U),
+        ],  # fmt: skip
+        ["adaptive", "pd_identity"],
+    )
+
+
+TRADITIONAL_LAYOUT = PackedLayout([("K_I", 6), ("K_P", 6), ("K_D", 6), ("G4", 6), ("G5", 6)])
+DECENTRALIZED_LAYOUT = PackedLayout([("lam", 2), ("K_D", 6), ("Gamma", 7)])
+
+
+@njit(cache=True)
+def ffield(fp, ip, i):
+    """Float field i of a packed layout (coopmanip.control.base.PackedLayout)."""
+    return fp[ip[1 + i] : ip[2 + i]]
+
+
+@njit(cache=True)
+def ifield(ip, j):
+    """Int scalar j of a packed layout."""
+    return ip[2 + ip[0] + j]
+
+
+@njit(cache=True)
+def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ,
+             B, b_R, r, p, p_L, eta, v_L, dq, xr, dxr, ddxr, e_I, u_hat):  # fmt: skip
+    """One evaluation of the law with code ``code`` and parameters (fp, ip), at the model
+    quantities of one state (names of coopmanip.model.team.TeamQuantities) and the reference
+    row (xr, dxr, ddxr). e_I (S,), u_hat (U,): the internal state (read only).
+
+    Returns (u_c, du^/dt, e_P, e_D, z1, z2, u^ used): u_c = [h_c; tau] (6n+N,)."""
+    if code == LAW_DECENTRALIZED:
+        lam = ffield(fp, ip, 0)
+        u, du, e_P, e_D, z1, z2 = decentralized_kernel(
+            offs, R, J, dJ, B, b_R, r, p_L, eta, v_L, deta, dq, xr, dxr, ddxr, u_hat,
+            lam[0], lam[1], ffield(fp, ip, 1), ffield(fp, ip, 2), grav,
+        )  # fmt: skip
+        return u, du, e_P, e_D, z1, z2, u_hat.copy()
+    if code == LAW_TRADITIONAL:
+        u, e_P, e_D, z1, z2 = traditional_kernel(
+            offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq,
+            xr, dxr, ddxr, e_I, ffield(fp, ip, 0), ffield(fp, ip, 1), ffield(fp, ip, 2),
+            ffield(fp, ip, 3), ffield(fp, ip, 4),
+        )  # fmt: skip
+        return u, np.zeros(u_hat.shape[0]), e_P, e_D, z1, z2, np.zeros(u_hat.shape[0])
+    if code == LAW_CASE_B:
+        adaptive = ifield(ip, 0) != 0
+        uh = u_hat.copy() if adaptive else np.zeros(u_hat.shape[0])
+        u, du, e_P, e_D, z1, z2 = case_b_kernel(
+            offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, B, b_R, p_L, eta, v_L, dq,
+            xr, dxr, ddxr, e_I, uh, ffield(fp, ip, 0), ffield(fp, ip, 1), ffield(fp, ip, 2),
+            ffield(fp, ip, 3), ffield(fp, ip, 4), ffield(fp, ip, 5), ffield(fp, ip, 6),
+            ffield(fp, ip, 7), adaptive, ifield(ip, 1) != 0,
+        )  # fmt: skip
+        return u, du, e_P, e_D, z1, z2, uh
+    # LAW_CASE_A
+    adaptive = ifield(ip, 0) != 0
+    uh = u_hat.copy() if adaptive else np.zeros(u_hat.shape[0])
+    pr, dpr, ddpr = grasp_point_reference_kernel(xr, dxr, ddxr, r_b)
+    u, du, e_P, e_D, z1, z2 = case_a_kernel(
+        offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, p, p_L, eta, v_L, dq,
+        xr, dxr, ddxr, pr, dpr, ddpr, e_I, uh, ffield(fp, ip, 0), ffield(fp, ip, 1),
+        ffield(fp, ip, 2), ffield(fp, ip, 3), ffield(fp, ip, 4), ffield(fp, ip, 5),
+        ffield(fp, ip, 6), adaptive, ifield(ip, 1) != 0, ffield(fp, ip, 7)[0],
+        ifield(ip, 2) != 0,
+    )  # fmt: skip
+    return u, du, e_P, e_D, z1, z2, uh
