@@ -89,7 +89,7 @@ def test_saturation_binds_only_in_its_window(paper):
     [
         ({"arm": 2}, "disturbance.arm"),
         ({"joint": 6}, "disturbance.joint"),
-        ({"t_start_s": 0.5, "t_end_s": 0.4}, "disturbance.window"),
+        ({"t_start_s": 0.5, "t_end_s": 0.4}, "disturbance.t_start_s"),
     ],
 )
 def test_bad_saturation(paper, kw, field):

@@ -176,11 +176,12 @@ def test_placement_view_follows_pinocchio(paper):
 def test_torque_rules_equal_the_apply_chain(paper):
     tm = paper.model
     ds = [
-        TorqueSaturation(0, 2, 3.0, 0.2, 0.6),
-        TorqueBias(0, 2, 1.5, 0.4, 0.8),  # overlaps the saturation: order matters
-        JointFailure(1, 1, "free", 0.1, 0.5),
-        JointFailure(1, 3, "locked", 0.3, 0.9),
-        TorqueBias(1, 5, -0.7, 0.0, 1.0),
+        TorqueSaturation(arm=0, joint=2, limit_nm=3.0, t_start_s=0.2, t_end_s=0.6),
+        # overlaps the saturation: order matters
+        TorqueBias(arm=0, joint=2, bias_nm=1.5, t_start_s=0.4, t_end_s=0.8),
+        JointFailure(arm=1, joint=1, mode="free", t_start_s=0.1, t_end_s=0.5),
+        JointFailure(arm=1, joint=3, mode="locked", t_start_s=0.3, t_end_s=0.9),
+        TorqueBias(arm=1, joint=5, bias_nm=-0.7, t_start_s=0.0, t_end_s=1.0),
     ]
     rules = np.array([d.torque_rule(tm) for d in ds], float)
     rng = np.random.default_rng(52)

@@ -19,7 +19,6 @@ from coopmanip.scenario.schema import (
     load_scenario,
     parse_scenario,
 )
-from coopmanip.sim.build import build
 
 runner = CliRunner()
 
@@ -96,7 +95,7 @@ def test_overrides_and_yaml_roundtrip(tmp_path):
         ({"duration_s": 1.0}, "scenario.disturbances.0", "ends after the run"),
         (
             {"reference": {"kind": "sinusoid", "amplitude": [0.1, 0.1]}},
-            "reference.sinusoid.amplitude",
+            "reference.amplitude",
             "at least 6",
         ),
     ],
@@ -110,10 +109,11 @@ def test_malformed_scenarios_name_the_field(patch, field, msg):
     assert not (isinstance(exc.value.value, dict) and "team" in exc.value.value)
 
 
-def test_unknown_joint_index_fails_before_simulation():
-    sc = load_scenario("paper", ["disturbances.0.joint=6"])
-    with pytest.raises(ConfigError, match=r"disturbance\.joint = 6.*0\.\.5"):
-        build(sc)
+def test_unknown_joint_index_fails_when_the_scenario_loads():
+    # checked against the arm's URDF at load time, so a sweep rejects a bad cell before any run
+    with pytest.raises(ConfigError, match=r"disturbances\.0\.joint = 6.*0\.\.5") as exc:
+        load_scenario("paper", ["disturbances.0.joint=6"])
+    assert exc.value.field == "paper.disturbances.0.joint" and exc.value.value == 6
 
 
 def test_unknown_scenario_and_bad_override():

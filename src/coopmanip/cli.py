@@ -62,7 +62,10 @@ def run(
     sc = load_scenario(scenario, overrides)
     prog = _progress_bar(sc.duration_s)
     with prog:
-        task = prog.add_task(f"{sc.name} {sc.controller.case}", total=sc.duration_s)
+        task = prog.add_task(
+            f"{sc.name} {getattr(sc.controller, 'case', sc.controller.kind)}",
+            total=sc.duration_s,
+        )
         last = [0.0]
 
         def tick(t: float) -> None:

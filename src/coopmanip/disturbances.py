@@ -8,15 +8,22 @@ reported as ``effect`` (the joint torque it removed or added, (N,)), which the r
 external wrenches and contact forces are logged as their own series. The joint-torque
 disturbances also give their ``apply`` as a compiled rule (``torque_rule``) for the compiled
 closed loop (coopmanip.sim.compiled); a test holds the two forms equal.
+
+Each class is a frozen pydantic model: the one definition of its kind's options, which the
+scenario schema uses as they are (``DISTURBANCE_KINDS``, ``DisturbanceConfig``). Checks that
+need the team (an arm index, a joint index within its arm) run when a scenario is loaded
+(coopmanip.scenario.schema) and again in ``validate(team)`` for objects made in Python.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
+from pydantic import Field, model_validator
 
+from .config import Checked
 from .errors import ConfigError
 from .geometry import Array
 from .kernels import RULE_BIAS, RULE_RECORD, RULE_SATURATE, RULE_ZERO
@@ -29,17 +36,34 @@ def _window(name: str, t0: float, t1: float) -> None:
         raise ConfigError(f"{name}.window", (t0, t1), "0 <= t_start_s < t_end_s, finite [s]")
 
 
-@dataclass(frozen=True)
-class TorqueSaturation:
+class _Windowed(Checked):
+    """A disturbance active for t in [t_start_s, t_end_s)."""
+
+    field_prefix: ClassVar[str] = "disturbance"
+
+    t_start_s: float = Field(ge=0, allow_inf_nan=False, description="start of the window [s]")
+    t_end_s: float = Field(gt=0, allow_inf_nan=False, description="end of the window [s]")
+
+    @model_validator(mode="after")
+    def _window_order(self) -> _Windowed:
+        if not self.t_start_s < self.t_end_s:
+            raise ValueError(
+                f"t_start_s: must be before t_end_s (got [{self.t_start_s}, {self.t_end_s}])"
+            )
+        return self
+
+
+class _OnJoint(_Windowed):
+    arm: int = Field(ge=0, strict=True, description="0-based arm index")
+    joint: int = Field(ge=0, strict=True, description="0-based joint index within the arm")
+
+
+class TorqueSaturation(_OnJoint):
     """Joint ``joint`` (0-based) of arm ``arm`` (0-based) cannot exceed ``limit_nm`` in magnitude
     for t in [t_start_s, t_end_s). effect: the torque removed, (N,)."""
 
-    arm: int
-    joint: int
-    limit_nm: float
-    t_start_s: float
-    t_end_s: float
-    kind = "torque_saturation"
+    kind: Literal["torque_saturation"] = "torque_saturation"
+    limit_nm: float = Field(ge=0, allow_inf_nan=False)
 
     def validate(self, team: TeamModel) -> None:
         if not (0 <= self.arm < team.n):
@@ -71,15 +95,15 @@ class TorqueSaturation:
         return out, effect
 
 
-@dataclass(frozen=True)
-class ConstantInputDisturbance:
+class ConstantInputDisturbance(Checked):
     """The paper's model u = u_c + u_d with u_d = [d; delta] constant in the window (ideal plant
-    only: in the physical plant h is a constraint force). effect: delta, (N,)."""
+    only: in the physical plant h is a constraint force). effect: delta, (N,). Python API only
+    (not a scenario kind)."""
 
     u_d: tuple[float, ...]
     t_start_s: float = 0.0
     t_end_s: float = float("inf")
-    kind = "constant_input"
+    kind: Literal["constant_input"] = "constant_input"
 
     def validate(self, team: TeamModel) -> None:
         if len(self.u_d) != 6 * team.n + team.N:
@@ -112,18 +136,13 @@ def _active(d: Any, t: float) -> bool:
     return bool(d.t_start_s <= t < d.t_end_s)
 
 
-@dataclass(frozen=True)
-class JointFailure:
+class JointFailure(_OnJoint):
     """Joint ``joint`` of arm ``arm`` fails in [t_start_s, t_end_s): mode "free" (its motor
     gives no torque: tau = 0) or "locked" (its brake holds it at the angle it had when the
     failure began: a joint equality in MuJoCo). effect: the commanded torque that did not act."""
 
-    arm: int
-    joint: int
-    mode: str
-    t_start_s: float
-    t_end_s: float
-    kind = "joint_failure"
+    kind: Literal["joint_failure"] = "joint_failure"
+    mode: Literal["free", "locked"]
 
     def validate(self, team: TeamModel) -> None:
         _joint(team, self.arm, self.joint)
@@ -158,17 +177,12 @@ class JointFailure:
         return u, effect  # locked: the torque acts against the brake
 
 
-@dataclass(frozen=True)
-class TorqueBias:
+class TorqueBias(_OnJoint):
     """An uncalibrated torque sensor: joint ``joint`` of arm ``arm`` applies tau + bias_nm in
     [t_start_s, t_end_s). effect: the bias, (N,)."""
 
-    arm: int
-    joint: int
-    bias_nm: float
-    t_start_s: float
-    t_end_s: float
-    kind = "torque_bias"
+    kind: Literal["torque_bias"] = "torque_bias"
+    bias_nm: float = Field(allow_inf_nan=False)
 
     def validate(self, team: TeamModel) -> None:
         _joint(team, self.arm, self.joint)
@@ -191,18 +205,17 @@ class TorqueBias:
         return out, effect
 
 
-@dataclass(frozen=True)
-class LoadWrench:
+class LoadWrench(_Windowed):
     """An external wrench [force; moment about the CoM] (world) on the load in
     [t_start_s, t_end_s): constant (pulse_period_s = 0), or on for the first ``duty`` fraction
     of every pulse period."""
 
-    wrench_w: tuple[float, float, float, float, float, float]
-    t_start_s: float
-    t_end_s: float
-    pulse_period_s: float = 0.0
-    duty: float = 0.5
-    kind = "load_wrench"
+    kind: Literal["load_wrench"] = "load_wrench"
+    wrench_w: Annotated[list[float], Field(min_length=6, max_length=6)] = Field(
+        description="[force (N); moment about the CoM (N m)], world"
+    )
+    pulse_period_s: float = Field(0.0, ge=0, allow_inf_nan=False)
+    duty: float = Field(0.5, gt=0, le=1)
 
     def validate(self, team: TeamModel) -> None:
         w = np.asarray(self.wrench_w, float)
@@ -234,16 +247,23 @@ class LoadWrench:
         return out, np.zeros(team.N)
 
 
-@dataclass(frozen=True)
-class PayloadMismatch:
+class PayloadMismatch(Checked):
     """The plant's load has mass and inertia scaled by these factors; the controller keeps the
-    nominal model. Acts for the whole run (no window)."""
+    nominal model. Acts for the whole run (no window: t_start_s, t_end_s are not options)."""
 
-    mass_scale: float
-    inertia_scale: float = 1.0
-    t_start_s: float = 0.0
-    t_end_s: float = float("inf")
-    kind = "payload_mismatch"
+    field_prefix: ClassVar[str] = "disturbance"
+
+    kind: Literal["payload_mismatch"] = "payload_mismatch"
+    mass_scale: float = Field(gt=0, allow_inf_nan=False)
+    inertia_scale: float = Field(1.0, gt=0, allow_inf_nan=False)
+
+    @property
+    def t_start_s(self) -> float:
+        return 0.0
+
+    @property
+    def t_end_s(self) -> float:
+        return float("inf")
 
     def validate(self, team: TeamModel) -> None:
         for name, v in (("mass_scale", self.mass_scale), ("inertia_scale", self.inertia_scale)):
@@ -277,20 +297,15 @@ class ObstacleSpec:
     ramp_s: float = 0.05
 
 
-@dataclass(frozen=True)
-class Collision:
+class Collision(_OnJoint):
     """A real internal collision: a second body (a mocap box in MuJoCo) strikes one arm; the
     contact forces are MuJoCo's, not scripted. Logged: the total contact normal force [N]."""
 
-    arm: int
-    joint: int
-    t_start_s: float
-    t_end_s: float
-    direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
-    depth_m: float = 0.01
-    half_size_m: float = 0.05
-    ramp_s: float = 0.1
-    kind = "collision"
+    kind: Literal["collision"] = "collision"
+    direction: Annotated[list[float], Field(min_length=3, max_length=3)] = [0.0, 0.0, 1.0]
+    depth_m: float = Field(0.01, gt=0, lt=0.2)
+    half_size_m: float = Field(0.05, gt=0, lt=0.5)
+    ramp_s: float = Field(0.1, gt=0, allow_inf_nan=False)
 
     def validate(self, team: TeamModel) -> None:
         _joint(team, self.arm, self.joint)
@@ -342,3 +357,14 @@ def plant_requirements(disturbances: list[Any], team: TeamModel) -> dict[str, An
             else:
                 out[k] = v
     return out
+
+
+DISTURBANCE_KINDS: dict[str, Any] = {
+    c.model_fields["kind"].default: c
+    for c in (TorqueSaturation, JointFailure, TorqueBias, LoadWrench, PayloadMismatch, Collision)
+}
+
+DisturbanceConfig = Annotated[
+    TorqueSaturation | JointFailure | TorqueBias | LoadWrench | PayloadMismatch | Collision,
+    Field(discriminator="kind"),
+]

@@ -31,12 +31,14 @@ exactly the commanded load-space effect and nothing needs to be frozen.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import daqp
 import numpy as np
 from numba import njit
+from pydantic import Field
 
+from ..config import Strict
 from ..errors import ConfigError
 from ..geometry import Array
 from ..model.rigid_chain import internal_wrench_basis
@@ -50,6 +52,28 @@ MODE_CODES = {"none": 0, "limits": 1, "sensed": 2}
 STATUS_NONE, STATUS_CORRECTED, STATUS_LEAST_VIOLATION = 0, 1, 2
 LEAST_VIOLATION_REG = 1e-6  # weight of |D z|^2_W beside |s|^2_W when infeasible
 _DAQP_OPTIMAL = (1, 2)  # DAQP's exit flags for an optimal (2: soft-optimal) solution
+
+
+class WithAllocation(Strict):
+    """The allocation layer's keys, common to every controller kind's configuration."""
+
+    allocation: Literal["none", "limits", "sensed"] = Field(
+        "none",
+        description="torque allocation after the controller (coopmanip.control.allocation): "
+        "none; limits (the actuator limits as bounds); sensed (bounds from the joint torque "
+        "sensors)",
+    )
+    allocation_detect_nm: float = Field(
+        0.02, ge=0, description="shortfall [N m] that marks a joint as unable to deliver"
+    )
+    allocation_recover_nm_per_s: float = Field(
+        10.0, gt=0, description="rate [N m/s] at which a tightened bound grows back"
+    )
+
+    def allocation_settings(self) -> AllocationSettings:
+        return AllocationSettings(
+            self.allocation, self.allocation_detect_nm, self.allocation_recover_nm_per_s
+        )
 
 
 @dataclass(frozen=True)

@@ -16,13 +16,16 @@ The other baseline, the framework without the kernel projection of disturbances,
 
 from __future__ import annotations
 
+from typing import Any, Literal
+
 import numpy as np
 
 from ..geometry import Array, wrap_angle
 from ..model.team import TeamModel, TeamQuantities, TeamState
+from .allocation import WithAllocation
 from .base import CompiledLaw, Controller, ControllerInternal
 from .controller import Command
-from .gains import GainsB, backstepping_diagonals, paper_gains_b
+from .gains import TABLE_I_B, GainsB, backstepping_diagonals, merged_table, paper_gains_b
 from .law import LawTerms, lyapunov_terms
 from .laws import LAW_TRADITIONAL, TRADITIONAL_LAYOUT
 from .reference import Reference
@@ -45,6 +48,19 @@ def rigid_grasp_torques(
         ddq = np.linalg.lstsq(Ji, rhs, rcond=None)[0]
         tau[sl] = q.B[sl, sl] @ ddq + q.b_R[sl] + Ji.T @ h[6 * i : 6 * i + 6]
     return tau
+
+
+class TraditionalConfig(WithAllocation):
+    """``controller.kind: traditional``: the computed-torque baseline (module docstring), with
+    case B's load gains (Table I, G4-G6) and their overrides."""
+
+    kind: Literal["traditional"] = "traditional"
+    gains_b: dict[str, dict[str, Any]] | None = None
+
+    def build(self, team: TeamModel, reference: Reference) -> TraditionalController:
+        dofs = [sl.stop - sl.start for sl in team.arm_slices]
+        gains = GainsB.from_kinds(merged_table(TABLE_I_B, self.gains_b), team.n, dofs)
+        return TraditionalController(team, reference, gains)
 
 
 class TraditionalController(Controller):

@@ -15,18 +15,28 @@ the controller as a continuous-time system (the Lyapunov tests on the ideal plan
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
+from pydantic import Field, model_validator
 
 from ..errors import ConfigError
 from ..geometry import Array
 from ..model.team import TeamModel, TeamQuantities, TeamState
+from .allocation import WithAllocation
 from .base import CompiledLaw, Controller, ControllerInternal
 from .case_a import CaseA
 from .case_b import CaseB
 from .fast import case_a_kernel, case_b_kernel, grasp_point_reference_kernel
-from .gains import GainsA, GainsB, paper_gains_a, paper_gains_b
+from .gains import (
+    TABLE_I_A,
+    TABLE_I_B,
+    GainsA,
+    GainsB,
+    merged_table,
+    paper_gains_a,
+    paper_gains_b,
+)
 from .law import LawTerms, control_law, lyapunov_terms, update_law
 from .laws import LAW_CASE_A, LAW_CASE_B, case_a_layout, case_b_layout
 from .reference import Reference
@@ -60,6 +70,60 @@ class Command:
     x_r: Array | None = None
     dx_r: Array | None = None
     allocation: Any = None
+
+
+class FrameworkConfig(WithAllocation):
+    """``controller.kind: framework``: the paper's law (5) with update law (6) (SPEC sections
+    3-4). Options that do not apply to the chosen case are errors, not ignored."""
+
+    kind: Literal["framework"] = "framework"
+    case: Literal["a", "b"] = "a"
+    disturbance_map: Literal["P_d", "identity"] = "P_d"
+    adaptive: bool = True
+    feedforward: Literal["exact", "paper"] = Field(
+        "exact", description="case A's feed-forward (SPEC section 4)"
+    )
+    gamma_d_reading: Literal["literal", "inverse"] = "literal"
+    null_space_damping: float = Field(0.0, ge=0, description="case A only [1/s]")
+    gains_a: dict[str, dict[str, float]] | None = Field(
+        None, description="case A: Table I overrides per component kind"
+    )
+    gains_b: dict[str, dict[str, Any]] | None = Field(
+        None, description="case B: Table I overrides per component kind"
+    )
+
+    @model_validator(mode="after")
+    def _applies(self) -> FrameworkConfig:
+        if self.case == "b":
+            for name, bad in (
+                ("gains_a", self.gains_a is not None),
+                ("feedforward", self.feedforward != "exact"),
+                ("null_space_damping", self.null_space_damping != 0.0),
+            ):
+                if bad:
+                    raise ValueError(f"controller.{name}: applies to case a only (case is b)")
+        elif self.gains_b is not None:
+            raise ValueError("controller.gains_b: applies to case b only (case is a)")
+        return self
+
+    def build(self, team: TeamModel, reference: Reference) -> AdaptiveController:
+        dofs = [sl.stop - sl.start for sl in team.arm_slices]
+        gains = (
+            GainsA.from_kinds(merged_table(TABLE_I_A, self.gains_a), team.n, team.N)
+            if self.case == "a"
+            else GainsB.from_kinds(merged_table(TABLE_I_B, self.gains_b), team.n, dofs)
+        )
+        return AdaptiveController(
+            team,
+            self.case,
+            reference,
+            gains,
+            adaptive=self.adaptive,
+            feedforward=self.feedforward,
+            gamma_d_reading=self.gamma_d_reading,
+            null_space_damping=self.null_space_damping,
+            disturbance_map=self.disturbance_map,
+        )
 
 
 class AdaptiveController(Controller):

@@ -25,6 +25,7 @@ anywhere on the body), and de_R/dt ~ omega_r - omega in dv_r.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -39,6 +40,7 @@ from ..geometry import (
     wrap_angle,
 )
 from ..model.team import GRAVITY_MPS2, TeamModel, TeamQuantities, TeamState
+from .allocation import WithAllocation
 from .base import CompiledLaw, Controller, ControllerInternal
 from .baselines import rigid_grasp_torques
 from .controller import Command
@@ -85,6 +87,16 @@ def regressor(R: Array, omega: Array, dv_lin: Array, omega_r: Array, domega_r: A
         Ew = R @ E @ R.T
         Y[3:, 1 + k] = Ew @ domega_r + S @ (Ew @ omega_r)
     return Y
+
+
+class DecentralizedConfig(WithAllocation):
+    """``controller.kind: decentralized``: the decentralized adaptive baseline (module
+    docstring), with DecentralizedGains' defaults."""
+
+    kind: Literal["decentralized"] = "decentralized"
+
+    def build(self, team: TeamModel, reference: Reference) -> DecentralizedAdaptiveController:
+        return DecentralizedAdaptiveController(team, reference)
 
 
 class DecentralizedAdaptiveController(Controller):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -207,3 +208,15 @@ def paper_gains_a(n: int, N: int) -> GainsA:
 
 def paper_gains_b(n: int, arm_dofs: Sequence[int]) -> GainsB:
     return GainsB.from_kinds(TABLE_I_B, n, arm_dofs)
+
+
+def merged_table(
+    table: dict[str, dict[str, Any]], user: dict[str, dict[str, Any]] | None
+) -> dict[str, dict[str, Any]]:
+    """A gain table (TABLE_I_A / TABLE_I_B) with a scenario's overrides per component kind."""
+    import copy
+
+    out = copy.deepcopy(table)
+    for k, v in (user or {}).items():
+        out[k] = {**out.get(k, {}), **v}
+    return out

@@ -34,12 +34,13 @@ def metrics_from_log(log: RunLog, sc: Scenario) -> dict[str, Any]:
     meta = log.meta
     out: dict[str, Any] = {
         "scenario": sc.name,
-        "case": sc.controller.case,
-        "adaptive": sc.controller.adaptive,
+        "controller": sc.controller.kind,
+        "case": getattr(sc.controller, "case", None),
+        "adaptive": getattr(sc.controller, "adaptive", None),
         "plant": sc.plant.kind,
         "diverged": bool(meta.get("diverged", False)),
-        "gamma_d_reading": sc.controller.gamma_d_reading,
-        "feedforward": sc.controller.feedforward,
+        "gamma_d_reading": getattr(sc.controller, "gamma_d_reading", None),
+        "feedforward": getattr(sc.controller, "feedforward", None),
         "wall_time_s": meta.get("wall_time_s"),
         "realtime_factor": meta.get("realtime_factor"),
         "loop": meta.get("loop"),
@@ -92,10 +93,11 @@ def run_scenario(
     windows = [(d.kind, d.t_start_s, d.t_end_s) for d in b.disturbances if np.isfinite(d.t_end_s)]
     log.meta.update(
         scenario=sc.name,
-        case=sc.controller.case,
-        adaptive=sc.controller.adaptive,
+        controller=sc.controller.kind,
+        case=getattr(sc.controller, "case", None),
+        adaptive=getattr(sc.controller, "adaptive", None),
         plant=sc.plant.kind,
-        gamma_d_reading=sc.controller.gamma_d_reading,
+        gamma_d_reading=getattr(sc.controller, "gamma_d_reading", None),
         r_b=b.team.r_b.tolist(),
         n_arms=b.team.n,
         n_joints=b.team.N,

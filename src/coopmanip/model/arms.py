@@ -195,3 +195,16 @@ def prepared_urdf(desc: ArmDescription, prefix: str) -> str:
         for el in robot.findall(tag):
             robot.remove(el)
     return ET.tostring(robot, encoding="unicode")
+
+
+@functools.cache
+def movable_joint_count(urdf_path: str) -> int:
+    """Number of one-DoF joints (revolute, continuous, prismatic) in a URDF, without building
+    a model (for checks when a scenario is loaded)."""
+    try:
+        robot = ET.parse(urdf_path).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise ModelError(f"cannot read URDF {urdf_path}: {exc}") from exc
+    return sum(
+        j.get("type") in ("revolute", "continuous", "prismatic") for j in robot.findall("joint")
+    )

@@ -11,10 +11,16 @@ input held over each step.
 
 from __future__ import annotations
 
-import numpy as np
+import dataclasses
+from typing import Any, ClassVar, Literal
 
-from ..errors import DivergenceError
+import numpy as np
+from pydantic import Field
+
+from ..config import Checked
+from ..errors import ConfigError, DivergenceError
 from ..geometry import Array, rpy_rate_matrix
+from ..model.load import LoadSpec
 from ..model.team import TeamModel, TeamState
 from .base import PlantInput, check_finite
 
@@ -31,6 +37,43 @@ def unpack(y: Array, N: int) -> TeamState:
         eta_L=y[3:6].copy(),
         v_L=y[6:12].copy(),
     )
+
+
+class IdealConfig(Checked):
+    """``plant.kind: ideal``: system (3) with u = [h; tau] applied as given (module docstring),
+    integrated by RK4 at ``timestep_s``; what the paper's proofs hold for."""
+
+    field_prefix: ClassVar[str] = "plant"
+    kind: Literal["ideal"] = "ideal"
+    timestep_s: float = Field(0.001, gt=0, le=0.01, allow_inf_nan=False)
+
+    def build(self, team: TeamModel, q0: Array, requirements: dict[str, Any]) -> IdealPlant:
+        """The plant (the registry's factory): at rest at q0 and the team's initial load pose;
+        a payload mismatch integrates a model with the other payload."""
+        if requirements.get("lockable_joints") or requirements.get("obstacles"):
+            raise ConfigError(
+                "plant.kind",
+                "ideal",
+                "locked joints and collisions need the MuJoCo plant (plant.kind: mujoco)",
+            )
+        s0 = TeamState(
+            np.asarray(q0, float).copy(),
+            np.zeros(team.N),
+            np.asarray(team.spec.load_position0_m, float).copy(),
+            np.asarray(team.spec.load_rpy0_rad, float).copy(),
+            np.zeros(6),
+        )
+        plant_team = team
+        if "load_mass_kg" in requirements:
+            load = team.spec.load
+            other = LoadSpec.create(
+                requirements["load_mass_kg"],
+                requirements["load_inertia_b"],
+                load.box_size_m,
+                load.box_offset_b_m,
+            )
+            plant_team = TeamModel(dataclasses.replace(team.spec, load=other))
+        return IdealPlant(plant_team, s0, self.timestep_s)
 
 
 class IdealPlant:

@@ -17,13 +17,15 @@ its URDF importer would fuse the fixed grasp frames away). What the plant adds:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar, Literal
 
 import mujoco
 import numpy as np
 import pinocchio as pin
+from pydantic import Field, model_validator
 
-from ..errors import ConfigError, DivergenceError, ModelError
+from ..config import Checked
+from ..errors import DivergenceError, ModelError
 from ..geometry import Array, matrix_to_quat, rotation_log
 from ..kernels import guard_kernel, measure_kernel, weld_rows_kernel
 from ..model.team import TeamModel, TeamState
@@ -35,16 +37,17 @@ OBSTACLE_BIT = 1 << 29
 PARK = np.array([0.0, 0.0, -5.0])
 
 
-@dataclass(frozen=True)
-class MujocoSettings:
-    """Physics settings. Defaults chosen by measurement on the paper scene, case A base, 10 s of
+class MujocoSettings(Checked):
+    """``plant.kind: mujoco``: the physics settings (the one definition: the scenario schema
+    uses this model). Defaults chosen by measurement on the paper scene, case A base, 10 s of
     the sinusoid: dt = 1 ms, weld time constant 2 ms give a weld violation of at most 0.61 um
     and 7.9 urad; 0.5 ms and 1 ms constants change the RMS tracking error by < 2 %.
 
     Attributes:
         timestep_s: physics step [s].
         integrator: "implicitfast", "euler", "rk4" or "implicit".
-        weld_timeconst_s: time constant of the weld constraints' reference dynamics (solref[0]).
+        weld_timeconst_s: time constant of the weld constraints' reference dynamics (solref[0]),
+            at least twice the time step (else MuJoCo's constraint is unstable).
         weld_dampratio: damping ratio of the welds (solref[1]).
         weld_solimp: impedance of the welds (d0, dwidth, width, mid, power).
         solver_iterations / solver_tolerance: Newton solver settings.
@@ -55,40 +58,46 @@ class MujocoSettings:
             Gaussian noise of this standard deviation, drawn from a generator of this seed).
     """
 
-    timestep_s: float = 0.001
-    integrator: str = "implicitfast"
-    weld_timeconst_s: float = 0.002
-    weld_dampratio: float = 1.0
+    field_prefix: ClassVar[str] = "plant"
+    kind: Literal["mujoco"] = "mujoco"
+    timestep_s: float = Field(0.001, gt=0, le=0.01, allow_inf_nan=False)
+    integrator: Literal["implicitfast", "euler", "rk4", "implicit"] = "implicitfast"
+    weld_timeconst_s: float = Field(0.002, gt=0, allow_inf_nan=False)
+    weld_dampratio: float = Field(1.0, gt=0, allow_inf_nan=False)
     weld_solimp: tuple[float, float, float, float, float] = (0.99, 0.999, 0.001, 0.5, 2.0)
-    solver_iterations: int = 100
-    solver_tolerance: float = 1e-10
+    solver_iterations: int = Field(100, ge=1)
+    solver_tolerance: float = Field(1e-10, gt=0)
     collisions: bool = True
-    max_joint_speed_rad_s: float = 50.0
-    max_load_excursion_m: float = 2.0
-    torque_noise_nm: float = 0.0
-    torque_bias_nm: float = 0.0
-    torque_sensor_seed: int = 0
+    max_joint_speed_rad_s: float = Field(50.0, gt=0)
+    max_load_excursion_m: float = Field(2.0, gt=0)
+    torque_noise_nm: float = Field(
+        0.0, ge=0, allow_inf_nan=False, description="joint torque sensors: noise std [N m]"
+    )
+    torque_bias_nm: float = Field(
+        0.0, allow_inf_nan=False, description="joint torque sensors: bias [N m]"
+    )
+    torque_sensor_seed: int = Field(0, ge=0, description="seed of the sensors' noise")
 
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.torque_noise_nm) and self.torque_noise_nm >= 0):
-            raise ConfigError(
-                "plant.torque_noise_nm", self.torque_noise_nm, "a finite torque >= 0 [N m]"
+    @model_validator(mode="after")
+    def _stable_welds(self) -> MujocoSettings:
+        if not self.weld_timeconst_s >= 2 * self.timestep_s:
+            raise ValueError(
+                f"plant.weld_timeconst_s: must be at least twice the time step "
+                f"({2 * self.timestep_s} s), else MuJoCo's constraint is unstable"
             )
-        if not np.isfinite(self.torque_bias_nm):
-            raise ConfigError("plant.torque_bias_nm", self.torque_bias_nm, "a finite torque [N m]")
-        if not (np.isfinite(self.timestep_s) and 0 < self.timestep_s <= 0.01):
-            raise ConfigError("plant.timestep_s", self.timestep_s, "in (0, 0.01] s")
-        if self.integrator not in ("implicitfast", "euler", "rk4", "implicit"):
-            raise ConfigError(
-                "plant.integrator", self.integrator, "one of implicitfast, euler, rk4, implicit"
-            )
-        if not (self.weld_timeconst_s >= 2 * self.timestep_s):
-            raise ConfigError(
-                "plant.weld_timeconst_s",
-                self.weld_timeconst_s,
-                f"at least twice the time step ({2 * self.timestep_s} s), "
-                "else MuJoCo's constraint is unstable",
-            )
+        return self
+
+    def build(self, team: TeamModel, q0: Array, requirements: dict[str, Any]) -> MujocoPlant:
+        """The plant of this configuration (the registry's factory)."""
+        return MujocoPlant(
+            team,
+            q0,
+            self,
+            load_mass_kg=requirements.get("load_mass_kg"),
+            load_inertia_b=requirements.get("load_inertia_b"),
+            lockable_joints=requirements.get("lockable_joints", ()),
+            obstacles=requirements.get("obstacles", ()),
+        )
 
 
 @dataclass(frozen=True)

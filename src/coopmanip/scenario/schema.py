@@ -6,22 +6,26 @@ unknown keys, wrong types and out-of-range values fail with the field's dotted p
 from __future__ import annotations
 
 import math
-import re
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 
+from ..config import Strict, config_error
+from ..control.registry import ControllerConfig
+from ..disturbances import DisturbanceConfig
 from ..errors import ConfigError
+from ..model.arms import builtin_arm, movable_joint_count
+from ..plant.mujoco_plant import MujocoSettings
+from ..plant.registry import PlantConfig
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Vec6 = Annotated[list[float], Field(min_length=6, max_length=6)]
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+_Strict = Strict
 
 
 class ArmEntry(_Strict):
@@ -40,6 +44,12 @@ class ArmEntry(_Strict):
         if self.urdf is not None and self.grasp_frame is None:
             raise ValueError("'urdf' needs 'grasp_frame' (the name of the grasping link)")
         return self
+
+
+def joint_count_of_entry(e: ArmEntry) -> int:
+    """How many joints the arm of a team entry has (from its URDF, no model built)."""
+    path = builtin_arm(e.arm).urdf_path if e.arm is not None else Path(str(e.urdf))
+    return movable_joint_count(str(path))
 
 
 class TeamConfig(_Strict):
@@ -73,111 +83,6 @@ class MinimumJerkConfig(_Strict):
     duration_s: float = Field(2.0, gt=0)
 
 
-class TorqueSaturationConfig(_Strict):
-    kind: Literal["torque_saturation"]
-    arm: int = Field(ge=0, description="0-based arm index")
-    joint: int = Field(ge=0, description="0-based joint index within the arm")
-    limit_nm: float = Field(ge=0)
-    t_start_s: float = Field(ge=0)
-    t_end_s: float = Field(gt=0)
-
-
-class JointFailureConfig(_Strict):
-    kind: Literal["joint_failure"]
-    arm: int = Field(ge=0)
-    joint: int = Field(ge=0)
-    mode: Literal["free", "locked"]
-    t_start_s: float = Field(ge=0)
-    t_end_s: float = Field(gt=0)
-
-
-class TorqueBiasConfig(_Strict):
-    kind: Literal["torque_bias"]
-    arm: int = Field(ge=0)
-    joint: int = Field(ge=0)
-    bias_nm: float
-    t_start_s: float = Field(ge=0)
-    t_end_s: float = Field(gt=0)
-
-
-class LoadWrenchConfig(_Strict):
-    kind: Literal["load_wrench"]
-    wrench_w: Vec6 = Field(description="[force (N); moment about the CoM (N m)], world")
-    t_start_s: float = Field(ge=0)
-    t_end_s: float = Field(gt=0)
-    pulse_period_s: float = Field(0.0, ge=0)
-    duty: float = Field(0.5, gt=0, le=1)
-
-
-class PayloadMismatchConfig(_Strict):
-    kind: Literal["payload_mismatch"]
-    mass_scale: float = Field(gt=0)
-    inertia_scale: float = Field(1.0, gt=0)
-    t_start_s: float = 0.0
-    t_end_s: float = Field(default=1e9, gt=0)
-
-
-class CollisionConfig(_Strict):
-    kind: Literal["collision"]
-    arm: int = Field(ge=0)
-    joint: int = Field(ge=0, description="the struck link is the one after this joint")
-    t_start_s: float = Field(ge=0)
-    t_end_s: float = Field(gt=0)
-    direction: Vec3 = [0.0, 0.0, 1.0]
-    depth_m: float = Field(0.01, gt=0, lt=0.2)
-    half_size_m: float = Field(0.05, gt=0, lt=0.5)
-    ramp_s: float = Field(0.1, gt=0)
-
-
-DisturbanceConfig = Annotated[
-    TorqueSaturationConfig
-    | JointFailureConfig
-    | TorqueBiasConfig
-    | LoadWrenchConfig
-    | PayloadMismatchConfig
-    | CollisionConfig,
-    Field(discriminator="kind"),
-]
-
-
-class PlantConfig(_Strict):
-    kind: Literal["mujoco", "ideal"] = "mujoco"
-    timestep_s: float = Field(0.001, gt=0, le=0.01)
-    integrator: Literal["implicitfast", "euler", "rk4", "implicit"] = "implicitfast"
-    weld_timeconst_s: float = Field(0.002, gt=0)
-    weld_dampratio: float = Field(1.0, gt=0)
-    collisions: bool = True
-    torque_noise_nm: float = Field(
-        0.0, ge=0, description="joint torque sensors: white noise, standard deviation [N m]"
-    )
-    torque_bias_nm: float = Field(0.0, description="joint torque sensors: bias [N m]")
-    torque_sensor_seed: int = Field(0, ge=0, description="seed of the sensors' noise")
-
-
-class ControllerConfig(_Strict):
-    kind: Literal["framework", "traditional", "decentralized"] = "framework"
-    case: Literal["a", "b"] = "a"
-    disturbance_map: Literal["P_d", "identity"] = "P_d"
-    adaptive: bool = True
-    feedforward: Literal["exact", "paper"] = "exact"
-    gamma_d_reading: Literal["literal", "inverse"] = "literal"
-    null_space_damping: float = Field(0.0, ge=0)
-    allocation: Literal["none", "limits", "sensed"] = Field(
-        "none",
-        description="torque allocation after the controller (coopmanip.control.allocation): "
-        "none; limits (the actuator limits as bounds); sensed (bounds from the joint torque "
-        "sensors)",
-    )
-    allocation_detect_nm: float = Field(
-        0.02, ge=0, description="shortfall [N m] that marks a joint as unable to deliver"
-    )
-    allocation_recover_nm_per_s: float = Field(
-        10.0, gt=0, description="rate [N m/s] at which a tightened bound grows back"
-    )
-    gains_a: dict[str, dict[str, float]] | None = None
-    gains_b: dict[str, dict[str, Any]] | None = None
-
-
 class Window(_Strict):
     t0: float = Field(ge=0)
     t1: float = Field(gt=0)
@@ -194,8 +99,8 @@ class Scenario(_Strict):
     disturbances: list[DisturbanceConfig] = []
     duration_s: float = Field(gt=0)
     control_period_s: float = Field(0.001, gt=0)
-    plant: PlantConfig = PlantConfig()
-    controller: ControllerConfig = ControllerConfig()
+    plant: PlantConfig = MujocoSettings()
+    controller: ControllerConfig = Field(default_factory=lambda: _default_controller())
     windows: dict[str, Window] = {}
     notes: dict[str, str] = {}
     loop: Literal["auto", "compiled", "python"] = Field(
@@ -221,6 +126,13 @@ class Scenario(_Strict):
                     f"disturbances.{i}.arm = {d.arm}: the team has {len(self.team.arms)} arms "
                     f"(0..{len(self.team.arms) - 1})"
                 )
+            if hasattr(d, "joint"):
+                nj = joint_count_of_entry(self.team.arms[d.arm])
+                if d.joint >= nj:
+                    raise ValueError(
+                        f"disturbances.{i}.joint = {d.joint}: arm {d.arm} has {nj} joints "
+                        f"(0..{nj - 1})"
+                    )
         for name, w in self.windows.items():
             if not (w.t0 < w.t1 <= self.duration_s + 1e-12):
                 raise ValueError(f"windows.{name}: need t0 < t1 <= duration_s")
@@ -271,7 +183,9 @@ def _raw(name_or_path: str | Path) -> dict[str, Any]:
 
 
 def apply_override(data: dict[str, Any], assignment: str) -> None:
-    """Apply ``key.sub=value`` (value parsed as YAML; list items by index: ``disturbances.0``)."""
+    """Apply ``key.sub=value`` (value parsed as YAML; list items by index: ``disturbances.0``).
+    Setting a block's ``kind`` to another kind (``controller.kind=traditional``) starts that
+    block afresh: the options of the old kind are not options of the new one."""
     if "=" not in assignment:
         raise ConfigError("--set", assignment, "key=value, e.g. load.mass_kg=3.0")
     key, raw = assignment.split("=", 1)
@@ -298,6 +212,10 @@ def apply_override(data: dict[str, Any], assignment: str) -> None:
             raise ConfigError("--set", key, "no such list item")
         node[int(last)] = value
     elif isinstance(node, dict):
+        default = {"controller": "framework", "plant": "mujoco"}.get(".".join(parts[:-1]))
+        if last == "kind" and node.get("kind", default) not in (None, value):
+            # a new kind starts its block afresh: the old kind's options are not the new one's
+            node.clear()
         node[last] = value
     else:
         raise ConfigError("--set", key, "the parent is not a mapping")
@@ -307,30 +225,7 @@ def parse_scenario(data: dict[str, Any], source: str = "scenario") -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = ".".join(str(x) for x in err["loc"] if not str(x).startswith("function-"))
-        msg = err["msg"].removeprefix("Value error, ")
-        value = err.get("input")
-        if not loc:  # a check across fields: its message starts with the field it is about
-            m = re.match(r"([A-Za-z_][\w.]*?)(?: = [^:]*)?: (.*)$", msg, re.S)
-            if m:
-                loc, msg = m.group(1), m.group(2)
-                value = _lookup(data, loc)
-        field = f"{source}.{loc}" if loc else source
-        raise ConfigError(field, value, msg) from None
-
-
-def _lookup(data: Any, dotted: str) -> Any:
-    """The value at a dotted path of nested dicts/lists, or "?" when there is none."""
-    node = data
-    for part in dotted.split("."):
-        if isinstance(node, dict) and part in node:
-            node = node[part]
-        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
-            node = node[int(part)]
-        else:
-            return "?"
-    return node
+        raise config_error(exc, data, source) from None
 
 
 def load_scenario(
@@ -345,3 +240,9 @@ def load_scenario(
 
 def dump_scenario(sc: Scenario) -> str:
     return yaml.safe_dump(sc.model_dump(mode="json"), sort_keys=False)
+
+
+def _default_controller() -> Any:
+    from ..control.controller import FrameworkConfig
+
+    return FrameworkConfig()

@@ -1,0 +1,59 @@
+"""Controller kinds: ``controller.kind`` -> its configuration model, whose ``build(team,
+reference)`` is the factory. The configuration model is the one definition of a kind's options
+(the scenario schema takes its union from here), and the allocation layer wraps whatever a
+factory builds when ``controller.allocation`` asks for it.
+
+Adding a controller kind: its module (the controller, its config model with ``build``) and one
+line in ``CONTROLLER_KINDS``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Union
+
+from pydantic import Discriminator, Tag
+
+from ..errors import ConfigError
+from ..model.team import TeamModel
+from .allocation import AllocatedController
+from .base import Controller
+from .baselines import TraditionalConfig
+from .controller import FrameworkConfig
+from .decentralized import DecentralizedConfig
+
+CONTROLLER_KINDS: dict[str, Any] = {
+    "framework": FrameworkConfig,
+    "traditional": TraditionalConfig,
+    "decentralized": DecentralizedConfig,
+}
+DEFAULT_KIND = "framework"
+
+
+def _kind_of(value: Any) -> str:
+    kind = value.get("kind", DEFAULT_KIND) if isinstance(value, dict) else value.kind
+    if kind not in CONTROLLER_KINDS:
+        raise ValueError(f"controller.kind: {kind!r} is not one of {sorted(CONTROLLER_KINDS)}")
+    return str(kind)
+
+
+ControllerConfig = Annotated[
+    Union[tuple(Annotated[c, Tag(k)] for k, c in CONTROLLER_KINDS.items())],  # type: ignore  # noqa: UP007
+    Discriminator(_kind_of),
+]
+
+
+def config_model(kind: str) -> Any:
+    """The configuration model of a kind; ConfigError listing the kinds that exist."""
+    if kind not in CONTROLLER_KINDS:
+        raise ConfigError("controller.kind", kind, f"one of {sorted(CONTROLLER_KINDS)}")
+    return CONTROLLER_KINDS[kind]
+
+
+def build_controller(
+    cfg: Any, team: TeamModel, reference: Any, control_period_s: float
+) -> Controller:
+    """The controller of a configuration, followed by the allocation layer when it asks."""
+    ctrl: Controller = config_model(cfg.kind).build(cfg, team, reference)
+    if cfg.allocation != "none":
+        ctrl = AllocatedController(ctrl, cfg.allocation_settings(), control_period_s)
+    return ctrl
