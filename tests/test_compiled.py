@@ -10,23 +10,14 @@ from coopmanip.control.controller import AdaptiveController
 from coopmanip.control.reference import MinimumJerk, Sinusoid
 from coopmanip.disturbances import JointFailure, TorqueBias, TorqueSaturation
 from coopmanip.errors import ConfigError
-from coopmanip.kernels import (
-    apply_torque_rules,
-    cholesky,
-    mm,
-    mtv,
-    mtv_add,
-    mv,
-    mv_into,
-    spd_inverse,
-    spd_solve,
-)
+from coopmanip.linalg import cholesky, mm, mtv, mtv_add, mv, mv_into, spd_inverse, spd_solve
 from coopmanip.plant.base import PlantInput
 from coopmanip.plant.mujoco_plant import MujocoPlant
 from coopmanip.scenario.schema import load_scenario
 from coopmanip.sim import compiled
 from coopmanip.sim.build import build
 from coopmanip.sim.runner import run_closed_loop
+from coopmanip.torque_rules import apply_torque_rules
 
 from .conftest import random_state
 
@@ -153,7 +144,7 @@ def test_decentralized_kernel_equals_the_python_baseline(any_team):
 
 def test_rotation_log_kernel():
     from coopmanip.geometry import rotation_log, rpy_to_matrix
-    from coopmanip.kernels import rotation_log3
+    from coopmanip.rotations import rotation_log3
 
     rng = np.random.default_rng(55)
     angles = [rng.uniform(-3, 3, 3) for _ in range(30)] + [np.zeros(3), np.r_[np.pi - 1e-8, 0, 0]]

@@ -26,9 +26,9 @@ from pydantic import Field, model_validator
 from .config import Checked
 from .errors import ConfigError
 from .geometry import Array
-from .kernels import RULE_BIAS, RULE_RECORD, RULE_SATURATE, RULE_ZERO
 from .model.team import TeamModel
 from .plant.base import PlantInput
+from .torque_rules import RULE_BIAS, RULE_RECORD, RULE_SATURATE, RULE_ZERO
 
 
 def _window(name: str, t0: float, t1: float) -> None:
@@ -81,7 +81,7 @@ class TorqueSaturation(_OnJoint):
         return team.arm_slices[self.arm].start + self.joint
 
     def torque_rule(self, team: TeamModel) -> tuple[float, ...]:
-        """This disturbance as a compiled rule (coopmanip.kernels.apply_torque_rules)."""
+        """This disturbance as a compiled rule (coopmanip.torque_rules.apply_torque_rules)."""
         return (RULE_SATURATE, self.index(team), self.t_start_s, self.t_end_s, self.limit_nm)
 
     def apply(self, t: float, u: PlantInput, team: TeamModel) -> tuple[PlantInput, Array]:

@@ -20,21 +20,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..kernels import (
-    cholesky,
-    cholesky_solve,
-    cross3,
-    mm,
-    mtv,
-    mtv_add,
-    mv,
-    mv_into,
-    rotation_log3,
-    rpy_matrices,
-    rpy_rate_matrix_dot,
-    spd_solve,
-    wrap,
-)
+from ..linalg import cholesky, cholesky_solve, cross3, mm, mtv, mtv_add, mv, mv_into, spd_solve
+from ..rotations import rotation_log3, rpy_matrices, rpy_rate_matrix_dot, wrap
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry import Array, rpy_rate_matrix, rpy_rate_matrix_dot, rpy_to_matrix
-from ..kernels import sinusoid_reference, sinusoid_table
+from .reference_kernels import sinusoid_reference, sinusoid_table
 
 
 class Reference(Protocol):

@@ -17,8 +17,9 @@ import pinocchio as pin
 
 from ..errors import ConfigError, ModelError
 from ..geometry import Array, rpy_to_matrix
-from ..kernels import grasp_kinematics, grasp_rotations, load_terms, symmetrize_upper
+from ..linalg import symmetrize_upper
 from .arms import ArmDescription, prepared_urdf
+from .kinematics import grasp_kinematics, grasp_rotations, load_terms
 from .load import Grasp, LoadSpec
 
 GRAVITY_MPS2 = 9.81

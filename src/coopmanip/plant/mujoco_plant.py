@@ -27,9 +27,9 @@ from pydantic import Field, model_validator
 from ..config import Checked
 from ..errors import DivergenceError, ModelError
 from ..geometry import Array, matrix_to_quat, rotation_log
-from ..kernels import guard_kernel, measure_kernel, weld_rows_kernel
 from ..model.team import TeamModel, TeamState
 from .base import PlantInput
+from .mujoco_kernels import guard_kernel, measure_kernel, weld_rows_kernel
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 LOAD_BIT = 1 << 30
@@ -505,7 +505,7 @@ class MujocoPlant:
 
     def check_state(self) -> None:
         """Raise DivergenceError on a MuJoCo warning, a non-finite state, a joint faster than
-        the bound or a load far from its start (compiled check: coopmanip.kernels)."""
+        the bound or a load far from its start (compiled check: coopmanip.plant.mujoco_kernels)."""
         d, s = self.data, self.settings
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
             raise self.divergence(4, 0.0, -1)
@@ -523,7 +523,7 @@ class MujocoPlant:
             raise self.divergence(code, value, k)
 
     def divergence(self, code: int, value: float, k: int) -> DivergenceError:
-        """The error for a failed state check (codes of coopmanip.kernels.guard_kernel, and 4
+        """The error for a failed state check (codes of coopmanip.plant.mujoco_kernels.guard_kernel, and 4
         for MuJoCo's bad-acceleration warning), at the current time."""
         t, s = float(self.data.time), self.settings
         if code == 4:

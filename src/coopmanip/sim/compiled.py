@@ -13,7 +13,7 @@ Per control step k (t_k = k T_c), the same sequence as the Python loop:
    ``AdaptiveController(implementation="fast")`` (or the baselines' kernels, traditional
    and decentralized, each held to its Python class by a test), the controller's divergence
    check, the
-   joint-torque disturbances (:func:`coopmanip.kernels.apply_torque_rules`), ctrl, forward Euler
+   joint-torque disturbances (:func:`coopmanip.torque_rules.apply_torque_rules`), ctrl, forward Euler
    of e_I and u^_d, and the pre-step part of log row k.
 3. Python hooks only for disturbances that act on the plant itself (load wrench, obstacle,
    brake), as in the Python loop.
@@ -49,20 +49,15 @@ from ..control.laws import law_step
 from ..disturbances import LoadWrench
 from ..errors import DivergenceError
 from ..geometry import Array
-from ..kernels import (
-    apply_torque_rules,
-    grasp_kinematics,
-    guard_kernel,
-    load_terms,
-    measure_kernel,
-    quat_to_matrix,
-    symmetrize_upper,
-    weld_rows_kernel,
-)
-from ..kernels import mv as matvec
+from ..linalg import mv as matvec
+from ..linalg import symmetrize_upper
+from ..model.kinematics import grasp_kinematics, load_terms
 from ..model.rigid_chain import internal_wrench_basis
 from ..model.team import GRAVITY_MPS2
+from ..plant.mujoco_kernels import guard_kernel, measure_kernel, weld_rows_kernel
+from ..rotations import quat_to_matrix
 from ..runlog import RunLog
+from ..torque_rules import apply_torque_rules
 from .runner import ESTIMATE_BOUND, controller_divergence, log_shapes, run_meta, substeps
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
