@@ -5,8 +5,12 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 OUT ?= out
+# numba caches compiled kernels per source file and misses edits to the kernels they call:
+# key the cache on the whole source tree, so that a changed kernel never runs stale.
+NUMBA_KEY := $(shell cat $$(find src -name '*.py' | LC_ALL=C sort) | sha1sum | cut -c1-12)
+export NUMBA_CACHE_DIR := $(CURDIR)/.numba-cache/$(NUMBA_KEY)
 
-.PHONY: install demo test test-all bench lint clean clean-cache
+.PHONY: install demo test bench lint clean clean-cache
 
 $(BIN)/python:
 	@command -v $(PY) >/dev/null 2>&1 || { echo "need $(PY) on PATH (set PY=...)"; exit 1; }
@@ -23,9 +27,7 @@ demo: install
 	$(BIN)/coopmanip demo --out $(OUT)/demo
 
 test: install
-	$(BIN)/python -m pytest -q -m "not slow"
-
-test-all: install
+	@find .numba-cache -mindepth 1 -maxdepth 1 ! -name $(NUMBA_KEY) -exec rm -rf {} + 2>/dev/null || true
 	$(BIN)/python -m pytest -q
 
 bench: install
@@ -34,11 +36,13 @@ bench: install
 lint: install
 	$(BIN)/ruff check src tests examples
 	$(BIN)/ruff format --check src tests examples
+	$(BIN)/mypy
+	$(BIN)/lint-imports
 
 clean: clean-cache
-	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache .mypy_cache .hypothesis .numba-cache
 
-# numba's on-disk cache is keyed on each function's own source file: after editing a kernel,
-# the compiled callers in other files keep the old code until this runs.
+# numba's on-disk cache beside the sources (runs outside make) is keyed on each function's own
+# file: after editing a kernel, compiled callers in other files keep the old code until this runs.
 clean-cache:
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete

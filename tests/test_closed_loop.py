@@ -95,7 +95,7 @@ def test_saturation_binds_only_in_its_window(paper):
 def test_bad_saturation(paper, kw, field):
     args = {"arm": 0, "joint": 2, "limit_nm": 2.0, "t_start_s": 0.2, "t_end_s": 0.4, **kw}
     with pytest.raises(ConfigError, match=field):
-        TorqueSaturation(**args).validate(paper.model)
+        TorqueSaturation(**args).check_team(paper.model)
 
 
 def test_log_roundtrip(tmp_path, paper):

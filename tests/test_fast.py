@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coopmanip.control.controller import AdaptiveController, ControllerInternal
+from coopmanip.control.controller import ControllerInternal
 from coopmanip.control.fast import grasp_point_reference_kernel
 from coopmanip.control.reference import Sinusoid, grasp_point_reference
 from coopmanip.geometry import rpy_rate_matrix, rpy_rate_matrix_dot, rpy_to_matrix
@@ -15,40 +15,89 @@ from coopmanip.plant.mujoco_plant import MujocoPlant
 
 from .conftest import random_state
 
-VARIANTS = [
-    ("a", {}),
-    ("a", {"feedforward": "paper"}),
-    ("a", {"null_space_damping": 4.0}),
-    ("a", {"adaptive": False}),
-    ("b", {}),
-    ("b", {"gamma_d_reading": "inverse"}),
-]
+
+def law_option_table() -> list[dict]:
+    """Every option of the framework's law, one at a time from the defaults, in each case where
+    it applies, generated from FrameworkConfig's fields (a new option joins the table the day
+    it is added): Literal and bool fields take each of their values, non-negative numbers 0 and
+    a positive one; the allocation layer's keys are not the law's and are left out."""
+    import typing
+
+    from pydantic import ValidationError
+
+    from coopmanip.control.controller import FrameworkConfig
+
+    skip = {"kind", "case", "gains_a", "gains_b"}
+    rows: list[dict] = []
+    for case in typing.get_args(FrameworkConfig.model_fields["case"].annotation):
+        rows.append({"case": case})
+        for name, f in FrameworkConfig.model_fields.items():
+            if name in skip or name.startswith("allocation"):
+                continue
+            ann = f.annotation
+            if typing.get_origin(ann) is typing.Literal:
+                values = list(typing.get_args(ann))
+            elif ann is bool:
+                values = [True, False]
+            elif ann is float:
+                values = [0.0, 2.5]
+            else:
+                raise AssertionError(f"no test values for the option {name} ({ann})")
+            for v in values:
+                if v == f.default:
+                    continue
+                try:
+                    FrameworkConfig(case=case, **{name: v})
+                except ValidationError:
+                    continue  # does not apply to this case (a load-time error, tested there)
+                rows.append({"case": case, name: v})
+    return rows
 
 
-@pytest.mark.parametrize("case,kw", VARIANTS)
-def test_fast_law_equals_reference(any_team, case, kw):
-    rng = np.random.default_rng(40)
+LAW_OPTIONS = law_option_table()
+
+
+def test_the_option_table_covers_every_option():
+    names = {k for row in LAW_OPTIONS for k in row}
+    assert {"feedforward", "null_space_damping", "adaptive", "gamma_d_reading"} <= names
+    assert "disturbance_map" in names and len(LAW_OPTIONS) >= 10
+
+
+def assert_fast_matches_readable(team, options, rng, samples=6, rtol=1e-10):
+    """The law built from ``options`` in its fast form (compiled block kernels, the compiled
+    loop's too) against its readable form (SPEC's dense matrices) at random states."""
+    from coopmanip.control.controller import FrameworkConfig
+
     ref = Sinusoid.create(
-        np.r_[any_team.spec.load_position0_m, 0, 0, 0], [0.05] * 3 + [0.1] * 3, 5.0, 0.4, 1.0
+        np.r_[team.spec.load_position0_m, 0, 0, 0], [0.05] * 3 + [0.1] * 3, 5.0, 0.4, 1.0
     )
-    fast = AdaptiveController(any_team.model, case, ref, **kw)
-    slow = AdaptiveController(any_team.model, case, ref, implementation="reference", **kw)
-    for _ in range(8):
-        s = random_state(any_team, rng)
+    cfg = FrameworkConfig(**options)
+    fast = cfg.build(team.model, ref)
+    slow = cfg.build(team.model, ref)
+    slow.implementation = "reference"
+    for _ in range(samples):
+        s = random_state(team, rng)
         internal = ControllerInternal(
-            rng.normal(size=fast.case.integral_size) * 0.02,
-            rng.normal(size=6 * any_team.model.n + any_team.model.N),
+            rng.normal(size=fast.integral_size) * 0.02,
+            rng.normal(size=6 * team.model.n + team.model.N),
         )
         t = rng.uniform(0, 10)
         a, dIa, dua = fast.evaluate(s, t, internal)
         b, dIb, dub = slow.evaluate(s, t, internal)
         scale = max(1.0, np.abs(b.u_c).max())
-        assert np.abs(a.u_c - b.u_c).max() < 1e-10 * scale
-        assert np.abs(dua - dub).max() < 1e-10 * max(1.0, np.abs(dub).max())
+        assert np.abs(a.u_c - b.u_c).max() < rtol * scale, options
+        assert np.abs(dua - dub).max() < rtol * max(1.0, np.abs(dub).max()), options
         for name in ("e_P", "e_D", "z1", "z2", "e"):
             np.testing.assert_allclose(getattr(a.terms, name), getattr(b.terms, name), atol=1e-12)
         np.testing.assert_allclose(dIa, dIb, atol=0)
         assert a.lyapunov == pytest.approx(b.lyapunov, rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize(
+    "options", LAW_OPTIONS, ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items())
+)
+def test_fast_law_equals_reference(any_team, options):
+    assert_fast_matches_readable(any_team, options, np.random.default_rng(40))
 
 
 def test_grasp_point_reference_kernel():
@@ -116,7 +165,8 @@ def _imports(folder: str) -> set[str]:
 
 
 def test_architecture_import_rules():
-    """control/ never imports the plant or mujoco; plant/ and model/ never import control/."""
+    """control/ never imports the plant or mujoco; plant/ and model/ never import control/
+    (the whole layer contract is import-linter's, in pyproject.toml, run by .ci/run)."""
     ctrl = _imports("control")
     assert not any("plant" in m or m.startswith("mujoco") for m in ctrl), ctrl
     for folder in ("plant", "model"):

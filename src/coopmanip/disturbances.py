@@ -62,10 +62,19 @@ class TorqueSaturation(_OnJoint):
     """Joint ``joint`` (0-based) of arm ``arm`` (0-based) cannot exceed ``limit_nm`` in magnitude
     for t in [t_start_s, t_end_s). effect: the torque removed, (N,)."""
 
+    #: a valid instance's options (the registry's test runs every kind from it)
+    example: ClassVar[dict[str, Any]] = {
+        "arm": 0,
+        "joint": 2,
+        "limit_nm": 2.0,
+        "t_start_s": 0.05,
+        "t_end_s": 0.15,
+    }
+
     kind: Literal["torque_saturation"] = "torque_saturation"
     limit_nm: float = Field(ge=0, allow_inf_nan=False)
 
-    def validate(self, team: TeamModel) -> None:
+    def check_team(self, team: TeamModel) -> None:
         if not (0 <= self.arm < team.n):
             raise ConfigError("disturbance.arm", self.arm, f"an arm index in 0..{team.n - 1}")
         nj = team.arm_slices[self.arm].stop - team.arm_slices[self.arm].start
@@ -105,7 +114,7 @@ class ConstantInputDisturbance(Checked):
     t_end_s: float = float("inf")
     kind: Literal["constant_input"] = "constant_input"
 
-    def validate(self, team: TeamModel) -> None:
+    def check_team(self, team: TeamModel) -> None:
         if len(self.u_d) != 6 * team.n + team.N:
             raise ConfigError("disturbance.u_d", len(self.u_d), f"{6 * team.n + team.N} values")
         if not (0 <= self.t_start_s < self.t_end_s):
@@ -141,10 +150,19 @@ class JointFailure(_OnJoint):
     gives no torque: tau = 0) or "locked" (its brake holds it at the angle it had when the
     failure began: a joint equality in MuJoCo). effect: the commanded torque that did not act."""
 
+    #: a valid instance's options (the registry's test runs every kind from it)
+    example: ClassVar[dict[str, Any]] = {
+        "arm": 1,
+        "joint": 1,
+        "mode": "locked",
+        "t_start_s": 0.05,
+        "t_end_s": 0.15,
+    }
+
     kind: Literal["joint_failure"] = "joint_failure"
     mode: Literal["free", "locked"]
 
-    def validate(self, team: TeamModel) -> None:
+    def check_team(self, team: TeamModel) -> None:
         _joint(team, self.arm, self.joint)
         if self.mode not in ("free", "locked"):
             raise ConfigError("disturbance.mode", self.mode, "'free' or 'locked'")
@@ -181,10 +199,19 @@ class TorqueBias(_OnJoint):
     """An uncalibrated torque sensor: joint ``joint`` of arm ``arm`` applies tau + bias_nm in
     [t_start_s, t_end_s). effect: the bias, (N,)."""
 
+    #: a valid instance's options (the registry's test runs every kind from it)
+    example: ClassVar[dict[str, Any]] = {
+        "arm": 0,
+        "joint": 3,
+        "bias_nm": 1.0,
+        "t_start_s": 0.05,
+        "t_end_s": 0.15,
+    }
+
     kind: Literal["torque_bias"] = "torque_bias"
     bias_nm: float = Field(allow_inf_nan=False)
 
-    def validate(self, team: TeamModel) -> None:
+    def check_team(self, team: TeamModel) -> None:
         _joint(team, self.arm, self.joint)
         if not np.isfinite(self.bias_nm):
             raise ConfigError("disturbance.bias_nm", self.bias_nm, "a finite torque [N m]")
@@ -210,6 +237,14 @@ class LoadWrench(_Windowed):
     [t_start_s, t_end_s): constant (pulse_period_s = 0), or on for the first ``duty`` fraction
     of every pulse period."""
 
+    #: a valid instance's options (the registry's test runs every kind from it)
+    example: ClassVar[dict[str, Any]] = {
+        "wrench_w": [2, 0, -3, 0, 0.1, 0],
+        "t_start_s": 0.05,
+        "t_end_s": 0.15,
+        "pulse_period_s": 0.04,
+    }
+
     kind: Literal["load_wrench"] = "load_wrench"
     wrench_w: Annotated[list[float], Field(min_length=6, max_length=6)] = Field(
         description="[force (N); moment about the CoM (N m)], world"
@@ -217,7 +252,7 @@ class LoadWrench(_Windowed):
     pulse_period_s: float = Field(0.0, ge=0, allow_inf_nan=False)
     duty: float = Field(0.5, gt=0, le=1)
 
-    def validate(self, team: TeamModel) -> None:
+    def check_team(self, team: TeamModel) -> None:
         w = np.asarray(self.wrench_w, float)
         if w.shape != (6,) or not np.isfinite(w).all():
             raise ConfigError("disturbance.wrench_w", self.wrench_w, "6 finite numbers [N, N m]")
@@ -251,6 +286,9 @@ class PayloadMismatch(Checked):
     """The plant's load has mass and inertia scaled by these factors; the controller keeps the
     nominal model. Acts for the whole run (no window: t_start_s, t_end_s are not options)."""
 
+    #: a valid instance's options (the registry's test runs every kind from it)
+    example: ClassVar[dict[str, Any]] = {"mass_scale": 1.3}
+
     field_prefix: ClassVar[str] = "disturbance"
 
     kind: Literal["payload_mismatch"] = "payload_mismatch"
@@ -265,7 +303,7 @@ class PayloadMismatch(Checked):
     def t_end_s(self) -> float:
         return float("inf")
 
-    def validate(self, team: TeamModel) -> None:
+    def check_team(self, team: TeamModel) -> None:
         for name, v in (("mass_scale", self.mass_scale), ("inertia_scale", self.inertia_scale)):
             if not (np.isfinite(v) and v > 0):
                 raise ConfigError(f"disturbance.{name}", v, "a positive factor")
@@ -301,13 +339,22 @@ class Collision(_OnJoint):
     """A real internal collision: a second body (a mocap box in MuJoCo) strikes one arm; the
     contact forces are MuJoCo's, not scripted. Logged: the total contact normal force [N]."""
 
+    #: a valid instance's options (the registry's test runs every kind from it)
+    example: ClassVar[dict[str, Any]] = {
+        "arm": 0,
+        "joint": 2,
+        "t_start_s": 0.05,
+        "t_end_s": 0.15,
+        "ramp_s": 0.03,
+    }
+
     kind: Literal["collision"] = "collision"
     direction: Annotated[list[float], Field(min_length=3, max_length=3)] = [0.0, 0.0, 1.0]
     depth_m: float = Field(0.01, gt=0, lt=0.2)
     half_size_m: float = Field(0.05, gt=0, lt=0.5)
     ramp_s: float = Field(0.1, gt=0, allow_inf_nan=False)
 
-    def validate(self, team: TeamModel) -> None:
+    def check_team(self, team: TeamModel) -> None:
         _joint(team, self.arm, self.joint)
         d = np.asarray(self.direction, float)
         if d.shape != (3,) or not np.isfinite(d).all() or np.linalg.norm(d) < 1e-9:

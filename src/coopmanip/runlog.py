@@ -56,7 +56,8 @@ class RunLog:
         path = Path(path)
         text = json.dumps(_plain(self.meta), allow_nan=True)
         with atomic_output(path) as tmp, open(tmp, "wb") as f:
-            np.savez_compressed(f, **{META_KEY: np.array(text)}, **self.data)
+            arrays: dict[str, Any] = {META_KEY: np.array(text), **self.data}
+            np.savez_compressed(f, **arrays)
         return path
 
     @staticmethod

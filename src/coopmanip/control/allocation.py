@@ -249,7 +249,8 @@ class AllocatedController(Controller):
         self.control_period_s = float(control_period_s)
         self.limits = np.asarray(self.team.effort_limit, float).copy()
         self.limits[self.limits <= 0] = np.inf
-        self.reset_allocation()
+        self.capacity: Array = self.limits.copy()
+        self.sent_prev: Array | None = None
 
     # -- the wrapped controller's interface --------------------------------------------
     @property
@@ -291,7 +292,7 @@ class AllocatedController(Controller):
 
     def reset_allocation(self) -> None:
         self.capacity = self.limits.copy()
-        self.sent_prev: Array | None = None
+        self.sent_prev = None
 
     @property
     def mode_code(self) -> int:

@@ -50,7 +50,7 @@ class PackedLayout:
         sizes = [v for _, v in self.floats]
         self.offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
 
-    def pack(self, **values: Any) -> tuple[Array, Array]:
+    def pack(self, **values: Any) -> tuple[Array, Any]:
         """(fp, ip) from every field by name; LayoutError on a missing, unknown or wrongly sized
         one."""
         want = {k for k, _ in self.floats} | set(self.ints)

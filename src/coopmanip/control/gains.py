@@ -144,12 +144,10 @@ class GainsB:
             raise ConfigError("gains", sorted(table), "missing G7")
         _check_keys("G7", t7, {"joint", "last_joint", "joints"})
         if "joints" in t7:
+            joints: Any = t7["joints"]
             vals = np.array(
-                [
-                    _num(f"gains.G7.joints[{k}]", v, positive=True)
-                    for k, v in enumerate(t7["joints"])
-                ]
-            )  # type: ignore[attr-defined]
+                [_num(f"gains.G7.joints[{k}]", v, positive=True) for k, v in enumerate(joints)]
+            )
             if vals.shape != (N,):
                 raise ConfigError("gains.G7.joints", t7["joints"], f"{N} values (one per joint)")
             G7 = vals

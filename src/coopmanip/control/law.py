@@ -67,6 +67,8 @@ def control_law(t: LawTerms, q: TeamQuantities, u_hat: Array, pd_identity: bool 
     P_c^+ b and P_d u^_d are evaluated block-wise (G^+, J^T G^+, P_G), never as dense products.
     """
     n6 = 6 * q.n
+    if t.Lambda is None or t.Gamma is None or t.phi is None:
+        raise ValueError("control_law needs the dense terms (LawTerms from a case's terms())")
     u = t.Lambda @ (t.Gamma @ t.e + t.phi)
     hb = q.G_pinv @ q.b_L  # P_c^+ b, h rows
     u[:n6] += hb
@@ -89,7 +91,10 @@ def update_law(t: LawTerms, gamma_d_eff: Array, sigma: Array, u_hat: Array) -> A
     """du^_d/dt = -Gamma_d (Lambda_d^T Gamma_a e + Sigma u^_d), (6n+N,) (SPEC eq. 6 with the
     sigma-modification). ``gamma_d_eff`` is the diagonal of the adaptation gain actually used
     (Gamma_d, or Gamma_d^-1 under the alternative reading of SPEC section 9)."""
-    return -gamma_d_eff * (t.Lambda_d.T @ (t.Gamma_a @ t.e) + sigma * u_hat)
+    if t.Lambda_d is None or t.Gamma_a is None:
+        raise ValueError("update_law needs the dense terms (LawTerms from a case's terms())")
+    out: Array = -gamma_d_eff * (t.Lambda_d.T @ (t.Gamma_a @ t.e) + sigma * u_hat)
+    return out
 
 
 def lyapunov_terms(t: LawTerms, dq: Array | None) -> dict[str, float]:

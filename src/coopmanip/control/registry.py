@@ -4,12 +4,12 @@ reference)`` is the factory. The configuration model is the one definition of a 
 factory builds when ``controller.allocation`` asks for it.
 
 Adding a controller kind: its module (the controller, its config model with ``build``) and one
-line in ``CONTROLLER_KINDS``.
+line in ``ControllerConfig``.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Union
+from typing import Annotated, Any, get_args
 
 from pydantic import Discriminator, Tag
 
@@ -21,10 +21,15 @@ from .baselines import TraditionalConfig
 from .controller import FrameworkConfig
 from .decentralized import DecentralizedConfig
 
+# the registry: one line per kind (its config model, tagged with its kind)
+ControllerConfig = Annotated[
+    Annotated[FrameworkConfig, Tag("framework")]
+    | Annotated[TraditionalConfig, Tag("traditional")]
+    | Annotated[DecentralizedConfig, Tag("decentralized")],
+    Discriminator(lambda v: _kind_of(v)),
+]
 CONTROLLER_KINDS: dict[str, Any] = {
-    "framework": FrameworkConfig,
-    "traditional": TraditionalConfig,
-    "decentralized": DecentralizedConfig,
+    get_args(a)[1].tag: get_args(a)[0] for a in get_args(get_args(ControllerConfig)[0])
 }
 DEFAULT_KIND = "framework"
 
@@ -34,12 +39,6 @@ def _kind_of(value: Any) -> str:
     if kind not in CONTROLLER_KINDS:
         raise ValueError(f"controller.kind: {kind!r} is not one of {sorted(CONTROLLER_KINDS)}")
     return str(kind)
-
-
-ControllerConfig = Annotated[
-    Union[tuple(Annotated[c, Tag(k)] for k, c in CONTROLLER_KINDS.items())],  # type: ignore  # noqa: UP007
-    Discriminator(_kind_of),
-]
 
 
 def config_model(kind: str) -> Any:

@@ -166,7 +166,7 @@ def _saturation_facts(out: Path, sc: Scenario) -> dict[str, Any]:
 
     if not sc.disturbances:
         return {}
-    d = sc.disturbances[0]
+    d: Any = sc.disturbances[0]
     facts: dict[str, Any] = {"limit_nm": d.limit_nm, "window_s": [d.t_start_s, d.t_end_s]}
     for c in "ab":
         f = out / f"paper-nominal/{c}-base/log.npz"

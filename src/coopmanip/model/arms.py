@@ -173,13 +173,12 @@ def prepared_urdf(desc: ArmDescription, prefix: str) -> str:
     for joint in robot.findall("joint"):
         joint.set("name", prefix + joint.get("name", ""))
         for tag in ("parent", "child"):
-            el = joint.find(tag)
-            if el is not None:
-                el.set("link", prefix + el.get("link", ""))
-        for tag in ("mimic",):
-            el = joint.find(tag)
-            if el is not None:
-                el.set("joint", prefix + el.get("joint", ""))
+            ref = joint.find(tag)
+            if ref is not None:
+                ref.set("link", prefix + ref.get("link", ""))
+        mimic = joint.find("mimic")
+        if mimic is not None:
+            mimic.set("joint", prefix + mimic.get("joint", ""))
         if joint.get("type") == "continuous":
             joint.set("type", "revolute")
             lim = joint.find("limit")

@@ -68,7 +68,7 @@ class RigidChain:
         rhs = self.A @ tau - self.b_t
         if w_ext is not None:
             rhs = rhs + w_ext
-        return np.linalg.solve(self.M_t, rhs)
+        return np.asarray(np.linalg.solve(self.M_t, rhs), dtype=np.float64)
 
 
 def square_jacobian_blocks(q: TeamQuantities, arm_slices: list[slice]) -> None:

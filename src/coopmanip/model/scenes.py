@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .arms import ArmDescription, builtin_arm
@@ -63,7 +65,7 @@ def _default_up_axis(desc: ArmDescription) -> tuple[float, float, float]:
     return tuple(u / np.linalg.norm(u))  # type: ignore[return-value]
 
 
-def paper_team(**kw: float) -> TeamSpec:
+def paper_team(**kw: Any) -> TeamSpec:
     """The paper's test bench: two Jaco2 arms facing each other across the 2.117 kg load."""
     jaco = builtin_arm("jaco2")
     return ring_team([jaco, jaco], paper_load(), **kw)

@@ -429,7 +429,7 @@ def _se3_vector_view(vec: object, count: int) -> Array:
         ):
             raise ModelError("Pinocchio's SE3 vector is not laid out as 12 doubles per element")
     buf = (ctypes.c_double * (12 * count)).from_address(base)
-    return np.frombuffer(buf, dtype=float).reshape(count, 12)
+    return np.frombuffer(buf, dtype=np.float64).reshape(count, 12)  # type: ignore[call-overload]
 
 
 @functools.cache

@@ -113,9 +113,9 @@ class MujocoViews:
     site_xpos: Array
     load_xfrc: Array
     warning_number: Array
-    index: Array
-    load_sites: Array
-    eq_ids: Array
+    index: Any
+    load_sites: Any
+    eq_ids: Any
     eq_type: int
     badqacc: int
     load_p0: Array
@@ -523,8 +523,9 @@ class MujocoPlant:
             raise self.divergence(code, value, k)
 
     def divergence(self, code: int, value: float, k: int) -> DivergenceError:
-        """The error for a failed state check (codes of coopmanip.plant.mujoco_kernels.guard_kernel, and 4
-        for MuJoCo's bad-acceleration warning), at the current time."""
+        """The error for a failed state check (codes of
+        coopmanip.plant.mujoco_kernels.guard_kernel, and 4 for MuJoCo's bad-acceleration
+        warning), at the current time."""
         t, s = float(self.data.time), self.settings
         if code == 4:
             return DivergenceError(t, "MuJoCo warning mjWARN_BADQACC")

@@ -4,12 +4,12 @@ construction, coopmanip.disturbances.plant_requirements). The configuration mode
 definition of a kind's options; the scenario schema takes its union from here.
 
 Adding a plant kind: its module (the plant and its config model with ``build``) and one line in
-``PLANT_KINDS``.
+``PlantConfig``.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Union
+from typing import Annotated, Any, get_args
 
 from pydantic import Discriminator, Tag
 
@@ -17,7 +17,14 @@ from ..errors import ConfigError
 from .ideal import IdealConfig
 from .mujoco_plant import MujocoSettings
 
-PLANT_KINDS: dict[str, Any] = {"mujoco": MujocoSettings, "ideal": IdealConfig}
+# the registry: one line per kind (its config model, tagged with its kind)
+PlantConfig = Annotated[
+    Annotated[MujocoSettings, Tag("mujoco")] | Annotated[IdealConfig, Tag("ideal")],
+    Discriminator(lambda v: _kind_of(v)),
+]
+PLANT_KINDS: dict[str, Any] = {
+    get_args(a)[1].tag: get_args(a)[0] for a in get_args(get_args(PlantConfig)[0])
+}
 DEFAULT_KIND = "mujoco"
 
 
@@ -26,12 +33,6 @@ def _kind_of(value: Any) -> str:
     if kind not in PLANT_KINDS:
         raise ValueError(f"plant.kind: {kind!r} is not one of {sorted(PLANT_KINDS)}")
     return str(kind)
-
-
-PlantConfig = Annotated[
-    Union[tuple(Annotated[c, Tag(k)] for k, c in PLANT_KINDS.items())],  # type: ignore  # noqa: UP007
-    Discriminator(_kind_of),
-]
 
 
 def config_model(kind: str) -> Any:

@@ -111,6 +111,7 @@ class Scenario(_Strict):
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
+        d: Any
         for i, d in enumerate(self.disturbances):
             if d.kind == "payload_mismatch":
                 continue  # acts for the whole run

@@ -88,7 +88,7 @@ def build(sc: Scenario, team_ik: tuple[TeamModel, IKResult] | None = None) -> Bu
     ctrl = build_controller(sc.controller, team, ref, sc.control_period_s)
     dist = list(sc.disturbances)  # the scenario's disturbance models are the objects
     for d in dist:
-        d.validate(team)
+        d.check_team(team)
     req = plant_requirements(dist, team)
     plant = plant_config_model(sc.plant.kind).build(sc.plant, team, ik.q, req)
     return Built(sc, team, ik, plant, ctrl, dist)

@@ -12,9 +12,8 @@ Per control step k (t_k = k T_c), the same sequence as the Python loop:
    the controller's own reference), law (5) and update law (6) by *the same kernels* as
    ``AdaptiveController(implementation="fast")`` (or the baselines' kernels, traditional
    and decentralized, each held to its Python class by a test), the controller's divergence
-   check, the
-   joint-torque disturbances (:func:`coopmanip.torque_rules.apply_torque_rules`), ctrl, forward Euler
-   of e_I and u^_d, and the pre-step part of log row k.
+   check, the joint-torque disturbances (:func:`coopmanip.torque_rules.apply_torque_rules`),
+   ctrl, forward Euler of e_I and u^_d, and the pre-step part of log row k.
 3. Python hooks only for disturbances that act on the plant itself (load wrench, obstacle,
    brake), as in the Python loop.
 4. mj_step, T_c / dt times (the guard after each).
@@ -494,7 +493,7 @@ class CompiledLoop:
                     raw_step()
                     plant.check_state()
                 raw_step()
-                code, value, j, ok = after_step(
+                code, value, j, ok = after_step(  # type: ignore[call-arg]
                     k, qpos, qvel, act, warn, *rows(), sxp, fp, ip, log, lo
                 )
                 if code != 0:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -72,7 +73,7 @@ def simulate_ideal_continuous(
     y = np.concatenate([pack(initial), controller.internal.e_I, controller.internal.u_hat])
     steps = int(round(t_end_s / dt_s))
     ts, V, Verr, dVp, eP, uh, duh, states = [], [], [], [], [], [], [], []
-    gains = controller.gains
+    gains: Any = controller.gains
     weights = (
         (gains.G1, gains.G2, gains.G3)
         if controller.case.name == "a"

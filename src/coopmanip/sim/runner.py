@@ -129,7 +129,7 @@ def run_closed_loop(
     nsub = substeps(control_period_s, plant.timestep_s)
     team = controller.team
     for d in disturbances:
-        d.validate(team)
+        d.check_team(team)
     if loop != "python":
         from .compiled import run_compiled, unsupported
 

@@ -1,0 +1,90 @@
+"""One test over every registry (after dm_control's suite test): every built-in scenario, every
+controller kind (with and without the allocation layer), every disturbance kind and every plant
+kind runs a short episode whose outputs are finite and the same on a second run. A new entry is
+tested the day it is added."""
+
+import numpy as np
+import pytest
+
+from coopmanip.control.registry import CONTROLLER_KINDS
+from coopmanip.disturbances import DISTURBANCE_KINDS
+from coopmanip.plant.registry import PLANT_KINDS
+from coopmanip.scenario.schema import builtin_names, load_scenario
+from coopmanip.sim.build import build
+from coopmanip.sim.runner import run_closed_loop
+
+SHORT = ["duration_s=0.2", "windows={}"]
+
+
+def _episode(name, overrides):
+    sc = load_scenario(name, [*SHORT, *overrides])
+    b = build(sc)
+    log = run_closed_loop(
+        b.plant, b.controller, sc.duration_s, sc.control_period_s, b.disturbances, loop=sc.loop
+    )
+    return log
+
+
+def _assert_finite_and_repeatable(name, overrides):
+    a, b = _episode(name, overrides), _episode(name, overrides)
+    assert not a.meta["diverged"]
+    assert len(a["t"]) == 200
+    for key in ("x_L", "tau_cmd", "tau_sent", "tau_applied", "q", "dq", "u_hat", "V"):
+        assert np.isfinite(a[key]).all(), key
+    for key in a.data:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    return a
+
+
+def _yaml_map(d):
+    import json
+
+    return json.dumps(d)
+
+
+def _shrunk_windows(name):
+    """Overrides that move each disturbance window of a scenario into the short episode, in
+    proportion."""
+    full = load_scenario(name)
+    scale = 0.2 / full.duration_s
+    out = []
+    for i, d in enumerate(full.disturbances):
+        if hasattr(d, "arm") or d.kind == "load_wrench":
+            out += [
+                f"disturbances.{i}.t_start_s={d.t_start_s * scale}",
+                f"disturbances.{i}.t_end_s={d.t_end_s * scale}",
+            ]
+    return out
+
+
+@pytest.mark.parametrize("name", builtin_names())
+def test_every_builtin_scenario_runs(name):
+    _assert_finite_and_repeatable(name, _shrunk_windows(name))
+
+
+@pytest.mark.parametrize("allocation", ["none", "sensed"])
+@pytest.mark.parametrize("kind", sorted(CONTROLLER_KINDS))
+def test_every_controller_kind_runs(kind, allocation):
+    log = _assert_finite_and_repeatable(
+        "paper",
+        [*_shrunk_windows("paper"), f"controller={{kind: {kind}, allocation: {allocation}}}"],
+    )
+    assert log.meta["loop"] in ("compiled", "python")
+    if allocation == "sensed":
+        assert (log["alloc_status"] > 0).any()  # the saturation in the window was relieved
+
+
+@pytest.mark.parametrize("kind", sorted(DISTURBANCE_KINDS))
+def test_every_disturbance_kind_runs(kind):
+    cls = DISTURBANCE_KINDS[kind]
+    assert hasattr(cls, "example"), f"{kind}: give the class an example (ClassVar)"
+    entry = {"kind": kind, **cls.example}
+    log = _assert_finite_and_repeatable("paper-nominal", [f"disturbances=[{_yaml_map(entry)}]"])
+    if kind in ("torque_saturation", "torque_bias"):
+        assert np.abs(log["dist_effect"]).max() > 0  # it acted
+
+
+@pytest.mark.parametrize("kind", sorted(PLANT_KINDS))
+def test_every_plant_kind_runs(kind):
+    overrides = ["disturbances=[]", f"plant={{kind: {kind}}}"]
+    _assert_finite_and_repeatable("paper-nominal", overrides)
