@@ -153,3 +153,41 @@ def cross3(a, b):
     out[1] = a[2] * b[0] - a[0] * b[2]
     out[2] = a[0] * b[1] - a[1] * b[0]
     return out
+
+
+@njit(cache=True)
+def lu_solve(A, B):
+    """X with A X = B for a square, nonsingular A (n, n) and B (n, m): Gaussian elimination with
+    partial pivoting on copies (a singular A gives inf/NaN entries, which the loop's check then
+    catches, instead of an exception)."""
+    n = A.shape[0]
+    M = A.copy()
+    X = B.copy()
+    m = X.shape[1]
+    for c in range(n):
+        p = c
+        best = abs(M[c, c])
+        for i in range(c + 1, n):
+            if abs(M[i, c]) > best:
+                best = abs(M[i, c])
+                p = i
+        if p != c:
+            for j in range(n):
+                M[c, j], M[p, j] = M[p, j], M[c, j]
+            for j in range(m):
+                X[c, j], X[p, j] = X[p, j], X[c, j]
+        piv = M[c, c]
+        for i in range(c + 1, n):
+            f = M[i, c] / piv
+            if f != 0.0:
+                for j in range(c, n):
+                    M[i, j] -= f * M[c, j]
+                for j in range(m):
+                    X[i, j] -= f * X[c, j]
+    for c in range(n - 1, -1, -1):
+        for j in range(m):
+            acc = X[c, j]
+            for k in range(c + 1, n):
+                acc -= M[c, k] * X[k, j]
+            X[c, j] = acc / M[c, c]
+    return X

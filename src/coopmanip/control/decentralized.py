@@ -42,11 +42,11 @@ from ..geometry import (
 from ..model.team import GRAVITY_MPS2, TeamModel, TeamQuantities, TeamState
 from .allocation import WithAllocation
 from .base import CompiledLaw, Controller, ControllerInternal
-from .baselines import rigid_grasp_torques
 from .controller import Command
 from .law import LawTerms, lyapunov_terms
 from .laws import DECENTRALIZED_LAYOUT, LAW_DECENTRALIZED
 from .reference import Reference
+from .rigid_grasp import rigid_grasp_torques
 
 _E = [
     np.diag([1.0, 0, 0]),

@@ -21,10 +21,11 @@ from .fast import (
     grasp_point_reference_kernel,
     traditional_kernel,
 )
+from .rigid_chain import rigid_chain_kernel
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
-LAW_CASE_A, LAW_CASE_B, LAW_TRADITIONAL, LAW_DECENTRALIZED = 0, 1, 2, 3
+LAW_CASE_A, LAW_CASE_B, LAW_TRADITIONAL, LAW_DECENTRALIZED, LAW_RIGID_CHAIN = 0, 1, 2, 3, 4
 
 
 def case_a_layout(S: int, U: int) -> PackedLayout:
@@ -63,6 +64,24 @@ TRADITIONAL_LAYOUT = PackedLayout([("K_I", 6), ("K_P", 6), ("K_D", 6), ("G4", 6)
 DECENTRALIZED_LAYOUT = PackedLayout([("lam", 2), ("K_D", 6), ("Gamma", 7)])
 
 
+def RIGID_CHAIN_LAYOUT_N(n: int, U: int) -> PackedLayout:  # noqa: N802  (a layout, like the others)
+    return PackedLayout(
+        [
+            ("K_I", 6),
+            ("K_P", 6),
+            ("K_D", 6),
+            ("G1", 6),
+            ("G2", 6),
+            ("gamma_w", U),
+            ("sigma_w", U),
+            ("squeeze", 6 * (n - 1)),
+            ("bound", 1),
+            ("dead_zone", 1),
+        ],  # fmt: skip
+        ["adaptive"],
+    )
+
+
 @njit(cache=True)
 def ffield(fp, ip, i):
     """Float field i of a packed layout (coopmanip.control.base.PackedLayout)."""
@@ -90,6 +109,16 @@ def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, 
             lam[0], lam[1], ffield(fp, ip, 1), ffield(fp, ip, 2), grav,
         )  # fmt: skip
         return u, du, e_P, e_D, z1, z2, u_hat.copy()
+    if code == LAW_RIGID_CHAIN:
+        adaptive = ifield(ip, 0) != 0
+        uh = u_hat.copy() if adaptive else np.zeros(u_hat.shape[0])
+        u, du, e_P, e_D, z1, z2 = rigid_chain_kernel(
+            offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq,
+            xr, dxr, ddxr, e_I, uh, ffield(fp, ip, 0), ffield(fp, ip, 1), ffield(fp, ip, 2),
+            ffield(fp, ip, 3), ffield(fp, ip, 4), ffield(fp, ip, 5), ffield(fp, ip, 6),
+            adaptive, ffield(fp, ip, 7), ffield(fp, ip, 8)[0], ffield(fp, ip, 9)[0],
+        )  # fmt: skip
+        return u, du, e_P, e_D, z1, z2, uh
     if code == LAW_TRADITIONAL:
         u, e_P, e_D, z1, z2 = traditional_kernel(
             offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq,

@@ -20,12 +20,14 @@ from .base import Controller
 from .baselines import TraditionalConfig
 from .controller import FrameworkConfig
 from .decentralized import DecentralizedConfig
+from .rigid_chain import RigidChainControllerConfig
 
 # the registry: one line per kind (its config model, tagged with its kind)
 ControllerConfig = Annotated[
     Annotated[FrameworkConfig, Tag("framework")]
     | Annotated[TraditionalConfig, Tag("traditional")]
-    | Annotated[DecentralizedConfig, Tag("decentralized")],
+    | Annotated[DecentralizedConfig, Tag("decentralized")]
+    | Annotated[RigidChainControllerConfig, Tag("rigid_chain")],
     Discriminator(lambda v: _kind_of(v)),
 ]
 CONTROLLER_KINDS: dict[str, Any] = {

@@ -16,10 +16,13 @@ from pydantic import Discriminator, Tag
 from ..errors import ConfigError
 from .ideal import IdealConfig
 from .mujoco_plant import MujocoSettings
+from .rigid_chain_plant import RigidChainConfig
 
 # the registry: one line per kind (its config model, tagged with its kind)
 PlantConfig = Annotated[
-    Annotated[MujocoSettings, Tag("mujoco")] | Annotated[IdealConfig, Tag("ideal")],
+    Annotated[MujocoSettings, Tag("mujoco")]
+    | Annotated[IdealConfig, Tag("ideal")]
+    | Annotated[RigidChainConfig, Tag("rigid_chain")],
     Discriminator(lambda v: _kind_of(v)),
 ]
 PLANT_KINDS: dict[str, Any] = {

@@ -129,3 +129,65 @@ def simulate_ideal_continuous(
         np.array(duh),
         states,
     )
+
+
+@dataclass
+class RigidChainContinuousLog:
+    """The rigid-chain closed loop in continuous time. t (K,); V (K,) = V_t with the estimate
+    error |w~|^2_(Gamma_w^-1)/2; dV_pred (K,) = -|e_I|^2_G1 - |z_1|^2_G2 - |z_2|^2_G3; e_P
+    (K, 6); w_hat (K, 6)."""
+
+    t: Array
+    V: Array
+    dV_pred: Array
+    e_P: Array
+    w_hat: Array
+
+
+def simulate_rigid_chain_continuous(
+    controller: Any, plant: Any, t_end_s: float, dt_s: float, w_ext: Array
+) -> RigidChainContinuousLog:
+    """Integrate the rigid-chain plant (SPEC 11a, coopmanip.plant.rigid_chain_plant) and the
+    rigid-chain controller's e_I and w^ together by RK4, the law evaluated in every stage,
+    under a constant external load wrench w_ext (6,): the system the proof of
+    coopmanip.control.rigid_chain is about."""
+    w = np.asarray(w_ext, float)
+    ny = plant.y.size
+
+    def split(y: Array) -> tuple[Array, ControllerInternal]:
+        return y[:ny], ControllerInternal(y[ny : ny + 6], y[ny + 6 :])
+
+    def f(t: float, y: Array) -> tuple[Array, Any]:
+        yp, internal = split(y)
+        s, _, _ = plant.state(yp)
+        cmd, de_I, du = controller.evaluate(s, t, internal)
+        dyp = plant.derivative(yp, PlantInput(tau=cmd.tau, load_wrench_w=w))
+        return np.concatenate([dyp, de_I, du]), cmd
+
+    y = np.concatenate([plant.y, controller.internal.e_I, controller.internal.u_hat])
+    steps = int(round(t_end_s / dt_s))
+    ts, V, dVp, eP, wh = [], [], [], [], []
+    G1, G2, G3, gam = controller.G1, controller.G2, controller.G3, controller.gamma_w
+    for k in range(steps + 1):
+        t = k * dt_s
+        k1, cmd = f(t, y)
+        lt = cmd.terms
+        _, internal = split(y)
+        w_err = w - internal.u_hat[:6]
+        ts.append(t)
+        V.append(
+            0.5 * (lt.e_I @ lt.e_I + lt.z1 @ lt.z1 + lt.z2 @ lt.z2)
+            + 0.5 * float(w_err @ (w_err / gam[:6]))
+        )
+        dVp.append(-(lt.e_I @ (G1 * lt.e_I) + lt.z1 @ (G2 * lt.z1) + lt.z2 @ (G3 * lt.z2)))
+        eP.append(lt.e_P.copy())
+        wh.append(internal.u_hat[:6].copy())
+        if k == steps:
+            break
+        k2, _ = f(t + dt_s / 2, y + dt_s / 2 * k1)
+        k3, _ = f(t + dt_s / 2, y + dt_s / 2 * k2)
+        k4, _ = f(t + dt_s, y + dt_s * k3)
+        y = y + dt_s / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return RigidChainContinuousLog(
+        np.array(ts), np.array(V), np.array(dVp), np.array(eP), np.array(wh)
+    )

@@ -1,0 +1,372 @@
+"""An adaptive law derived on the rigid-chain dynamics (SPEC section 11): ``controller.kind:
+rigid_chain``.
+
+The plant is (11a), M_t dv_L + b_t = A (tau + tau_d) + w_ext, with w = A tau_d + w_ext the
+load-space disturbance. With the load rows of case A (Table I's G1-G3 for the load position
+and attitude by default),
+
+    e_P = x_r - x_L (angles wrapped), e_D = dx_r - dx_L, de_I/dt = e_P
+    a    = ddx_r + K_D e_D + K_P e_P + K_I e_I          (K_* = backstepping_diagonals(G1, G2, G3))
+    dv_c = TT a + dTT dx_L                               (the load acceleration asked for)
+    A tau_c = M_t dv_c + b_t - w^                        (the command, exactly, on (11a))
+
+so the closed loop is de_D/dt = -(K_I e_I + K_P e_P + K_D e_D) - Lambda_t w~, Lambda_t =
+TT^-1 M_t^-1, the analogue of the paper's (7) with Lambda_d replaced by Lambda_t, and
+
+    dw^/dt = -Gamma_w (Lambda_t^T z_2 + Sigma_w w^)                               (11b)
+    V_t = |e_I|^2/2 + |z_1|^2/2 + |z_2|^2/2 + |w~|^2_(Gamma_w^-1)/2
+    dV_t/dt = -|e_I|^2_G1 - |z_1|^2_G2 - |z_2|^2_G3   (constant w, Sigma_w = 0)
+
+with z_1 = -G1 e_I - e_P, z_2 = -G2 z_1 + e_I + G1 e_P + e_D (tests/test_rigid_chain.py checks
+both on the rigid-chain plant, which integrates (11a)). Any tau_c with that A tau_c may be
+sent; this law sends the one whose grasp wrenches have no internal part beyond the one asked
+for: each arm accelerates with the load (J_i ddgamma_i = G_i^T dv_c + dG_i^T v_L - dJ_i dgamma_i)
+and transmits h = G^+ (M dv_c + b_L - w^) + N_G z_sq, i.e. tau = B ddgamma + b_R + J^T h
+(A tau = M_t dv_c + b_t - w^ exactly: tested). z_sq (``squeeze``) is a commanded internal wrench
+in the coordinates of coopmanip.model.rigid_chain.internal_wrench_basis (default zero). An
+optional ``estimate_bound`` projects each |w^_k| onto [0, bound]. The allocation layer
+(``controller.allocation``) may follow, as after any controller.
+
+A joint-torque bias maps to w = A tau_d, which varies with the configuration: expect a small
+residual, not zero (SPEC section 11).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+from numba import njit
+from pydantic import Field, model_validator
+
+from ..geometry import Array, wrap_angle
+from ..linalg import cross3, lu_solve, mtv, mv
+from ..model.rigid_chain import internal_wrench_basis, rigid_chain
+from ..model.team import TeamModel, TeamQuantities, TeamState
+from .allocation import WithAllocation
+from .base import CompiledLaw, Controller, ControllerInternal
+from .fast import _load_errors, _rigid_grasp_torques
+from .gains import TABLE_I_A, backstepping_diagonals, merged_table
+from .law import LawTerms, lyapunov_terms
+from .reference import Reference
+from .rigid_grasp import rigid_grasp_torques
+
+# ruff: noqa: N803, N806  (the paper's upper-case matrix names)
+
+LOAD_ROWS = ("load_pos", "phi", "theta", "psi")
+#: default adaptation gains Gamma_w, force rows [N^2 s^3/(kg m)...] then moment rows, chosen by
+#: measurement on the paper's scene (README: "An adaptive law that the closed chain keeps")
+GAMMA_W_DEFAULT = (3000.0, 3000.0, 3000.0, 6.0, 6.0, 6.0)
+GAMMA_TAU_DEFAULT = 0.05
+DEAD_ZONE_DEFAULT = 0.03
+
+
+class RigidChainControllerConfig(WithAllocation):
+    """``controller.kind: rigid_chain`` (module docstring).
+
+    Attributes:
+        adaptive: False gives the non-adaptive law (w^ = 0).
+        gains: overrides of Table I's case A load rows, {"G1": {"load_pos": .., "phi": ..}, ..}.
+        gamma_w: Gamma_w, (6,) [force rows; moment rows], > 0.
+        sigma_w: Sigma_w, (6,), >= 0 (0: the proof's law; > 0: sigma-modification).
+        squeeze: commanded internal wrench z_sq, 6(n-1) values, or None (zero).
+        estimate_bound: projection bound on each |w^_k| [N, N m], or None.
+    """
+
+    kind: Literal["rigid_chain"] = "rigid_chain"
+    adaptive: bool = True
+    gains: dict[str, dict[str, float]] | None = None
+    gamma_w: list[float] = Field(default_factory=lambda: list(GAMMA_W_DEFAULT))
+    sigma_w: list[float] = Field(default_factory=lambda: [0.0] * 6)
+    squeeze: list[float] | None = None
+    estimate_bound: float | None = Field(None, gt=0, allow_inf_nan=False)
+    dead_zone: float = Field(
+        DEAD_ZONE_DEFAULT,
+        ge=0,
+        allow_inf_nan=False,
+        description="no adaptation while |z_2| is below this (0: the proof's law)",
+    )
+    joint_bias: bool = Field(
+        False, description="estimate a constant joint-torque bias tau_d too (w = w_L + A tau_d)"
+    )
+    gamma_tau: float = Field(GAMMA_TAU_DEFAULT, gt=0, allow_inf_nan=False)
+    sigma_tau: float = Field(0.0, ge=0, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _shapes(self) -> RigidChainControllerConfig:
+        for name, v, pos in (("gamma_w", self.gamma_w, True), ("sigma_w", self.sigma_w, False)):
+            a = np.asarray(v, float)
+            if a.shape != (6,) or not np.isfinite(a).all() or (a <= 0 if pos else a < 0).any():
+                raise ValueError(
+                    f"controller.{name}: 6 finite values, {'> 0' if pos else '>= 0'} (got {v})"
+                )
+        if self.gains is not None:
+            extra = set(self.gains) - {"G1", "G2", "G3"}
+            rows = {k for t in self.gains.values() for k in t} - set(LOAD_ROWS)
+            if extra or rows:
+                raise ValueError(
+                    f"controller.gains: G1, G2, G3 over {list(LOAD_ROWS)} (got "
+                    f"{sorted(extra | rows)})"
+                )
+        return self
+
+    def build(self, team: TeamModel, reference: Reference) -> RigidChainController:
+        table = merged_table({k: dict(TABLE_I_A[k]) for k in ("G1", "G2", "G3")}, self.gains)
+        G = [np.array([table[g]["load_pos"]] * 3 + [table[g][k] for k in LOAD_ROWS[1:]])
+             for g in ("G1", "G2", "G3")]  # fmt: skip
+        squeeze = None if self.squeeze is None else np.asarray(self.squeeze, float)
+        if squeeze is not None and squeeze.shape != (6 * (team.n - 1),):
+            from ..errors import ConfigError
+
+            raise ConfigError(
+                "controller.squeeze", self.squeeze, f"{6 * (team.n - 1)} values for {team.n} arms"
+            )
+        gamma, sigma = np.asarray(self.gamma_w, float), np.asarray(self.sigma_w, float)
+        if self.joint_bias:
+            gamma = np.concatenate([gamma, np.full(team.N, self.gamma_tau)])
+            sigma = np.concatenate([sigma, np.full(team.N, self.sigma_tau)])
+        return RigidChainController(
+            team,
+            reference,
+            G1=G[0],
+            G2=G[1],
+            G3=G[2],
+            gamma_w=gamma,
+            sigma_w=sigma,
+            adaptive=self.adaptive,
+            squeeze=squeeze,
+            estimate_bound=self.estimate_bound,
+            dead_zone=self.dead_zone,
+        )
+
+
+class RigidChainController(Controller):
+    """The rigid-chain law (module docstring). Internal state: e_I (6,), u_hat = w^ (6,).
+
+    Args:
+        team, reference: the model and the load-pose reference.
+        G1, G2, G3: backstepping gains of the load rows, (6,) each.
+        gamma_w, sigma_w: the adaptation and sigma gains, (6,) for the load wrench alone, or
+            (6 + N,) to estimate a joint-torque bias too (u_hat = [w_L^; tau_d^]).
+            adaptive: False gives w^ = 0.
+        squeeze: commanded internal wrench (6(n-1),) or None. estimate_bound: or None.
+        dead_zone: no adaptation while |z_2| < dead_zone (0: the proof's law).
+        implementation: "fast" (compiled kernel, also the compiled loop's) or "reference"
+            (numpy on coopmanip.model.rigid_chain's A, M_t, b_t, line by line); tests hold
+            them equal.
+    """
+
+    kind = "rigid_chain"
+    integral_size = 6  # type: ignore[assignment]
+
+    def __init__(
+        self,
+        team: TeamModel,
+        reference: Reference,
+        *,
+        G1: Array,
+        G2: Array,
+        G3: Array,
+        gamma_w: Array,
+        sigma_w: Array,
+        adaptive: bool = True,
+        squeeze: Array | None = None,
+        estimate_bound: float | None = None,
+        dead_zone: float = 0.0,
+        implementation: str = "fast",
+    ) -> None:
+        self.team = team
+        self.reference = reference
+        self.G1, self.G2, self.G3 = (np.asarray(g, float) for g in (G1, G2, G3))
+        self.K_I, self.K_P, self.K_D, _, _ = backstepping_diagonals(self.G1, self.G2, self.G3)
+        self.gamma_w = np.asarray(gamma_w, float)
+        self.sigma_w = np.asarray(sigma_w, float)
+        self.adaptive = bool(adaptive)
+        self.squeeze = np.zeros(6 * (team.n - 1)) if squeeze is None else np.asarray(squeeze)
+        self.estimate_bound = estimate_bound
+        self.dead_zone = float(dead_zone)
+        self.implementation = implementation
+        self.internal = self.initial_internal()
+
+    @property
+    def name(self) -> str:
+        return f"rigid_chain-{'adaptive' if self.adaptive else 'base'}"
+
+    def initial_internal(self) -> ControllerInternal:
+        return ControllerInternal(np.zeros(6), np.zeros(len(self.gamma_w)))
+
+    def no_compiled_form(self) -> str:
+        return "runs the fast implementation only (implementation='reference' is the check)"
+
+    def compiled_law(self) -> CompiledLaw | None:
+        if self.implementation != "fast":
+            return None
+        from .laws import LAW_RIGID_CHAIN, RIGID_CHAIN_LAYOUT_N
+
+        fp, ip = RIGID_CHAIN_LAYOUT_N(self.team.n, len(self.gamma_w)).pack(
+            K_I=self.K_I, K_P=self.K_P, K_D=self.K_D, G1=self.G1, G2=self.G2,
+            gamma_w=self.gamma_w, sigma_w=self.sigma_w, squeeze=self.squeeze,
+            bound=self.estimate_bound or 0.0, dead_zone=self.dead_zone, adaptive=self.adaptive,
+        )  # fmt: skip
+        return CompiledLaw(LAW_RIGID_CHAIN, fp, ip)
+
+    # -- the law ---------------------------------------------------------------------------
+    def evaluate(
+        self, s: TeamState, t: float, internal: ControllerInternal, q: TeamQuantities | None = None
+    ) -> tuple[Any, Array, Array]:
+        from .controller import Command
+
+        if q is None:
+            q = self.team.update(s)
+        x_r, dx_r, ddx_r = self.reference(t)
+        w_hat = internal.u_hat.copy() if self.adaptive else np.zeros(len(self.gamma_w))
+        if self.implementation == "fast":
+            u, du, e_P, e_D, z1, z2 = rigid_chain_kernel(
+                self.team.arm_offsets, self.team.mass_kg, q.T, q.T_inv, q.dT, q.deta, q.I_w,
+                q.b_L, q.G, q.G_pinv, q.J, q.dJ, q.B, q.b_R, q.r, s.p_L, s.eta_L, s.v_L, s.dq,
+                x_r, dx_r, ddx_r, internal.e_I, w_hat, self.K_I, self.K_P, self.K_D, self.G1,
+                self.G2, self.gamma_w, self.sigma_w, self.adaptive, self.squeeze,
+                self.estimate_bound or 0.0, self.dead_zone,
+            )  # fmt: skip
+        else:
+            u, du, e_P, e_D, z1, z2 = self._readable(q, s, x_r, dx_r, ddx_r, internal.e_I, w_hat)
+        n6 = 6 * self.team.n
+        terms = LawTerms.vectors(
+            np.concatenate([internal.e_I, e_P, e_D]), internal.e_I, e_P, e_D, z1, z2
+        )
+        cmd = Command(
+            tau=u[n6:],
+            h_c=u[:n6],
+            u_c=u,
+            terms=terms,
+            u_hat=w_hat,
+            du_hat=du,
+            lyapunov=lyapunov_terms(terms, None),
+            x_r=x_r,
+            dx_r=dx_r,
+        )
+        return cmd, e_P, du
+
+    def _readable(
+        self,
+        q: TeamQuantities,
+        s: TeamState,
+        x_r: Array,
+        dx_r: Array,
+        ddx_r: Array,
+        e_I: Array,
+        w_hat: Array,
+    ) -> tuple[Array, ...]:
+        """The module docstring's formulas, line by line (numpy; the test oracle)."""
+        tm = self.team
+        rc = rigid_chain(q, s, tm.arm_slices)
+        dx_L = np.concatenate([s.v_L[:3], q.deta])
+        e_P = x_r - s.x_L
+        e_P[3:] = wrap_angle(e_P[3:])
+        e_D = dx_r - dx_L
+        a = ddx_r + self.K_D * e_D + self.K_P * e_P + self.K_I * e_I
+        dv_c = q.TT @ a + q.dTT @ dx_L
+        w_L, tau_d = w_hat[:6], w_hat[6:]
+        h = q.G_pinv @ (q.M @ dv_c + q.b_L - w_L) + internal_wrench_basis(q.r) @ self.squeeze
+        tau = rigid_grasp_torques(tm, q, s, dv_c, h)
+        if tau_d.size:
+            tau = tau - tau_d  # so that A tau = M_t dv_c + b_t - (w_L^ + A tau_d^)
+        z1 = -self.G1 * e_I - e_P
+        z2 = -self.G2 * z1 + e_I + self.G1 * e_P + e_D
+        if self.adaptive and np.linalg.norm(z2) >= self.dead_zone:
+            Lambda_t = q.TT_inv @ np.linalg.inv(rc.M_t)
+            g = Lambda_t.T @ z2
+            if tau_d.size:  # the regressor of w = w_L + A tau_d is [I_6, A]
+                g = np.concatenate([g, rc.A.T @ g])
+            du = -self.gamma_w * (g + self.sigma_w * w_hat)
+            if self.estimate_bound is not None:
+                out = (np.abs(w_hat) >= self.estimate_bound) & (np.sign(du) == np.sign(w_hat))
+                du[out] = 0.0
+        else:
+            du = np.zeros(len(self.gamma_w))
+        return np.concatenate([h, tau]), du, e_P, e_D, z1, z2
+
+
+def rigid_chain_lambda(q: TeamQuantities, s: TeamState, team: TeamModel) -> tuple[Array, Array]:
+    """(M_t, Lambda_t = TT^-1 M_t^-1) at a state: the rigid-chain map from a load-space
+    disturbance to the load-pose error acceleration (SPEC section 11)."""
+    rc = rigid_chain(q, s, team.arm_slices)
+    return rc.M_t, q.TT_inv @ np.linalg.inv(rc.M_t)
+
+
+@njit(cache=True)
+def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta,
+                       v_L, dq, xr, dxr, ddxr, e_I, w_hat, K_I, K_P, K_D, G1, G2, gamma_w,
+                       sigma_w, adaptive, squeeze, bound, dead_zone):  # fmt: skip
+    """The rigid-chain law, one step (module docstring), block by block per arm: returns
+    u_c = [h; tau] (6n+N,), dw^/dt (6,), e_P, e_D, z1, z2 (6,). M_t = M + sum_i X_i^T B_i X_i
+    with X_i = J_i^-1 G_i^T (so A B A^T without forming A)."""
+    n = offs.shape[0] - 1
+    N = dq.shape[0]
+    e_P = np.empty(6)
+    e_D = np.empty(6)
+    _load_errors(xr, dxr, p_L, eta, v_L, deta, e_P, e_D)
+    a = np.empty(6)
+    for k in range(6):
+        a[k] = ddxr[k] + K_D[k] * e_D[k] + K_P[k] * e_P[k] + K_I[k] * e_I[k]
+    dv = np.empty(6)
+    dv[:3] = a[:3]
+    dv[3:] = mv(T, a[3:]) + mv(dT, deta)
+    F = np.empty(6)
+    F[:3] = mass * dv[:3]
+    F[3:] = mv(I_w, dv[3:])
+    for k in range(6):
+        F[k] += b_L[k] - w_hat[k]
+    h = mv(Gp, F)
+    U = w_hat.shape[0]  # 6 (load wrench) or 6 + N (and a joint-torque bias)
+    for j in range(1, n):  # N_G squeeze: h_j += e, h_1 -= G_1^-1 G_j e
+        e = squeeze[6 * (j - 1) : 6 * j]
+        d = r[j] - r[0]
+        m1 = cross3(d, e[:3])
+        for k in range(3):
+            h[6 * j + k] += e[k]
+            h[6 * j + 3 + k] += e[3 + k]
+            h[k] -= e[k]
+            h[3 + k] -= m1[k] + e[3 + k]
+    u = np.empty(6 * n + N)
+    u[: 6 * n] = h
+    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], dq, dv, h, u)
+    if U > 6:  # tau -= tau_d^ (A (tau - tau_d^) = ... - A tau_d^)
+        for k in range(N):
+            u[6 * n + k] -= w_hat[6 + k]
+    z1 = np.empty(6)
+    z2 = np.empty(6)
+    for k in range(6):
+        z1[k] = -G1[k] * e_I[k] - e_P[k]
+        z2[k] = -G2[k] * z1[k] + e_I[k] + G1[k] * e_P[k] + e_D[k]
+    du = np.zeros(U)
+    if not adaptive or np.sqrt(np.dot(z2, z2)) < dead_zone:
+        return u, du, e_P, e_D, z1, z2
+    Mt = np.zeros((6, 6))
+    for k in range(3):
+        Mt[k, k] = mass
+    Mt[3:, 3:] = I_w
+    Xs = np.empty((N, 6))  # the X_i stacked: A^T = [X_1; ...; X_n]
+    for i in range(n):
+        a0, a1 = offs[i], offs[i + 1]
+        GiT = np.eye(6)  # G_i^T = [[I, -S(r_i)], [0, I]]
+        ri = r[i]
+        GiT[0, 4], GiT[0, 5] = ri[2], -ri[1]
+        GiT[1, 3], GiT[1, 5] = -ri[2], ri[0]
+        GiT[2, 3], GiT[2, 4] = ri[1], -ri[0]
+        X = lu_solve(np.ascontiguousarray(J[6 * i : 6 * i + 6, a0:a1]), GiT)
+        BX = np.ascontiguousarray(B[a0:a1, a0:a1]) @ X
+        Mt += X.T @ BX
+        Xs[a0:a1] = X
+    y = np.empty(6)  # TT^-T z2
+    y[:3] = z2[:3]
+    y[3:] = mtv(Ti, z2[3:])
+    g = lu_solve(0.5 * (Mt + Mt.T), y.reshape((6, 1)))[:, 0]  # Lambda_t^T z2
+    if U > 6:
+        gj = mv(Xs, g)  # A^T Lambda_t^T z2
+    for k in range(U):
+        gk = g[k] if k < 6 else gj[k - 6]
+        du[k] = -gamma_w[k] * (gk + sigma_w[k] * w_hat[k])
+        if bound > 0 and abs(w_hat[k]) >= bound and du[k] * w_hat[k] > 0:
+            du[k] = 0.0
+    return u, du, e_P, e_D, z1, z2

@@ -1,0 +1,179 @@
+"""The rigid-chain plant (SPEC 11a) and the rigid-chain adaptive law (coopmanip.control.
+rigid_chain): the plant against MuJoCo, the law's identities, its fast form against its readable
+form, and its proof checked on the plant that has the grasp constraint."""
+
+import numpy as np
+import pytest
+
+from coopmanip.control.base import ControllerInternal
+from coopmanip.control.reference import Sinusoid
+from coopmanip.control.rigid_chain import RigidChainControllerConfig
+from coopmanip.model.rigid_chain import rigid_chain
+from coopmanip.plant.base import PlantInput
+from coopmanip.plant.rigid_chain_plant import RigidChainPlant
+from coopmanip.scenario.schema import load_scenario
+from coopmanip.sim.build import build
+from coopmanip.sim.continuous import simulate_rigid_chain_continuous
+
+from .conftest import random_state
+
+
+def _reference(team):
+    return Sinusoid.create(
+        np.r_[team.spec.load_position0_m, 0, 0, 0], [0.05] * 3 + [0.1] * 3, 5.0, 0.4, 1.0
+    )
+
+
+def test_the_rigid_chain_plant_moves_as_mujoco():
+    """Same torques (gravity compensation through the chain plus a sinusoid on every joint, open
+    loop): the load moves by ~20 mm in 0.3 s and both plants agree to a few um / urad. MuJoCo is
+    run with RK4 at 0.5 ms for this: its default implicitfast at 1 ms drifts from the rigid
+    chain by ~1 mrad over the same motion (measured; its velocity-implicit step is not exact on
+    Coriolis terms), while the closed-chain model itself holds (test_allocation)."""
+    over = ["disturbances=[]", "plant.timestep_s=0.0005", "plant.weld_timeconst_s=0.001",
+            "plant.integrator=rk4", "control_period_s=0.0005"]  # fmt: skip
+    b = build(load_scenario("paper-nominal", over))
+    tm, mj = b.team, b.plant
+    rc = RigidChainPlant(tm, b.ik.q, 0.0005)
+    s0 = mj.measure()
+    q0 = tm.update(s0)
+    tau_g = q0.b_R + q0.J.T @ (q0.G_pinv @ q0.b_L)
+    for k in range(600):
+        tau = tau_g + 2.0 * np.sin(2 * np.pi * 1.5 * k * 0.0005 + np.arange(tm.N))
+        mj.step(PlantInput(tau=tau))
+        rc.step(PlantInput(tau=tau))
+    a, c = mj.measure(), rc.measure()
+    assert np.abs(a.p_L - s0.p_L).max() > 0.01  # it moved
+    assert np.abs(a.p_L - c.p_L).max() < 2e-5  # measured 4.8 um
+    assert np.abs(a.eta_L - c.eta_L).max() < 5e-5  # measured 16 urad
+    assert rc.grasp_error() < 1e-9  # the grasp constraint holds on the rigid chain
+
+
+@pytest.mark.parametrize("options", [{}, {"adaptive": False}, {"squeeze": "random"}])
+def test_the_command_has_the_load_effect_asked_for(any_team, options):
+    """A tau_c = M_t dv_c + b_t - w^ (SPEC 11) at random states, and the squeeze adds exactly
+    N_G z_sq to the grasp wrenches; fast and readable forms equal."""
+    rng = np.random.default_rng(80)
+    tm = any_team.model
+    if options.get("squeeze") == "random":
+        options = {"squeeze": list(rng.normal(scale=5.0, size=6 * (tm.n - 1)))}
+    cfg = RigidChainControllerConfig(**options)
+    fast = cfg.build(tm, _reference(any_team))
+    slow = cfg.build(tm, _reference(any_team))
+    slow.implementation = "reference"
+    for _ in range(6):
+        s = random_state(any_team, rng, spread=0.15)
+        q = tm.update(s)
+        rc = rigid_chain(q, s, tm.arm_slices)
+        internal = ControllerInternal(rng.normal(size=6) * 0.02, rng.normal(size=6) * 3.0)
+        t = rng.uniform(0, 10)
+        a, dIa, dua = fast.evaluate(s, t, internal)
+        b, dIb, dub = slow.evaluate(s, t, internal)
+        scale = max(1.0, np.abs(b.u_c).max())
+        assert np.abs(a.u_c - b.u_c).max() < 1e-9 * scale
+        assert np.abs(dua - dub).max() < 1e-9 * max(1.0, np.abs(dub).max())
+        np.testing.assert_allclose(dIa, dIb, atol=0)
+        # the identity: what (11a) gives for this command is the acceleration asked for
+        x_r, dx_r, ddx_r = fast.reference(t)
+        dx_L = np.r_[s.v_L[:3], q.deta]
+        acc = ddx_r + fast.K_D * b.terms.e_D + fast.K_P * b.terms.e_P + fast.K_I * internal.e_I
+        dv_c = q.TT @ acc + q.dTT @ dx_L
+        w_hat = internal.u_hat if fast.adaptive else np.zeros(6)
+        lhs = rc.A @ b.tau
+        rhs = rc.M_t @ dv_c + rc.b_t - w_hat
+        assert np.abs(lhs - rhs).max() < 1e-9 * max(1.0, np.abs(rhs).max())
+        internal_part = b.h_c - q.G_pinv @ (q.G @ b.h_c)
+        from coopmanip.model.rigid_chain import internal_wrench_basis
+
+        np.testing.assert_allclose(
+            internal_part, internal_wrench_basis(q.r) @ fast.squeeze, atol=1e-9 * scale
+        )
+
+
+def test_the_joint_bias_estimate_form_equals_the_readable_one(paper):
+    rng = np.random.default_rng(81)
+    cfg = RigidChainControllerConfig(joint_bias=True, estimate_bound=5.0, dead_zone=0.0)
+    fast = cfg.build(paper.model, _reference(paper))
+    slow = cfg.build(paper.model, _reference(paper))
+    slow.implementation = "reference"
+    for _ in range(6):
+        s = random_state(paper, rng, spread=0.15)
+        internal = ControllerInternal(
+            rng.normal(size=6) * 0.02, rng.normal(size=6 + paper.model.N) * 3.0
+        )
+        a, _, dua = fast.evaluate(s, 1.3, internal)
+        b, _, dub = slow.evaluate(s, 1.3, internal)
+        assert np.abs(a.u_c - b.u_c).max() < 1e-9 * max(1.0, np.abs(b.u_c).max())
+        np.testing.assert_allclose(dua, dub, rtol=1e-9, atol=1e-9)
+        assert (dua[np.abs(internal.u_hat) >= 5.0] * internal.u_hat[np.abs(internal.u_hat) >= 5.0]
+                <= 0).all()  # fmt: skip  # the projection keeps |w^_k| <= bound
+
+
+@pytest.fixture(scope="module")
+def proof_run():
+    """The rigid-chain plant and the law (Sigma_w = 0, no dead zone: the proof's law) under a
+    constant external load wrench, integrated together in continuous time (RK4, 4 ms)."""
+    sc = load_scenario(
+        "paper-nominal",
+        ["plant={kind: rigid_chain}", "disturbances=[]",
+         "controller={kind: rigid_chain, dead_zone: 0.0, gamma_w: [3000, 3000, 3000, 100, 100, "
+         "100]}"],
+    )  # fmt: skip
+    b = build(sc)
+    w = np.array([5.0, 0.0, -10.0, 0.0, 0.0, 1.0])
+    return simulate_rigid_chain_continuous(b.controller, b.plant, 4.0, 0.004, w), w
+
+
+def test_V_t_never_increases_on_the_rigid_chain(proof_run):
+    log, _ = proof_run
+    dV = np.diff(log.V)
+    assert log.V[0] > 0.02  # the estimate error |w~|^2_(Gamma_w^-1)/2 at the start
+    assert dV.max() <= 1e-6 * log.V[0]  # measured -1.5e-6 V_t(0): it decreases at every step
+    assert log.V[-1] < 0.05 * log.V[0]
+
+
+def test_dV_t_matches_its_derivation(proof_run):
+    """dV_t/dt = -|e_I|^2_G1 - |z_1|^2_G2 - |z_2|^2_G3: the estimate's term cancels the
+    disturbance's exactly (the signs of (11b) derived again and checked here)."""
+    log, _ = proof_run
+    num = np.gradient(log.V, log.t)
+    err = np.abs(num[5:-5] - log.dV_pred[5:-5]).max()
+    assert err < 2e-3 * np.abs(log.dV_pred).max()  # measured 6.5e-4
+
+
+def test_the_estimate_converges_to_the_load_wrench(proof_run):
+    log, w = proof_run
+    assert np.abs(log.w_hat[-1] - w).max() < 0.01 * np.abs(w).max()  # measured 0.82 %
+
+
+def _late_rms(log):
+    t = log["t"]
+    m = t >= 7.0
+    pos = np.linalg.norm(log["x_L"][m, :3] - log["x_r"][m, :3], axis=1)
+    att = np.abs(log["x_L"][m, 3:] - log["x_r"][m, 3:]).max(axis=1)
+    return np.sqrt(np.mean(pos**2)), np.sqrt(np.mean(att**2))
+
+
+def test_on_mujoco_adaptation_rejects_a_load_wrench_and_leaves_nominal_tracking_alone():
+    """Paper scene, MuJoCo: a constant load wrench from 3 s on; late-window RMS of the adaptive
+    law at most 1/3 of the non-adaptive one's (measured 0.24 / 0.04), and undisturbed runs equal
+    (the dead zone keeps the estimate still: measured ratio 1.00)."""
+    from coopmanip.experiments.job import run_scenario
+
+    wrench = ("disturbances=[{kind: load_wrench, wrench_w: [5, 0, -10, 0, 0, 1], t_start_s: 3, "
+              "t_end_s: 10}]")  # fmt: skip
+    out = {}
+    for dist in (wrench, "disturbances=[]"):
+        for adaptive in ("true", "false"):
+            sc = load_scenario(
+                "paper-nominal", [dist, f"controller={{kind: rigid_chain, adaptive: {adaptive}}}"]
+            )
+            log, m = run_scenario(sc, None, figure=False)
+            assert not m["diverged"] and log.meta["loop"] == "compiled"
+            out[dist, adaptive] = log
+    pa, aa = _late_rms(out[wrench, "true"])
+    pb, ab = _late_rms(out[wrench, "false"])
+    assert pa < pb / 3 and aa < ab / 3, (pa, pb, aa, ab)
+    np.testing.assert_allclose(
+        out["disturbances=[]", "true"]["x_L"], out["disturbances=[]", "false"]["x_L"], atol=1e-7
+    )
