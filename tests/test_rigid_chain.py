@@ -177,3 +177,37 @@ def test_on_mujoco_adaptation_rejects_a_load_wrench_and_leaves_nominal_tracking_
     np.testing.assert_allclose(
         out["disturbances=[]", "true"]["x_L"], out["disturbances=[]", "false"]["x_L"], atol=1e-7
     )
+
+
+def test_the_rigid_chain_update_map_is_what_the_rigid_chain_does(paper):
+    """Lambda_d,rc (controller.update_map: rigid_chain) against the rigid-chain plant's own
+    response: a joint-torque disturbance delta changes case A's task acceleration [ddx_L; ddp]
+    by Lambda_d,rc [0; delta], and a grasp-wrench disturbance d (G d on the load, -J^T d on the
+    arms) changes nothing."""
+    from coopmanip.control.rigid_chain import rigid_chain_update_map
+    from coopmanip.geometry import skew
+
+    rng = np.random.default_rng(82)
+    tm = paper.model
+    plant = RigidChainPlant(tm, paper.q0)
+    n, N = tm.n, tm.N
+    for _ in range(4):
+        y = plant.y.copy()
+        y[6:12] = rng.normal(scale=0.3, size=6)
+        y[12:] += rng.normal(scale=0.05, size=N)
+        s, q, _ = plant.state(y)
+        tau = rng.normal(scale=5.0, size=N)
+        delta = rng.normal(scale=2.0, size=N)
+        d = rng.normal(scale=3.0, size=6 * n)
+        base = plant.derivative(y, PlantInput(tau=tau))[6:12]
+        with_delta = plant.derivative(y, PlantInput(tau=tau + delta))[6:12]
+        with_d = plant.derivative(y, PlantInput(tau=tau - q.J.T @ d, load_wrench_w=q.G @ d))
+        np.testing.assert_allclose(with_d[6:12], base, atol=1e-9)
+        dv = with_delta - base
+        task = np.concatenate(
+            [q.TT_inv @ dv]
+            + [dv[:3] - skew(q.r[i]) @ dv[3:] for i in range(n)]  # dv_lin + domega x r_i
+        )
+        L = rigid_chain_update_map(q, s, tm)
+        np.testing.assert_allclose(L[:, 6 * n :] @ delta, task, rtol=1e-9, atol=1e-9)
+        assert np.abs(L[:, : 6 * n]).max() == 0.0

@@ -40,6 +40,7 @@ from .gains import (
 from .law import LawTerms, control_law, lyapunov_terms, update_law
 from .laws import LAW_CASE_A, LAW_CASE_B, case_a_layout, case_b_layout
 from .reference import Reference
+from .rigid_chain import rigid_chain_update_map
 
 GAMMA_D_READINGS = ("literal", "inverse")
 IMPLEMENTATIONS = ("fast", "reference")
@@ -85,6 +86,11 @@ class FrameworkConfig(WithAllocation):
     )
     gamma_d_reading: Literal["literal", "inverse"] = "literal"
     null_space_damping: float = Field(0.0, ge=0, description="case A only [1/s]")
+    update_map: Literal["ideal", "rigid_chain"] = Field(
+        "ideal",
+        description="case A only: Lambda_d of update law (6), the ideal plant's (the published "
+        "law) or the rigid chain's (coopmanip.control.rigid_chain.rigid_chain_update_map)",
+    )
     gains_a: dict[str, dict[str, float]] | None = Field(
         None, description="case A: Table I overrides per component kind"
     )
@@ -99,6 +105,7 @@ class FrameworkConfig(WithAllocation):
                 ("gains_a", self.gains_a is not None),
                 ("feedforward", self.feedforward != "exact"),
                 ("null_space_damping", self.null_space_damping != 0.0),
+                ("update_map", self.update_map != "ideal"),
             ):
                 if bad:
                     raise ValueError(f"controller.{name}: applies to case a only (case is b)")
@@ -123,6 +130,7 @@ class FrameworkConfig(WithAllocation):
             gamma_d_reading=self.gamma_d_reading,
             null_space_damping=self.null_space_damping,
             disturbance_map=self.disturbance_map,
+            update_map=self.update_map,
         )
 
 
@@ -159,6 +167,7 @@ class AdaptiveController(Controller):
         null_space_damping: float = 0.0,
         implementation: str = "fast",
         disturbance_map: str = "P_d",
+        update_map: str = "ideal",
     ) -> None:
         n, N = team.n, team.N
         self.team = team
@@ -189,6 +198,11 @@ class AdaptiveController(Controller):
         if disturbance_map not in ("P_d", "identity"):
             raise ConfigError("controller.disturbance_map", disturbance_map, "'P_d' or 'identity'")
         self.pd_identity = disturbance_map == "identity"
+        if update_map not in ("ideal", "rigid_chain") or (update_map != "ideal" and case != "a"):
+            raise ConfigError(
+                "controller.update_map", update_map, "'ideal', or 'rigid_chain' in case a"
+            )
+        self.update_map = update_map
         self.gains = g
         self.reference = reference
         self.adaptive = bool(adaptive)
@@ -213,10 +227,12 @@ class AdaptiveController(Controller):
         return self.case.name == "b"
 
     def no_compiled_form(self) -> str:
+        if self.update_map != "ideal":
+            return "has no compiled form of update_map='rigid_chain' (the Python loop runs it)"
         return "runs the fast implementation only (implementation='reference' is the check)"
 
     def compiled_law(self) -> CompiledLaw | None:
-        if self.implementation != "fast":
+        if self.implementation != "fast" or self.update_map != "ideal":
             return None
         c, U = self.case, 6 * self.team.n + self.team.N
         if isinstance(c, CaseA):
@@ -256,6 +272,9 @@ class AdaptiveController(Controller):
                 du = update_law(terms, self.gamma_d_eff, self.sigma, u_hat)
             else:
                 du = np.zeros_like(u_hat)
+        if self.adaptive and self.update_map == "rigid_chain":  # (6) with the rigid chain's map
+            Lambda_rc = rigid_chain_update_map(q, s, self.team)
+            du = -self.gamma_d_eff * (Lambda_rc.T @ terms.z2 + self.sigma * u_hat)
         n6 = 6 * self.team.n
         cmd = Command(
             tau=u_c[n6:],

@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 from pydantic import Field, model_validator
 
-from ..geometry import Array, wrap_angle
+from ..geometry import Array, skew, wrap_angle
 from ..linalg import cross3, lu_solve, mtv, mv
 from ..model.rigid_chain import internal_wrench_basis, rigid_chain
 from ..model.team import TeamModel, TeamQuantities, TeamState
@@ -54,11 +54,15 @@ from .rigid_grasp import rigid_grasp_torques
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
 LOAD_ROWS = ("load_pos", "phi", "theta", "psi")
-#: default adaptation gains Gamma_w, force rows [N^2 s^3/(kg m)...] then moment rows, chosen by
-#: measurement on the paper's scene (README: "An adaptive law that the closed chain keeps")
-GAMMA_W_DEFAULT = (3000.0, 3000.0, 3000.0, 6.0, 6.0, 6.0)
+#: defaults chosen by measurement on MuJoCo (README, "The rigid-chain adaptive law"): Gamma_w for
+#: the force rows and the (slower: higher moment gains oscillate, 6 and more diverge under a
+#: +50 % payload) moment rows; a projection bound on |w^_k| [N, N m] against wind-up under faults
+#: no load-space wrench can mend (a locked joint); a dead zone on |z_2 / G2| that keeps the estimate
+#: still at the nominal tracking error (~3e-5 undisturbed, 1e-3 and more under a disturbance)
+GAMMA_W_DEFAULT = (3000.0, 3000.0, 3000.0, 4.0, 4.0, 4.0)
+ESTIMATE_BOUND_DEFAULT = 25.0
 GAMMA_TAU_DEFAULT = 0.05
-DEAD_ZONE_DEFAULT = 0.03
+DEAD_ZONE_DEFAULT = 1e-4
 
 
 class RigidChainControllerConfig(WithAllocation):
@@ -79,12 +83,13 @@ class RigidChainControllerConfig(WithAllocation):
     gamma_w: list[float] = Field(default_factory=lambda: list(GAMMA_W_DEFAULT))
     sigma_w: list[float] = Field(default_factory=lambda: [0.0] * 6)
     squeeze: list[float] | None = None
-    estimate_bound: float | None = Field(None, gt=0, allow_inf_nan=False)
+    estimate_bound: float | None = Field(ESTIMATE_BOUND_DEFAULT, gt=0, allow_inf_nan=False)
     dead_zone: float = Field(
         DEAD_ZONE_DEFAULT,
         ge=0,
         allow_inf_nan=False,
-        description="no adaptation while |z_2| is below this (0: the proof's law)",
+        description="no adaptation while |z_2 / G2| (~ the pose error, m and rad) is below this "
+        "(0: the proof's law)",
     )
     joint_bias: bool = Field(
         False, description="estimate a constant joint-torque bias tau_d too (w = w_L + A tau_d)"
@@ -150,7 +155,7 @@ class RigidChainController(Controller):
             (6 + N,) to estimate a joint-torque bias too (u_hat = [w_L^; tau_d^]).
             adaptive: False gives w^ = 0.
         squeeze: commanded internal wrench (6(n-1),) or None. estimate_bound: or None.
-        dead_zone: no adaptation while |z_2| < dead_zone (0: the proof's law).
+        dead_zone: no adaptation while |z_2 / G2| < dead_zone [~m, rad] (0: the proof's law).
         implementation: "fast" (compiled kernel, also the compiled loop's) or "reference"
             (numpy on coopmanip.model.rigid_chain's A, M_t, b_t, line by line); tests hold
             them equal.
@@ -273,7 +278,7 @@ class RigidChainController(Controller):
             tau = tau - tau_d  # so that A tau = M_t dv_c + b_t - (w_L^ + A tau_d^)
         z1 = -self.G1 * e_I - e_P
         z2 = -self.G2 * z1 + e_I + self.G1 * e_P + e_D
-        if self.adaptive and np.linalg.norm(z2) >= self.dead_zone:
+        if self.adaptive and np.linalg.norm(z2 / self.G2) >= self.dead_zone:
             Lambda_t = q.TT_inv @ np.linalg.inv(rc.M_t)
             g = Lambda_t.T @ z2
             if tau_d.size:  # the regressor of w = w_L + A tau_d is [I_6, A]
@@ -287,11 +292,28 @@ class RigidChainController(Controller):
         return np.concatenate([h, tau]), du, e_P, e_D, z1, z2
 
 
-def rigid_chain_lambda(q: TeamQuantities, s: TeamState, team: TeamModel) -> tuple[Array, Array]:
-    """(M_t, Lambda_t = TT^-1 M_t^-1) at a state: the rigid-chain map from a load-space
-    disturbance to the load-pose error acceleration (SPEC section 11)."""
+def rigid_chain_update_map(q: TeamQuantities, s: TeamState, team: TeamModel) -> Array:
+    """Lambda_d of the paper's case A law on the rigid chain, (S, 6n+N), S = 6 + 3n: how the
+    paper's disturbance u_d = [d; delta] accelerates case A's task x = [x_L; p] when the grasps
+    are rigid. A grasp-wrench disturbance d pushes the load by G d and the arms back by -J^T d,
+    whose load-space effect A J^T d = G d cancels it: on the rigid chain d moves nothing. A joint
+    torque delta moves the load by M_t^-1 A delta; the load pose follows through TT^-1 and each
+    grasp point through the linear rows of G_i^T = [I, -S(r_i)]:
+
+        Lambda_d,rc = W M_t^-1 [0_(6 x 6n), A],   W = [TT^-1; G_p^T]   (S x 6)
+
+    ``controller.update_map: rigid_chain`` puts it in place of the ideal plant's Lambda_d in
+    update law (6); the control law (5) is unchanged."""
     rc = rigid_chain(q, s, team.arm_slices)
-    return rc.M_t, q.TT_inv @ np.linalg.inv(rc.M_t)
+    n, N = team.n, team.N
+    W = np.zeros((6 + 3 * n, 6))
+    W[:6] = q.TT_inv
+    for i in range(n):
+        W[6 + 3 * i : 9 + 3 * i, :3] = np.eye(3)
+        W[6 + 3 * i : 9 + 3 * i, 3:] = -skew(q.r[i])
+    out = np.zeros((6 + 3 * n, 6 * n + N))
+    out[:, 6 * n :] = W @ np.linalg.solve(rc.M_t, rc.A)
+    return out
 
 
 @njit(cache=True)
@@ -340,7 +362,10 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
         z1[k] = -G1[k] * e_I[k] - e_P[k]
         z2[k] = -G2[k] * z1[k] + e_I[k] + G1[k] * e_P[k] + e_D[k]
     du = np.zeros(U)
-    if not adaptive or np.sqrt(np.dot(z2, z2)) < dead_zone:
+    zn = 0.0  # |z_2 / G2|: z_2 in units of the pose error (m, rad) it mostly is
+    for k in range(6):
+        zn += (z2[k] / G2[k]) ** 2
+    if not adaptive or np.sqrt(zn) < dead_zone:
         return u, du, e_P, e_D, z1, z2
     Mt = np.zeros((6, 6))
     for k in range(3):

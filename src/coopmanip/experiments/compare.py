@@ -45,6 +45,12 @@ CONTROLLERS: dict[str, list[str]] = {
         "controller.adaptive=false",
         "controller.allocation=sensed",
     ],
+    # the rigid-chain law (coopmanip.control.rigid_chain), with and without allocation
+    "RC-base": ["controller={kind: rigid_chain, adaptive: false}"],
+    "RC-adaptive": ["controller={kind: rigid_chain, adaptive: true}"],
+    "RC-base+limits": ["controller={kind: rigid_chain, adaptive: false, allocation: limits}"],
+    "RC-adaptive+limits": ["controller={kind: rigid_chain, adaptive: true, allocation: limits}"],
+    "RC-adaptive+sensed": ["controller={kind: rigid_chain, adaptive: true, allocation: sensed}"],
 }
 
 
