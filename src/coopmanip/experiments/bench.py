@@ -174,6 +174,15 @@ def _paper(duration_s: float) -> Any:
     )
 
 
+def _with_controller(sc: Any, controller: dict[str, Any]) -> Any:
+    """sc with another controller block (validated)."""
+    from ..scenario.schema import parse_scenario
+
+    data = sc.model_dump(mode="json")
+    data["controller"] = controller
+    return parse_scenario(data, "bench")
+
+
 def load_scenario_copy(sc: Any, allocation: str) -> Any:
     """sc with the controller's allocation layer set (a validated copy)."""
     return sc.model_copy(
@@ -212,18 +221,25 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
     sc = _paper(duration_s)
     # the same with the sensed allocation layer: the QP runs at every step of the saturation
     sc_alloc = load_scenario_copy(sc, "sensed")
+    # and the rigid-chain adaptive law (coopmanip.control.rigid_chain) in its place
+    sc_rc = _with_controller(sc, {"kind": "rigid_chain"})
     _timed_run(_paper(0.5), "compiled")  # warm-up: numba's cache, allocator, branch history
     _timed_run(load_scenario_copy(_paper(0.5), "sensed"), "compiled")
-    walls, walls_alloc, steps, diverged = [], [], 0, False
-    for _ in range(max(1, repeats)):  # interleaved, so that a slow spell hits both alike
+    _timed_run(_with_controller(_paper(0.5), {"kind": "rigid_chain"}), "compiled")
+    walls, walls_alloc, walls_rc, steps, diverged = [], [], [], 0, False
+    for _ in range(max(1, repeats)):  # interleaved, so that a slow spell hits all alike
         wall, steps, div = _timed_run(sc, "compiled")
         walls.append(wall)
         diverged |= div
         wall_a, steps_a, div = _timed_run(sc_alloc, "compiled")
         walls_alloc.append(wall_a)
         diverged |= div
+        wall_r, steps_r, div = _timed_run(sc_rc, "compiled")
+        walls_rc.append(wall_r)
+        diverged |= div
     wall = float(np.median(walls))
     wall_alloc = float(np.median(walls_alloc))
+    wall_rc = float(np.median(walls_rc))
     wall_py, steps_py, _ = _timed_run(sc, "python")
     # the floor: the same number of bare MuJoCo steps from the same start
     b2 = build(sc)
@@ -239,11 +255,13 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
         "closed_loop_over_plant": wall / bare,
         "realtime_factor_python_loop": steps_py * sc.control_period_s / wall_py,
         "realtime_factor_allocation": steps_a * sc.control_period_s / wall_alloc,
+        "realtime_factor_rigid_chain": steps_r * sc.control_period_s / wall_rc,
         "closed_loop": {
             "simulated_s": steps * sc.control_period_s,
             "wall_s": wall,
             "wall_s_runs": walls,
             "wall_s_runs_allocation": walls_alloc,
+            "wall_s_runs_rigid_chain": walls_rc,
             "us_per_control_step": wall / steps * 1e6,
             "us_per_control_step_python_loop": wall_py / steps_py * 1e6,
             "us_per_bare_plant_step": bare / steps * 1e6,
@@ -267,7 +285,8 @@ def format_table(res: dict[str, Any]) -> str:
         f"{res['realtime_factor_python_loop']:.1f}), {cl['us_per_control_step']:.0f} us per "
         f"control step vs {cl['us_per_bare_plant_step']:.0f} us per bare MuJoCo step "
         f"(ratio {res['closed_loop_over_plant']:.1f}); with the sensed allocation layer "
-        f"{res['realtime_factor_allocation']:.1f}"
+        f"{res['realtime_factor_allocation']:.1f}; the rigid-chain adaptive law "
+        f"{res['realtime_factor_rigid_chain']:.1f}"
     )
     by_n = ", ".join(
         f"n={r['n_arms']}: {r['realtime_factor']:.1f}" for r in res.get("closed_loop_by_n", [])
