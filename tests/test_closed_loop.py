@@ -89,12 +89,14 @@ def test_saturation_binds_only_in_its_window(paper):
     [
         ({"arm": 2}, "disturbance.arm"),
         ({"joint": 6}, "disturbance.joint"),
-        ({"t_start_s": 0.5, "t_end_s": 0.4}, "disturbance.t_start_s"),
+        ({"t_start_s": 0.5, "t_end_s": 0.4}, "t_start_s"),
     ],
 )
 def test_bad_saturation(paper, kw, field):
     args = {"arm": 0, "joint": 2, "limit_nm": 2.0, "t_start_s": 0.2, "t_end_s": 0.4, **kw}
-    with pytest.raises(ConfigError, match=field):
+    from pydantic import ValidationError
+
+    with pytest.raises((ConfigError, ValidationError), match=field):
         TorqueSaturation(**args).check_team(paper.model)
 
 

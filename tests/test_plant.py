@@ -170,10 +170,20 @@ def test_divergence_guard_raises_typed_error(paper):
 
 
 def test_bad_physics_settings():
-    with pytest.raises(ConfigError, match="plant.weld_timeconst_s"):
+    """Built in Python: pydantic's ValidationError names the field; through a scenario: a
+    ConfigError with the scenario's dotted field (tests/test_cli_errors.py for the CLI)."""
+    from pydantic import ValidationError
+
+    from coopmanip.scenario.schema import load_scenario
+
+    with pytest.raises(ValidationError, match="plant.weld_timeconst_s"):
         MujocoSettings(timestep_s=0.002, weld_timeconst_s=0.002)
-    with pytest.raises(ConfigError, match="plant.integrator"):
+    with pytest.raises(ValidationError, match="integrator"):
         MujocoSettings(integrator="verlet")
+    with pytest.raises(ConfigError, match=r"paper\.plant\.weld_timeconst_s = 0\.002"):
+        load_scenario("paper", ["plant.timestep_s=0.002", "control_period_s=0.002"])
+    with pytest.raises(ConfigError, match=r"paper\.plant\.integrator = 'verlet'"):
+        load_scenario("paper", ["plant.integrator=verlet"])
 
 
 def test_ideal_plant_is_system_3(paper):

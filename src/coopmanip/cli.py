@@ -9,7 +9,20 @@ from pathlib import Path
 
 import typer
 
-from .errors import ConfigError, CoopmanipError
+try:  # typer vendors click; its exceptions are typer's own
+    from typer._click.exceptions import ClickException
+except ImportError:  # pragma: no cover - a typer that depends on click instead
+    from click import ClickException
+
+from .errors import (
+    EXIT_BAD_INPUT,
+    EXIT_DIVERGED,
+    EXIT_INCOMPLETE,
+    ConfigError,
+    CoopmanipError,
+    IncompleteError,
+)
+from .io import ensure_output_dir, ensure_output_file
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -42,7 +55,7 @@ def run(
     scenario: str = typer.Argument(
         ..., help="built-in name (see `coopmanip scenarios`) or a YAML path"
     ),
-    out: Path = typer.Option(..., "--out", help="output folder"),
+    out: str = typer.Option(..., "--out", help="output folder"),
     case: str | None = typer.Option(None, help="a or b (overrides the scenario)"),
     adaptive: bool | None = typer.Option(None, "--adaptive/--no-adaptive"),
     plant: str | None = typer.Option(None, help="mujoco or ideal"),
@@ -60,6 +73,7 @@ def run(
     if plant is not None:
         overrides.append(f"plant.kind={plant}")
     sc = load_scenario(scenario, overrides)
+    out_dir = ensure_output_dir(out)
     prog = _progress_bar(sc.duration_s)
     with prog:
         task = prog.add_task(
@@ -73,7 +87,7 @@ def run(
                 prog.update(task, completed=t)
                 last[0] = t
 
-        _, metrics = run_scenario(sc, out, progress=tick)
+        _, metrics = run_scenario(sc, out_dir, progress=tick)
         prog.update(task, completed=sc.duration_s)
     if metrics["diverged"]:
         typer.secho(
@@ -89,13 +103,16 @@ def run(
                 f"RMS att {m['rms_att_error_rad'] * 1e3:.3f} mrad"
             )
     typer.echo(
-        f"log: {out / 'log.npz'}\nmetrics: {out / 'metrics.json'}\nfigure: {out / 'run.png'}"
+        f"log: {out_dir / 'log.npz'}\nmetrics: {out_dir / 'metrics.json'}\n"
+        f"figure: {out_dir / 'run.png'}"
     )
+    if metrics["diverged"]:
+        raise typer.Exit(EXIT_DIVERGED)
 
 
 @app.command()
 def reproduce(
-    out: Path = typer.Option(Path("out/reproduce"), "--out", help="output folder"),
+    out: str = typer.Option("out/reproduce", "--out", help="output folder"),
     jobs: int = typer.Option(max(1, min(2, os.cpu_count() or 1)), help="parallel runs"),
     force: bool = typer.Option(False, help="rerun finished runs too"),
     report_only: bool = typer.Option(False, help="only recompute claims, figures, report"),
@@ -110,8 +127,10 @@ def reproduce(
     from .experiments.reproduce import reproduce as _reproduce
     from .experiments.reproduce import run_matrix
 
+    _jobs(jobs)
     total = len(run_matrix(tuple(set_), saturated_overrides=tuple(set_saturated)))
-    with Progress() as prog:
+    out_dir = ensure_output_dir(out)
+    with Progress(disable=report_only) as prog:
         task = prog.add_task("runs", total=total)
 
         def done(path: str, k: int, n: int) -> None:
@@ -120,7 +139,7 @@ def reproduce(
             )
 
         paths = _reproduce(
-            out,
+            out_dir,
             jobs=jobs,
             overrides=tuple(set_),
             force=force,
@@ -167,7 +186,7 @@ def plot(
 @app.command()
 def video(
     run_dir: Path = typer.Argument(..., help="a folder written by `run`"),
-    out: Path | None = typer.Option(None, "--out", help="GIF file (default: RUN_DIR/run.gif)"),
+    out: str | None = typer.Option(None, "--out", help="GIF file (default: RUN_DIR/run.gif)"),
     fps: float = typer.Option(20.0, help="frames per second of the animation"),
     speed: float = typer.Option(1.0, help="simulated seconds per second of animation"),
     width: int = typer.Option(480, help="pixels"),
@@ -177,7 +196,8 @@ def video(
     from .analysis.video import render_run
 
     os.environ.setdefault("MUJOCO_GL", "egl")
-    path = render_run(run_dir, out, fps=fps, speed=speed, width=width, height=height)
+    out_file = ensure_output_file(out) if out is not None else None
+    path = render_run(run_dir, out_file, fps=fps, speed=speed, width=width, height=height)
     typer.echo(f"video: {path}")
 
 
@@ -193,7 +213,7 @@ def scenarios() -> None:
 
 @app.command()
 def compare(
-    out: Path = typer.Option(Path("out/compare"), "--out", help="output folder"),
+    out: str = typer.Option("out/compare", "--out", help="output folder"),
     teams: str = typer.Option("paper,trio,quad,mixed", help="comma-separated team names"),
     controllers: str = typer.Option("", help="comma-separated (default: all)"),
     disturbances: str = typer.Option("", help="comma-separated (default: all)"),
@@ -204,7 +224,7 @@ def compare(
     """Controllers x disturbances x teams: results.csv (resumable), summary.md, summary.png."""
     from rich.progress import Progress
 
-    from .experiments.compare import CONTROLLERS, DISTURBANCES, grid
+    from .experiments.compare import CONTROLLERS, DISTURBANCES, cell_scenario, grid
     from .experiments.compare import compare as _compare
 
     def split(text: str, default: list[str]) -> list[str]:
@@ -213,7 +233,12 @@ def compare(
     t = split(teams, ["paper"])
     c = split(controllers, list(CONTROLLERS))
     d = split(disturbances, list(DISTURBANCES))
-    total = len(grid(t, c, d, seeds))
+    _jobs(jobs)
+    cells = grid(t, c, d, seeds)
+    for cell in cells:  # every cell validated before the progress bar and the first run
+        cell_scenario(cell, tuple(set_))
+    total = len(cells)
+    out_dir = ensure_output_dir(out)
     with Progress() as prog:
         task = prog.add_task("runs", total=total)
 
@@ -224,7 +249,10 @@ def compare(
                 description=f"{cell['team']}/{cell['controller']}/{cell['disturbance']}",
             )
 
-        paths = _compare(out, t, c, d, seeds=seeds, jobs=jobs, on_done=done, overrides=tuple(set_))
+        paths = _compare(
+            out_dir, t, c, d, seeds=seeds, jobs=jobs, on_done=done, overrides=tuple(set_),
+            on_discard=_discarded,
+        )  # fmt: skip
         prog.update(task, completed=total)
     for k, v in paths.items():
         typer.echo(f"{k}: {v}")
@@ -236,7 +264,7 @@ def sweep(
     vary: list[str] = typer.Option(
         [], "--vary", help="key=v1,v2,... (repeat for a grid), e.g. disturbances.0.limit_nm=4,6"
     ),
-    out: Path = typer.Option(Path("out/sweep"), "--out", help="output folder"),
+    out: str = typer.Option("out/sweep", "--out", help="output folder"),
     set_: list[str] = typer.Option([], "--set", help="override a field of every run"),
     jobs: int = typer.Option(max(1, os.cpu_count() or 1), help="parallel runs"),
 ) -> None:
@@ -245,8 +273,14 @@ def sweep(
 
     from .experiments.sweep import cells, parse_vary
     from .experiments.sweep import sweep as _sweep
+    from .scenario.schema import load_scenario
 
-    total = len(cells(parse_vary(vary)))
+    _jobs(jobs)
+    grid = cells(parse_vary(vary))
+    for cell in grid:  # every combination validated before the progress bar and the first run
+        load_scenario(scenario, [*set_, *(f"{k}={v}" for k, v in cell.items())])
+    total = len(grid)
+    out_dir = ensure_output_dir(out)
     with Progress() as prog:
         task = prog.add_task("runs", total=total)
 
@@ -255,7 +289,10 @@ def sweep(
                 task, completed=k, description=" ".join(f"{a}={b}" for a, b in cell.items())
             )
 
-        table = _sweep(scenario, out, vary, overrides=tuple(set_), jobs=jobs, on_done=done)
+        table = _sweep(
+            scenario, out_dir, vary, overrides=tuple(set_), jobs=jobs, on_done=done,
+            on_discard=_discarded,
+        )  # fmt: skip
         prog.update(task, completed=total)
     typer.echo(f"table: {table}")
     for name in ("summary.md", "summary.png"):
@@ -265,7 +302,7 @@ def sweep(
 
 @app.command()
 def bench(
-    out: Path = typer.Option(Path("out/bench.json"), "--out", help="JSON results file"),
+    out: str = typer.Option("out/bench.json", "--out", help="JSON results file"),
     reps: int = typer.Option(2000, help="timed repetitions per benchmark"),
     arms: str = typer.Option("2,3,4,8", help="team sizes"),
     repeats: int = typer.Option(3, help="timed runs of the 10-s closed loop (median)"),
@@ -282,14 +319,15 @@ def bench(
         raise ConfigError("--arms", arms, "team sizes from 2 to 16")
     if reps < 10 or repeats < 1:
         raise ConfigError("--reps/--repeats", (reps, repeats), "reps >= 10, repeats >= 1")
+    out_file = ensure_output_file(out)
     res = run_benchmarks(ns, reps=reps, warmup=max(50, reps // 10), repeats=repeats)
-    write_json_atomic(out, res)
+    write_json_atomic(out_file, res)
     typer.echo(format_table(res))
     typer.echo(f"results: {out}")
 
 
 @app.command()
-def demo(out: Path = typer.Option(Path("out/demo"), "--out", help="output folder")) -> None:
+def demo(out: str = typer.Option("out/demo", "--out", help="output folder")) -> None:
     """The main job on the built-in default: reproduce the paper's test bench."""
     reproduce(
         out=out,
@@ -301,12 +339,48 @@ def demo(out: Path = typer.Option(Path("out/demo"), "--out", help="output folder
     )
 
 
+def _jobs(jobs: int) -> None:
+    if jobs < 1:
+        raise ConfigError("--jobs", jobs, "at least 1 parallel run")
+
+
+def _discarded(n: int) -> None:
+    typer.secho(
+        f"note: {n} saved row(s) computed under other settings, other code or cut by a kill "
+        "were discarded; their runs are redone",
+        fg=typer.colors.YELLOW,
+        err=True,
+    )
+
+
 def main() -> None:
+    """The command line, with its exit codes: 0 done, 2 bad input (the message names the field,
+    its value and what is allowed), 3 a run diverged (``run``: not scored), 4 incomplete
+    (interrupted, a full disk, or nothing finished to report; what was finished is kept)."""
     try:
-        app()
+        app(standalone_mode=False)
+    except IncompleteError as exc:
+        typer.secho(f"incomplete: {exc}", fg=typer.colors.RED, err=True)
+        sys.exit(EXIT_INCOMPLETE)
     except CoopmanipError as exc:
         typer.secho(f"error: {exc}", fg=typer.colors.RED, err=True)
-        sys.exit(2)
+        sys.exit(EXIT_BAD_INPUT)
+    except (KeyboardInterrupt, typer.Abort):
+        typer.secho(
+            "interrupted: finished runs are kept; the same command resumes",
+            fg=typer.colors.RED,
+            err=True,
+        )
+        sys.exit(EXIT_INCOMPLETE)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        typer.secho(f"incomplete: {where}{exc.strerror or exc}", fg=typer.colors.RED, err=True)
+        sys.exit(EXIT_INCOMPLETE)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except ClickException as exc:  # usage errors: typer's own message, its exit code (2)
+        exc.show()
+        sys.exit(exc.exit_code)
 
 
 if __name__ == "__main__":

@@ -7,26 +7,44 @@ from __future__ import annotations
 import re
 from typing import Any, ClassVar
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 
 from .errors import ConfigError
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+    """Frozen, no unknown keys, no NaN or infinite number, and no YAML boolean taken for a
+    number (``true`` is not 1)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_bool_numbers(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            for name, f in cls.model_fields.items():
+                v = data.get(name)
+                if isinstance(v, bool) and _numeric(f.annotation):
+                    raise ValueError(f"{name}: a number, not the boolean {str(v).lower()}")
+        return data
+
+
+def _numeric(ann: Any) -> bool:
+    import typing
+
+    if ann in (int, float):
+        return True
+    return any(a in (int, float) for a in typing.get_args(ann)) and bool not in typing.get_args(ann)
 
 
 class Checked(Strict):
-    """A Strict model whose direct construction (``Model(**kw)`` in Python, not through a
-    scenario file) raises ConfigError too, with ``field_prefix`` before the field's name."""
+    """A Strict model that runs in Python as well as from a scenario file. Built directly
+    (``Model(**kw)``), a bad value raises pydantic's ValidationError (a ValueError naming the
+    field); through a scenario, :func:`config_error` turns it into a ConfigError with the
+    dotted field from the top of the scenario. (Overriding ``__init__`` to convert would also
+    run inside the scenario's own validation, where pydantic calls it for nested models.)"""
 
-    field_prefix: ClassVar[str] = ""  # overridden per class
-
-    def __init__(self, **data: Any) -> None:
-        try:
-            super().__init__(**data)
-        except ValidationError as exc:
-            raise config_error(exc, data, type(self).field_prefix) from None
+    field_prefix: ClassVar[str] = ""
 
 
 def config_error(exc: ValidationError, data: Any, source: str) -> ConfigError:
@@ -40,8 +58,10 @@ def config_error(exc: ValidationError, data: Any, source: str) -> ConfigError:
     msg = err["msg"].removeprefix("Value error, ")
     value = err.get("input")
     m = re.match(r"([A-Za-z_][\w.]*?)(?: = [^:]*)?: (.*)$", msg, re.S)
-    if m:
-        loc, msg = m.group(1), m.group(2)
+    if m:  # a dotted field from the top of data, or else from where the error is
+        inner, msg = m.group(1), m.group(2)
+        nested = f"{loc}.{inner}" if loc else inner
+        loc = nested if lookup(data, inner) == "?" and lookup(data, nested) != "?" else inner
         value = lookup(data, loc)
     field = ".".join(x for x in (source, loc) if x)
     return ConfigError(field, value, msg)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import ConfigDict, Field, model_validator
 
 from .config import Checked
 from .errors import ConfigError
@@ -109,6 +109,7 @@ class ConstantInputDisturbance(Checked):
     only: in the physical plant h is a constraint force). effect: delta, (N,). Python API only
     (not a scenario kind)."""
 
+    model_config = ConfigDict(allow_inf_nan=True)  # (an open-ended window)
     u_d: tuple[float, ...]
     t_start_s: float = 0.0
     t_end_s: float = float("inf")

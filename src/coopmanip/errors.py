@@ -38,3 +38,12 @@ class DivergenceError(CoopmanipError):
         self.detail = detail
         msg = f"simulation diverged at t = {time_s:.4f} s: {where}"
         super().__init__(msg + (f" ({detail})" if detail else ""))
+
+
+class IncompleteError(CoopmanipError):
+    """The work asked for could not be finished or there is nothing finished to report (exit
+    code 4); whatever was finished is kept."""
+
+
+#: the command line's exit codes (coopmanip.cli.main)
+EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INCOMPLETE = 0, 2, 3, 4

@@ -63,3 +63,42 @@ def append_csv_row(path: str | Path, fieldnames: list[str], row: dict[str, Any])
         w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in fieldnames})
         f.flush()
         os.fsync(f.fileno())
+
+
+def ensure_output_dir(path: str | Path, field: str = "--out") -> Path:
+    """The folder ``path``, made if needed, checked writable before any work starts; a
+    ConfigError naming ``field`` otherwise (an empty name, an existing file, no permission, a
+    full disk)."""
+    from .errors import ConfigError
+
+    text = str(path)
+    if not text.strip():
+        raise ConfigError(field, text, "a folder name (it is empty)")
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ConfigError(field, text, "a folder (this is an existing file)")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=p, prefix=".write-check.", suffix=".part")
+        try:
+            os.write(fd, b"x" * 4096)
+        finally:
+            os.close(fd)
+            os.unlink(probe)
+    except OSError as exc:
+        raise ConfigError(field, text, f"a writable folder ({exc.strerror or exc})") from None
+    return p
+
+
+def ensure_output_file(path: str | Path, field: str = "--out") -> Path:
+    """A file path whose folder is writable and that is not an existing folder."""
+    from .errors import ConfigError
+
+    text = str(path)
+    p = Path(path)
+    if not text.strip():
+        raise ConfigError(field, text, "a file name (it is empty)")
+    if p.is_dir():
+        raise ConfigError(field, text, "a file name (this is an existing folder)")
+    ensure_output_dir(p.parent if str(p.parent) else ".", field)
+    return p

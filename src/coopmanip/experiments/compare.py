@@ -12,7 +12,6 @@ them apart (the rows must then agree: a check of determinism).
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -22,6 +21,7 @@ from ..analysis.report import table_cell
 from ..errors import ConfigError
 from ..io import append_csv_row, write_text_atomic
 from ..scenario.schema import load_scenario
+from .resume import KEY_FIELD, clean_partials, keep_current, read_rows, run_key
 
 W0, W1 = 4.0, 6.0  # the disturbance window of every grid cell [s]
 
@@ -110,15 +110,12 @@ FIELDS = [
     "alloc_share_corrected_during",
     "wall_time_s",
     "realtime_factor",
+    KEY_FIELD,
 ]
 WINDOWS = (
     f"windows={{before: {{t0: 0.0, t1: {W0}}}, during: {{t0: {W0}, t1: {W1 + 1.0}}}, "
     f"late: {{t0: {W1 + 1.0}, t1: 10.0}}, all: {{t0: 0.0, t1: 10.0}}}}"
 )
-
-
-def _key(row: dict[str, Any]) -> tuple[str, str, str, str]:
-    return (str(row["team"]), str(row["controller"]), str(row["disturbance"]), str(row["seed"]))
 
 
 def grid(
@@ -143,11 +140,9 @@ def grid(
     ]
 
 
-def run_cell(cell: dict[str, Any], overrides: tuple[str, ...] = ()) -> dict[str, Any]:
-    """One grid cell: build its scenario, run it, return its table row."""
-    from .job import run_scenario
-
-    sc = load_scenario(
+def cell_scenario(cell: dict[str, Any], overrides: tuple[str, ...] = ()) -> Any:
+    """The resolved scenario of one grid cell."""
+    return load_scenario(
         TEAMS[cell["team"]],
         [
             WINDOWS,
@@ -156,9 +151,17 @@ def run_cell(cell: dict[str, Any], overrides: tuple[str, ...] = ()) -> dict[str,
             *overrides,
         ],
     )
+
+
+def run_cell(cell: dict[str, Any], overrides: tuple[str, ...] = ()) -> dict[str, Any]:
+    """One grid cell: build its scenario, run it, return its table row."""
+    from .job import run_scenario
+
+    sc = cell_scenario(cell, overrides)
     _, m = run_scenario(sc, None, figure=False)
     row: dict[str, Any] = {
         **cell,
+        KEY_FIELD: f"{run_key(sc)}-{cell['seed']}",
         "n_arms": len(sc.team.arms),
         "diverged": m["diverged"],
         "diverged_at_s": m.get("diverged_at_s"),
@@ -184,10 +187,8 @@ def run_cell(cell: dict[str, Any], overrides: tuple[str, ...] = ()) -> dict[str,
 
 
 def read_table(path: Path) -> list[dict[str, str]]:
-    if not path.is_file():
-        return []
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
+    """The whole rows of a comparison table (torn ones dropped: coopmanip.experiments.resume)."""
+    return read_rows(path, FIELDS)[0]
 
 
 def compare(
@@ -199,15 +200,22 @@ def compare(
     jobs: int = 2,
     on_done: Callable[[dict[str, Any], int, int], None] | None = None,
     overrides: tuple[str, ...] = (),
+    on_discard: Callable[[int], None] | None = None,
 ) -> dict[str, Path]:
     """Run the grid (skipping rows already in results.csv), then summarize. ``overrides``
     (key=value) apply to every run, after the grid's own settings."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    clean_partials(out)
     table = out / "results.csv"
     cells = grid(teams, controllers, disturbances, seeds)
-    done_keys = {_key(r) for r in read_table(table)}
-    todo = [c for c in cells if _key(c) not in done_keys]
+    # every cell validated (and keyed) before the first run; a saved row counts only under
+    # its key (coopmanip.experiments.resume)
+    keyed = [(c, f"{run_key(cell_scenario(c, overrides))}-{c['seed']}") for c in cells]
+    done_keys, dropped = keep_current(table, FIELDS, {k for _, k in keyed})
+    if dropped and on_discard:
+        on_discard(dropped)
+    todo = [c for c, k in keyed if k not in done_keys]
     done = len(cells) - len(todo)
     if todo:
         if jobs <= 1:

@@ -15,6 +15,7 @@ from ..runlog import RunLog
 from ..scenario.schema import Scenario, dump_scenario
 from ..sim.build import build
 from ..sim.runner import run_closed_loop
+from .resume import run_key
 
 LOG_NAME, METRICS_NAME, SCENARIO_NAME, FIGURE_NAME = (
     "log.npz",
@@ -110,6 +111,7 @@ def run_scenario(
         sigma_min_initial=b.ik.sigma_min.tolist(),
     )
     metrics = metrics_from_log(log, sc)
+    metrics["run_key"] = run_key(sc)
     if out_dir is not None:
         out = Path(out_dir)
         log.save(out / LOG_NAME)
@@ -122,5 +124,19 @@ def run_scenario(
     return log, metrics
 
 
-def finished(out_dir: str | Path) -> bool:
-    return (Path(out_dir) / METRICS_NAME).is_file()
+def finished(out_dir: str | Path, sc: Scenario | None = None) -> bool:
+    """Whether out_dir holds a finished run (its metrics.json, written last), and, given the
+    scenario asked for, a run of that scenario under this code (its run key,
+    coopmanip.experiments.resume): a run under other settings is not finished."""
+    import json
+
+    f = Path(out_dir) / METRICS_NAME
+    if not f.is_file():
+        return False
+    if sc is None:
+        return True
+    try:
+        saved = json.loads(f.read_text()).get("run_key")
+    except (OSError, ValueError, AttributeError):
+        return False
+    return bool(saved == run_key(sc))

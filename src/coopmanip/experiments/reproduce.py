@@ -17,10 +17,12 @@ from typing import Any
 
 from ..analysis.claims import evaluate_claims
 from ..analysis.report import render_report
+from ..errors import IncompleteError
 from ..io import write_json_atomic, write_text_atomic
 from ..runlog import RunLog
 from ..scenario.schema import Scenario, load_scenario
 from .job import METRICS_NAME, finished, run_scenario
+from .resume import clean_partials, run_key
 
 SCENARIOS = ("paper", "paper-nominal")
 MODES = {  # folder suffix: (adaptive, reading of Gamma_d, allocation)
@@ -81,7 +83,10 @@ def reproduce(
 ) -> dict[str, Path]:
     out = Path(out_dir)
     matrix = run_matrix(overrides, scenarios, saturated_overrides)
-    todo = [(sc, str(out / key)) for key, sc in matrix if force or not finished(out / key)]
+    clean_partials(out)
+    # a run folder counts as done only for the scenario asked for now (its run key): one run
+    # under other settings is rerun, never reported as new (coopmanip.experiments.resume)
+    todo = [(sc, str(out / key)) for key, sc in matrix if force or not finished(out / key, sc)]
     if not report_only and todo:
         done = len(matrix) - len(todo)
         if jobs <= 1:
@@ -101,6 +106,10 @@ def reproduce(
     return summarize(out, matrix)
 
 
+def _current(m: dict[str, Any] | None, sc: Scenario) -> dict[str, Any] | None:
+    return m if m is not None and m.get("run_key") == run_key(sc) else None
+
+
 def _metrics(path: Path) -> dict[str, Any] | None:
     f = path / METRICS_NAME
     return json.loads(f.read_text()) if f.is_file() else None
@@ -110,7 +119,13 @@ def summarize(out: Path, matrix: list[tuple[str, Scenario]] | None = None) -> di
     from ..analysis.figures import fig3
 
     matrix = matrix or run_matrix()
-    metrics = {key: _metrics(out / key) for key, _ in matrix}
+    # a saved run under other settings or other code is not this reproduction's
+    metrics = {key: _current(_metrics(out / key), sc) for key, sc in matrix}
+    if not any(metrics.values()):
+        raise IncompleteError(
+            f"{out}: no finished run of this reproduction to report on (run it without "
+            "--report-only first)"
+        )
     sat_sc = dict(matrix)["paper/a-base"]
     claims: dict[str, Any] = {"gamma_d_reading": "literal"}
     for reading, suffix in (("literal", "adaptive"), ("inverse", "adaptive-inverse")):

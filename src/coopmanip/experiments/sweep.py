@@ -8,7 +8,8 @@ the scenario (values parsed as YAML, as ``--set`` does). Each finished run appen
 ``results.csv`` (flushed and fsynced): the varied values, whether it diverged (and when), the
 RMS and peak position and attitude errors of every window of the scenario, the RMS applied
 torque, wall time and real-time factor. An interrupted sweep loses at most the runs in flight
-and a restart skips the rows already in the table (a row is identified by its varied values).
+and a restart skips the rows already in the table whose run key (the resolved scenario and the
+code, coopmanip.experiments.resume) is the key of a combination asked for now.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from typing import Any
 from ..errors import ConfigError
 from ..io import append_csv_row
 from ..scenario.schema import load_scenario
+from .resume import KEY_FIELD, clean_partials, keep_current, run_key
 
 MAX_RUNS = 100_000
 
@@ -86,7 +88,7 @@ def fields(
     for w in sc.windows:
         out += [f"rms_pos_{w}_m", f"peak_pos_{w}_m", f"rms_att_{w}_rad", f"peak_att_{w}_rad"]
         out += [f"rms_torque_{w}_nm"]
-    return out + ["wall_time_s", "realtime_factor", "loop"]
+    return out + ["wall_time_s", "realtime_factor", "loop", KEY_FIELD]
 
 
 def run_cell(scenario: str, cell: dict[str, str], overrides: tuple[str, ...]) -> dict[str, Any]:
@@ -97,6 +99,7 @@ def run_cell(scenario: str, cell: dict[str, str], overrides: tuple[str, ...]) ->
     _, m = run_scenario(sc, None, figure=False)
     row: dict[str, Any] = {
         **cell,
+        KEY_FIELD: run_key(sc),
         "diverged": m["diverged"],
         "diverged_at_s": m.get("diverged_at_s"),
         "diverged_where": m.get("diverged_where"),
@@ -120,29 +123,36 @@ def sweep(
     overrides: tuple[str, ...] = (),
     jobs: int = 2,
     on_done: Callable[[dict[str, str], int, int], None] | None = None,
+    on_discard: Callable[[int], None] | None = None,
 ) -> Path:
     """Run every combination not yet in ``out_dir/results.csv``; return the table's path.
-    Every combination's scenario is validated before the first run starts."""
+    Every combination's scenario is validated before the first run starts; a saved row counts
+    as done only when its run key is that of a combination asked for now (coopmanip.
+    experiments.resume), and every other row is discarded (``on_discard(count)``)."""
     axes = parse_vary(vary)
     todo_all = cells(axes)
+    keys: dict[str, str] = {}  # run key -> the cell's values, as given
+    cell_keys = []
     for cell in todo_all:  # fail on a bad value now, not after hours of runs
-        load_scenario(scenario, [*overrides, *(f"{k}={v}" for k, v in cell.items())])
+        values = [f"{k}={v}" for k, v in cell.items()]
+        key = run_key(load_scenario(scenario, [*overrides, *values]))
+        if key in keys:
+            raise ConfigError(
+                "--vary",
+                ", ".join(values),
+                f"the same scenario as {keys[key]}: give each value once",
+            )
+        keys[key] = ", ".join(values)
+        cell_keys.append(key)
     names = fields(scenario, axes, overrides)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    clean_partials(out)
     table = out / "results.csv"
-    keys = [k for k, _ in axes]
-    if table.is_file() and table.stat().st_size > 0:
-        with open(table, newline="") as f:
-            reader = csv.DictReader(f)
-            if reader.fieldnames != names:
-                raise ConfigError(
-                    "--out", str(table), "a table of this sweep (its columns differ: new folder?)"
-                )
-            done_keys = {tuple(r[k] for k in keys) for r in reader}
-    else:
-        done_keys = set()
-    todo = [c for c in todo_all if tuple(c[k] for k in keys) not in done_keys]
+    done_keys, dropped = keep_current(table, names, set(cell_keys))
+    if dropped and on_discard:
+        on_discard(dropped)
+    todo = [c for c, k in zip(todo_all, cell_keys, strict=True) if k not in done_keys]
     done = len(todo_all) - len(todo)
     if jobs <= 1:
         for c in todo:

@@ -43,6 +43,11 @@ class ArmEntry(_Strict):
             raise ValueError("give exactly one of 'arm' (built-in name) or 'urdf' (a path)")
         if self.urdf is not None and self.grasp_frame is None:
             raise ValueError("'urdf' needs 'grasp_frame' (the name of the grasping link)")
+        if self.arm is not None and (self.grasp_frame is not None or self.approach_axis):
+            raise ValueError(
+                "'grasp_frame' and 'approach_axis' apply to a URDF arm only (a built-in arm "
+                "has its own)"
+            )
         return self
 
 
@@ -81,6 +86,15 @@ class MinimumJerkConfig(_Strict):
     displacement: Vec6 = Field(description="x1 - x0 [m, rad]")
     t0_s: float = Field(0.0, ge=0)
     duration_s: float = Field(2.0, gt=0)
+
+    @model_validator(mode="after")
+    def _away_from_singularity(self) -> MinimumJerkConfig:
+        if abs(self.displacement[4]) >= EULER_PITCH_LIMIT_RAD:
+            raise ValueError(
+                f"reference.displacement: its pitch {self.displacement[4]} rad reaches the Euler "
+                f"singularity (|theta| < {EULER_PITCH_LIMIT_RAD} rad along the move)"
+            )
+        return self
 
 
 class Window(_Strict):
@@ -145,10 +159,25 @@ class Scenario(_Strict):
             )
         if not math.isfinite(self.duration_s):
             raise ValueError("duration_s: must be finite")
+        steps = self.duration_s / self.control_period_s
+        if steps < 1 - 1e-9:
+            raise ValueError(f"duration_s: at least one control period ({self.control_period_s} s)")
+        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+            raise ValueError(
+                f"duration_s: a whole number of control periods ({self.control_period_s} s; "
+                f"{self.duration_s} s is {steps:.6g} of them)"
+            )
+        if steps > MAX_CONTROL_STEPS:
+            raise ValueError(
+                f"duration_s: at most {MAX_CONTROL_STEPS} control steps in one run (the log "
+                f"is kept in memory; {self.duration_s} s is {steps:.3g} steps)"
+            )
         return self
 
 
 BUILTIN = ("paper", "paper-nominal")
+EULER_PITCH_LIMIT_RAD = 1.4  # where the ideal and rigid-chain plants stop too
+MAX_CONTROL_STEPS = 2_000_000  # 2000 s at 1 kHz: a log of ~250 series x 8 B per step fits
 
 
 def builtin_names() -> list[str]:
@@ -157,6 +186,21 @@ def builtin_names() -> list[str]:
         for p in resources.files(__package__).joinpath("builtin").iterdir()
         if p.name.endswith(".yaml")
     )
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """yaml's SafeLoader, refusing a key given twice in one mapping (the last would win)."""
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"the key {key!r} is given twice", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
 
 
 def _raw(name_or_path: str | Path) -> dict[str, Any]:
@@ -175,7 +219,7 @@ def _raw(name_or_path: str | Path) -> dict[str, Any]:
             )
         text = res.read_text()
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError as exc:
         raise ConfigError("scenario", str(name_or_path), f"not valid YAML: {exc}") from None
     if not isinstance(data, dict):

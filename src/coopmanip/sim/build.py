@@ -12,6 +12,7 @@ from ..control.base import Controller
 from ..control.reference import MinimumJerk, Sinusoid
 from ..control.registry import build_controller
 from ..disturbances import plant_requirements
+from ..errors import ConfigError, IKError
 from ..model.arms import ArmDescription, builtin_arm, custom_arm
 from ..model.ik import IKResult, solve_initial_configuration
 from ..model.load import LoadSpec
@@ -64,7 +65,14 @@ def build_team(sc: Scenario) -> tuple[TeamModel, IKResult]:
     key = sc.team.model_dump_json() + sc.load.model_dump_json()
     ik = _IK_CACHE.get(key)
     if ik is None:
-        ik = solve_initial_configuration(team)
+        try:
+            ik = solve_initial_configuration(team)
+        except IKError as exc:
+            raise ConfigError(
+                "team.base_radius_m / team.load_height_m",
+                (sc.team.base_radius_m, sc.team.load_height_m),
+                f"a placement the arms can reach: {exc}",
+            ) from None
         if len(_IK_CACHE) >= 32:
             _IK_CACHE.pop(next(iter(_IK_CACHE)))
         _IK_CACHE[key] = ik
