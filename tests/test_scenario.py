@@ -205,8 +205,8 @@ def test_claims_are_computed_from_metrics():
     assert "missing" in claims["B-base-tracks-position"]["values"]
 
 
-def test_reproduce_end_to_end_on_a_short_horizon(tmp_path):
-    """The whole pipeline on 0.6 s runs (windows scaled down); it resumes without rerunning."""
+def _short_reproduction(tmp_path):
+    """(out folder, (saturated, nominal) scenario files) of a reproduction on 0.6 s runs."""
     base = _paper_dict()
     base.update(
         duration_s=0.6,
@@ -221,8 +221,12 @@ def test_reproduce_end_to_end_on_a_short_horizon(tmp_path):
     nom = dict(base, name="paper-nominal", disturbances=[])
     (tmp_path / "sat.yaml").write_text(yaml.safe_dump(sat))
     (tmp_path / "nom.yaml").write_text(yaml.safe_dump(nom))
-    out = tmp_path / "rep"
-    scen = (str(tmp_path / "sat.yaml"), str(tmp_path / "nom.yaml"))
+    return tmp_path / "rep", (str(tmp_path / "sat.yaml"), str(tmp_path / "nom.yaml"))
+
+
+def test_reproduce_end_to_end_on_a_short_horizon(tmp_path):
+    """The whole pipeline on 0.6 s runs (windows scaled down); it resumes without rerunning."""
+    out, scen = _short_reproduction(tmp_path)
     paths = reproduce(out, jobs=1, scenarios=scen)
     claims = json.loads(paths["claims"].read_text())
     assert len(claims["claims"]) == 8 and claims["gamma_d_reading"] == "literal"

@@ -358,7 +358,9 @@ def main() -> None:
     its value and what is allowed), 3 a run diverged (``run``: not scored), 4 incomplete
     (interrupted, a full disk, or nothing finished to report; what was finished is kept)."""
     try:
-        app(standalone_mode=False)
+        rc = app(standalone_mode=False)  # returns a command's typer.Exit code
+        if isinstance(rc, int) and rc != 0:
+            sys.exit(rc)
     except IncompleteError as exc:
         typer.secho(f"incomplete: {exc}", fg=typer.colors.RED, err=True)
         sys.exit(EXIT_INCOMPLETE)

@@ -57,6 +57,11 @@ def config_error(exc: ValidationError, data: Any, source: str) -> ConfigError:
     loc = _clean_loc(data, [x for x in err["loc"] if not str(x).startswith("function-")])
     msg = err["msg"].removeprefix("Value error, ")
     value = err.get("input")
+    if err["type"] == "union_tag_invalid":  # an unknown kind: name the kind field
+        ctx = err.get("ctx", {})
+        loc = f"{loc}.kind" if loc else "kind"
+        value = ctx.get("tag", value)
+        msg = f"one of the kinds {ctx.get('expected_tags', '')}"
     m = re.match(r"([A-Za-z_][\w.]*?)(?: = [^:]*)?: (.*)$", msg, re.S)
     if m:  # a dotted field from the top of data, or else from where the error is
         inner, msg = m.group(1), m.group(2)

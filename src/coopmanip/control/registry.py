@@ -37,9 +37,9 @@ DEFAULT_KIND = "framework"
 
 
 def _kind_of(value: Any) -> str:
-    kind = value.get("kind", DEFAULT_KIND) if isinstance(value, dict) else value.kind
-    if kind not in CONTROLLER_KINDS:
-        raise ValueError(f"controller.kind: {kind!r} is not one of {sorted(CONTROLLER_KINDS)}")
+    """The tag of a block (its kind, the default kind when absent); pydantic refuses a tag
+    that is not a registered kind, listing those that are."""
+    kind = value.get("kind", DEFAULT_KIND) if isinstance(value, dict) else getattr(value, "kind")
     return str(kind)
 
 

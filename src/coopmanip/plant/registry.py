@@ -32,9 +32,9 @@ DEFAULT_KIND = "mujoco"
 
 
 def _kind_of(value: Any) -> str:
-    kind = value.get("kind", DEFAULT_KIND) if isinstance(value, dict) else value.kind
-    if kind not in PLANT_KINDS:
-        raise ValueError(f"plant.kind: {kind!r} is not one of {sorted(PLANT_KINDS)}")
+    """The tag of a block (its kind, the default kind when absent); pydantic refuses a tag
+    that is not a registered kind, listing those that are."""
+    kind = value.get("kind", DEFAULT_KIND) if isinstance(value, dict) else getattr(value, "kind")
     return str(kind)
 
 

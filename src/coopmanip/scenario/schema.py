@@ -125,6 +125,21 @@ class Scenario(_Strict):
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
+        if not math.isfinite(self.duration_s):
+            raise ValueError("duration_s: must be finite")
+        steps = self.duration_s / self.control_period_s
+        if steps < 1 - 1e-9:
+            raise ValueError(f"duration_s: at least one control period ({self.control_period_s} s)")
+        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+            raise ValueError(
+                f"duration_s: a whole number of control periods ({self.control_period_s} s; "
+                f"{self.duration_s} s is {steps:.6g} of them)"
+            )
+        if steps > MAX_CONTROL_STEPS:
+            raise ValueError(
+                f"duration_s: at most {MAX_CONTROL_STEPS} control steps in one run (the log "
+                f"is kept in memory; {self.duration_s} s is {steps:.3g} steps)"
+            )
         d: Any
         for i, d in enumerate(self.disturbances):
             if d.kind == "payload_mismatch":
@@ -156,21 +171,6 @@ class Scenario(_Strict):
             raise ValueError(
                 f"control_period_s: must be a whole multiple of plant.timestep_s = "
                 f"{self.plant.timestep_s}"
-            )
-        if not math.isfinite(self.duration_s):
-            raise ValueError("duration_s: must be finite")
-        steps = self.duration_s / self.control_period_s
-        if steps < 1 - 1e-9:
-            raise ValueError(f"duration_s: at least one control period ({self.control_period_s} s)")
-        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
-            raise ValueError(
-                f"duration_s: a whole number of control periods ({self.control_period_s} s; "
-                f"{self.duration_s} s is {steps:.6g} of them)"
-            )
-        if steps > MAX_CONTROL_STEPS:
-            raise ValueError(
-                f"duration_s: at most {MAX_CONTROL_STEPS} control steps in one run (the log "
-                f"is kept in memory; {self.duration_s} s is {steps:.3g} steps)"
             )
         return self
 
