@@ -12,7 +12,7 @@ import typer
 try:  # typer vendors click; its exceptions are typer's own
     from typer._click.exceptions import ClickException
 except ImportError:  # pragma: no cover - a typer that depends on click instead
-    from click import ClickException
+    from click import ClickException  # type: ignore[assignment]
 
 from .errors import (
     EXIT_BAD_INPUT,

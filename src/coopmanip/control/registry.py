@@ -39,7 +39,7 @@ DEFAULT_KIND = "framework"
 def _kind_of(value: Any) -> str:
     """The tag of a block (its kind, the default kind when absent); pydantic refuses a tag
     that is not a registered kind, listing those that are."""
-    kind = value.get("kind", DEFAULT_KIND) if isinstance(value, dict) else getattr(value, "kind")
+    kind = value.get("kind", DEFAULT_KIND) if isinstance(value, dict) else value.kind
     return str(kind)
 
 

@@ -24,6 +24,7 @@ from typing import Any
 from ..errors import ConfigError
 from ..io import append_csv_row
 from ..scenario.schema import load_scenario
+from .job import default_windows
 from .resume import KEY_FIELD, clean_partials, keep_current, run_key
 
 MAX_RUNS = 100_000
@@ -85,7 +86,7 @@ def fields(
     first = cells(axes)[0]
     sc = load_scenario(scenario, [*overrides, *(f"{k}={v}" for k, v in first.items())])
     out = [k for k, _ in axes] + ["diverged", "diverged_at_s", "diverged_where"]
-    for w in sc.windows:
+    for w in default_windows(sc):  # a scenario without windows is scored over all of it
         out += [f"rms_pos_{w}_m", f"peak_pos_{w}_m", f"rms_att_{w}_rad", f"peak_att_{w}_rad"]
         out += [f"rms_torque_{w}_nm"]
     return out + ["wall_time_s", "realtime_factor", "loop", KEY_FIELD]

@@ -12,6 +12,10 @@ its URDF importer would fuse the fixed grasp frames away). What the plant adds:
   except each grasping link with the load; links of one arm do not collide with each other;
 - a divergence guard: auto-reset disabled, warnings and finite, bounded state checked after
   every step, :class:`~coopmanip.errors.DivergenceError` raised with the time and the cause.
+
+(Over 500 lines on purpose: one class, the plant, whose construction from the Pinocchio model,
+disturbance hooks, sensors and constraint-row readings all work on the same MjSpec and MjData;
+the compiled decoding is already apart, in coopmanip.plant.mujoco_kernels.)
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ from pydantic import Field, ValidationError, model_validator
 from ..config import Strict, config_error
 from ..control.registry import ControllerConfig
 from ..disturbances import DisturbanceConfig
-from ..errors import ConfigError
+from ..errors import ConfigError, ModelError
 from ..model.arms import builtin_arm, movable_joint_count
 from ..plant.mujoco_plant import MujocoSettings
 from ..plant.registry import PlantConfig
@@ -43,6 +43,16 @@ class ArmEntry(_Strict):
             raise ValueError("give exactly one of 'arm' (built-in name) or 'urdf' (a path)")
         if self.urdf is not None and self.grasp_frame is None:
             raise ValueError("'urdf' needs 'grasp_frame' (the name of the grasping link)")
+        if self.urdf is not None:
+            path = Path(self.urdf)
+            if not path.is_file():
+                raise ValueError(f"urdf: {self.urdf} is not a file")
+            try:
+                nj = movable_joint_count(str(path))
+            except ModelError as exc:
+                raise ValueError(f"urdf: {exc}") from None
+            if nj == 0:
+                raise ValueError(f"urdf: {self.urdf} has no movable joint (an arm needs some)")
         if self.arm is not None and (self.grasp_frame is not None or self.approach_axis):
             raise ValueError(
                 "'grasp_frame' and 'approach_axis' apply to a URDF arm only (a built-in arm "

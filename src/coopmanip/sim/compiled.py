@@ -20,6 +20,10 @@ Per control step k (t_k = k T_c), the same sequence as the Python loop:
 5. :func:`after_step` (one compiled call): the plant's divergence guard, the applied torques,
    the grasp wrenches and weld residuals from the constraint rows: the post-step part of row k.
 
+(Over 500 lines on purpose: the compiled loop's steps share one packed layout and one log
+layout, and splitting them across files would put numba's per-file cache between callers and
+callees, the stale-kernel trap the Makefile's keyed cache guards against.)
+
 So the loop costs MuJoCo + three Pinocchio calls + two compiled calls per step, with no Python
 objects made per step. The controller object is used for its configuration and its internal
 state (copied back at the end), never stepped: this module is the runner's, like the Python
