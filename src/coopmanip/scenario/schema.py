@@ -135,6 +135,12 @@ class Scenario(_Strict):
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
+        ratio = self.control_period_s / self.plant.timestep_s
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+            raise ValueError(
+                f"control_period_s: must be a whole multiple of plant.timestep_s = "
+                f"{self.plant.timestep_s}"
+            )
         if not math.isfinite(self.duration_s):
             raise ValueError("duration_s: must be finite")
         steps = self.duration_s / self.control_period_s
@@ -176,12 +182,6 @@ class Scenario(_Strict):
         for name, w in self.windows.items():
             if not (w.t0 < w.t1 <= self.duration_s + 1e-12):
                 raise ValueError(f"windows.{name}: need t0 < t1 <= duration_s")
-        ratio = self.control_period_s / self.plant.timestep_s
-        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
-            raise ValueError(
-                f"control_period_s: must be a whole multiple of plant.timestep_s = "
-                f"{self.plant.timestep_s}"
-            )
         return self
 
 
