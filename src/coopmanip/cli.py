@@ -74,6 +74,7 @@ def run(
         overrides.append(f"plant.kind={plant}")
     sc = load_scenario(scenario, overrides)
     out_dir = ensure_output_dir(out)
+    _teams_reachable([sc])  # an unreachable grasp is bad input, before the progress bar
     prog = _progress_bar(sc.duration_s)
     with prog:
         task = prog.add_task(
@@ -235,8 +236,9 @@ def compare(
     d = split(disturbances, list(DISTURBANCES))
     _jobs(jobs)
     cells = grid(t, c, d, seeds)
-    for cell in cells:  # every cell validated before the progress bar and the first run
-        cell_scenario(cell, tuple(set_))
+    # every cell validated (and its team's grasps solved) before the progress bar and the
+    # first run
+    _teams_reachable([cell_scenario(cell, tuple(set_)) for cell in cells])
     total = len(cells)
     out_dir = ensure_output_dir(out)
     with Progress() as prog:
@@ -277,8 +279,10 @@ def sweep(
 
     _jobs(jobs)
     grid = cells(parse_vary(vary))
-    for cell in grid:  # every combination validated before the progress bar and the first run
-        load_scenario(scenario, [*set_, *(f"{k}={v}" for k, v in cell.items())])
+    # every combination validated (and its team's grasps solved) before the progress bar
+    _teams_reachable(
+        [load_scenario(scenario, [*set_, *(f"{k}={v}" for k, v in cell.items())]) for cell in grid]
+    )
     total = len(grid)
     out_dir = ensure_output_dir(out)
     with Progress() as prog:
@@ -337,6 +341,19 @@ def demo(out: str = typer.Option("out/demo", "--out", help="output folder")) -> 
         set_=[],
         set_saturated=[],
     )
+
+
+def _teams_reachable(scs: list) -> None:  # type: ignore[type-arg]
+    """Solve the initial grasp of every distinct team once (the IK is cached per process), so
+    that an unreachable placement is refused as bad input before any work starts."""
+    from .sim.build import build_team
+
+    seen = set()
+    for sc in scs:
+        key = sc.team.model_dump_json() + sc.load.model_dump_json()
+        if key not in seen:
+            seen.add(key)
+            build_team(sc)
 
 
 def _jobs(jobs: int) -> None:
