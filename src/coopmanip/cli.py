@@ -305,6 +305,38 @@ def sweep(
 
 
 @app.command()
+def campaign(
+    name: str = typer.Argument(..., help="built-in campaign (paper-faults) or a YAML path"),
+    runs: int = typer.Option(..., "--runs", help="fault draws, each under every controller"),
+    out: str = typer.Option("out/campaign", "--out", help="output folder"),
+    jobs: int = typer.Option(max(1, os.cpu_count() or 1), help="local parallel runs"),
+    dask: str | None = typer.Option(None, "--dask", help="address of a Dask scheduler"),
+) -> None:
+    """Monte Carlo fault campaign: results.parquet (a row per run), summary.md, figures."""
+    from rich.progress import Progress
+
+    from .experiments.campaign import campaign as _campaign
+    from .experiments.campaign import load_campaign
+
+    c = load_campaign(name)
+    _jobs(jobs)
+    if runs < 1:
+        raise ConfigError("--runs", runs, "at least 1 draw")
+    out_dir = ensure_output_dir(out)
+    total = runs * len(c.controllers)
+    with Progress() as prog:
+        task = prog.add_task("runs", total=total)
+
+        def done(row: dict, k: int, n: int) -> None:
+            prog.update(task, completed=k, description=f"{row['controller']} draw {row['draw']}")
+
+        paths = _campaign(c, out_dir, runs, jobs=jobs, dask_address=dask, on_done=done)
+        prog.update(task, completed=total)
+    for k, v in paths.items():
+        typer.echo(f"{k}: {v}")
+
+
+@app.command()
 def bench(
     out: str = typer.Option("out/bench.json", "--out", help="JSON results file"),
     reps: int = typer.Option(2000, help="timed repetitions per benchmark"),

@@ -199,3 +199,46 @@ def sweep_figure(
     out = savefig_atomic(fig, path, dpi=100, bbox_inches="tight")
     plt.close(fig)
     return out
+
+
+def campaign_figures(
+    rows: list[dict[str, Any]], controllers: list[str], bound_m: float, out: str | Path
+) -> dict[str, Path]:
+    """A campaign's figures from its rows: the ECDF of the RMS load position error per
+    controller (diverged runs at +inf), and the error against the fault level per fault kind."""
+    out = Path(out)
+    paths: dict[str, Path] = {}
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for c in controllers:
+        e = np.sort([r["rms_pos_m"] * 1e3 if r["rms_pos_m"] is not None else np.inf
+                     for r in rows if r["controller"] == c])  # fmt: skip
+        if len(e):
+            y = np.arange(1, len(e) + 1) / len(e)
+            finite = np.isfinite(e)
+            ax.step(e[finite], y[finite], where="post", label=c)
+    ax.axvline(bound_m * 1e3, color="k", lw=0.8, ls="--")
+    ax.set_xscale("log")
+    ax.set_xlabel("RMS load position error from the onset [mm]")
+    ax.set_ylabel("share of runs")
+    ax.set_title("ECDF per controller (dashed: the success bound)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    paths["ecdf.png"] = savefig_atomic(fig, out / "ecdf.png", dpi=110)
+    plt.close(fig)
+    kinds = sorted({r["kind"] for r in rows})
+    fig, axes = plt.subplots(1, len(kinds), figsize=(4 * len(kinds), 3.6), squeeze=False)
+    for ax, k in zip(axes[0], kinds, strict=True):
+        for c in controllers:
+            sel = [r for r in rows if r["controller"] == c and r["kind"] == k]
+            lv = [r["level"] for r in sel]
+            err = [r["rms_pos_m"] * 1e3 if r["rms_pos_m"] is not None else np.nan for r in sel]
+            ax.scatter(lv, err, s=8, label=c)
+        ax.set_yscale("log")
+        ax.set_title(k)
+        ax.set_xlabel("level (fraction of the undisturbed demand)")
+    axes[0][0].set_ylabel("RMS position error [mm]")
+    axes[0][-1].legend(fontsize=6)
+    fig.tight_layout()
+    paths["error_vs_level.png"] = savefig_atomic(fig, out / "error_vs_level.png", dpi=110)
+    plt.close(fig)
+    return paths

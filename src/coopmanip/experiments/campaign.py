@@ -1,0 +1,334 @@
+"""``coopmanip campaign``: Monte Carlo fault campaigns, how often a controller survives a fault.
+
+A campaign file (YAML; built-ins in ``experiments/campaigns/``) names a base scenario, the
+controllers to compare and the distributions of single-joint faults. Draw i (i = 0..runs-1)
+comes from ``numpy.random.default_rng([seed, i])``: a fault kind, an arm and a joint (uniform),
+an onset and a duration (uniform in their ranges), a level (uniform, as a fraction of that
+joint's undisturbed peak demand under that controller: the saturation limit, or the size of a
+bias of random sign), a payload scale and a base-radius jitter. Every controller runs every
+draw (paired comparison), so a row is (draw, controller) and any row can be re-run alone from
+its seed and index (:func:`run_one`).
+
+Every finished run is saved at once as ``runs/<run key>.json`` (atomically), keyed as every
+resumable experiment here (coopmanip.experiments.resume): a kill loses at most the runs in
+flight and a resume redoes only what is missing or stale. Then ``results.parquet`` (one row
+per run, pyarrow) and ``summary.md`` + figures are made from the saved rows alone.
+
+Success: not diverged and the RMS load position error over the scoring window (from the
+onset to the end of the run) below ``success_rms_m``. Summary: per controller and fault kind,
+the success rate with a 95 % bootstrap interval, error quantiles; figures: the ECDF of the
+error per controller, and the error against the fault level.
+
+Executors: a local process pool (``jobs`` processes), or an existing Dask cluster
+(``dask_address``, dask.distributed): the same function, the same rows.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import Field, ValidationError, model_validator
+
+from ..config import Strict, config_error
+from ..errors import ConfigError
+from ..io import write_json_atomic, write_text_atomic
+from ..scenario.schema import load_scenario
+from .resume import clean_partials, code_version
+
+FaultKind = Literal["torque_saturation", "joint_failure", "torque_bias"]
+FAULT_KINDS: tuple[FaultKind, ...] = ("torque_saturation", "joint_failure", "torque_bias")
+
+
+class FaultDistribution(Strict):
+    """The single-joint faults of a campaign (each draw picks one kind, arm, joint, ...)."""
+
+    kinds: list[FaultKind] = Field(default_factory=lambda: list(FAULT_KINDS), min_length=1)
+    onset_s: tuple[float, float] = (2.0, 6.0)
+    duration_s: tuple[float, float] = (0.5, 3.0)
+    level: tuple[float, float] = Field(
+        (0.0, 1.0), description="fraction of the joint's undisturbed peak demand"
+    )
+    payload_scale: tuple[float, float] = (1.0, 1.0)
+    base_jitter_m: float = Field(0.0, ge=0, description="uniform +- on team.base_radius_m")
+
+    @model_validator(mode="after")
+    def _ranges(self) -> FaultDistribution:
+        for name in ("onset_s", "duration_s", "level", "payload_scale"):
+            lo, hi = getattr(self, name)
+            if not lo <= hi:
+                raise ValueError(f"faults.{name}: [low, high] with low <= high (got {lo}, {hi})")
+        if self.onset_s[0] < 0 or self.duration_s[0] <= 0 or self.payload_scale[0] <= 0:
+            raise ValueError("faults.onset_s: onsets >= 0, durations and payload scales > 0")
+        return self
+
+
+class Campaign(Strict):
+    """A campaign file (module docstring)."""
+
+    name: str
+    description: str = ""
+    scenario: str = "paper-nominal"
+    overrides: list[str] = []
+    controllers: dict[str, list[str]] = Field(min_length=1)
+    faults: FaultDistribution = FaultDistribution()
+    success_rms_m: float = Field(0.001, gt=0)
+    seed: int = Field(0, ge=0)
+
+
+def builtin_campaigns() -> list[str]:
+    folder = resources.files(__package__).joinpath("campaigns")
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def load_campaign(name_or_path: str) -> Campaign:
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        if not p.is_file():
+            raise ConfigError("campaign", name_or_path, "no such file")
+        text = p.read_text()
+    else:
+        res = resources.files(__package__).joinpath("campaigns", f"{name_or_path}.yaml")
+        if not res.is_file():
+            raise ConfigError(
+                "campaign", name_or_path, f"a YAML file or a built-in: {builtin_campaigns()}"
+            )
+        text = res.read_text()
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError("campaign", name_or_path, f"not valid YAML: {exc}") from None
+    try:
+        return Campaign.model_validate(data)
+    except ValidationError as exc:
+        raise config_error(exc, data, str(name_or_path)) from None
+
+
+def draw(c: Campaign, i: int, n_arms: int, n_joints: list[int]) -> dict[str, Any]:
+    """Draw i of the campaign (deterministic in (seed, i))."""
+    rng = np.random.default_rng([c.seed, i])
+    f = c.faults
+    kind = f.kinds[int(rng.integers(len(f.kinds)))]
+    arm = int(rng.integers(n_arms))
+    joint = int(rng.integers(n_joints[arm]))
+    onset = float(rng.uniform(*f.onset_s))
+    duration = float(rng.uniform(*f.duration_s))
+    level = float(rng.uniform(*f.level))
+    sign = 1.0 if rng.random() < 0.5 else -1.0
+    payload = float(rng.uniform(*f.payload_scale))
+    jitter = float(rng.uniform(-f.base_jitter_m, f.base_jitter_m)) if f.base_jitter_m else 0.0
+    return {"draw": i, "kind": kind, "arm": arm, "joint": joint, "onset_s": onset,
+            "duration_s": duration, "level": level, "sign": sign, "payload_scale": payload,
+            "base_jitter_m": jitter}  # fmt: skip
+
+
+def _base(c: Campaign, controller: str) -> list[str]:
+    return [*c.overrides, "disturbances=[]", *c.controllers[controller]]
+
+
+def demand(c: Campaign, controller: str) -> list[float]:
+    """The undisturbed peak |tau_cmd| of every joint under this controller (one nominal run of
+    the base scenario; cached in the campaign's folder by the caller)."""
+    from .job import run_scenario
+
+    sc = load_scenario(c.scenario, _base(c, controller))
+    log, m = run_scenario(sc, None, figure=False)
+    if m["diverged"]:
+        raise ConfigError("controllers", controller, "a controller that runs undisturbed")
+    return [float(v) for v in np.abs(log["tau_cmd"]).max(axis=0)]
+
+
+def run_spec(c: Campaign, d: dict[str, Any], controller: str, peak: list[float]) -> list[str]:
+    """The scenario overrides of one run (draw d under a controller)."""
+    sc0 = load_scenario(c.scenario, _base(c, controller))
+    T = sc0.duration_s
+    t0 = min(d["onset_s"], T - sc0.control_period_s * 2)
+    t1 = min(t0 + d["duration_s"], T)
+    k = sum(_joints(c)[: d["arm"]]) + d["joint"]
+    dist: dict[str, Any] = {"arm": d["arm"], "joint": d["joint"], "t_start_s": t0, "t_end_s": t1}
+    if d["kind"] == "torque_saturation":
+        dist.update(kind="torque_saturation", limit_nm=d["level"] * peak[k])
+    elif d["kind"] == "joint_failure":
+        dist.update(kind="joint_failure", mode="free")
+    else:
+        dist.update(kind="torque_bias", bias_nm=d["sign"] * d["level"] * peak[k])
+    dists = [dist]
+    if d["payload_scale"] != 1.0:
+        dists.append({"kind": "payload_mismatch", "mass_scale": d["payload_scale"],
+                      "inertia_scale": d["payload_scale"]})  # fmt: skip
+    over = [*_base(c, controller), f"disturbances={json.dumps(dists)}",
+            f"windows={{score: {{t0: {t0}, t1: {T}}}}}"]  # fmt: skip
+    if d["base_jitter_m"]:
+        over.append(f"team.base_radius_m={sc0.team.base_radius_m + d['base_jitter_m']}")
+    return over
+
+
+def _joints(c: Campaign) -> list[int]:
+    from ..scenario.schema import joint_count_of_entry
+
+    sc = load_scenario(c.scenario, c.overrides)
+    return [joint_count_of_entry(a) for a in sc.team.arms]
+
+
+def run_one(c: Campaign, i: int, controller: str, peak: list[float]) -> dict[str, Any]:
+    """One row: draw i under the controller, simulated and scored (module docstring)."""
+    from .job import run_scenario
+    from .resume import run_key
+
+    joints = _joints(c)
+    d = draw(c, i, len(joints), joints)
+    sc = load_scenario(c.scenario, run_spec(c, d, controller, peak))
+    _, m = run_scenario(sc, None, figure=False)
+    w = m["windows"].get("score", {}) if not m["diverged"] else {}
+    rms = w.get("rms_pos_error_m")
+    return {
+        "campaign": c.name,
+        "seed": c.seed,
+        **d,
+        "controller": controller,
+        "diverged": bool(m["diverged"]),
+        "rms_pos_m": rms,
+        "rms_att_rad": w.get("rms_att_error_rad"),
+        "peak_pos_m": w.get("peak_pos_error_m"),
+        "success": bool((not m["diverged"]) and rms is not None and rms < c.success_rms_m),
+        "wall_time_s": m["wall_time_s"],
+        "run_key": run_key(sc),
+    }
+
+
+def _row_key(c: Campaign, i: int, controller: str) -> str:
+    """What one row depends on: the base scenario, the controller's settings, the fault
+    distributions, the seed and success bound, the draw index and the code (so adding draws
+    or controllers keeps the others' rows; changing any of these redoes them)."""
+    import hashlib
+
+    faults = c.faults.model_dump(mode="json")
+    parts = [c.scenario, c.overrides, c.controllers.get(controller), faults, c.seed,
+             c.success_rms_m, i, controller, code_version()]  # fmt: skip
+    return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:20]
+
+
+def _task(args: tuple[Campaign, int, str, list[float], str]) -> dict[str, Any]:
+    c, i, ctrl, peak, out = args
+    row = run_one(c, i, ctrl, peak)
+    write_json_atomic(Path(out) / "runs" / f"{_row_key(c, i, ctrl)}.json", row)
+    return row
+
+
+def campaign(
+    c: Campaign,
+    out_dir: str | Path,
+    runs: int,
+    jobs: int = 2,
+    dask_address: str | None = None,
+    on_done: Callable[[dict[str, Any], int, int], None] | None = None,
+) -> dict[str, Path]:
+    """Run draws 0..runs-1 under every controller (what is not saved yet), then tabulate and
+    summarize. ``dask_address``: run on that Dask cluster instead of local processes."""
+    if runs < 1:
+        raise ConfigError("--runs", runs, "at least 1")
+    out = Path(out_dir)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    clean_partials(out)
+    peaks_file = out / "demand.json"
+    peaks = json.loads(peaks_file.read_text()) if peaks_file.is_file() else {"peak": {}}
+    for name in c.controllers:  # each controller's undisturbed demand, once, keyed
+        key = _row_key(c, -1, name)
+        if peaks.get("key", {}).get(name) != key:
+            peaks["peak"][name] = demand(c, name)
+            peaks.setdefault("key", {})[name] = key
+            write_json_atomic(peaks_file, peaks)
+    wanted = [(i, ctrl) for i in range(runs) for ctrl in c.controllers]
+    saved = {p.name for p in (out / "runs").glob("*.json")}
+    todo = [(i, ctrl) for i, ctrl in wanted if f"{_row_key(c, i, ctrl)}.json" not in saved]
+    tasks = [(c, i, ctrl, peaks["peak"][ctrl], str(out)) for i, ctrl in todo]
+    done = len(wanted) - len(todo)
+    if tasks:
+        if dask_address:
+            from distributed import Client
+            from distributed import as_completed as dask_completed
+
+            with Client(dask_address) as client:
+                futs = client.map(_task, tasks, pure=False)
+                for fut in dask_completed(futs):
+                    row = fut.result()
+                    done += 1
+                    if on_done:
+                        on_done(row, done, len(wanted))
+        elif jobs <= 1:
+            for t in tasks:
+                row = _task(t)
+                done += 1
+                if on_done:
+                    on_done(row, done, len(wanted))
+        else:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                for fut in as_completed([pool.submit(_task, t) for t in tasks]):
+                    row = fut.result()
+                    done += 1
+                    if on_done:
+                        on_done(row, done, len(wanted))
+    rows = [json.loads((out / "runs" / f"{_row_key(c, i, ctrl)}.json").read_text())
+            for i, ctrl in wanted]  # fmt: skip
+    return summarize(c, rows, out)
+
+
+def table(rows: list[dict[str, Any]], path: Path) -> Path:
+    """results.parquet: one row per run, in draw then controller order."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    cols = list(rows[0])
+    data = {k: [r.get(k) for r in rows] for k in cols}
+    tmp = path.with_suffix(".parquet.part")
+    pq.write_table(pa.table(data), tmp)
+    tmp.replace(path)
+    return path
+
+
+def bootstrap_ci(success: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[float, float]:
+    """95 % percentile bootstrap interval of a success rate (seeded: reproducible)."""
+    if len(success) == 0:
+        return float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    means = rng.choice(success, size=(reps, len(success)), replace=True).mean(axis=1)
+    return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
+
+
+def summarize(c: Campaign, rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
+    paths = {"results.parquet": table(rows, out / "results.parquet")}
+    lines = [
+        f"# Campaign {c.name}",
+        "",
+        f"{len(rows)} runs: {len(rows) // len(c.controllers)} random single-joint faults x "
+        f"{len(c.controllers)} controllers on `{c.scenario}` (seed {c.seed}). Success: not "
+        f"diverged and RMS load position error from the onset to the end below "
+        f"{c.success_rms_m * 1e3:g} mm. 95 % bootstrap intervals.",
+        "",
+        "| controller | fault | runs | success | 95 % CI | median RMS [mm] | p90 RMS [mm] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for ctrl in c.controllers:
+        for kind in ("all", *c.faults.kinds):
+            sel = [r for r in rows if r["controller"] == ctrl and kind in ("all", r["kind"])]
+            if not sel:
+                continue
+            s = np.array([r["success"] for r in sel], float)
+            lo, hi = bootstrap_ci(s)
+            err = np.array([r["rms_pos_m"] if r["rms_pos_m"] is not None else np.inf for r in sel])
+            med, p90 = (np.percentile(err, q) * 1e3 for q in (50, 90))
+            lines.append(
+                f"| {ctrl} | {kind} | {len(sel)} | {s.mean():.0%} | {lo:.0%}-{hi:.0%} | "
+                f"{med:.3g} | {p90:.3g} |"
+            )
+    paths["summary.md"] = write_text_atomic(out / "summary.md", "\n".join(lines) + "\n")
+    from ..analysis.figures import campaign_figures
+
+    paths.update(campaign_figures(rows, list(c.controllers), c.success_rms_m, out))
+    return paths
