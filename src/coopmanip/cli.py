@@ -58,14 +58,19 @@ def run(
     out: str = typer.Option(..., "--out", help="output folder"),
     case: str | None = typer.Option(None, help="a or b (overrides the scenario)"),
     adaptive: bool | None = typer.Option(None, "--adaptive/--no-adaptive"),
-    plant: str | None = typer.Option(None, help="mujoco or ideal"),
+    plant: str | None = typer.Option(None, help="mujoco, ideal or rigid_chain"),
     set_: list[str] = typer.Option([], "--set", help="override a field: key.sub=value"),
+    gains: str | None = typer.Option(None, "--gains", help="a best_gains.yaml of coopmanip tune"),
 ) -> None:
     """One simulation: log.npz, metrics.json, scenario.yaml and run.png in OUT."""
     from .experiments.job import run_scenario
     from .scenario.schema import load_scenario
 
     overrides = list(set_)
+    if gains is not None:
+        from .experiments.tune import gains_overrides
+
+        overrides = [*gains_overrides(gains), *overrides]
     if case is not None:
         overrides.append(f"controller.case={case}")
     if adaptive is not None:
@@ -332,6 +337,28 @@ def campaign(
 
         paths = _campaign(c, out_dir, runs, jobs=jobs, dask_address=dask, on_done=done)
         prog.update(task, completed=total)
+    for k, v in paths.items():
+        typer.echo(f"{k}: {v}")
+
+
+@app.command()
+def tune(
+    scenario: str = typer.Argument(..., help="built-in name or YAML path (with disturbances)"),
+    trials: int = typer.Option(..., "--trials", help="trials to add to the study"),
+    out: str = typer.Option("out/tune", "--out", help="output folder"),
+    param: list[str] = typer.Option([], "--param", help="key=low:high[:log] (default: per kind)"),
+    set_: list[str] = typer.Option([], "--set", help="override a field of every trial"),
+    storage: str | None = typer.Option(None, help="database URL (default: sqlite in OUT)"),
+    study: str = typer.Option("coopmanip", help="study name (share it across processes)"),
+    seed: int | None = typer.Option(None, help="sampler seed (default: random)"),
+) -> None:
+    """Tune gains with Optuna: best_gains.yaml (for run --gains), history.csv, history.png."""
+    from .experiments.tune import parse_params
+    from .experiments.tune import tune as _tune
+
+    out_dir = ensure_output_dir(out)
+    paths = _tune(scenario, trials, out_dir, tuple(set_), parse_params(param) or None, storage,
+                  study, seed)  # fmt: skip
     for k, v in paths.items():
         typer.echo(f"{k}: {v}")
 

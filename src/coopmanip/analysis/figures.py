@@ -242,3 +242,20 @@ def campaign_figures(
     paths["error_vs_level.png"] = savefig_atomic(fig, out / "error_vs_level.png", dpi=110)
     plt.close(fig)
     return paths
+
+
+def tune_figure(values: list[tuple[int, float]], path: str | Path) -> Path:
+    """A study's history: each completed trial's objective and the best so far."""
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    if values:
+        n, v = zip(*values, strict=True)
+        ax.scatter(n, np.array(v) * 1e3, s=10, label="trial")
+        ax.step(n, np.minimum.accumulate(np.array(v)) * 1e3, where="post", color="k", label="best")
+        ax.set_yscale("log")
+        ax.legend(fontsize=8)
+    ax.set_xlabel("trial")
+    ax.set_ylabel("worst window's RMS position error [mm]")
+    fig.tight_layout()
+    out = savefig_atomic(fig, path, dpi=110)
+    plt.close(fig)
+    return out

@@ -301,6 +301,10 @@ def bootstrap_ci(success: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[
     return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
 
 
+def _fmt_mm(v: float) -> str:
+    return "div" if not np.isfinite(v) else f"{v * 1e3:.3g}"
+
+
 def summarize(c: Campaign, rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
     paths = {"results.parquet": table(rows, out / "results.parquet")}
     lines = [
@@ -322,10 +326,12 @@ def summarize(c: Campaign, rows: list[dict[str, Any]], out: Path) -> dict[str, P
             s = np.array([r["success"] for r in sel], float)
             lo, hi = bootstrap_ci(s)
             err = np.array([r["rms_pos_m"] if r["rms_pos_m"] is not None else np.inf for r in sel])
-            med, p90 = (np.percentile(err, q) * 1e3 for q in (50, 90))
+            med, p90 = (
+                _fmt_mm(float(np.percentile(err, q, method="nearest"))) for q in (50, 90)
+            )  # a diverged run counts as an infinite error
             lines.append(
                 f"| {ctrl} | {kind} | {len(sel)} | {s.mean():.0%} | {lo:.0%}-{hi:.0%} | "
-                f"{med:.3g} | {p90:.3g} |"
+                f"{med} | {p90} |"
             )
     paths["summary.md"] = write_text_atomic(out / "summary.md", "\n".join(lines) + "\n")
     from ..analysis.figures import campaign_figures

@@ -1,0 +1,219 @@
+"""``coopmanip tune``: gains tuned with Optuna against a scenario (with its disturbances).
+
+A study searches named fields of the scenario (``--param key=low:high[:log]``, dotted paths as
+``--set`` takes them; by default a space per controller kind, :data:`DEFAULT_SPACES`). Each
+trial runs the scenario with the sampled values; its objective is the worst window's RMS load
+position error [m] (attitude recorded beside it); a diverged trial is pruned and recorded
+(user attribute ``diverged``). The study lives in a database: SQLite in the output folder by
+default, or any SQLAlchemy URL (``--storage``), so that several processes, on one machine or
+many, work on one study (same ``--study`` name and storage; Optuna's own locking). The study
+is readable by optuna-dashboard (``optuna-dashboard sqlite:///D/study.db``).
+
+Outputs: ``best_gains.yaml`` (the best trial's fields, dotted paths to values, which
+``coopmanip run SCENARIO --gains FILE`` applies as ``--set`` does), ``history.csv`` (every
+trial: number, state, objective, attitude, parameters) and ``history.png``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..errors import ConfigError
+from ..io import write_text_atomic
+from ..scenario.schema import load_scenario
+
+#: the default search space per controller (dotted field: (low, high, log))
+DEFAULT_SPACES: dict[str, dict[str, tuple[float, float, bool]]] = {
+    "framework-b": {
+        "controller.gains_b.G7.joint": (0.1, 300.0, True),
+        "controller.gains_b.G7.last_joint": (0.1, 300.0, True),
+        "controller.gains_b.G5.load_pos": (5.0, 100.0, True),
+        "controller.gains_b.G4.load_pos": (0.1, 3.0, True),
+    },
+    "framework-a": {
+        "controller.gains_a.G2.load_pos": (5.0, 100.0, True),
+        "controller.gains_a.G3.load_pos": (1.0, 20.0, True),
+        "controller.gains_a.G2.ee_xy": (1.0, 50.0, True),
+        "controller.gains_a.G2.ee_z": (1.0, 50.0, True),
+    },
+    "rigid_chain": {
+        "controller.gamma_w.0": (100.0, 20000.0, True),
+        "controller.gamma_w.3": (0.3, 20.0, True),
+        "controller.dead_zone": (1e-5, 1e-3, True),
+    },
+}
+
+
+def parse_params(specs: list[str]) -> dict[str, tuple[float, float, bool]]:
+    """["key=low:high[:log]", ...] -> {key: (low, high, log)}."""
+    out: dict[str, tuple[float, float, bool]] = {}
+    for spec in specs:
+        key, sep, rng = spec.partition("=")
+        parts = rng.split(":")
+        try:
+            lo, hi = float(parts[0]), float(parts[1])
+        except (ValueError, IndexError):
+            raise ConfigError("--param", spec, "key=low:high[:log], e.g. a.b=0.1:10:log") from None
+        log = len(parts) > 2 and parts[2] == "log"
+        if not (sep and key.strip() and math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ConfigError("--param", spec, "key=low:high with low < high, finite")
+        if log and lo <= 0:
+            raise ConfigError("--param", spec, "a log range needs low > 0")
+        out[key.strip()] = (lo, hi, log)
+    return out
+
+
+def default_space(
+    scenario: str, overrides: tuple[str, ...]
+) -> dict[str, tuple[float, float, bool]]:
+    sc = load_scenario(scenario, list(overrides))
+    kind = sc.controller.kind
+    name = f"{kind}-{sc.controller.case}" if kind == "framework" else kind  # type: ignore[union-attr]
+    if name not in DEFAULT_SPACES:
+        raise ConfigError(
+            "--param", "(none)", f"parameters to tune: no default space for {name}; give --param"
+        )
+    return DEFAULT_SPACES[name]
+
+
+def _overrides(params: dict[str, float], scenario: str, base: tuple[str, ...]) -> list[str]:
+    """--set lines for the sampled values; list items (gamma_w.0) set inside the full list."""
+    out = list(base)
+    lists: dict[str, dict[int, float]] = {}
+    for k, v in params.items():
+        head, _, last = k.rpartition(".")
+        if last.isdigit():
+            lists.setdefault(head, {})[int(last)] = v
+        else:
+            out.append(f"{k}={v!r}")
+    if lists:
+        data = load_scenario(scenario, out).model_dump(mode="json")
+        for head, items in lists.items():
+            node: Any = data
+            for part in head.split("."):
+                node = node[int(part)] if isinstance(node, list) else node[part]
+            vals = list(node)
+            n = len(vals)
+            for idx, v in items.items():
+                # a group's first index sets the whole group (force rows 0-2, moment rows 3-5)
+                group = range(idx, min(idx + 3, n)) if n == 6 and idx in (0, 3) else [idx]
+                for j in group:
+                    vals[j] = v
+            out.append(f"{head}={vals!r}")
+    return out
+
+
+def objective_of(scenario: str, base: tuple[str, ...], params: dict[str, float]) -> dict:
+    """Run one trial's scenario; (objective, attitude, diverged)."""
+    from .job import run_scenario
+
+    sc = load_scenario(scenario, _overrides(params, scenario, base))
+    _, m = run_scenario(sc, None, figure=False)
+    if m["diverged"]:
+        return {"diverged": True, "objective": math.inf, "attitude": math.inf}
+    w = m["windows"].values()
+    return {
+        "diverged": False,
+        "objective": max(v["rms_pos_error_m"] for v in w),
+        "attitude": max(v["rms_att_error_rad"] for v in w),
+    }
+
+
+def tune(
+    scenario: str,
+    trials: int,
+    out_dir: str | Path,
+    overrides: tuple[str, ...] = (),
+    params: dict[str, tuple[float, float, bool]] | None = None,
+    storage: str | None = None,
+    study_name: str = "coopmanip",
+    seed: int | None = 0,
+) -> dict[str, Path]:
+    """Add ``trials`` trials to the study (made if new); write the outputs."""
+    import optuna
+
+    if trials < 1:
+        raise ConfigError("--trials", trials, "at least 1")
+    space = params or default_space(scenario, overrides)
+    for k in space:  # every field must exist and take a number: fail before the first trial
+        mid = {k: space[k][0]}
+        load_scenario(scenario, _overrides(mid, scenario, overrides))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    url = storage or f"sqlite:///{(out / 'study.db').resolve()}"
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(
+        study_name=study_name,
+        storage=url,
+        load_if_exists=True,
+        direction="minimize",
+        sampler=optuna.samplers.TPESampler(seed=seed),
+    )
+
+    def objective(trial: optuna.Trial) -> float:
+        values = {k: trial.suggest_float(k, lo, hi, log=log) for k, (lo, hi, log) in space.items()}
+        r = objective_of(scenario, overrides, values)
+        trial.set_user_attr("diverged", r["diverged"])
+        trial.set_user_attr("attitude_rad", r["attitude"])
+        if r["diverged"]:
+            raise optuna.TrialPruned("diverged")
+        return float(r["objective"])
+
+    study.optimize(objective, n_trials=trials)
+    return write_outputs(study, out, scenario, overrides)
+
+
+def write_outputs(
+    study: Any, out: Path, scenario: str, overrides: tuple[str, ...]
+) -> dict[str, Path]:
+    import csv
+    import io
+
+    import optuna
+
+    done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    paths: dict[str, Path] = {}
+    if done:
+        best = min(done, key=lambda t: t.value)
+        gains = {
+            "scenario": scenario,
+            "objective_m": best.value,
+            "trial": best.number,
+            "set": dict(best.params),
+        }
+        paths["best_gains.yaml"] = write_text_atomic(
+            out / "best_gains.yaml", yaml.safe_dump(gains, sort_keys=False)
+        )
+    buf = io.StringIO()
+    names = sorted({k for t in study.trials for k in t.params})
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["trial", "state", "objective_m", "attitude_rad", "diverged", *names])
+    for t in study.trials:
+        w.writerow([t.number, t.state.name, t.value, t.user_attrs.get("attitude_rad"),
+                    t.user_attrs.get("diverged"), *(t.params.get(k) for k in names)])  # fmt: skip
+    paths["history.csv"] = write_text_atomic(out / "history.csv", buf.getvalue())
+    from ..analysis.figures import tune_figure
+
+    vals = [(t.number, t.value) for t in done]
+    paths["history.png"] = tune_figure(vals, out / "history.png")
+    return paths
+
+
+def gains_overrides(path: str | Path) -> list[str]:
+    """The --set lines of a best_gains.yaml (``coopmanip run --gains FILE``)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError("--gains", str(path), "a best_gains.yaml written by coopmanip tune")
+    try:
+        data = yaml.safe_load(p.read_text())
+        items = data["set"]
+        if not isinstance(items, dict):
+            raise TypeError
+    except (yaml.YAMLError, KeyError, TypeError):
+        raise ConfigError("--gains", str(path), "a best_gains.yaml (a 'set' mapping)") from None
+    scenario = str(data.get("scenario", "paper"))
+    return _overrides({str(k): float(v) for k, v in items.items()}, scenario, ())

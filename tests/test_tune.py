@@ -1,0 +1,78 @@
+"""Gain tuning (coopmanip.experiments.tune) with Optuna: a study on SQLite, diverged trials
+pruned and recorded, best_gains.yaml taken by `run --gains`, and two processes sharing one
+study file."""
+
+import csv
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from coopmanip.errors import ConfigError
+from coopmanip.experiments.tune import gains_overrides, parse_params, tune
+
+SHORT = ("duration_s=0.5", "windows={all: {t0: 0, t1: 0.5}}", "disturbances=[]",
+         "controller.case=b", "reference.blend_s=0.2")  # fmt: skip
+SPACE = ["controller.gains_b.G7.joint=0.5:400:log", "controller.gains_b.G7.last_joint=0.5:400:log"]
+
+
+def test_a_study_writes_its_best_gains_and_history(tmp_path):
+    paths = tune("paper", 6, tmp_path, SHORT, parse_params(SPACE), seed=1)
+    best = yaml.safe_load(paths["best_gains.yaml"].read_text())
+    assert set(best["set"]) == {"controller.gains_b.G7.joint", "controller.gains_b.G7.last_joint"}
+    rows = list(csv.DictReader(open(paths["history.csv"])))
+    assert len(rows) == 6 and paths["history.png"].is_file()
+    values = [float(r["objective_m"]) for r in rows if r["state"] == "COMPLETE"]
+    assert best["objective_m"] == pytest.approx(min(values))
+    # the study continues where it stopped (same storage, same name)
+    tune("paper", 2, tmp_path, SHORT, parse_params(SPACE), seed=2)
+    assert len(list(csv.DictReader(open(paths["history.csv"])))) == 8
+    # run --gains takes the file (as --set would)
+    over = gains_overrides(paths["best_gains.yaml"])
+    assert any(o.startswith("controller.gains_b.G7.joint=") for o in over)
+    res = subprocess.run(
+        [sys.executable, "-m", "coopmanip.cli", "run", "paper", "--out", str(tmp_path / "r"),
+         "--gains", str(paths["best_gains.yaml"]), *[a for s in SHORT for a in ("--set", s)]],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    saved = yaml.safe_load((tmp_path / "r" / "scenario.yaml").read_text())
+    assert saved["controller"]["gains_b"]["G7"]["joint"] == pytest.approx(
+        best["set"]["controller.gains_b.G7.joint"]
+    )
+
+
+def test_diverged_trials_are_pruned_and_recorded(tmp_path):
+    # the inverse reading of Gamma_d diverges in case B within tens of ms
+    paths = tune("paper", 2, tmp_path, (*SHORT, "controller.gamma_d_reading=inverse"),
+                 parse_params(SPACE), seed=0)  # fmt: skip
+    rows = list(csv.DictReader(open(paths["history.csv"])))
+    assert [r["state"] for r in rows] == ["PRUNED", "PRUNED"]
+    assert all(r["diverged"] == "True" for r in rows)
+    assert "best_gains.yaml" not in paths
+
+
+def test_two_processes_share_one_sqlite_study(tmp_path):
+    args = [sys.executable, "-m", "coopmanip.cli", "tune", "paper", "--trials", "2", "--out",
+            str(tmp_path), *[a for p in SPACE for a in ("--param", p)],
+            *[a for s in SHORT for a in ("--set", s)]]  # fmt: skip
+    procs = [subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+             for _ in range(2)]  # fmt: skip
+    for p in procs:
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err
+    import optuna
+
+    study = optuna.load_study(study_name="coopmanip", storage=f"sqlite:///{tmp_path}/study.db")
+    assert len(study.trials) == 4
+
+
+def test_bad_parameters_are_refused():
+    with pytest.raises(ConfigError, match="--param"):
+        parse_params(["x=3:1"])
+    with pytest.raises(ConfigError, match="--param"):
+        parse_params(["x=0:1:log"])
+    with pytest.raises(ConfigError, match="gains_b"):
+        tune("paper", 1, "/tmp/unused-tune", ("controller.case=a",),
+             parse_params(["controller.gains_b.G7.joint=1:2"]))  # fmt: skip
