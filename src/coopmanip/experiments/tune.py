@@ -123,6 +123,32 @@ def objective_of(scenario: str, base: tuple[str, ...], params: dict[str, float])
     }
 
 
+def _open_study(url: str, name: str, seed: int | None) -> Any:
+    """The study, made if new. Processes that start together race to create the database's
+    tables (and the study) and one of them gets an integrity error: it waits and retries; a
+    SQLite file also gets a lock timeout long enough for concurrent trials."""
+    import time
+
+    import optuna
+
+    kwargs = {"connect_args": {"timeout": 60}} if url.startswith("sqlite") else {}
+    last: Exception | None = None
+    for attempt in range(10):
+        try:
+            storage = optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
+            return optuna.create_study(
+                study_name=name,
+                storage=storage,
+                load_if_exists=True,
+                direction="minimize",
+                sampler=optuna.samplers.TPESampler(seed=seed),
+            )
+        except Exception as exc:  # sqlalchemy's IntegrityError / OperationalError of the race
+            last = exc
+            time.sleep(0.2 * (attempt + 1))
+    raise ConfigError("--storage", url, f"a database the study can be opened in ({last})")
+
+
 def tune(
     scenario: str,
     trials: int,
@@ -146,13 +172,7 @@ def tune(
     out.mkdir(parents=True, exist_ok=True)
     url = storage or f"sqlite:///{(out / 'study.db').resolve()}"
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(
-        study_name=study_name,
-        storage=url,
-        load_if_exists=True,
-        direction="minimize",
-        sampler=optuna.samplers.TPESampler(seed=seed),
-    )
+    study = _open_study(url, study_name, seed)
 
     def objective(trial: optuna.Trial) -> float:
         values = {k: trial.suggest_float(k, lo, hi, log=log) for k, (lo, hi, log) in space.items()}
