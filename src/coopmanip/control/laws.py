@@ -101,17 +101,18 @@ def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, 
     quantities of one state (names of coopmanip.model.team.TeamQuantities) and the reference
     row (xr, dxr, ddxr). e_I (S,), u_hat (U,): the internal state (read only).
 
-    Returns (u_c, du^/dt, e_P, e_D, z1, z2, u^ used): u_c = [h_c; tau] (6n+N,)."""
+    Returns (u_c, du^/dt, e_P, e_D, z1, z2, u^ used): u_c = [h_c; tau] (6n+N,); the u^ used
+    is u_hat itself (a view: read it before the Euler update) or zeros."""
     if code == LAW_DECENTRALIZED:
         lam = ffield(fp, ip, 0)
         u, du, e_P, e_D, z1, z2 = decentralized_kernel(
             offs, R, J, dJ, B, b_R, r, p_L, eta, v_L, deta, dq, xr, dxr, ddxr, u_hat,
             lam[0], lam[1], ffield(fp, ip, 1), ffield(fp, ip, 2), grav,
         )  # fmt: skip
-        return u, du, e_P, e_D, z1, z2, u_hat.copy()
+        return u, du, e_P, e_D, z1, z2, u_hat
     if code == LAW_RIGID_CHAIN:
         adaptive = ifield(ip, 0) != 0
-        uh = u_hat.copy() if adaptive else np.zeros(u_hat.shape[0])
+        uh = u_hat if adaptive else np.zeros(u_hat.shape[0])
         u, du, e_P, e_D, z1, z2 = rigid_chain_kernel(
             offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq,
             xr, dxr, ddxr, e_I, uh, ffield(fp, ip, 0), ffield(fp, ip, 1), ffield(fp, ip, 2),
@@ -128,7 +129,7 @@ def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, 
         return u, np.zeros(u_hat.shape[0]), e_P, e_D, z1, z2, np.zeros(u_hat.shape[0])
     if code == LAW_CASE_B:
         adaptive = ifield(ip, 0) != 0
-        uh = u_hat.copy() if adaptive else np.zeros(u_hat.shape[0])
+        uh = u_hat if adaptive else np.zeros(u_hat.shape[0])
         u, du, e_P, e_D, z1, z2 = case_b_kernel(
             offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, B, b_R, p_L, eta, v_L, dq,
             xr, dxr, ddxr, e_I, uh, ffield(fp, ip, 0), ffield(fp, ip, 1), ffield(fp, ip, 2),
@@ -138,7 +139,7 @@ def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, 
         return u, du, e_P, e_D, z1, z2, uh
     # LAW_CASE_A
     adaptive = ifield(ip, 0) != 0
-    uh = u_hat.copy() if adaptive else np.zeros(u_hat.shape[0])
+    uh = u_hat if adaptive else np.zeros(u_hat.shape[0])
     pr, dpr, ddpr = grasp_point_reference_kernel(xr, dxr, ddxr, r_b)
     u, du, e_P, e_D, z1, z2 = case_a_kernel(
         offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, p, p_L, eta, v_L, dq,

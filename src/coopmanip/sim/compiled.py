@@ -273,6 +273,9 @@ def control_step(k, t, ref, qpos, qvel, ctrl, act, noise, Jw, dJw, Mw, nle, oMi,
     sensed = act[:N] + noise[k]
     _put(row, lo, F_TAU_SENSED, sensed)
     mode = int(aconst[0])
+    if mode == 0:  # no layer: the bounds are the limits, written into the log once (CompiledLoop)
+        finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, ip, fp, rules, state, astate, log, lo)
+        return 0, 0.0
     limits = aconst[3 : 3 + N]
     cap = astate[:N]
     if mode == 2 and astate[2 * N] > 0:
@@ -282,25 +285,26 @@ def control_step(k, t, ref, qpos, qvel, ctrl, act, noise, Jw, dJw, Mw, nle, oMi,
     for i in range(N):
         row[lo[F_TAU_LO] + i] = -cap[i]
         row[lo[F_TAU_HI] + i] = cap[i]
-    U = u_hat.shape[0]
-    scratch[:N] = tau
-    scratch[N : N + S] = e_P[:S]
-    scratch[N + S : N + S + U] = du
-    if mode != 0 and breaks_bounds(tau, cap):
+    if breaks_bounds(tau, cap):
+        U = u_hat.shape[0]
+        scratch[:N] = tau
+        scratch[N : N + S] = e_P[:S]
+        scratch[N + S : N + S + U] = du
         o = N + S + U
         scratch[o : o + r.size] = r.ravel()
         o += r.size
         scratch[o:] = internal_torque_map(J, offs, r).ravel()
         return NEEDS_QP, 0.0
-    finish_step(k, t, tau, 0, 0.0, ctrl, ip, fp, rules, state, astate, scratch, log, lo)
+    finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, ip, fp, rules, state, astate, log, lo)
     return 0, 0.0
 
 
 @njit(cache=True)
-def finish_step(k, t, tau, status, slack, ctrl, ip, fp, rules, state, astate, scratch, log, lo):
+def finish_step(k, t, tau, status, slack, e_P, du, ctrl, ip, fp, rules, state, astate, log, lo):
     """The rest of control step k once the torque to send, tau (N,), is known (allocated or
     not): the torque disturbances, ctrl, the log's tau_sent, effect and allocation status, and
-    the Euler update of e_I and u^_d (not on a least-violation step: no wind-up)."""
+    the Euler update of e_I (by e_P) and u^_d (by du) (not on a least-violation step: no
+    wind-up)."""
     N, S, integrates = ip[1], ip[2], ip[5] != 0
     Tc = fp[3]
     U = state.shape[0] - S
@@ -319,9 +323,9 @@ def finish_step(k, t, tau, status, slack, ctrl, ip, fp, rules, state, astate, sc
         return
     if integrates:  # (a controller without integral action leaves e_I alone)
         for i in range(S):
-            state[i] += Tc * scratch[N + i]
+            state[i] += Tc * e_P[i]
     for i in range(U):
-        state[S + i] += Tc * scratch[N + S + i]
+        state[S + i] += Tc * du[i]
 
 
 @njit(cache=True)
@@ -422,13 +426,17 @@ class CompiledLoop:
                           self.state, self.aconst, self.astate, self.scratch, self.log,
                           self.lo)  # fmt: skip
         self.finish_args = (mv.ctrl, self.ip, self.fp, self.rules, self.state, self.astate,
-                            self.scratch, self.log, self.lo)  # fmt: skip
+                            self.log, self.lo)  # fmt: skip
         N, n = team.N, team.n
         o = N + self.S + U
         self._r_slice = slice(o, o + 3 * n)
         self._D_slice = slice(o + 3 * n, None)
         self._hint = slice(int(self.lo[F_HINT_CMD]), int(self.lo[F_HINT_CMD]) + 6 * n)
         self.limits = self.aconst[3 : 3 + N]
+        if self.aconst[0] == 0:  # no allocation layer: the bounds in force are the limits
+            a, b = int(self.lo[F_TAU_LO]), int(self.lo[F_TAU_HI])
+            self.log[:, a : a + N] = -self.limits
+            self.log[:, b : b + N] = self.limits
 
     def _allocate(self, k: int, t: float) -> None:
         """The allocation QP of step k (control_step returned NEEDS_QP), then finish_step."""
@@ -440,7 +448,9 @@ class CompiledLoop:
         res = solve_allocation(tau_c, D, -cap, cap, self.limits)
         r = sc[self._r_slice].reshape(n, 3)
         self.log[k, self._hint] += internal_wrench_basis(r) @ res.z
-        finish_step(k, t, res.tau, res.status, res.slack_nm, *self.finish_args)
+        S, U = self.S, self.state.size - self.S
+        e_P, du = sc[N : N + S].copy(), sc[N + S : N + S + U].copy()
+        finish_step(k, t, res.tau, res.status, res.slack_nm, e_P, du, *self.finish_args)
 
     def controller_step(self, k: int) -> None:
         """Model (Pinocchio), control_step and (when needed) the allocation QP at step k,
