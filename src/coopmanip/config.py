@@ -103,3 +103,26 @@ def lookup(data: Any, dotted: str) -> Any:
         else:
             return "?"
     return node
+
+
+def kind_of(value: Any, default: str) -> str:
+    """The tag of a registry block: its ``kind`` (the default kind when absent). pydantic then
+    refuses a tag that is not a registered kind, listing those that are."""
+    return str(value.get("kind", default) if isinstance(value, dict) else value.kind)
+
+
+def registered(union: Any) -> dict[str, Any]:
+    """{kind: config model} of a registry's tagged union (Annotated[A | B, Discriminator])."""
+    import typing
+
+    return {
+        typing.get_args(a)[1].tag: typing.get_args(a)[0]
+        for a in typing.get_args(typing.get_args(union)[0])
+    }
+
+
+def lookup_kind(table: dict[str, Any], kind: str, field: str) -> Any:
+    """table[kind], or a ConfigError naming the field and listing the kinds that exist."""
+    if kind not in table:
+        raise ConfigError(field, kind, f"one of {sorted(table)}")
+    return table[kind]

@@ -9,11 +9,11 @@ line in ``ControllerConfig``.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, get_args
+from typing import Annotated, Any
 
 from pydantic import Discriminator, Tag
 
-from ..errors import ConfigError
+from ..config import kind_of, lookup_kind, registered
 from ..model.team import TeamModel
 from .allocation import AllocatedController
 from .base import Controller
@@ -28,26 +28,15 @@ ControllerConfig = Annotated[
     | Annotated[TraditionalConfig, Tag("traditional")]
     | Annotated[DecentralizedConfig, Tag("decentralized")]
     | Annotated[RigidChainControllerConfig, Tag("rigid_chain")],
-    Discriminator(lambda v: _kind_of(v)),
+    Discriminator(lambda v: kind_of(v, DEFAULT_KIND)),
 ]
-CONTROLLER_KINDS: dict[str, Any] = {
-    get_args(a)[1].tag: get_args(a)[0] for a in get_args(get_args(ControllerConfig)[0])
-}
+CONTROLLER_KINDS: dict[str, Any] = registered(ControllerConfig)
 DEFAULT_KIND = "framework"
-
-
-def _kind_of(value: Any) -> str:
-    """The tag of a block (its kind, the default kind when absent); pydantic refuses a tag
-    that is not a registered kind, listing those that are."""
-    kind = value.get("kind", DEFAULT_KIND) if isinstance(value, dict) else value.kind
-    return str(kind)
 
 
 def config_model(kind: str) -> Any:
     """The configuration model of a kind; ConfigError listing the kinds that exist."""
-    if kind not in CONTROLLER_KINDS:
-        raise ConfigError("controller.kind", kind, f"one of {sorted(CONTROLLER_KINDS)}")
-    return CONTROLLER_KINDS[kind]
+    return lookup_kind(CONTROLLER_KINDS, kind, "controller.kind")
 
 
 def build_controller(

@@ -18,11 +18,11 @@ import numpy as np
 from pydantic import Field
 
 from ..config import Checked
-from ..errors import ConfigError, DivergenceError
+from ..errors import ConfigError
 from ..geometry import Array, rpy_rate_matrix
 from ..model.load import LoadSpec
 from ..model.team import TeamModel, TeamState
-from .base import PlantInput, check_finite
+from .base import PlantInput, rk4_steps
 
 
 def pack(s: TeamState) -> Array:
@@ -117,23 +117,8 @@ class IdealPlant:
         return np.concatenate([s.v_L[:3], deta, dv_L, s.dq, ddq])
 
     def step(self, u: PlantInput, n_steps: int = 1) -> None:
-        dt = self.timestep_s
         self._tau = u.tau.copy()
-        for _ in range(n_steps):
-            y = self.y
-            k1 = self.derivative(y, u)
-            k2 = self.derivative(y + 0.5 * dt * k1, u)
-            k3 = self.derivative(y + 0.5 * dt * k2, u)
-            k4 = self.derivative(y + dt * k3, u)
-            self.y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-            self.time_s += dt
-            check_finite(self.time_s, state=self.y)
-            if abs(self.y[4]) > 1.4:
-                raise DivergenceError(
-                    self.time_s,
-                    "load pitch near the Euler singularity",
-                    f"theta = {self.y[4]:.3f} rad",
-                )
+        rk4_steps(self, u, n_steps)
 
     def applied_torque(self) -> Array:
         return self._tau.copy()

@@ -9,11 +9,11 @@ Adding a plant kind: its module (the plant and its config model with ``build``) 
 
 from __future__ import annotations
 
-from typing import Annotated, Any, get_args
+from typing import Annotated, Any
 
 from pydantic import Discriminator, Tag
 
-from ..errors import ConfigError
+from ..config import kind_of, lookup_kind, registered
 from .ideal import IdealConfig
 from .mujoco_plant import MujocoSettings
 from .rigid_chain_plant import RigidChainConfig
@@ -23,22 +23,12 @@ PlantConfig = Annotated[
     Annotated[MujocoSettings, Tag("mujoco")]
     | Annotated[IdealConfig, Tag("ideal")]
     | Annotated[RigidChainConfig, Tag("rigid_chain")],
-    Discriminator(lambda v: _kind_of(v)),
+    Discriminator(lambda v: kind_of(v, DEFAULT_KIND)),
 ]
-PLANT_KINDS: dict[str, Any] = {
-    get_args(a)[1].tag: get_args(a)[0] for a in get_args(get_args(PlantConfig)[0])
-}
+PLANT_KINDS: dict[str, Any] = registered(PlantConfig)
 DEFAULT_KIND = "mujoco"
 
 
-def _kind_of(value: Any) -> str:
-    """The tag of a block (its kind, the default kind when absent); pydantic refuses a tag
-    that is not a registered kind, listing those that are."""
-    kind = value.get("kind", DEFAULT_KIND) if isinstance(value, dict) else value.kind
-    return str(kind)
-
-
 def config_model(kind: str) -> Any:
-    if kind not in PLANT_KINDS:
-        raise ConfigError("plant.kind", kind, f"one of {sorted(PLANT_KINDS)}")
-    return PLANT_KINDS[kind]
+    """The configuration model of a kind; ConfigError listing the kinds that exist."""
+    return lookup_kind(PLANT_KINDS, kind, "plant.kind")

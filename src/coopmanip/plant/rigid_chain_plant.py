@@ -21,11 +21,10 @@ import numpy as np
 from pydantic import Field
 
 from ..config import Checked
-from ..errors import DivergenceError
 from ..geometry import Array, rpy_rate_matrix
 from ..model.rigid_chain import RigidChain, rigid_chain, square_jacobian_blocks
 from ..model.team import TeamModel, TeamQuantities, TeamState
-from .base import PlantInput, check_finite
+from .base import PlantInput, rk4_steps
 
 
 class RigidChainConfig(Checked):
@@ -112,21 +111,8 @@ class RigidChainPlant:
         return s
 
     def step(self, u: PlantInput, n_steps: int = 1) -> None:
-        dt = self.timestep_s
         self._tau = np.clip(u.tau, -self.limits, self.limits)
-        for _ in range(n_steps):
-            y = self.y
-            k1 = self.derivative(y, u)
-            k2 = self.derivative(y + 0.5 * dt * k1, u)
-            k3 = self.derivative(y + 0.5 * dt * k2, u)
-            k4 = self.derivative(y + dt * k3, u)
-            self.y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-            self.time_s += dt
-            check_finite(self.time_s, state=self.y)
-            if abs(self.y[4]) > 1.4:
-                raise DivergenceError(
-                    self.time_s, "load pitch near the Euler singularity", f"{self.y[4]:.3f} rad"
-                )
+        rk4_steps(self, PlantInput(self._tau, None, u.load_wrench_w), n_steps)
 
     def applied_torque(self) -> Array:
         return self._tau.copy()

@@ -18,6 +18,7 @@ from ..control.registry import ControllerConfig
 from ..disturbances import DisturbanceConfig
 from ..errors import ConfigError, ModelError
 from ..model.arms import builtin_arm, movable_joint_count
+from ..plant.base import EULER_PITCH_LIMIT_RAD  # where the integrating plants stop
 from ..plant.mujoco_plant import MujocoSettings
 from ..plant.registry import PlantConfig
 
@@ -186,7 +187,6 @@ class Scenario(_Strict):
 
 
 BUILTIN = ("paper", "paper-nominal")
-EULER_PITCH_LIMIT_RAD = 1.4  # where the ideal and rigid-chain plants stop too
 MAX_CONTROL_STEPS = 2_000_000  # 2000 s at 1 kHz: a log of ~250 series x 8 B per step fits
 
 
