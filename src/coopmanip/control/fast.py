@@ -382,30 +382,52 @@ def traditional_kernel(
     tau_i = B_i ddgamma_i + b_R,i + J_i^T h_i. Returns u_c = [h; tau], e_P, e_D, z1, z2."""
     n = offs.shape[0] - 1
     N = dq.shape[0]
+    e_P, e_D, dv = load_pid_acceleration(xr, dxr, ddxr, p_L, eta, v_L, deta, e_I, K_I, K_P,
+                                         K_D, T, dT)  # fmt: skip
+    h = mv(Gp, load_wrench(mass, I_w, b_L, dv))
+    u = np.empty(6 * n + N)
+    u[: 6 * n] = h
+    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], dq, dv, h, u)
+    z1, z2 = backstepping_errors(G4, G5, e_I, e_P, e_D)
+    return u, e_P, e_D, z1, z2
+
+
+@njit(cache=True)
+def load_pid_acceleration(xr, dxr, ddxr, p_L, eta, v_L, deta, e_I, K_I, K_P, K_D, T, dT):
+    """(e_P, e_D, dv_L): the load-pose errors and the load acceleration a load-pose PID asks
+    for, ddx = ddx_r + K_D e_D + K_P e_P + K_I e_I, dv_L = TT ddx + dTT dx_L (all (6,))."""
     e_P = np.empty(6)
     e_D = np.empty(6)
     _load_errors(xr, dxr, p_L, eta, v_L, deta, e_P, e_D)
     ddx = np.empty(6)
     for k in range(6):
         ddx[k] = ddxr[k] + K_D[k] * e_D[k] + K_P[k] * e_P[k] + K_I[k] * e_I[k]
-    dv = np.empty(6)  # TT ddx_cmd + dTT dx_L
+    dv = np.empty(6)
     dv[:3] = ddx[:3]
     dv[3:] = mv(T, ddx[3:]) + mv(dT, deta)
-    w = np.empty(6)  # M dv_L + b_L
+    return e_P, e_D, dv
+
+
+@njit(cache=True)
+def load_wrench(mass, I_w, b_L, dv):
+    """M dv_L + b_L, (6,) (M = blkdiag(m I3, I_w))."""
+    w = np.empty(6)
     w[:3] = mass * dv[:3]
     w[3:] = mv(I_w, dv[3:])
     for k in range(6):
         w[k] += b_L[k]
-    h = mv(Gp, w)
-    u = np.empty(6 * n + N)
-    u[: 6 * n] = h
-    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], dq, dv, h, u)
+    return w
+
+
+@njit(cache=True)
+def backstepping_errors(Ga, Gb, e_I, e_P, e_D):
+    """z_1 = -Ga e_I - e_P, z_2 = -Gb z_1 + e_I + Ga e_P + e_D (the load rows), (6,) each."""
     z1 = np.empty(6)
     z2 = np.empty(6)
     for k in range(6):
-        z1[k] = -G4[k] * e_I[k] - e_P[k]
-        z2[k] = -G5[k] * z1[k] + e_I[k] + G4[k] * e_P[k] + e_D[k]
-    return u, e_P, e_D, z1, z2
+        z1[k] = -Ga[k] * e_I[k] - e_P[k]
+        z2[k] = -Gb[k] * z1[k] + e_I[k] + Ga[k] * e_P[k] + e_D[k]
+    return z1, z2
 
 
 @njit(cache=True)

@@ -45,7 +45,7 @@ from ..model.rigid_chain import internal_wrench_basis, rigid_chain
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .allocation import WithAllocation
 from .base import CompiledLaw, Controller, ControllerInternal
-from .fast import _load_errors, _rigid_grasp_torques
+from .fast import _rigid_grasp_torques, backstepping_errors, load_pid_acceleration, load_wrench
 from .gains import TABLE_I_A, backstepping_diagonals, merged_table
 from .law import LawTerms, lyapunov_terms
 from .reference import Reference
@@ -325,20 +325,11 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
     with X_i = J_i^-1 G_i^T (so A B A^T without forming A)."""
     n = offs.shape[0] - 1
     N = dq.shape[0]
-    e_P = np.empty(6)
-    e_D = np.empty(6)
-    _load_errors(xr, dxr, p_L, eta, v_L, deta, e_P, e_D)
-    a = np.empty(6)
+    e_P, e_D, dv = load_pid_acceleration(xr, dxr, ddxr, p_L, eta, v_L, deta, e_I, K_I, K_P,
+                                         K_D, T, dT)  # fmt: skip
+    F = load_wrench(mass, I_w, b_L, dv)
     for k in range(6):
-        a[k] = ddxr[k] + K_D[k] * e_D[k] + K_P[k] * e_P[k] + K_I[k] * e_I[k]
-    dv = np.empty(6)
-    dv[:3] = a[:3]
-    dv[3:] = mv(T, a[3:]) + mv(dT, deta)
-    F = np.empty(6)
-    F[:3] = mass * dv[:3]
-    F[3:] = mv(I_w, dv[3:])
-    for k in range(6):
-        F[k] += b_L[k] - w_hat[k]
+        F[k] -= w_hat[k]
     h = mv(Gp, F)
     U = w_hat.shape[0]  # 6 (load wrench) or 6 + N (and a joint-torque bias)
     for j in range(1, n):  # N_G squeeze: h_j += e, h_1 -= G_1^-1 G_j e
@@ -356,11 +347,7 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
     if U > 6:  # tau -= tau_d^ (A (tau - tau_d^) = ... - A tau_d^)
         for k in range(N):
             u[6 * n + k] -= w_hat[6 + k]
-    z1 = np.empty(6)
-    z2 = np.empty(6)
-    for k in range(6):
-        z1[k] = -G1[k] * e_I[k] - e_P[k]
-        z2[k] = -G2[k] * z1[k] + e_I[k] + G1[k] * e_P[k] + e_D[k]
+    z1, z2 = backstepping_errors(G1, G2, e_I, e_P, e_D)
     du = np.zeros(U)
     zn = 0.0  # |z_2 / G2|: z_2 in units of the pose error (m, rad) it mostly is
     for k in range(6):
