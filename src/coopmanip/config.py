@@ -5,7 +5,7 @@ option is an error naming its dotted field, never silently ignored."""
 from __future__ import annotations
 
 import re
-from typing import Any, ClassVar
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 
@@ -35,16 +35,6 @@ def _numeric(ann: Any) -> bool:
     if ann in (int, float):
         return True
     return any(a in (int, float) for a in typing.get_args(ann)) and bool not in typing.get_args(ann)
-
-
-class Checked(Strict):
-    """A Strict model that runs in Python as well as from a scenario file. Built directly
-    (``Model(**kw)``), a bad value raises pydantic's ValidationError (a ValueError naming the
-    field); through a scenario, :func:`config_error` turns it into a ConfigError with the
-    dotted field from the top of the scenario. (Overriding ``__init__`` to convert would also
-    run inside the scenario's own validation, where pydantic calls it for nested models.)"""
-
-    field_prefix: ClassVar[str] = ""
 
 
 def config_error(exc: ValidationError, data: Any, source: str) -> ConfigError:

@@ -23,7 +23,7 @@ from typing import Annotated, Any, ClassVar, Literal
 import numpy as np
 from pydantic import ConfigDict, Field, model_validator
 
-from .config import Checked
+from .config import Strict
 from .errors import ConfigError
 from .geometry import Array
 from .model.team import TeamModel
@@ -36,10 +36,8 @@ def _window(name: str, t0: float, t1: float) -> None:
         raise ConfigError(f"{name}.window", (t0, t1), "0 <= t_start_s < t_end_s, finite [s]")
 
 
-class _Windowed(Checked):
+class _Windowed(Strict):
     """A disturbance active for t in [t_start_s, t_end_s)."""
-
-    field_prefix: ClassVar[str] = "disturbance"
 
     t_start_s: float = Field(ge=0, allow_inf_nan=False, description="start of the window [s]")
     t_end_s: float = Field(gt=0, allow_inf_nan=False, description="end of the window [s]")
@@ -104,7 +102,7 @@ class TorqueSaturation(_OnJoint):
         return out, effect
 
 
-class ConstantInputDisturbance(Checked):
+class ConstantInputDisturbance(Strict):
     """The paper's model u = u_c + u_d with u_d = [d; delta] constant in the window (ideal plant
     only: in the physical plant h is a constraint force). effect: delta, (N,). Python API only
     (not a scenario kind)."""
@@ -283,14 +281,12 @@ class LoadWrench(_Windowed):
         return out, np.zeros(team.N)
 
 
-class PayloadMismatch(Checked):
+class PayloadMismatch(Strict):
     """The plant's load has mass and inertia scaled by these factors; the controller keeps the
     nominal model. Acts for the whole run (no window: t_start_s, t_end_s are not options)."""
 
     #: a valid instance's options (the registry's test runs every kind from it)
     example: ClassVar[dict[str, Any]] = {"mass_scale": 1.3}
-
-    field_prefix: ClassVar[str] = "disturbance"
 
     kind: Literal["payload_mismatch"] = "payload_mismatch"
     mass_scale: float = Field(gt=0, allow_inf_nan=False)

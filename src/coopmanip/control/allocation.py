@@ -247,8 +247,7 @@ class AllocatedController(Controller):
         self.lyapunov_includes_dq = inner.lyapunov_includes_dq
         self.integrates_error = inner.integrates_error
         self.control_period_s = float(control_period_s)
-        self.limits = np.asarray(self.team.effort_limit, float).copy()
-        self.limits[self.limits <= 0] = np.inf
+        self.limits = self.team.torque_limits
         self.capacity: Array = self.limits.copy()
         self.sent_prev: Array | None = None
 

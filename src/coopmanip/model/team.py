@@ -245,6 +245,7 @@ class TeamModel:
         arm_slices: columns of arm i in gamma, (n,) slices.
         grasp_frame_ids: Pinocchio frame index of each arm's grasp frame, (n,).
         effort_limit (N,), q_lower (N,), q_upper (N,): from the URDFs.
+        torque_limits (N,): effort_limit with 0 (none given) as +inf, read-only.
     """
 
     def __init__(self, spec: TeamSpec) -> None:
@@ -267,6 +268,9 @@ class TeamModel:
         self.N = model.nv
         self.grasp_frame_ids = [model.getFrameId(name) for name in self.grasp_frame_names]
         self.effort_limit = np.array(model.effortLimit, dtype=float)
+        # the motors' torque bounds: a URDF effort limit of 0 means none
+        self.torque_limits = np.where(self.effort_limit > 0, self.effort_limit, np.inf)
+        self.torque_limits.setflags(write=False)
         self.q_lower = np.array(model.lowerPositionLimit, dtype=float)
         self.q_upper = np.array(model.upperPositionLimit, dtype=float)
         load = spec.load

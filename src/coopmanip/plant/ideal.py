@@ -12,12 +12,12 @@ input held over each step.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, ClassVar, Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field
 
-from ..config import Checked
+from ..config import Strict
 from ..errors import ConfigError
 from ..geometry import Array, rpy_rate_matrix
 from ..model.load import LoadSpec
@@ -39,11 +39,10 @@ def unpack(y: Array, N: int) -> TeamState:
     )
 
 
-class IdealConfig(Checked):
+class IdealConfig(Strict):
     """``plant.kind: ideal``: system (3) with u = [h; tau] applied as given (module docstring),
     integrated by RK4 at ``timestep_s``; what the paper's proofs hold for."""
 
-    field_prefix: ClassVar[str] = "plant"
     kind: Literal["ideal"] = "ideal"
     timestep_s: float = Field(0.001, gt=0, le=0.01, allow_inf_nan=False)
 

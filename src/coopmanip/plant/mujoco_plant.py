@@ -21,14 +21,14 @@ the compiled decoding is already apart, in coopmanip.plant.mujoco_kernels.)
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal
+from typing import Any, Literal
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 from pydantic import Field, model_validator
 
-from ..config import Checked
+from ..config import Strict
 from ..errors import DivergenceError, ModelError
 from ..geometry import Array, matrix_to_quat, rotation_log
 from ..model.team import TeamModel, TeamState
@@ -41,7 +41,7 @@ OBSTACLE_BIT = 1 << 29
 PARK = np.array([0.0, 0.0, -5.0])
 
 
-class MujocoSettings(Checked):
+class MujocoSettings(Strict):
     """``plant.kind: mujoco``: the physics settings (the one definition: the scenario schema
     uses this model). Defaults chosen by measurement on the paper scene, case A base, 10 s of
     the sinusoid: dt = 1 ms, weld time constant 2 ms give a weld violation of at most 0.61 um
@@ -62,7 +62,6 @@ class MujocoSettings(Checked):
             Gaussian noise of this standard deviation, drawn from a generator of this seed).
     """
 
-    field_prefix: ClassVar[str] = "plant"
     kind: Literal["mujoco"] = "mujoco"
     timestep_s: float = Field(0.001, gt=0, le=0.01, allow_inf_nan=False)
     integrator: Literal["implicitfast", "euler", "rk4", "implicit"] = "implicitfast"

@@ -15,22 +15,21 @@ torque sensors are exact (tau_sensed: the torque applied).
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field
 
-from ..config import Checked
+from ..config import Strict
 from ..geometry import Array, rpy_rate_matrix
 from ..model.rigid_chain import RigidChain, rigid_chain, square_jacobian_blocks
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .base import PlantInput, rk4_steps
 
 
-class RigidChainConfig(Checked):
+class RigidChainConfig(Strict):
     """``plant.kind: rigid_chain`` (module docstring), RK4 at ``timestep_s``."""
 
-    field_prefix: ClassVar[str] = "plant"
     kind: Literal["rigid_chain"] = "rigid_chain"
     timestep_s: float = Field(0.001, gt=0, le=0.01, allow_inf_nan=False)
 
@@ -63,7 +62,7 @@ class RigidChainPlant:
         self.team = team
         self.timestep_s = float(timestep_s)
         self._q0 = np.asarray(q0, float).copy()
-        self.limits = np.where(team.effort_limit > 0, team.effort_limit, np.inf)
+        self.limits = team.torque_limits
         self.reset()
 
     def reset(self) -> None:

@@ -26,10 +26,7 @@ Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Vec6 = Annotated[list[float], Field(min_length=6, max_length=6)]
 
 
-_Strict = Strict
-
-
-class ArmEntry(_Strict):
+class ArmEntry(Strict):
     """A built-in arm (``arm: jaco2``) or a URDF (``urdf: path``, ``grasp_frame: name``)."""
 
     arm: str | None = None
@@ -68,7 +65,7 @@ def joint_count_of_entry(e: ArmEntry) -> int:
     return movable_joint_count(str(path))
 
 
-class TeamConfig(_Strict):
+class TeamConfig(Strict):
     """Arms on a ring around the load, each facing its centre (coopmanip.model.scenes)."""
 
     arms: list[ArmEntry] = Field(min_length=2)
@@ -77,14 +74,14 @@ class TeamConfig(_Strict):
     first_angle_rad: float = 0.0
 
 
-class LoadConfig(_Strict):
+class LoadConfig(Strict):
     mass_kg: float = Field(gt=0)
     inertia_b_kgm2: list[float] | list[list[float]]
     box_size_m: Vec3 = [0.36, 0.35, 0.22]
     box_offset_b_m: Vec3 = [0.0, 0.0, 0.0]
 
 
-class SinusoidConfig(_Strict):
+class SinusoidConfig(Strict):
     kind: Literal["sinusoid"] = "sinusoid"
     amplitude: Vec6 = Field(description="per pose component [m, m, m, rad, rad, rad]")
     period_s: float | Vec6 = 5.0
@@ -92,7 +89,7 @@ class SinusoidConfig(_Strict):
     blend_s: float = Field(1.0, ge=0)
 
 
-class MinimumJerkConfig(_Strict):
+class MinimumJerkConfig(Strict):
     kind: Literal["minimum_jerk"]
     displacement: Vec6 = Field(description="x1 - x0 [m, rad]")
     t0_s: float = Field(0.0, ge=0)
@@ -108,12 +105,12 @@ class MinimumJerkConfig(_Strict):
         return self
 
 
-class Window(_Strict):
+class Window(Strict):
     t0: float = Field(ge=0)
     t1: float = Field(gt=0)
 
 
-class Scenario(_Strict):
+class Scenario(Strict):
     """A whole run. Every choice the paper leaves open is a field here (SPEC section 9)."""
 
     name: str

@@ -124,7 +124,7 @@ def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Ar
     sent (N), has-last flag]; scratch = [tau_c (N), e_P (S), du (U), r (3n), D (N m)]."""
     team = controller.team
     n, N = team.n, team.N
-    limits = np.where(team.effort_limit > 0, team.effort_limit, np.inf).astype(float)
+    limits = team.torque_limits
     head, cap = controller.compiled_allocation()
     aconst = np.concatenate([head, limits])
     astate = np.concatenate([limits if cap is None else cap, np.zeros(N), [0.0]])

@@ -150,7 +150,7 @@ def run_closed_loop(
     shapes = log_shapes(controller)
     data = {k: np.full((K, *shape), np.nan) for k, shape in shapes.items()}
     has_wrench = hasattr(plant, "grasp_wrenches")
-    limits = np.where(team.effort_limit > 0, team.effort_limit, np.inf)
+    limits = team.torque_limits
     has_obstacles = bool(getattr(plant, "obstacles", None))
     meta = run_meta(control_period_s, plant.timestep_s, K, "python")
     k = 0
