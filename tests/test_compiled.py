@@ -211,9 +211,10 @@ def test_packed_constants_round_trip(paper, case):
     np.testing.assert_array_equal(sites, mv_.load_sites)
     assert fp[3] == 0.002
     S, U = c.integral_size, 6 * 2 + tm.N
-    assert list(ip[:8]) == [2, tm.N, S, U, case == "b", 1, case == "b", 0]
-    assert list(ip[8:14]) == list(mv_.index)
     law = c.compiled_law()
+    assert list(ip[:8]) == [2, tm.N, S, U, case == "b", 1, case == "b", law.fp.size]
+    assert ip[17] == law.ip.size
+    assert list(ip[8:14]) == list(mv_.index)
     layout = case_a_layout(S, U) if case == "a" else case_b_layout(tm.N, U)
     got = layout.unpack(law.fp, law.ip)
     np.testing.assert_array_equal(got["K_I"], c.case.K_I)

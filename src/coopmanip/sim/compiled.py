@@ -96,6 +96,7 @@ from .runner import ESTIMATE_BOUND, controller_divergence, log_shapes, run_meta,
     F_HINT_CMD,
     F_TAU_SENSED,
 ) = range(28)
+LOG_FIELDS = 28
 LOG_ORDER = (
     "t x_L x_r dx_L dx_r e_P e_D q dq tau_cmd tau_applied dist_effect h_c h_meas u_hat "
     "weld_pos_m weld_ang_rad V p load_wrench_ext contact_force "
@@ -140,12 +141,18 @@ def _put(row, lo, f, v):
 
 
 # -- the run's constants, packed ------------------------------------------------------------
-# Every argument costs ~0.1 us of dispatch per call, so the loop's constants (the team model's
-# and the plant's, never a controller's: those travel in its CompiledLaw) go as one float and
-# one int array; LOOP_FLOATS / LOOP_INTS are the single description of their order, read back
-# by _unpack (held together by a round-trip test).
+# Every array argument of a call from Python costs ~0.08 us of dispatch (measured), and the
+# loop makes two such calls per step, so the arrays the loop owns travel as few arrays:
+#   consts = [fp (the loop's: team model, plant), the law's CompiledLaw.fp, the allocation
+#             layer's aconst]; ints = [ip (the loop's), the law's CompiledLaw.ip, lo (the log's
+#             column offsets)]; work = [e_I, u^ (the controller's state), astate, scratch];
+#   table (K, 18 + N) = [x_r, dx_r, ddx_r, the torque sensors' bias + noise] per step.
+# fp / ip are prefixes of consts / ints, in _unpack's order (pack_parameters, held by a
+# round-trip test); the controller's parameters stay its own (packed by its layout, read back
+# by its kernel through _views), the loop only places them.
 FP_SCALARS = 10  # mass, g, (unused), T_c, bound, max joint speed, max excursion, p0 (3)
-IP_SCALARS = 17  # n N S U law integrates lyap_dq (unused) q0 q1 d0 d1 la_q la_v nv eq bad
+IP_SCALARS = 18  # n N S U law integrates lyap_dq law_fp_size q0 q1 d0 d1 la_q la_v nv eq bad
+#                  law_ip_size
 
 
 def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float) -> tuple:
@@ -170,9 +177,10 @@ def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float) -> tupl
         raise ValueError(f"packed floats: {fp.size} values, _unpack reads {FP_SCALARS + 6 * n + 9}")
     ip = np.concatenate(
         [
-            [n, N, S, U, law.code, controller.integrates_error, controller.lyapunov_includes_dq, 0],
+            [n, N, S, U, law.code, controller.integrates_error, controller.lyapunov_includes_dq],
+            [law.fp.size],
             mv.index,
-            [mv.nv, mv.eq_type, mv.badqacc],
+            [mv.nv, mv.eq_type, mv.badqacc, law.ip.size],
             tm.arm_offsets,
             pv.frame_parent,
             mv.eq_ids,
@@ -202,24 +210,53 @@ def _unpack(fp, ip):
     return r_b, inertia_b, frame_t, offs, frame_parent, eq_ids, load_sites
 
 
+def pack_run(fp: Array, ip: Any, law: CompiledLaw, aconst: Array, lo: Any) -> tuple:
+    """(consts, ints): the loop's fp / ip followed by the law's parameters and the allocation
+    layer's constants, and by the log's column offsets (the order _views reads)."""
+    consts = np.concatenate([fp, law.fp, aconst]).astype(float)
+    ints = np.concatenate([ip, law.ip, lo]).astype(np.int64)
+    return consts, ints
+
+
 @njit(cache=True)
-def control_step(k, t, ref, qpos, qvel, ctrl, act, noise, Jw, dJw, Mw, nle, oMi, support, fp,
-                 ip, lfp, lip, rules, state, aconst, astate, scratch, log, lo):  # fmt: skip
+def _views(consts, ints):
+    """(law fp, law ip, aconst, lo): views of the run's packed arrays (pack_run)."""
+    n, N = ints[0], ints[1]
+    f0 = FP_SCALARS + 6 * n + 9
+    f1 = f0 + ints[7]
+    i0 = IP_SCALARS + 4 * n + 1
+    i1 = i0 + ints[17]
+    return consts[f0:f1], ints[i0:i1], consts[f1 : f1 + 3 + N], ints[i1 : i1 + LOG_FIELDS]
+
+
+@njit(cache=True)
+def _work(work, S, U, N):
+    """(state, astate, scratch): views of the run's work array (allocation_arrays' layout)."""
+    a = S + U
+    return work[:a], work[a : a + 2 * N + 1], work[a + 2 * N + 1 :]
+
+
+@njit(cache=True)
+def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, support, consts,
+                 ints, rules, work, log):  # fmt: skip
     """Measurement, model, the controller's compiled law (coopmanip.control.laws.law_step),
     the allocation layer's bounds, disturbances, ctrl, Euler update and the pre-step part of
     log row k (module docstring, step 2).
 
-    ref (K, 18): [x_r, dx_r, ddx_r] per step; qpos, qvel, ctrl, act (actuator_force): MuJoCo's;
-    noise (K, N): the torque sensors' bias + noise per step; Jw, dJw, Mw, nle, oMi, support:
-    Pinocchio's (PinocchioViews); fp, ip: pack_parameters; lfp, lip: the controller's
-    CompiledLaw parameters (the law's code is ip[4]); rules (R, 5): torque rules;
-    state = [e_I (S); u^ (U)], advanced in place; aconst, astate, scratch: the allocation
-    layer's (allocation_arrays); log (K, W), lo: column offsets.
+    table (K, 18 + N): [x_r, dx_r, ddx_r, the torque sensors' bias + noise] per step; qpos,
+    qvel, ctrl, act (actuator_force): MuJoCo's; Jw, dJw, Mw, nle, oMi, support: Pinocchio's
+    (PinocchioViews); consts, ints: pack_run (the loop's constants, the controller's
+    CompiledLaw parameters, whose code is ints[4], the allocation layer's constants, the log's
+    column offsets); rules (R, 5): torque rules; work = [e_I (S); u^ (U); astate; scratch]
+    (allocation_arrays), advanced in place; log (K, W).
     Returns (code, value): 0 ok, 1 non-finite output or rate, 2 |u_c| beyond the bound,
     NEEDS_QP: the command breaks a bound; scratch then holds tau_c, D and the rest, and the
     caller solves the allocation QP and calls finish_step."""
+    fp, ip = consts, ints  # (their prefixes are the loop's fp, ip)
     r_b, inertia_b, frame_t, offs, frame_parent, _, _ = _unpack(fp, ip)
-    N, S = ip[1], ip[2]
+    lfp, lip, aconst, lo = _views(consts, ints)
+    N, S, U = ip[1], ip[2], ip[3]
+    state, astate, scratch = _work(work, S, U, N)
     code, lyap_dq = ip[4], ip[6] != 0
     q0, q1, d0, d1, la_q, la_v = ip[8], ip[9], ip[10], ip[11], ip[12], ip[13]
     mass, grav, Tc, bound = fp[0], fp[1], fp[3], fp[4]
@@ -232,7 +269,7 @@ def control_step(k, t, ref, qpos, qvel, ctrl, act, noise, Jw, dJw, Mw, nle, oMi,
     R, T, Ti, dT, deta, G, Gp, I_w, b_L, r = load_terms(
         eta, v_L[3:].copy(), r_b, mass, inertia_b, grav
     )
-    xr, dxr, ddxr = ref[k, 0:6].copy(), ref[k, 6:12].copy(), ref[k, 12:18].copy()
+    xr, dxr, ddxr = table[k, 0:6].copy(), table[k, 6:12].copy(), table[k, 12:18].copy()
     u, du, e_P, e_D, z1, z2, uh = law_step(
         code, lfp, lip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ,
         B, b_R, r, p, p_L, eta, v_L, dq, xr, dxr, ddxr, e_I, u_hat,
@@ -269,12 +306,20 @@ def control_step(k, t, ref, qpos, qvel, ctrl, act, noise, Jw, dJw, Mw, nle, oMi,
     _put(row, lo, F_WRENCH, np.zeros(6))
     # the allocation layer (coopmanip.control.allocation): bounds, and whether the QP is needed
     hc = u[:n6]
-    _put(row, lo, F_HINT_CMD, hc - matvec(Gp, matvec(G, hc)))  # P_G h_c
-    sensed = act[:N] + noise[k]
-    _put(row, lo, F_TAU_SENSED, sensed)
+    Ghc = matvec(G, hc)
+    o = lo[F_HINT_CMD]
+    for i in range(n6):  # P_G h_c = h_c - G^+ G h_c, written in place
+        acc = hc[i]
+        for j in range(6):
+            acc -= Gp[i, j] * Ghc[j]
+        row[o + i] = acc
+    o = lo[F_TAU_SENSED]
+    for i in range(N):
+        row[o + i] = act[i] + table[k, 18 + i]
+    sensed = row[o : o + N]
     mode = int(aconst[0])
     if mode == 0:  # no layer: the bounds are the limits, written into the log once (CompiledLoop)
-        finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, ip, fp, rules, state, astate, log, lo)
+        finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, consts, ints, rules, work, log)
         return 0, 0.0
     limits = aconst[3 : 3 + N]
     cap = astate[:N]
@@ -286,7 +331,6 @@ def control_step(k, t, ref, qpos, qvel, ctrl, act, noise, Jw, dJw, Mw, nle, oMi,
         row[lo[F_TAU_LO] + i] = -cap[i]
         row[lo[F_TAU_HI] + i] = cap[i]
     if breaks_bounds(tau, cap):
-        U = u_hat.shape[0]
         scratch[:N] = tau
         scratch[N : N + S] = e_P[:S]
         scratch[N + S : N + S + U] = du
@@ -295,19 +339,20 @@ def control_step(k, t, ref, qpos, qvel, ctrl, act, noise, Jw, dJw, Mw, nle, oMi,
         o += r.size
         scratch[o:] = internal_torque_map(J, offs, r).ravel()
         return NEEDS_QP, 0.0
-    finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, ip, fp, rules, state, astate, log, lo)
+    finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, consts, ints, rules, work, log)
     return 0, 0.0
 
 
 @njit(cache=True)
-def finish_step(k, t, tau, status, slack, e_P, du, ctrl, ip, fp, rules, state, astate, log, lo):
+def finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, work, log):
     """The rest of control step k once the torque to send, tau (N,), is known (allocated or
     not): the torque disturbances, ctrl, the log's tau_sent, effect and allocation status, and
     the Euler update of e_I (by e_P) and u^_d (by du) (not on a least-violation step: no
     wind-up)."""
-    N, S, integrates = ip[1], ip[2], ip[5] != 0
-    Tc = fp[3]
-    U = state.shape[0] - S
+    N, S, U, integrates = ints[1], ints[2], ints[3], ints[5] != 0
+    Tc = consts[3]
+    state, astate, _ = _work(work, S, U, N)
+    lo = _views(consts, ints)[3]
     sent = tau.copy()
     effect = np.zeros(N)
     apply_torque_rules(t, sent, rules, effect)
@@ -330,11 +375,13 @@ def finish_step(k, t, tau, status, slack, e_P, du, ctrl, ip, fp, rules, state, a
 
 @njit(cache=True)
 def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, efc_pos,
-               efc_type, efc_id, site_xpos, fp, ip, log, lo):  # fmt: skip
+               efc_type, efc_id, site_xpos, consts, ints, log):  # fmt: skip
     """The plant's guard, then the post-step part of log row k (module docstring, step 5).
     Returns (code, value, joint, rows_ok): code as MujocoPlant.divergence; rows_ok False when
     the constraint rows are not the welds' (the caller then logs through the plant)."""
+    fp, ip = consts, ints  # (their prefixes are the loop's fp, ip)
     _, _, _, _, _, eq_ids, load_sites = _unpack(fp, ip)
+    lo = _views(consts, ints)[3]
     N = ip[1]
     d0, d1, la_q, la_v, nv, eq_type, badqacc = (
         ip[10],
@@ -407,33 +454,36 @@ class CompiledLoop:
         assert isinstance(law, CompiledLaw)  # pack_parameters raised otherwise
         self.law = law
         self.ref = reference_table(controller.reference, self.K, self.Tc)
+        self.noise = plant.sensor_noise_table(self.K)
+        self.table = np.ascontiguousarray(np.hstack([self.ref, self.noise]))
         self.rules = np.array(
             [d.torque_rule(team) for d in disturbances if hasattr(d, "torque_rule")], float
         ).reshape(-1, 5)
-        self.S = controller.integral_size
-        self.state = np.concatenate([controller.internal.e_I, controller.internal.u_hat]).astype(
-            float
-        )
+        self.S = S = controller.integral_size
         U = controller.estimate_size
-        self.aconst, self.astate, self.scratch = allocation_arrays(controller, self.S, U)
-        self.noise = plant.sensor_noise_table(self.K)
+        aconst, astate, scratch = allocation_arrays(controller, S, U)
+        self.consts, self.ints = pack_run(self.fp, self.ip, law, aconst, self.lo)
+        state = np.concatenate([controller.internal.e_I, controller.internal.u_hat])
+        self.work = np.concatenate([state, astate, scratch]).astype(float)
+        N = team.N
+        # views of work (what control_step and finish_step advance in place)
+        self.state = self.work[: S + U]
+        self.astate = self.work[S + U : S + U + 2 * N + 1]
+        self.scratch = self.work[S + U + 2 * N + 1 :]
         q0, q1, d0, d1 = (int(v) for v in self.mv.index[:4])
         self.qv, self.dqv = self.mv.qpos[q0:q1], self.mv.qvel[d0:d1]
         mv, pv = self.mv, self.pv
-        self.ctrl_args = (mv.qpos, mv.qvel, mv.ctrl, mv.actuator_force, self.noise, pv.J, pv.dJ,
-                          pv.M, pv.nle, pv.oMi, pv.support, self.fp, self.ip, law.fp, law.ip,
-                          self.rules,
-                          self.state, self.aconst, self.astate, self.scratch, self.log,
-                          self.lo)  # fmt: skip
-        self.finish_args = (mv.ctrl, self.ip, self.fp, self.rules, self.state, self.astate,
-                            self.log, self.lo)  # fmt: skip
-        N, n = team.N, team.n
-        o = N + self.S + U
+        self.ctrl_args = (mv.qpos, mv.qvel, mv.ctrl, mv.actuator_force, pv.J, pv.dJ, pv.M,
+                          pv.nle, pv.oMi, pv.support, self.consts, self.ints, self.rules,
+                          self.work, self.log)  # fmt: skip
+        self.finish_args = (mv.ctrl, self.consts, self.ints, self.rules, self.work, self.log)
+        n = team.n
+        o = N + S + U
         self._r_slice = slice(o, o + 3 * n)
         self._D_slice = slice(o + 3 * n, None)
         self._hint = slice(int(self.lo[F_HINT_CMD]), int(self.lo[F_HINT_CMD]) + 6 * n)
-        self.limits = self.aconst[3 : 3 + N]
-        if self.aconst[0] == 0:  # no allocation layer: the bounds in force are the limits
+        self.limits = aconst[3 : 3 + N]
+        if aconst[0] == 0:  # no allocation layer: the bounds in force are the limits
             a, b = int(self.lo[F_TAU_LO]), int(self.lo[F_TAU_HI])
             self.log[:, a : a + N] = -self.limits
             self.log[:, b : b + N] = self.limits
@@ -457,7 +507,7 @@ class CompiledLoop:
         raising DivergenceError on a bad command (the plant is not stepped)."""
         t = k * self.Tc
         self.team.compute_in_place(self.qv, self.dqv)
-        code, value = control_step(k, t, self.ref, *self.ctrl_args)
+        code, value = control_step(k, t, self.table, *self.ctrl_args)
         if code == NEEDS_QP:
             self._allocate(k, t)
         elif code != 0:
@@ -469,15 +519,15 @@ class CompiledLoop:
         stop_on_divergence: bool = True,
     ) -> RunLog:
         plant, team, mv, lo, log = self.plant, self.team, self.mv, self.lo, self.log
-        n, K, Tc, nsub, ref, ctrl_args = (
+        n, K, Tc, nsub, table, ctrl_args = (
             team.n,
             self.K,
             self.Tc,
             self.nsub,
-            self.ref,
+            self.table,
             self.ctrl_args,
         )
-        fp, ip = self.fp, self.ip
+        consts, ints = self.consts, self.ints
         wrenches = [d for d in self.disturbances if isinstance(d, LoadWrench)]
         hooks = [d for d in self.disturbances if hasattr(d, "before_step")]
         has_obstacles = bool(getattr(plant, "obstacles", None))
@@ -492,7 +542,7 @@ class CompiledLoop:
             for k in range(K):
                 t = k * Tc
                 compute(qv, dqv)
-                code, value = control_step(k, t, ref, *ctrl_args)
+                code, value = control_step(k, t, table, *ctrl_args)
                 if code == NEEDS_QP:
                     self._allocate(k, t)
                 elif code != 0:
@@ -508,7 +558,7 @@ class CompiledLoop:
                     plant.check_state()
                 raw_step()
                 code, value, j, ok = after_step(  # type: ignore[call-arg]
-                    k, qpos, qvel, act, warn, *rows(), sxp, fp, ip, log, lo
+                    k, qpos, qvel, act, warn, *rows(), sxp, consts, ints, log
                 )
                 if code != 0:
                     raise plant.divergence(code, value, j)
@@ -530,8 +580,10 @@ class CompiledLoop:
             meta.update(diverged=True, diverged_at_s=exc.time_s, diverged_where=exc.where)
         _store_state(self.controller, self.state, self.S)
         _store_allocation(self.controller, self.astate)
+        # views of the log buffer, no copies (the series are disjoint column blocks; copying
+        # the ~270 columns cost 13 ms per 10 s run, 3 % of it)
         data = {
-            name: log[:k, a : a + w].reshape((k, *shape)).copy()
+            name: log[:k, a : a + w].reshape((k, *shape))
             for (name, shape), a, w in zip(self.shapes.items(), lo, self.widths, strict=True)
         }
         return RunLog(data, meta)
