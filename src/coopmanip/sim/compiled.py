@@ -269,7 +269,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     R, T, Ti, dT, deta, G, Gp, I_w, b_L, r = load_terms(
         eta, v_L[3:].copy(), r_b, mass, inertia_b, grav
     )
-    xr, dxr, ddxr = table[k, 0:6].copy(), table[k, 6:12].copy(), table[k, 12:18].copy()
+    xr, dxr, ddxr = table[k, 0:6], table[k, 6:12], table[k, 12:18]  # (read-only views)
     u, du, e_P, e_D, z1, z2, uh = law_step(
         code, lfp, lip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ,
         B, b_R, r, p, p_L, eta, v_L, dq, xr, dxr, ddxr, e_I, u_hat,
@@ -346,23 +346,22 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
 @njit(cache=True)
 def finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, work, log):
     """The rest of control step k once the torque to send, tau (N,), is known (allocated or
-    not): the torque disturbances, ctrl, the log's tau_sent, effect and allocation status, and
-    the Euler update of e_I (by e_P) and u^_d (by du) (not on a least-violation step: no
-    wind-up)."""
+    not; changed in place): the torque disturbances, ctrl, the log's tau_sent, effect and
+    allocation status, and the Euler update of e_I (by e_P) and u^_d (by du) (not on a
+    least-violation step: no wind-up)."""
     N, S, U, integrates = ints[1], ints[2], ints[3], ints[5] != 0
     Tc = consts[3]
     state, astate, _ = _work(work, S, U, N)
     lo = _views(consts, ints)[3]
-    sent = tau.copy()
-    effect = np.zeros(N)
-    apply_torque_rules(t, sent, rules, effect)
-    ctrl[:N] = sent
     row = log[k]
+    _put(row, lo, F_TAU_SENT, tau)  # (logged and kept before the rules change tau in place)
+    astate[N : 2 * N] = tau
+    effect = np.zeros(N)
+    apply_torque_rules(t, tau, rules, effect)
+    ctrl[:N] = tau
     _put(row, lo, F_EFFECT, effect)
-    _put(row, lo, F_TAU_SENT, tau)
     row[lo[F_ALLOC_STATUS]] = status
     row[lo[F_ALLOC_SLACK]] = slack
-    astate[N : 2 * N] = tau
     astate[2 * N] = 1.0
     if status == STATUS_LEAST_VIOLATION:
         return
