@@ -153,6 +153,8 @@ def run_closed_loop(
     limits = team.torque_limits
     has_obstacles = bool(getattr(plant, "obstacles", None))
     meta = run_meta(control_period_s, plant.timestep_s, K, "python")
+    # (asked once: hasattr on a pydantic model that lacks the name costs ~3 us per call)
+    hooks = [(d, hasattr(d, "before_step")) for d in disturbances]
     k = 0
     try:
         for k in range(K):
@@ -167,10 +169,10 @@ def run_closed_loop(
             controller.internal.u_hat = controller.internal.u_hat + control_period_s * du
             u = PlantInput(tau=cmd.tau.copy(), h=cmd.h_c.copy())
             effect = np.zeros(team.N)
-            for d in disturbances:
+            for d, hook in hooks:
                 u, eff = d.apply(t, u, team)
                 effect += eff
-                if hasattr(d, "before_step"):
+                if hook:
                     d.before_step(t, plant, team)
             plant.step(u, nsub)
             x_r, dx_r = cmd.x_r, cmd.dx_r
