@@ -109,15 +109,17 @@ def test_the_joint_bias_estimate_form_equals_the_readable_one(paper):
                 <= 0).all()  # fmt: skip  # the projection keeps |w^_k| <= bound
 
 
-@pytest.fixture(scope="module")
-def proof_run():
+@pytest.fixture(scope="module", params=["true", "false"])
+def proof_run(request):
     """The rigid-chain plant and the law (Sigma_w = 0, no dead zone: the proof's law) under a
-    constant external load wrench, integrated together in continuous time (RK4, 4 ms)."""
+    constant external load wrench, integrated together in continuous time (RK4, 4 ms); with
+    the integral stage (three-stage backstepping) and without it (two-stage, the default when
+    adaptive: V_t and dV_t/dt lose their e_I terms)."""
     sc = load_scenario(
         "paper-nominal",
         ["plant={kind: rigid_chain}", "disturbances=[]",
          "controller={kind: rigid_chain, dead_zone: 0.0, gamma_w: [3000, 3000, 3000, 100, 100, "
-         "100]}"],
+         f"100], integral: {request.param}}}"],
     )  # fmt: skip
     b = build(sc)
     w = np.array([5.0, 0.0, -10.0, 0.0, 0.0, 1.0])
@@ -211,3 +213,45 @@ def test_the_rigid_chain_update_map_is_what_the_rigid_chain_does(paper):
         L = rigid_chain_update_map(q, s, tm)
         np.testing.assert_allclose(L[:, 6 * n :] @ delta, task, rtol=1e-9, atol=1e-9)
         assert np.abs(L[:, : 6 * n]).max() == 0.0
+
+
+def _axis_roots(c, k, kappa):
+    """Eigenvalues of the closed loop of row k linearised (lambda = 1): de_I = e_P (when the
+    integral stage is on), de_P = e_D, de_D = -(K_I e_I + K_P e_P + K_D e_D) - w~,
+    dw~/dt = kappa z_2, z_2 = (G1 G2 + 1) e_I + (G1 + G2) e_P + e_D (the kernel's formulas)."""
+    G1, G2 = c.G1[k], c.G2[k]
+    z2 = np.array([G1 * G2 + 1.0, G1 + G2, 1.0])
+    A = np.zeros((4, 4))
+    A[0, 1] = 1.0 if c.integral else 0.0
+    A[1, 2] = 1.0
+    A[2, :3] = -np.array([c.K_I[k], c.K_P[k], c.K_D[k]])
+    A[2, 3] = -1.0
+    A[3, :3] = kappa * z2
+    return np.linalg.eigvals(A)
+
+
+def test_the_slow_modes_are_those_the_docstring_derives(paper):
+    """Three stages: as the adaptation gain grows, a root tends to the slow root of
+    s^2 + (G1 + G2) s + (G1 G2 + 1) (-0.53 1/s on the position rows), whatever kappa; two
+    stages: the oscillatory pair decays at ~G3 / 2, and no root is slower."""
+    from coopmanip.control.rigid_chain import RigidChainControllerConfig
+
+    ref = _reference(paper)
+    three = RigidChainControllerConfig(integral=True).build(paper.model, ref)
+    two = RigidChainControllerConfig(integral="auto").build(paper.model, ref)
+    assert (
+        three.integral and not two.integral and three.integrates_error and not two.integrates_error
+    )
+    assert (
+        RigidChainControllerConfig(integral="auto", adaptive=False).build(paper.model, ref).integral
+    )
+    G1, G2, G3 = three.G1[0], three.G2[0], three.G3[0]
+    slow = np.roots([1.0, G1 + G2, G1 * G2 + 1.0]).real.max()
+    assert slow == pytest.approx(-0.533, abs=1e-3)
+    for kappa in (1e2, 1e4, 1e6):
+        r = _axis_roots(three, 0, kappa)
+        assert np.all(r.real < 0)
+        assert r.real.max() == pytest.approx(slow, rel=0.05 if kappa > 1e3 else 0.3)
+    r = _axis_roots(two, 0, 1e6)
+    r = r[np.abs(r) > 1e-9]  # (the e_I state is not integrated: a zero root that never moves)
+    assert np.all(r.real < 0) and r.real.max() == pytest.approx(-G3 / 2, rel=0.02)

@@ -27,6 +27,26 @@ in the coordinates of coopmanip.model.rigid_chain.internal_wrench_basis (default
 optional ``estimate_bound`` projects each |w^_k| onto [0, bound]. The allocation layer
 (``controller.allocation``) may follow, as after any controller.
 
+Integral action or the estimate (``integral``): with the three stages above, the closed loop
+linearised about the path keeps a slow mode whatever Gamma_w is: as the adaptation gain grows,
+two roots tend to those of s^2 + (G1 + G2) s + (G1 G2 + 1) (the z_2 = 0 manifold), -0.53 1/s
+for Table I's load-position rows, so the integral, filled during a disturbance's onset, drains
+in ~2 s and the estimate cannot speed that up. Without the integral stage (``integral:
+false``, or ``auto``: false when adaptive, true otherwise), two-stage backstepping on the same
+G2, G3,
+
+    z_1 = -e_P, z_2 = G2 e_P + e_D,  a = ddx_r + (G2 + G3) e_D + (1 + G2 G3) e_P
+    V_t = |z_1|^2/2 + |z_2|^2/2 + |w~|^2_(Gamma_w^-1)/2,  dV_t/dt = -|z_1|^2_G2 - |z_2|^2_G3,
+
+with the same update (11b): the estimate is then the integral action. Its slowest mode is then
+set by G3: the low-frequency roots solve (G2 + G3) s^2 + (1 + G2 G3) s + G2 kappa = 0 (kappa ~
+Gamma_w / M_t^2 per row), which decay at ~G3 / 2 once kappa is large: 3 1/s on the position
+rows, 0.4 1/s on yaw (Table I's G3_psi = 0.8), the mode that lingers. Both forms are the
+kernel's own with G1 = 0, e_I = 0 (z_1, z_2 above are then the three-stage formulas' values)
+and these K_P, K_D; tests/test_rigid_chain.py checks the proof of each on the rigid-chain
+plant. Measured (``coopmanip targets rigid-chain``, README): neither is better on every target,
+so the default keeps the integral (``true``), as in the paper's law.
+
 A joint-torque bias maps to w = A tau_d, which varies with the configuration: expect a small
 residual, not zero (SPEC section 11).
 """
@@ -91,6 +111,11 @@ class RigidChainControllerConfig(WithAllocation):
         description="no adaptation while |z_2 / G2| (~ the pose error, m and rad) is below this "
         "(0: the proof's law)",
     )
+    integral: bool | Literal["auto"] = Field(
+        True,
+        description="the integral stage (e_I, G1): true, false (two-stage backstepping, the "
+        "estimate is the integral action), or auto = false when adaptive, true otherwise",
+    )
     joint_bias: bool = Field(
         False, description="estimate a constant joint-torque bias tau_d too (w = w_L + A tau_d)"
     )
@@ -142,6 +167,7 @@ class RigidChainControllerConfig(WithAllocation):
             squeeze=squeeze,
             estimate_bound=self.estimate_bound,
             dead_zone=self.dead_zone,
+            integral=not self.adaptive if self.integral == "auto" else bool(self.integral),
         )
 
 
@@ -156,6 +182,8 @@ class RigidChainController(Controller):
             adaptive: False gives w^ = 0.
         squeeze: commanded internal wrench (6(n-1),) or None. estimate_bound: or None.
         dead_zone: no adaptation while |z_2 / G2| < dead_zone [~m, rad] (0: the proof's law).
+        integral: True: three-stage backstepping (e_I, G1); False: two-stage on G2, G3 (G1 and
+            e_I held at zero; module docstring).
         implementation: "fast" (compiled kernel, also the compiled loop's) or "reference"
             (numpy on coopmanip.model.rigid_chain's A, M_t, b_t, line by line); tests hold
             them equal.
@@ -178,12 +206,21 @@ class RigidChainController(Controller):
         squeeze: Array | None = None,
         estimate_bound: float | None = None,
         dead_zone: float = 0.0,
+        integral: bool = True,
         implementation: str = "fast",
     ) -> None:
         self.team = team
         self.reference = reference
+        self.integral = bool(integral)
+        self.integrates_error = self.integral
         self.G1, self.G2, self.G3 = (np.asarray(g, float) for g in (G1, G2, G3))
-        self.K_I, self.K_P, self.K_D, _, _ = backstepping_diagonals(self.G1, self.G2, self.G3)
+        if self.integral:
+            self.K_I, self.K_P, self.K_D, _, _ = backstepping_diagonals(self.G1, self.G2, self.G3)
+        else:  # two-stage backstepping (module docstring); G1 = 0 makes z_1, z_2 its own
+            self.G1 = np.zeros(6)
+            self.K_I = np.zeros(6)
+            self.K_P = 1.0 + self.G2 * self.G3
+            self.K_D = self.G2 + self.G3
         self.gamma_w = np.asarray(gamma_w, float)
         self.sigma_w = np.asarray(sigma_w, float)
         self.adaptive = bool(adaptive)
@@ -250,7 +287,7 @@ class RigidChainController(Controller):
             x_r=x_r,
             dx_r=dx_r,
         )
-        return cmd, e_P, du
+        return cmd, (e_P if self.integral else np.zeros(6)), du
 
     def _readable(
         self,
