@@ -77,6 +77,9 @@ def test_bad_output_locations_are_refused_before_any_work(tmp_path):
     _refused(cli("compare", "--jobs", "0"), 2, "--jobs")
     _refused(cli("sweep", "paper", "--vary", "disturbances.0.limit_nm=1,1.0", "--out",
                  tmp_path / "s"), 2, "--vary", "give each value once")  # fmt: skip
+    _refused(cli("targets", "no-such", "--out", tmp_path / "t"), 2, "targets", "built-in")
+    _refused(cli("targets", "rigid-chain", "--set", "controller.dead_zone=-1", "--out",
+                 tmp_path / "t"), 2, "controller.dead_zone")  # fmt: skip
 
 
 def test_duplicate_yaml_keys_and_foreign_logs(tmp_path):

@@ -342,6 +342,36 @@ def campaign(
 
 
 @app.command()
+def targets(
+    name: str = typer.Argument(..., help="built-in targets file (rigid-chain) or a YAML path"),
+    out: str = typer.Option("out/targets", "--out", help="output folder"),
+    set_: list[str] = typer.Option([], "--set", help="override a field of every run"),
+    jobs: int = typer.Option(max(1, os.cpu_count() or 1), help="local parallel runs"),
+) -> None:
+    """A controller against its other version, scene by scene: results.csv, summary.md."""
+    from rich.progress import Progress
+
+    from .experiments.targets import load_targets, plan
+    from .experiments.targets import targets as _targets
+
+    t = load_targets(name)
+    t = t.model_copy(update={"overrides": [*t.overrides, *set_]})
+    _jobs(jobs)
+    total = len(plan(t))
+    out_dir = ensure_output_dir(out)
+    with Progress() as prog:
+        task = prog.add_task("runs", total=total)
+
+        def done(r: dict, k: int, n: int) -> None:
+            prog.update(task, completed=k, description=f"{r['row']} / {r['scene']}")
+
+        paths = _targets(t, out_dir, jobs=jobs, on_done=done)
+        prog.update(task, completed=total)
+    for k, v in paths.items():
+        typer.echo(f"{k}: {v}")
+
+
+@app.command()
 def tune(
     scenario: str = typer.Argument(..., help="built-in name or YAML path (with disturbances)"),
     trials: int = typer.Option(..., "--trials", help="trials to add to the study"),

@@ -1,0 +1,331 @@
+"""``coopmanip targets``: a controller against its own other version, scene by scene, each
+comparison with a bound that passes or fails.
+
+A targets file (YAML; built-ins in ``experiments/targets/``) names two variants (``test`` and
+``reference``: lists of ``--set`` overrides, e.g. ``controller.adaptive=true`` / ``false``),
+overrides common to every run, and rows. A row is one claim: its scenes (built-in scenarios
+or paths, each optionally with its own overrides, or a grid of field values over one
+scenario), the overrides of that row (its disturbance), the windows it is scored over and the
+bound ``max_ratio``: RMS of ``test`` over RMS of ``reference`` (position and attitude, each
+window) must be at most that in every window, and no run may diverge. (``min_ratio`` is the
+same claim read the other way, e.g. ">= 3 x better" is max_ratio 1/3.)
+
+Every run is one row of ``results.csv`` (fsynced as it finishes, keyed as every resumable
+experiment here, coopmanip.experiments.resume: a kill loses at most the runs in flight, a
+resume redoes only what is missing or was computed under other settings). Every scene of
+every row is validated before the first run. ``summary.md`` (the ratios, each marked pass or
+fail, the absolute errors beside them) and ``targets.json`` (the same, machine-read) are made
+from the table alone (:func:`summarize`), so ``coopmanip targets FILE --out DIR`` on a
+finished folder redraws them without simulating.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import math
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import Field, ValidationError, model_validator
+
+from ..config import Strict, config_error
+from ..errors import ConfigError
+from ..io import append_csv_row, write_json_atomic, write_text_atomic
+from ..scenario.schema import load_scenario
+from .job import default_windows
+from .resume import KEY_FIELD, clean_partials, keep_current, run_key
+from .sweep import run_cell
+
+VARIANTS = ("test", "reference")
+
+
+class Scene(Strict):
+    """One scene of a row: a scenario with its own overrides (``label`` names it)."""
+
+    scenario: str
+    label: str = ""
+    set: list[str] = []
+    grid: dict[str, list[Any]] = Field(
+        default_factory=dict, description="field -> values: one scene per combination"
+    )
+
+
+class TargetRow(Strict):
+    """One claim (module docstring)."""
+
+    label: str = Field(min_length=1)
+    scenes: list[Scene] = Field(min_length=1)
+    set: list[str] = []
+    windows: list[str] = Field(min_length=1, description="window names, or ['every']")
+    max_ratio: float = Field(gt=0)
+    note: str = ""
+
+
+class Targets(Strict):
+    """A targets file (module docstring)."""
+
+    name: str
+    description: str = ""
+    overrides: list[str] = []
+    test: list[str] = Field(min_length=1)
+    reference: list[str] = Field(min_length=1)
+    rows: list[TargetRow] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _labels(self) -> Targets:
+        seen = [r.label for r in self.rows]
+        if len(set(seen)) != len(seen):
+            raise ValueError(f"rows: each label once (got {seen})")
+        return self
+
+
+def builtin_targets() -> list[str]:
+    folder = resources.files(__package__).joinpath("targets")
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def load_targets(name_or_path: str) -> Targets:
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        if not p.is_file():
+            raise ConfigError("targets", name_or_path, "no such file")
+        text = p.read_text()
+    else:
+        res = resources.files(__package__).joinpath("targets", f"{name_or_path}.yaml")
+        if not res.is_file():
+            raise ConfigError(
+                "targets", name_or_path, f"a YAML file or a built-in: {builtin_targets()}"
+            )
+        text = res.read_text()
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError("targets", name_or_path, f"not valid YAML: {exc}") from None
+    try:
+        return Targets.model_validate(data)
+    except ValidationError as exc:
+        raise config_error(exc, data, str(name_or_path)) from None
+
+
+def _yaml_value(v: Any) -> str:
+    return json.dumps(v) if not isinstance(v, str) else v
+
+
+def expand_scenes(row: TargetRow) -> list[tuple[str, str, list[str]]]:
+    """(label, scenario, overrides) of every scene of the row (grids expanded)."""
+    out = []
+    for s in row.scenes:
+        label = s.label or Path(s.scenario).stem
+        if not s.grid:
+            out.append((label, s.scenario, list(s.set)))
+            continue
+        keys = list(s.grid)
+        for combo in itertools.product(*(s.grid[k] for k in keys)):
+            sets = [f"{k}={_yaml_value(v)}" for k, v in zip(keys, combo, strict=True)]
+            tag = ", ".join(f"{k.split('.')[-1]}={v}" for k, v in zip(keys, combo, strict=True))
+            out.append((f"{label} {tag}", s.scenario, [*s.set, *sets]))
+    return out
+
+
+def plan(t: Targets) -> list[dict[str, Any]]:
+    """Every run of the file: {row, scene, variant, scenario, overrides, key}, each scenario
+    loaded (and so validated) now; windows resolved ('every': all of the scenario's)."""
+    runs: list[dict[str, Any]] = []
+    seen: dict[str, str] = {}
+    for row in t.rows:
+        for label, scenario, sets in expand_scenes(row):
+            for variant in VARIANTS:
+                ov = [*t.overrides, *sets, *row.set, *getattr(t, variant)]
+                where = f"rows[{row.label}].scenes[{label}].{variant}"
+                try:
+                    sc = load_scenario(scenario, ov)
+                except ConfigError as exc:
+                    raise ConfigError(where, exc.value, f"{exc.field}: {exc.allowed}") from None
+                windows = list(default_windows(sc))
+                asked = windows if row.windows == ["every"] else row.windows
+                missing = [w for w in asked if w not in windows]
+                if missing:
+                    raise ConfigError(f"rows[{row.label}].windows", missing, f"one of {windows}")
+                key = run_key(sc)
+                name = f"{row.label} / {label} / {variant}"
+                if key in seen:
+                    raise ConfigError(where, name, f"the same run as {seen[key]}")
+                seen[key] = name
+                runs.append({"row": row.label, "scene": label, "variant": variant,
+                             "scenario": scenario, "overrides": ov, "key": key,
+                             "windows": asked, "all_windows": windows})  # fmt: skip
+    first = runs[0]["all_windows"]
+    for r in runs:
+        if r["all_windows"] != first:
+            raise ConfigError(
+                f"rows[{r['row']}].scenes[{r['scene']}]",
+                r["all_windows"],
+                f"the windows of every scene of a file must be the same ({first})",
+            )
+    return runs
+
+
+def fields(windows: list[str]) -> list[str]:
+    out = ["row", "scene", "variant", "diverged", "diverged_at_s", "diverged_where"]
+    for w in windows:
+        out += [f"rms_pos_{w}_m", f"peak_pos_{w}_m", f"rms_att_{w}_rad", f"peak_att_{w}_rad"]
+        out += [f"rms_torque_{w}_nm"]
+    return out + ["wall_time_s", "realtime_factor", "loop", KEY_FIELD]
+
+
+def _run(r: dict[str, Any]) -> dict[str, Any]:
+    row = run_cell(r["scenario"], {}, tuple(r["overrides"]))
+    return {**row, "row": r["row"], "scene": r["scene"], "variant": r["variant"]}
+
+
+def targets(
+    t: Targets,
+    out_dir: str | Path,
+    jobs: int = 2,
+    on_done: Callable[[dict[str, Any], int, int], None] | None = None,
+) -> dict[str, Path]:
+    """Run every run of the file not yet in ``out_dir/results.csv`` (module docstring), then
+    summarize; returns the paths written."""
+    runs = plan(t)
+    names = fields(runs[0]["all_windows"])
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    clean_partials(out)
+    table = out / "results.csv"
+    done_keys, _ = keep_current(table, names, {r["key"] for r in runs})
+    todo = [r for r in runs if r["key"] not in done_keys]
+    done = len(runs) - len(todo)
+    if jobs <= 1:
+        for r in todo:
+            append_csv_row(table, names, _run(r))
+            done += 1
+            if on_done:
+                on_done(r, done, len(runs))
+    elif todo:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futs = {pool.submit(_run, r): r for r in todo}
+            for fut in as_completed(futs):
+                append_csv_row(table, names, fut.result())
+                done += 1
+                if on_done:
+                    on_done(futs[fut], done, len(runs))
+    return summarize(t, out, runs)
+
+
+def _finite_or_none(obj: Any) -> Any:
+    """JSON-ready: NaN and inf (a missing or unscorable value) as null."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite_or_none(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_finite_or_none(v) for v in obj]
+    return obj
+
+
+def _f(text: str | None) -> float:
+    try:
+        return float(text) if text not in (None, "") else math.nan
+    except ValueError:
+        return math.nan
+
+
+def score(t: Targets, rows: list[dict[str, str]], runs: list[dict[str, Any]]) -> list[dict]:
+    """Per (row, scene): the ratios test / reference per window (position, attitude), the
+    absolute RMS of both, and whether the claim holds there (None: a run is missing)."""
+    by = {(r["row"], r["scene"], r["variant"]): r for r in rows}
+    bound = {r.label: r.max_ratio for r in t.rows}
+    out = []
+    for plan_row in runs:
+        if plan_row["variant"] != "test":
+            continue
+        k = (plan_row["row"], plan_row["scene"])
+        a, b = by.get((*k, "test")), by.get((*k, "reference"))
+        cell: dict[str, Any] = {"row": k[0], "scene": k[1], "max_ratio": bound[k[0]]}
+        if a is None or b is None:
+            cell["holds"] = None
+            out.append(cell)
+            continue
+        div = [v for v, r in (("test", a), ("reference", b)) if r["diverged"] == "True"]
+        cell["diverged"] = div
+        ratios = {}
+        for w in plan_row["windows"]:
+            for q, col in (("pos", f"rms_pos_{w}_m"), ("att", f"rms_att_{w}_rad")):
+                x, y = _f(a.get(col)), _f(b.get(col))
+                ratios[f"{w}_{q}"] = {
+                    "test": x,
+                    "reference": y,
+                    "ratio": x / y if y > 0 else math.nan,
+                }
+        cell["ratios"] = ratios
+        worst = max((v["ratio"] for v in ratios.values()), default=math.nan)
+        cell["worst_ratio"] = worst
+        cell["holds"] = not div and math.isfinite(worst) and worst <= bound[k[0]]
+        out.append(cell)
+    return out
+
+
+def _mm(rs: dict, w: str, variant: str) -> str:
+    """'pos / att' RMS of one variant in window w, in mm / mrad."""
+    return f"{1e3 * rs[w + '_pos'][variant]:.3g} / {1e3 * rs[w + '_att'][variant]:.3g}"
+
+
+def summarize(t: Targets, out: Path, runs: list[dict[str, Any]] | None = None) -> dict[str, Path]:
+    """summary.md and targets.json from results.csv alone (module docstring)."""
+    runs = runs if runs is not None else plan(t)
+    with open(out / "results.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    cells = score(t, rows, runs)
+    lines = [f"# Targets: {t.name}", ""]
+    if t.description:
+        lines += [t.description.strip(), ""]
+    lines += [
+        f"test = `{' '.join(t.test)}`, reference = `{' '.join(t.reference)}`, common: "
+        f"`{' '.join(t.overrides) or '-'}`. Ratio = RMS test / RMS reference (position / "
+        "attitude) per window; a claim holds where every ratio is at most its bound and no "
+        "run diverged. Absolute RMS in mm / mrad (test; reference).",
+        "",
+    ]
+    held = sum(1 for c in cells if c["holds"])
+    scored = sum(1 for c in cells if c["holds"] is not None)
+    lines += [f"**{held} of {scored} scene claims hold** ({len(cells) - scored} not run yet).", ""]
+    for row in t.rows:
+        mine = [c for c in cells if c["row"] == row.label]
+        lines += [f"## {row.label} (ratio <= {row.max_ratio:.3g})", ""]
+        if row.note:
+            lines += [row.note.strip(), ""]
+        head = "| scene | worst ratio | holds | ratios (window: pos / att) | RMS test; reference |"
+        lines += [head, "|---|---|---|---|---|"]
+        for c in mine:
+            if c["holds"] is None:
+                lines.append(f"| {c['scene']} | - | not run | | |")
+                continue
+            rs = c["ratios"]
+            wins = list(dict.fromkeys(k.rsplit("_", 1)[0] for k in rs))
+            ratio_txt = "; ".join(
+                f"{w}: {rs[w + '_pos']['ratio']:.2f} / {rs[w + '_att']['ratio']:.2f}" for w in wins
+            )
+            abs_txt = "; ".join(
+                f"{w}: {_mm(rs, w, 'test')}; {_mm(rs, w, 'reference')}" for w in wins
+            )
+            verdict = "yes" if c["holds"] else "**no**"
+            if c["diverged"]:
+                verdict += f" (diverged: {', '.join(c['diverged'])})"
+            lines.append(
+                f"| {c['scene']} | {c['worst_ratio']:.2f} | {verdict} | {ratio_txt} | {abs_txt} |"
+            )
+        lines.append("")
+    paths = {
+        "summary.md": write_text_atomic(out / "summary.md", "\n".join(lines)),
+        "targets.json": write_json_atomic(
+            out / "targets.json",
+            _finite_or_none({"name": t.name, "held": held, "scored": scored, "cells": cells}),
+        ),
+    }
+    return paths

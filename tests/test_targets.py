@@ -1,0 +1,108 @@
+"""coopmanip targets: the plan (validated before any run), the verdicts from a table, resume."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from coopmanip.errors import ConfigError
+from coopmanip.experiments import targets as T
+from coopmanip.experiments.resume import KEY_FIELD
+
+
+def _file(tmp_path, rows, name="t.yaml"):
+    import yaml
+
+    p = tmp_path / name
+    p.write_text(
+        yaml.safe_dump(
+            {
+                "name": "test",
+                "overrides": ["controller={kind: rigid_chain}", "duration_s=0.2",
+                              "windows={a: {t0: 0.0, t1: 0.1}, b: {t0: 0.1, t1: 0.2}}"],
+                "test": ["controller.adaptive=true"],
+                "reference": ["controller.adaptive=false"],
+                "rows": rows,
+            }
+        )
+    )  # fmt: skip
+    return p
+
+
+def test_the_builtin_file_plans_every_run_once():
+    t = T.load_targets("rigid-chain")
+    runs = T.plan(t)
+    assert len(runs) == 2 * (4 + 9 + 4 + 4 + 4 + 1 + 1)
+    assert len({r["key"] for r in runs}) == len(runs)
+    assert {r["variant"] for r in runs} == {"test", "reference"}
+
+
+def test_a_bad_scene_is_rejected_before_any_run(tmp_path):
+    scene = {"scenario": "paper-nominal", "set": ["team.base_radius_m=-1"]}
+    bad = _file(tmp_path, [{"label": "x", "scenes": [scene], "windows": ["a"], "max_ratio": 1.0}])
+    with pytest.raises(ConfigError, match=r"rows\[x\]"):
+        T.plan(T.load_targets(str(bad)))
+    win = _file(tmp_path, [{"label": "x", "scenes": [{"scenario": "paper-nominal"}],
+                "windows": ["late"], "max_ratio": 1.0}], "w.yaml")  # fmt: skip
+    with pytest.raises(ConfigError, match="windows"):
+        T.plan(T.load_targets(str(win)))
+    with pytest.raises(ConfigError, match="built-in"):
+        T.load_targets("no-such-targets")
+
+
+def _row(row, scene, variant, pos, att, diverged=False):
+    return {"row": row, "scene": scene, "variant": variant, "diverged": str(diverged),
+            "rms_pos_a_m": pos, "rms_att_a_rad": att,
+            KEY_FIELD: f"{row}{scene}{variant}"}  # fmt: skip
+
+
+def test_the_verdicts_follow_the_ratios(tmp_path):
+    """holds = both ratios at most the bound and no run diverged; a missing run is not scored."""
+    t = T.load_targets(
+        str(
+            _file(
+                tmp_path,
+                [{"label": "r", "windows": ["a"], "max_ratio": 0.5,
+                  "scenes": [{"scenario": "paper-nominal", "label": s,
+                              "set": [f"team.load_height_m={0.34 + 0.01 * i}"]}
+                             for i, s in enumerate("pqrs")]}],
+            )
+        )
+    )  # fmt: skip
+    runs = T.plan(t)
+    rows = [
+        _row("r", "p", "test", 1.0, 1.0), _row("r", "p", "reference", 2.5, 2.0),  # 0.4 / 0.5
+        _row("r", "q", "test", 1.0, 1.1), _row("r", "q", "reference", 2.5, 2.0),  # att 0.55
+        _row("r", "r", "test", 0.1, 0.1, True), _row("r", "r", "reference", 2.5, 2.0),
+        _row("r", "s", "test", 0.1, 0.1),  # no reference run
+    ]  # fmt: skip
+    names = sorted({k for r in rows for k in r})
+    with open(tmp_path / "results.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, names)
+        w.writeheader()
+        w.writerows(rows)
+    cells = {c["scene"]: c for c in T.score(t, rows, runs)}
+    assert cells["p"]["holds"] is True and cells["p"]["worst_ratio"] == pytest.approx(0.5)
+    assert cells["q"]["holds"] is False and cells["q"]["worst_ratio"] == pytest.approx(0.55)
+    assert cells["r"]["holds"] is False and cells["r"]["diverged"] == ["test"]
+    assert cells["s"]["holds"] is None
+    paths = T.summarize(t, tmp_path, runs)
+    text = paths["summary.md"].read_text()
+    assert "**1 of 3 scene claims hold** (1 not run yet)" in text
+
+
+def test_a_run_resumes_without_redoing_finished_rows(tmp_path):
+    t = T.load_targets(
+        str(_file(tmp_path, [{"label": "r", "windows": ["every"], "max_ratio": 2.0,
+                              "scenes": [{"scenario": "paper-nominal"}]}]))
+    )  # fmt: skip
+    out = tmp_path / "out"
+    T.targets(t, out, jobs=1)
+    first = (out / "results.csv").read_text()
+    assert len(first.strip().splitlines()) == 3  # header + test + reference
+    seen = []
+    T.targets(t, out, jobs=1, on_done=lambda r, k, n: seen.append(k))
+    assert seen == [] and (out / "results.csv").read_text() == first
+    cell = T.score(t, list(csv.DictReader(open(out / "results.csv"))), T.plan(t))[0]
+    assert cell["holds"] is not None and set(cell["ratios"]) == {"a_pos", "a_att", "b_pos", "b_att"}
