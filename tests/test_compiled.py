@@ -314,6 +314,24 @@ EQUAL_RUNS = {
         "mixed",
         ["controller.kind=decentralized", "controller.allocation=limits", DIST + "[]"],
     ),
+    "rigid-chain-wrench-no-dead-zone": (
+        "paper",
+        [
+            "controller={kind: rigid_chain, dead_zone: 0.0}",
+            DIST + "[{kind: load_wrench, wrench_w: [5, 0, -10, 0, 0, 1], t_start_s: 0.1, "
+            "t_end_s: 0.5}]",
+        ],
+    ),
+    "rigid-chain-matched-joint-bias-two-stage-sensed": (
+        "trio",
+        [
+            "controller={kind: rigid_chain, joint_bias: true, integral: false, dead_zone: 0.0, "
+            "allocation: sensed}",
+            DIST + "[{kind: torque_bias, arm: 0, joint: 2, bias_nm: 3.0, t_start_s: 0.1, "
+            "t_end_s: 0.5}, {kind: torque_saturation, arm: 1, joint: 1, limit_nm: 2.0, "
+            "t_start_s: 0.2, t_end_s: 0.4}]",
+        ],
+    ),
     "a-two-physics-steps-per-control-step": (
         "paper",
         [DIST + "[]", "plant.timestep_s=0.0005", "plant.weld_timeconst_s=0.002"],

@@ -49,7 +49,9 @@ def test_the_rigid_chain_plant_moves_as_mujoco():
     assert rc.grasp_error() < 1e-9  # the grasp constraint holds on the rigid chain
 
 
-@pytest.mark.parametrize("options", [{}, {"adaptive": False}, {"squeeze": "random"}])
+@pytest.mark.parametrize(
+    "options", [{}, {"adaptive": False}, {"squeeze": "random"}, {"integral": False}]
+)
 def test_the_command_has_the_load_effect_asked_for(any_team, options):
     """A tau_c = M_t dv_c + b_t - w^ (SPEC 11) at random states, and the squeeze adds exactly
     N_G z_sq to the grasp wrenches; fast and readable forms equal."""
@@ -107,6 +109,29 @@ def test_the_joint_bias_estimate_form_equals_the_readable_one(paper):
         np.testing.assert_allclose(dua, dub, rtol=1e-9, atol=1e-9)
         assert (dua[np.abs(internal.u_hat) >= 5.0] * internal.u_hat[np.abs(internal.u_hat) >= 5.0]
                 <= 0).all()  # fmt: skip  # the projection keeps |w^_k| <= bound
+
+
+def test_the_matched_joint_gain_is_gamma_w_in_load_space(paper):
+    """Gamma_tau = A0^+ diag(Gamma_w) A0^+T (+ a null-space floor): A0 Gamma_tau A0^T equals
+    diag(Gamma_w) at the start state, Gamma_tau is symmetric positive definite; a scalar
+    gamma_tau gives gamma_tau I."""
+    rng = np.random.default_rng(3)
+    s = random_state(paper, rng, spread=0.1)
+    c = RigidChainControllerConfig(joint_bias=True).build(paper.model, _reference(paper))
+    assert c.compiled_law() is None and "start" in c.no_compiled_form()
+    c.start(s)
+    A = rigid_chain(paper.model.update(s), s, paper.model.arm_slices).A
+    G = c.gamma_tau
+    np.testing.assert_allclose(G, G.T, atol=0)
+    lam = np.linalg.eigvalsh(G)
+    assert lam.min() > 0
+    got = A @ G @ A.T
+    np.testing.assert_allclose(got, np.diag(c.gamma_w[:6]), atol=1e-3 * lam[-6] * 50, rtol=1e-6)
+    assert c.compiled_law() is not None
+    scalar = RigidChainControllerConfig(joint_bias=True, gamma_tau=0.05).build(
+        paper.model, _reference(paper)
+    )
+    np.testing.assert_array_equal(scalar.gamma_tau, 0.05 * np.eye(paper.model.N))
 
 
 @pytest.fixture(scope="module", params=["true", "false"])

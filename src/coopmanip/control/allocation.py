@@ -271,6 +271,9 @@ class AllocatedController(Controller):
     def initial_internal(self) -> ControllerInternal:
         return self.inner.initial_internal()
 
+    def start(self, s: TeamState) -> None:
+        self.inner.start(s)
+
     def compiled_law(self) -> CompiledLaw | None:
         return self.inner.compiled_law()
 

@@ -155,6 +155,11 @@ class Controller(abc.ABC):
         self.internal.u_hat = self.internal.u_hat + dt * du
         return cmd
 
+    def start(self, s: TeamState) -> None:
+        """Fix what depends on the state a run starts from (the loops call it once, before the
+        first step and before :meth:`compiled_law`); by default nothing does."""
+        return None
+
     def compiled_law(self) -> CompiledLaw | None:
         """This controller's compiled form, or None (it then runs in the Python loop)."""
         return None

@@ -119,7 +119,12 @@ class RigidChainControllerConfig(WithAllocation):
     joint_bias: bool = Field(
         False, description="estimate a constant joint-torque bias tau_d too (w = w_L + A tau_d)"
     )
-    gamma_tau: float = Field(GAMMA_TAU_DEFAULT, gt=0, allow_inf_nan=False)
+    gamma_tau: float | Literal["matched"] = Field(
+        "matched",
+        description="the joint-bias gain Gamma_tau: a scalar (times I), or 'matched': "
+        "A0^+ diag(Gamma_w) A0^+T (+ 1e-3 of its smallest gain on the null space of A0) at the "
+        "run's initial state (A tau^'s load-space gain A Gamma_tau A^T is Gamma_w there)",
+    )
     sigma_tau: float = Field(0.0, ge=0, allow_inf_nan=False)
 
     @model_validator(mode="after")
@@ -153,7 +158,8 @@ class RigidChainControllerConfig(WithAllocation):
             )
         gamma, sigma = np.asarray(self.gamma_w, float), np.asarray(self.sigma_w, float)
         if self.joint_bias:
-            gamma = np.concatenate([gamma, np.full(team.N, self.gamma_tau)])
+            g_tau = 1.0 if self.gamma_tau == "matched" else float(self.gamma_tau)
+            gamma = np.concatenate([gamma, np.full(team.N, g_tau)])
             sigma = np.concatenate([sigma, np.full(team.N, self.sigma_tau)])
         return RigidChainController(
             team,
@@ -168,6 +174,7 @@ class RigidChainControllerConfig(WithAllocation):
             estimate_bound=self.estimate_bound,
             dead_zone=self.dead_zone,
             integral=not self.adaptive if self.integral == "auto" else bool(self.integral),
+            matched_joint_gain=self.joint_bias and self.gamma_tau == "matched",
         )
 
 
@@ -184,6 +191,9 @@ class RigidChainController(Controller):
         dead_zone: no adaptation while |z_2 / G2| < dead_zone [~m, rad] (0: the proof's law).
         integral: True: three-stage backstepping (e_I, G1); False: two-stage on G2, G3 (G1 and
             e_I held at zero; module docstring).
+        matched_joint_gain: with a joint-bias estimate, its gain Gamma_tau (N x N) is
+            A0^+ diag(gamma_w[:6]) A0^+T (+ 1e-3 of its smallest gain times I) at the state
+            :meth:`start` is given (else diag(gamma_w[6:])).
         implementation: "fast" (compiled kernel, also the compiled loop's) or "reference"
             (numpy on coopmanip.model.rigid_chain's A, M_t, b_t, line by line); tests hold
             them equal.
@@ -207,10 +217,12 @@ class RigidChainController(Controller):
         estimate_bound: float | None = None,
         dead_zone: float = 0.0,
         integral: bool = True,
+        matched_joint_gain: bool = False,
         implementation: str = "fast",
     ) -> None:
         self.team = team
         self.reference = reference
+        self.matched_joint_gain = bool(matched_joint_gain)
         self.integral = bool(integral)
         self.integrates_error = self.integral
         self.G1, self.G2, self.G3 = (np.asarray(g, float) for g in (G1, G2, G3))
@@ -229,6 +241,24 @@ class RigidChainController(Controller):
         self.dead_zone = float(dead_zone)
         self.implementation = implementation
         self.internal = self.initial_internal()
+        nj = len(self.gamma_w) - 6  # joint-bias components (0 or N)
+        self.gamma_tau = np.diag(self.gamma_w[6:]) if nj else np.zeros((0, 0))
+        self._started = not (nj and self.matched_joint_gain)
+
+    def start(self, s: TeamState) -> None:
+        """With a matched joint-bias gain: Gamma_tau from A at s (constant for the run, so the
+        Lyapunov argument of (11b) holds for the joint-space estimate as for w^)."""
+        if len(self.gamma_w) > 6 and self.matched_joint_gain:
+            q = self.team.update(s)
+            A = rigid_chain(q, s, self.team.arm_slices).A
+            Ap = np.linalg.pinv(A)
+            G = Ap @ np.diag(self.gamma_w[:6]) @ Ap.T
+            G = 0.5 * (G + G.T)
+            # rank 6: the null space of A (motionless joint torques) gets 1e-3 of G's smallest
+            # gain, so that Gamma_tau is positive definite without adding load-space gain
+            lam6 = np.linalg.eigvalsh(G)[-6]
+            self.gamma_tau = G + 1e-3 * lam6 * np.eye(G.shape[0])
+        self._started = True
 
     @property
     def name(self) -> str:
@@ -238,16 +268,21 @@ class RigidChainController(Controller):
         return ControllerInternal(np.zeros(6), np.zeros(len(self.gamma_w)))
 
     def no_compiled_form(self) -> str:
+        if not self._started:
+            return "needs start(s) first (the matched joint-bias gain depends on the state)"
         return "runs the fast implementation only (implementation='reference' is the check)"
 
     def compiled_law(self) -> CompiledLaw | None:
         if self.implementation != "fast":
             return None
+        if not self._started:  # (the matched gain is fixed by start or by the first step)
+            return None
         from .laws import LAW_RIGID_CHAIN, RIGID_CHAIN_LAYOUT_N
 
         fp, ip = RIGID_CHAIN_LAYOUT_N(self.team.n, len(self.gamma_w)).pack(
             K_I=self.K_I, K_P=self.K_P, K_D=self.K_D, G1=self.G1, G2=self.G2,
-            gamma_w=self.gamma_w, sigma_w=self.sigma_w, squeeze=self.squeeze,
+            gamma_w=self.gamma_w, sigma_w=self.sigma_w, gamma_tau=self.gamma_tau.ravel(),
+            squeeze=self.squeeze,
             bound=self.estimate_bound or 0.0, dead_zone=self.dead_zone, adaptive=self.adaptive,
         )  # fmt: skip
         return CompiledLaw(LAW_RIGID_CHAIN, fp, ip)
@@ -258,6 +293,8 @@ class RigidChainController(Controller):
     ) -> tuple[Any, Array, Array]:
         from .controller import Command
 
+        if not self._started:  # (a loop of the user's own that did not call start)
+            self.start(s)
         if q is None:
             q = self.team.update(s)
         x_r, dx_r, ddx_r = self.reference(t)
@@ -267,8 +304,8 @@ class RigidChainController(Controller):
                 self.team.arm_offsets, self.team.mass_kg, q.T, q.T_inv, q.dT, q.deta, q.I_w,
                 q.b_L, q.G, q.G_pinv, q.J, q.dJ, q.B, q.b_R, q.r, s.p_L, s.eta_L, s.v_L, s.dq,
                 x_r, dx_r, ddx_r, internal.e_I, w_hat, self.K_I, self.K_P, self.K_D, self.G1,
-                self.G2, self.gamma_w, self.sigma_w, self.adaptive, self.squeeze,
-                self.estimate_bound or 0.0, self.dead_zone,
+                self.G2, self.gamma_w, self.sigma_w, self.gamma_tau, self.adaptive,
+                self.squeeze, self.estimate_bound or 0.0, self.dead_zone,
             )  # fmt: skip
         else:
             u, du, e_P, e_D, z1, z2 = self._readable(q, s, x_r, dx_r, ddx_r, internal.e_I, w_hat)
@@ -318,9 +355,10 @@ class RigidChainController(Controller):
         if self.adaptive and np.linalg.norm(z2 / self.G2) >= self.dead_zone:
             Lambda_t = q.TT_inv @ np.linalg.inv(rc.M_t)
             g = Lambda_t.T @ z2
+            du = -self.gamma_w[:6] * (g + self.sigma_w[:6] * w_hat[:6])
             if tau_d.size:  # the regressor of w = w_L + A tau_d is [I_6, A]
-                g = np.concatenate([g, rc.A.T @ g])
-            du = -self.gamma_w * (g + self.sigma_w * w_hat)
+                du_tau = -self.gamma_tau @ (rc.A.T @ g + self.sigma_w[6:] * tau_d)
+                du = np.concatenate([du, du_tau])
             if self.estimate_bound is not None:
                 out = (np.abs(w_hat) >= self.estimate_bound) & (np.sign(du) == np.sign(w_hat))
                 du[out] = 0.0
@@ -356,7 +394,7 @@ def rigid_chain_update_map(q: TeamQuantities, s: TeamState, team: TeamModel) -> 
 @njit(cache=True)
 def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta,
                        v_L, dq, xr, dxr, ddxr, e_I, w_hat, K_I, K_P, K_D, G1, G2, gamma_w,
-                       sigma_w, adaptive, squeeze, bound, dead_zone):  # fmt: skip
+                       sigma_w, gamma_tau, adaptive, squeeze, bound, dead_zone):  # fmt: skip
     """The rigid-chain law, one step (module docstring), block by block per arm: returns
     u_c = [h; tau] (6n+N,), dw^/dt (6,), e_P, e_D, z1, z2 (6,). M_t = M + sum_i X_i^T B_i X_i
     with X_i = J_i^-1 G_i^T (so A B A^T without forming A)."""
@@ -413,9 +451,15 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
     g = lu_solve(0.5 * (Mt + Mt.T), y.reshape((6, 1)))[:, 0]  # Lambda_t^T z2
     if U > 6:
         gj = mv(Xs, g)  # A^T Lambda_t^T z2
+    for k in range(6):
+        du[k] = -gamma_w[k] * (g[k] + sigma_w[k] * w_hat[k])
+    if U > 6:  # d tau^/dt = -Gamma_tau (A^T Lambda_t^T z2 + Sigma_tau tau^)
+        for k in range(N):
+            gj[k] += sigma_w[6 + k] * w_hat[6 + k]
+        dt_ = mv(gamma_tau, gj)
+        for k in range(N):
+            du[6 + k] = -dt_[k]
     for k in range(U):
-        gk = g[k] if k < 6 else gj[k - 6]
-        du[k] = -gamma_w[k] * (gk + sigma_w[k] * w_hat[k])
         if bound > 0 and abs(w_hat[k]) >= bound and du[k] * w_hat[k] > 0:
             du[k] = 0.0
     return u, du, e_P, e_D, z1, z2

@@ -17,7 +17,7 @@ from ..model.arms import ArmDescription, builtin_arm, custom_arm
 from ..model.ik import IKResult, solve_initial_configuration
 from ..model.load import LoadSpec
 from ..model.scenes import ring_team
-from ..model.team import TeamModel
+from ..model.team import TeamModel, TeamState
 from ..plant.registry import config_model as plant_config_model
 from ..scenario.schema import ArmEntry, Scenario
 
@@ -94,6 +94,14 @@ def build(sc: Scenario, team_ik: tuple[TeamModel, IKResult] | None = None) -> Bu
     else:
         ref = MinimumJerk.create(x0, x0 + np.asarray(r.displacement), r.t0_s, r.duration_s)
     ctrl = build_controller(sc.controller, team, ref, sc.control_period_s)
+    # the state every plant starts from (at rest at the IK solution): what a controller may
+    # fix from it is fixed now (Controller.start), before any loop packs its constants
+    ctrl.start(
+        TeamState(
+            q=np.asarray(ik.q, float), dq=np.zeros(team.N), p_L=np.asarray(x0[:3], float),
+            eta_L=np.asarray(x0[3:], float), v_L=np.zeros(6),
+        )
+    )  # fmt: skip
     dist = list(sc.disturbances)  # the scenario's disturbance models are the objects
     for d in dist:
         d.check_team(team)
