@@ -12,7 +12,10 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from .codehash import key_numba_cache
 from .errors import ConfigError, CoopmanipError, DivergenceError, IKError, ModelError
+
+key_numba_cache()  # (before numba is imported: coopmanip.codehash)
 
 _LAZY = {
     # model

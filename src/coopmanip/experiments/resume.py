@@ -13,29 +13,21 @@ the wrong number of cells) before anything is appended after it. Killed atomic w
 from __future__ import annotations
 
 import csv
-import functools
 import hashlib
 import io
 import json
 from pathlib import Path
 from typing import Any
 
+from ..codehash import source_hash
 from ..io import write_text_atomic
 
 KEY_FIELD = "run_key"
 
 
-@functools.cache
 def code_version() -> str:
     """A hash of the package's sources (any change to the code changes every key)."""
-    root = Path(__file__).resolve().parents[1]
-    h = hashlib.sha256()
-    for f in sorted(root.rglob("*.py")):
-        h.update(f.relative_to(root).as_posix().encode())
-        h.update(f.read_bytes())
-    for f in sorted((root / "scenario" / "builtin").glob("*.yaml")):
-        h.update(f.read_bytes())
-    return h.hexdigest()[:16]
+    return source_hash()
 
 
 def run_key(sc: Any) -> str:
