@@ -5,7 +5,9 @@ from __future__ import annotations
 import json
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -228,8 +230,6 @@ def compare(
     set_: list[str] = typer.Option([], "--set", help="override a field of every run"),
 ) -> None:
     """Controllers x disturbances x teams: results.csv (resumable), summary.md, summary.png."""
-    from rich.progress import Progress
-
     from .experiments.compare import CONTROLLERS, DISTURBANCES, cell_scenario, grid
     from .experiments.compare import compare as _compare
 
@@ -244,22 +244,31 @@ def compare(
     # every cell validated (and its team's grasps solved) before the progress bar and the
     # first run
     _teams_reachable([cell_scenario(cell, tuple(set_)) for cell in cells])
-    total = len(cells)
     out_dir = ensure_output_dir(out)
+    _with_progress(
+        len(cells),
+        lambda cell: f"{cell['team']}/{cell['controller']}/{cell['disturbance']}",
+        lambda done: _compare(
+            out_dir, t, c, d, seeds=seeds, jobs=jobs, on_done=done, overrides=tuple(set_),
+            on_discard=_discarded,
+        ),
+    )  # fmt: skip
+
+
+def _with_progress(
+    total: int, label: Callable[[dict], str], work: Callable[[Callable], dict[str, Any]]
+) -> None:
+    """Run ``work(on_done)`` under one progress bar of ``total`` runs (each labelled by
+    ``label(item)``), then print the paths it wrote."""
+    from rich.progress import Progress
+
     with Progress() as prog:
         task = prog.add_task("runs", total=total)
 
-        def done(cell: dict, k: int, n: int) -> None:
-            prog.update(
-                task,
-                completed=k,
-                description=f"{cell['team']}/{cell['controller']}/{cell['disturbance']}",
-            )
+        def done(item: dict, k: int, n: int) -> None:
+            prog.update(task, completed=k, description=label(item))
 
-        paths = _compare(
-            out_dir, t, c, d, seeds=seeds, jobs=jobs, on_done=done, overrides=tuple(set_),
-            on_discard=_discarded,
-        )  # fmt: skip
+        paths = work(done)
         prog.update(task, completed=total)
     for k, v in paths.items():
         typer.echo(f"{k}: {v}")
@@ -318,8 +327,6 @@ def campaign(
     dask: str | None = typer.Option(None, "--dask", help="address of a Dask scheduler"),
 ) -> None:
     """Monte Carlo fault campaign: results.parquet (a row per run), summary.md, figures."""
-    from rich.progress import Progress
-
     from .experiments.campaign import campaign as _campaign
     from .experiments.campaign import load_campaign
 
@@ -328,17 +335,11 @@ def campaign(
     if runs < 1:
         raise ConfigError("--runs", runs, "at least 1 draw")
     out_dir = ensure_output_dir(out)
-    total = runs * len(c.controllers)
-    with Progress() as prog:
-        task = prog.add_task("runs", total=total)
-
-        def done(row: dict, k: int, n: int) -> None:
-            prog.update(task, completed=k, description=f"{row['controller']} draw {row['draw']}")
-
-        paths = _campaign(c, out_dir, runs, jobs=jobs, dask_address=dask, on_done=done)
-        prog.update(task, completed=total)
-    for k, v in paths.items():
-        typer.echo(f"{k}: {v}")
+    _with_progress(
+        runs * len(c.controllers),
+        lambda row: f"{row['controller']} draw {row['draw']}",
+        lambda done: _campaign(c, out_dir, runs, jobs=jobs, dask_address=dask, on_done=done),
+    )
 
 
 @app.command()
@@ -349,26 +350,19 @@ def targets(
     jobs: int = typer.Option(max(1, os.cpu_count() or 1), help="local parallel runs"),
 ) -> None:
     """A controller against its other version, scene by scene: results.csv, summary.md."""
-    from rich.progress import Progress
-
     from .experiments.targets import load_targets, plan
     from .experiments.targets import targets as _targets
 
     t = load_targets(name)
     t = t.model_copy(update={"overrides": [*t.overrides, *set_]})
     _jobs(jobs)
-    total = len(plan(t))
+    runs = plan(t)  # every scene validated before any output
     out_dir = ensure_output_dir(out)
-    with Progress() as prog:
-        task = prog.add_task("runs", total=total)
-
-        def done(r: dict, k: int, n: int) -> None:
-            prog.update(task, completed=k, description=f"{r['row']} / {r['scene']}")
-
-        paths = _targets(t, out_dir, jobs=jobs, on_done=done)
-        prog.update(task, completed=total)
-    for k, v in paths.items():
-        typer.echo(f"{k}: {v}")
+    _with_progress(
+        len(runs),
+        lambda r: f"{r['row']} / {r['scene']}",
+        lambda done: _targets(t, out_dir, jobs=jobs, on_done=done, runs=runs),
+    )
 
 
 @app.command()

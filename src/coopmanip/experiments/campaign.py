@@ -28,18 +28,17 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-import yaml
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
-from ..config import Strict, config_error
+from ..config import Strict
 from ..errors import ConfigError
 from ..io import write_json_atomic, write_text_atomic
 from ..scenario.schema import load_scenario
+from .files import builtin_names, load_model_file
 from .resume import clean_partials, code_version
 
 FaultKind = Literal["torque_saturation", "joint_failure", "torque_bias"]
@@ -83,31 +82,11 @@ class Campaign(Strict):
 
 
 def builtin_campaigns() -> list[str]:
-    folder = resources.files(__package__).joinpath("campaigns")
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
+    return builtin_names("campaigns")
 
 
 def load_campaign(name_or_path: str) -> Campaign:
-    p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        if not p.is_file():
-            raise ConfigError("campaign", name_or_path, "no such file")
-        text = p.read_text()
-    else:
-        res = resources.files(__package__).joinpath("campaigns", f"{name_or_path}.yaml")
-        if not res.is_file():
-            raise ConfigError(
-                "campaign", name_or_path, f"a YAML file or a built-in: {builtin_campaigns()}"
-            )
-        text = res.read_text()
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError("campaign", name_or_path, f"not valid YAML: {exc}") from None
-    try:
-        return Campaign.model_validate(data)
-    except ValidationError as exc:
-        raise config_error(exc, data, str(name_or_path)) from None
+    return load_model_file("campaign", name_or_path, "campaigns", Campaign)
 
 
 def draw(c: Campaign, i: int, n_arms: int, n_joints: list[int]) -> dict[str, Any]:

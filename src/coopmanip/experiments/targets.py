@@ -27,17 +27,16 @@ import json
 import math
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
-from ..config import Strict, config_error
+from ..config import Strict
 from ..errors import ConfigError
 from ..io import append_csv_row, write_json_atomic, write_text_atomic
 from ..scenario.schema import load_scenario
+from .files import builtin_names, load_model_file
 from .job import default_windows
 from .resume import KEY_FIELD, clean_partials, keep_current, run_key
 from .sweep import run_cell
@@ -86,31 +85,11 @@ class Targets(Strict):
 
 
 def builtin_targets() -> list[str]:
-    folder = resources.files(__package__).joinpath("targets")
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
+    return builtin_names("targets")
 
 
 def load_targets(name_or_path: str) -> Targets:
-    p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        if not p.is_file():
-            raise ConfigError("targets", name_or_path, "no such file")
-        text = p.read_text()
-    else:
-        res = resources.files(__package__).joinpath("targets", f"{name_or_path}.yaml")
-        if not res.is_file():
-            raise ConfigError(
-                "targets", name_or_path, f"a YAML file or a built-in: {builtin_targets()}"
-            )
-        text = res.read_text()
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError("targets", name_or_path, f"not valid YAML: {exc}") from None
-    try:
-        return Targets.model_validate(data)
-    except ValidationError as exc:
-        raise config_error(exc, data, str(name_or_path)) from None
+    return load_model_file("targets", name_or_path, "targets", Targets)
 
 
 def _yaml_value(v: Any) -> str:
@@ -189,10 +168,11 @@ def targets(
     out_dir: str | Path,
     jobs: int = 2,
     on_done: Callable[[dict[str, Any], int, int], None] | None = None,
+    runs: list[dict[str, Any]] | None = None,
 ) -> dict[str, Path]:
     """Run every run of the file not yet in ``out_dir/results.csv`` (module docstring), then
-    summarize; returns the paths written."""
-    runs = plan(t)
+    summarize; returns the paths written. ``runs``: plan(t), when the caller has it."""
+    runs = plan(t) if runs is None else runs
     names = fields(runs[0]["all_windows"])
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
