@@ -224,7 +224,6 @@ class RigidChainController(Controller):
         self.reference = reference
         self.matched_joint_gain = bool(matched_joint_gain)
         self.integral = bool(integral)
-        self.integrates_error = self.integral
         self.G1, self.G2, self.G3 = (np.asarray(g, float) for g in (G1, G2, G3))
         if self.integral:
             self.K_I, self.K_P, self.K_D, _, _ = backstepping_diagonals(self.G1, self.G2, self.G3)
@@ -259,6 +258,11 @@ class RigidChainController(Controller):
             lam6 = np.linalg.eigvalsh(G)[-6]
             self.gamma_tau = G + 1e-3 * lam6 * np.eye(G.shape[0])
         self._started = True
+
+    @property
+    def integrates_error(self) -> bool:  # type: ignore[override]
+        """The loop advances e_I only with the integral stage."""
+        return self.integral
 
     @property
     def name(self) -> str:

@@ -15,6 +15,7 @@ code, coopmanip.experiments.resume) is the key of a combination asked for now.
 from __future__ import annotations
 
 import csv
+import functools
 import itertools
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -85,11 +86,45 @@ def fields(
     """The table's columns (the windows are those of the scenario's first cell)."""
     first = cells(axes)[0]
     sc = load_scenario(scenario, [*overrides, *(f"{k}={v}" for k, v in first.items())])
-    out = [k for k, _ in axes] + ["diverged", "diverged_at_s", "diverged_where"]
-    for w in default_windows(sc):  # a scenario without windows is scored over all of it
+    # a scenario without windows is scored over all of it
+    return [k for k, _ in axes] + run_columns(list(default_windows(sc)))
+
+
+def run_columns(windows: list[str]) -> list[str]:
+    """The columns of run_cell's row after the varied values, for these windows."""
+    out = ["diverged", "diverged_at_s", "diverged_where"]
+    for w in windows:
         out += [f"rms_pos_{w}_m", f"peak_pos_{w}_m", f"rms_att_{w}_rad", f"peak_att_{w}_rad"]
         out += [f"rms_torque_{w}_nm"]
     return out + ["wall_time_s", "realtime_factor", "loop", KEY_FIELD]
+
+
+def append_runs(
+    table: Path,
+    names: list[str],
+    fn: Callable[[Any], dict[str, Any]],
+    items: list[Any],
+    jobs: int,
+    on_done: Callable[[Any, int, int], None] | None,
+    done: int,
+    total: int,
+) -> None:
+    """fn(item) for every item, one fsynced row of ``table`` as each finishes (in a pool of
+    ``jobs`` processes, or in this one), ``on_done(item, finished, total)`` after each."""
+    if jobs <= 1:
+        for item in items:
+            append_csv_row(table, names, fn(item))
+            done += 1
+            if on_done:
+                on_done(item, done, total)
+    elif items:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futs = {pool.submit(fn, item): item for item in items}
+            for fut in as_completed(futs):
+                append_csv_row(table, names, fut.result())
+                done += 1
+                if on_done:
+                    on_done(futs[fut], done, total)
 
 
 def run_cell(scenario: str, cell: dict[str, str], overrides: tuple[str, ...]) -> dict[str, Any]:
@@ -115,6 +150,10 @@ def run_cell(scenario: str, cell: dict[str, str], overrides: tuple[str, ...]) ->
         row[f"peak_att_{w}_rad"] = v["peak_att_error_rad"]
         row[f"rms_torque_{w}_nm"] = v["rms_torque_nm"]
     return row
+
+
+def _run_cell_of(scenario: str, overrides: tuple[str, ...], cell: dict[str, str]) -> dict:
+    return run_cell(scenario, cell, overrides)
 
 
 def sweep(
@@ -154,21 +193,10 @@ def sweep(
     if dropped and on_discard:
         on_discard(dropped)
     todo = [c for c, k in zip(todo_all, cell_keys, strict=True) if k not in done_keys]
-    done = len(todo_all) - len(todo)
-    if jobs <= 1:
-        for c in todo:
-            append_csv_row(table, names, run_cell(scenario, c, overrides))
-            done += 1
-            if on_done:
-                on_done(c, done, len(todo_all))
-    elif todo:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futs = {pool.submit(run_cell, scenario, c, overrides): c for c in todo}
-            for fut in as_completed(futs):
-                append_csv_row(table, names, fut.result())
-                done += 1
-                if on_done:
-                    on_done(futs[fut], done, len(todo_all))
+    append_runs(
+        table, names, functools.partial(_run_cell_of, scenario, overrides), todo, jobs,
+        on_done, len(todo_all) - len(todo), len(todo_all),
+    )  # fmt: skip
     summarize(out, axes, todo_all)
     return table
 

@@ -26,7 +26,6 @@ import itertools
 import json
 import math
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -34,12 +33,12 @@ from pydantic import Field, model_validator
 
 from ..config import Strict
 from ..errors import ConfigError
-from ..io import append_csv_row, write_json_atomic, write_text_atomic
+from ..io import write_json_atomic, write_text_atomic
 from ..scenario.schema import load_scenario
 from .files import builtin_names, load_model_file
 from .job import default_windows
-from .resume import KEY_FIELD, clean_partials, keep_current, run_key
-from .sweep import run_cell
+from .resume import clean_partials, keep_current, run_key
+from .sweep import append_runs, run_cell, run_columns
 
 VARIANTS = ("test", "reference")
 
@@ -151,11 +150,7 @@ def plan(t: Targets) -> list[dict[str, Any]]:
 
 
 def fields(windows: list[str]) -> list[str]:
-    out = ["row", "scene", "variant", "diverged", "diverged_at_s", "diverged_where"]
-    for w in windows:
-        out += [f"rms_pos_{w}_m", f"peak_pos_{w}_m", f"rms_att_{w}_rad", f"peak_att_{w}_rad"]
-        out += [f"rms_torque_{w}_nm"]
-    return out + ["wall_time_s", "realtime_factor", "loop", KEY_FIELD]
+    return ["row", "scene", "variant", *run_columns(windows)]
 
 
 def _run(r: dict[str, Any]) -> dict[str, Any]:
@@ -180,21 +175,7 @@ def targets(
     table = out / "results.csv"
     done_keys, _ = keep_current(table, names, {r["key"] for r in runs})
     todo = [r for r in runs if r["key"] not in done_keys]
-    done = len(runs) - len(todo)
-    if jobs <= 1:
-        for r in todo:
-            append_csv_row(table, names, _run(r))
-            done += 1
-            if on_done:
-                on_done(r, done, len(runs))
-    elif todo:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futs = {pool.submit(_run, r): r for r in todo}
-            for fut in as_completed(futs):
-                append_csv_row(table, names, fut.result())
-                done += 1
-                if on_done:
-                    on_done(futs[fut], done, len(runs))
+    append_runs(table, names, _run, todo, jobs, on_done, len(runs) - len(todo), len(runs))
     return summarize(t, out, runs)
 
 

@@ -155,6 +155,12 @@ IP_SCALARS = 18  # n N S U law integrates lyap_dq law_fp_size q0 q1 d0 d1 la_q l
 #                  law_ip_size
 
 
+@njit(cache=True)
+def loop_sizes(n):
+    """(floats, ints) of the loop's own packed constants for n arms (_unpack's layout)."""
+    return FP_SCALARS + 6 * n + 9, IP_SCALARS + 4 * n + 1
+
+
 def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float) -> tuple:
     """(fp, ip): float and int constants of the run (the team, the plant, the loop), in
     _unpack's order; the controller contributes only what its interface declares."""
@@ -173,8 +179,9 @@ def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float) -> tupl
             pv.frame_t.ravel(),
         ]
     ).astype(float)
-    if fp.size != FP_SCALARS + 3 * n + 9 + 3 * n:
-        raise ValueError(f"packed floats: {fp.size} values, _unpack reads {FP_SCALARS + 6 * n + 9}")
+    nf, ni = loop_sizes(n)
+    if fp.size != nf:
+        raise ValueError(f"packed floats: {fp.size} values, _unpack reads {nf}")
     ip = np.concatenate(
         [
             [n, N, S, U, law.code, controller.integrates_error, controller.lyapunov_includes_dq],
@@ -187,8 +194,8 @@ def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float) -> tupl
             mv.load_sites,
         ]
     ).astype(np.int64)
-    if ip.size != IP_SCALARS + 4 * n + 1:
-        raise ValueError(f"packed ints: {ip.size} values, _unpack reads {IP_SCALARS + 4 * n + 1}")
+    if ip.size != ni:
+        raise ValueError(f"packed ints: {ip.size} values, _unpack reads {ni}")
     return fp, ip
 
 
@@ -222,9 +229,8 @@ def pack_run(fp: Array, ip: Any, law: CompiledLaw, aconst: Array, lo: Any) -> tu
 def _views(consts, ints):
     """(law fp, law ip, aconst, lo): views of the run's packed arrays (pack_run)."""
     n, N = ints[0], ints[1]
-    f0 = FP_SCALARS + 6 * n + 9
+    f0, i0 = loop_sizes(n)
     f1 = f0 + ints[7]
-    i0 = IP_SCALARS + 4 * n + 1
     i1 = i0 + ints[17]
     return consts[f0:f1], ints[i0:i1], consts[f1 : f1 + 3 + N], ints[i1 : i1 + LOG_FIELDS]
 
@@ -448,20 +454,18 @@ class CompiledLoop:
         self.lo = np.concatenate([[0], np.cumsum(self.widths)[:-1]]).astype(np.int64)
         self.log = np.full((self.K, int(sum(self.widths))), np.nan)
         self.pv, self.mv = team.views, plant.compiled_views()
-        self.fp, self.ip = pack_parameters(controller, self.mv, self.pv, self.Tc)
+        fp, ip = pack_parameters(controller, self.mv, self.pv, self.Tc)
         law = controller.compiled_law()
         assert isinstance(law, CompiledLaw)  # pack_parameters raised otherwise
-        self.law = law
-        self.ref = reference_table(controller.reference, self.K, self.Tc)
-        self.noise = plant.sensor_noise_table(self.K)
-        self.table = np.ascontiguousarray(np.hstack([self.ref, self.noise]))
+        ref = reference_table(controller.reference, self.K, self.Tc)
+        self.table = np.ascontiguousarray(np.hstack([ref, plant.sensor_noise_table(self.K)]))
         self.rules = np.array(
             [d.torque_rule(team) for d in disturbances if hasattr(d, "torque_rule")], float
         ).reshape(-1, 5)
         self.S = S = controller.integral_size
         U = controller.estimate_size
         aconst, astate, scratch = allocation_arrays(controller, S, U)
-        self.consts, self.ints = pack_run(self.fp, self.ip, law, aconst, self.lo)
+        self.consts, self.ints = pack_run(fp, ip, law, aconst, self.lo)
         state = np.concatenate([controller.internal.e_I, controller.internal.u_hat])
         self.work = np.concatenate([state, astate, scratch]).astype(float)
         N = team.N
