@@ -314,10 +314,10 @@ EQUAL_RUNS = {
         "mixed",
         ["controller.kind=decentralized", "controller.allocation=limits", DIST + "[]"],
     ),
-    "rigid-chain-wrench-no-dead-zone": (
+    "rigid-chain-wrench-no-dead-zone-11b-alone": (
         "paper",
         [
-            "controller={kind: rigid_chain, dead_zone: 0.0}",
+            "controller={kind: rigid_chain, dead_zone: 0.0, prediction_rate: 0}",
             DIST + "[{kind: load_wrench, wrench_w: [5, 0, -10, 0, 0, 1], t_start_s: 0.1, "
             "t_end_s: 0.5}]",
         ],

@@ -50,7 +50,8 @@ def test_the_rigid_chain_plant_moves_as_mujoco():
 
 
 @pytest.mark.parametrize(
-    "options", [{}, {"adaptive": False}, {"squeeze": "random"}, {"integral": False}]
+    "options",
+    [{}, {"adaptive": False}, {"squeeze": "random"}, {"integral": False}, {"prediction_rate": 0}],
 )
 def test_the_command_has_the_load_effect_asked_for(any_team, options):
     """A tau_c = M_t dv_c + b_t - w^ (SPEC 11) at random states, and the squeeze adds exactly
@@ -67,7 +68,9 @@ def test_the_command_has_the_load_effect_asked_for(any_team, options):
         s = random_state(any_team, rng, spread=0.15)
         q = tm.update(s)
         rc = rigid_chain(q, s, tm.arm_slices)
-        internal = ControllerInternal(rng.normal(size=6) * 0.02, rng.normal(size=6) * 3.0)
+        internal = ControllerInternal(
+            rng.normal(size=6) * 0.02, rng.normal(size=fast.estimate_size) * 3.0
+        )  # (with the composite term: w^ and the filter states v_f, f_f)
         t = rng.uniform(0, 10)
         a, dIa, dua = fast.evaluate(s, t, internal)
         b, dIb, dub = slow.evaluate(s, t, internal)
@@ -80,7 +83,7 @@ def test_the_command_has_the_load_effect_asked_for(any_team, options):
         dx_L = np.r_[s.v_L[:3], q.deta]
         acc = ddx_r + fast.K_D * b.terms.e_D + fast.K_P * b.terms.e_P + fast.K_I * internal.e_I
         dv_c = q.TT @ acc + q.dTT @ dx_L
-        w_hat = internal.u_hat if fast.adaptive else np.zeros(6)
+        w_hat = internal.u_hat[:6] if fast.adaptive else np.zeros(6)
         lhs = rc.A @ b.tau
         rhs = rc.M_t @ dv_c + rc.b_t - w_hat
         assert np.abs(lhs - rhs).max() < 1e-9 * max(1.0, np.abs(rhs).max())
@@ -101,14 +104,16 @@ def test_the_joint_bias_estimate_form_equals_the_readable_one(paper):
     for _ in range(6):
         s = random_state(paper, rng, spread=0.15)
         internal = ControllerInternal(
-            rng.normal(size=6) * 0.02, rng.normal(size=6 + paper.model.N) * 3.0
+            rng.normal(size=6) * 0.02, rng.normal(size=fast.estimate_size) * 3.0
         )
+        assert fast.estimate_size == 6 + paper.model.N + 12
         a, _, dua = fast.evaluate(s, 1.3, internal)
         b, _, dub = slow.evaluate(s, 1.3, internal)
         assert np.abs(a.u_c - b.u_c).max() < 1e-9 * max(1.0, np.abs(b.u_c).max())
         np.testing.assert_allclose(dua, dub, rtol=1e-9, atol=1e-9)
-        assert (dua[np.abs(internal.u_hat) >= 5.0] * internal.u_hat[np.abs(internal.u_hat) >= 5.0]
-                <= 0).all()  # fmt: skip  # the projection keeps |w^_k| <= bound
+        est, d_est = internal.u_hat[: 6 + paper.model.N], dua[: 6 + paper.model.N]
+        out = np.abs(est) >= 5.0
+        assert out.any() and (d_est[out] * est[out] <= 0).all()  # |w^_k| <= bound kept
 
 
 def test_the_matched_joint_gain_is_gamma_w_in_load_space(paper):
@@ -134,43 +139,58 @@ def test_the_matched_joint_gain_is_gamma_w_in_load_space(paper):
     np.testing.assert_array_equal(scalar.gamma_tau, 0.05 * np.eye(paper.model.N))
 
 
-@pytest.fixture(scope="module", params=["true", "false"])
+@pytest.fixture(
+    scope="module", params=[("true", 0), ("false", 0), ("true", 50)], ids=lambda p: f"{p[0]}-{p[1]}"
+)
 def proof_run(request):
     """The rigid-chain plant and the law (Sigma_w = 0, no dead zone: the proof's law) under a
     constant external load wrench, integrated together in continuous time (RK4, 4 ms); with
-    the integral stage (three-stage backstepping) and without it (two-stage, the default when
-    adaptive: V_t and dV_t/dt lose their e_I terms)."""
+    the integral stage (three-stage backstepping) and without it (two-stage: V_t and dV_t/dt
+    lose their e_I terms); (11b) alone (k_o = 0) and with the composite term (k_o = 50 1/s)."""
+    integral, k_o = request.param
     sc = load_scenario(
         "paper-nominal",
         ["plant={kind: rigid_chain}", "disturbances=[]",
          "controller={kind: rigid_chain, dead_zone: 0.0, gamma_w: [3000, 3000, 3000, 100, 100, "
-         f"100], integral: {request.param}}}"],
+         f"100], integral: {integral}, prediction_rate: {k_o}}}"],
     )  # fmt: skip
     b = build(sc)
     w = np.array([5.0, 0.0, -10.0, 0.0, 0.0, 1.0])
-    return simulate_rigid_chain_continuous(b.controller, b.plant, 4.0, 0.004, w), w
+    return simulate_rigid_chain_continuous(b.controller, b.plant, 4.0, 0.004, w), w, k_o
 
 
 def test_V_t_never_increases_on_the_rigid_chain(proof_run):
-    log, _ = proof_run
-    dV = np.diff(log.V)
+    """(11b): V_t decreases at every step. With the composite term V_c = V_t + k_o / (2 omega)
+    |e_o|^2 (module docstring) does, up to the term of dM_t/dt, and V_t itself may rise while
+    the filter fills (e_o(0) = w)."""
+    log, _, k_o = proof_run
+    V = log.V_c
+    dV = np.diff(V)
     assert log.V[0] > 0.02  # the estimate error |w~|^2_(Gamma_w^-1)/2 at the start
-    assert dV.max() <= 1e-6 * log.V[0]  # measured -1.5e-6 V_t(0): it decreases at every step
-    assert log.V[-1] < 0.05 * log.V[0]
+    if k_o == 0:
+        np.testing.assert_array_equal(log.V_c, log.V)
+        assert dV.max() <= 1e-6 * V[0]  # measured -1.5e-6 V_t(0): it decreases at every step
+    else:
+        assert V[0] > log.V[0]  # the filter's error term is there
+        assert dV.max() <= 1e-6 * V[0]  # measured +1.2e-8 V_c(0)
+    assert V[-1] < 0.05 * V[0]
 
 
 def test_dV_t_matches_its_derivation(proof_run):
-    """dV_t/dt = -|e_I|^2_G1 - |z_1|^2_G2 - |z_2|^2_G3: the estimate's term cancels the
-    disturbance's exactly (the signs of (11b) derived again and checked here)."""
-    log, _ = proof_run
+    """dV_t/dt = -|e_I|^2_G1 - |z_1|^2_G2 - |z_2|^2_G3 (- k_o w~^T Gamma_w^-1 (w~ - e_o) with
+    the composite term): the estimate's term cancels the disturbance's exactly (the signs of
+    (11b) and of the composite term derived again and checked here)."""
+    log, _, _ = proof_run
     num = np.gradient(log.V, log.t)
-    err = np.abs(num[5:-5] - log.dV_pred[5:-5]).max()
-    assert err < 2e-3 * np.abs(log.dV_pred).max()  # measured 6.5e-4
+    # from 0.1 s on: the composite term's filter fills in 1/omega = 33 ms, which a central
+    # difference over 4 ms steps does not resolve (7.8e-3 over its first 0.1 s)
+    err = np.abs(num[25:-5] - log.dV_pred[25:-5]).max()
+    assert err < 2e-3 * np.abs(log.dV_pred).max()  # measured 6.5e-4, 6.5e-4, 1.7e-4
 
 
 def test_the_estimate_converges_to_the_load_wrench(proof_run):
-    log, w = proof_run
-    assert np.abs(log.w_hat[-1] - w).max() < 0.01 * np.abs(w).max()  # measured 0.82 %
+    log, w, _ = proof_run
+    assert np.abs(log.w_hat[-1] - w).max() < 0.01 * np.abs(w).max()  # measured 0.82, 0.80, 0.02 %
 
 
 def _late_rms(log):
@@ -181,28 +201,34 @@ def _late_rms(log):
     return np.sqrt(np.mean(pos**2)), np.sqrt(np.mean(att**2))
 
 
-def test_on_mujoco_adaptation_rejects_a_load_wrench_and_leaves_nominal_tracking_alone():
-    """Paper scene, MuJoCo: a constant load wrench from 3 s on; late-window RMS of the adaptive
-    law at most 1/3 of the non-adaptive one's (measured 0.24 / 0.04), and undisturbed runs equal
-    (the dead zone keeps the estimate still: measured ratio 1.00)."""
+def test_on_mujoco_adaptation_rejects_constant_disturbances_and_leaves_tracking_alone():
+    """Paper scene, MuJoCo: a constant load wrench, and a 3 N m bias on arm 1's joint 3, from
+    3 s on; late-window RMS of the adaptive law (composite term, the default) at most 1/10 of
+    the non-adaptive one's (measured 0.02 / 0.02 and 0.06 / 0.05; (11b) alone: 0.18 / 0.04 and
+    1.00 / 0.21). Undisturbed: at most 1.2 x (measured 0.99 / 1.01), and (11b) alone equals the
+    non-adaptive law (the dead zone keeps its estimate still)."""
     from coopmanip.experiments.job import run_scenario
 
     wrench = ("disturbances=[{kind: load_wrench, wrench_w: [5, 0, -10, 0, 0, 1], t_start_s: 3, "
               "t_end_s: 10}]")  # fmt: skip
+    bias = ("disturbances=[{kind: torque_bias, arm: 0, joint: 2, bias_nm: 3.0, t_start_s: 3, "
+            "t_end_s: 10}]")  # fmt: skip
+    none = "disturbances=[]"
+    runs = [(d, a) for d in (wrench, bias, none) for a in ("true", "false")]
     out = {}
-    for dist in (wrench, "disturbances=[]"):
-        for adaptive in ("true", "false"):
-            sc = load_scenario(
-                "paper-nominal", [dist, f"controller={{kind: rigid_chain, adaptive: {adaptive}}}"]
-            )
-            log, m = run_scenario(sc, None, figure=False)
-            assert not m["diverged"] and log.meta["loop"] == "compiled"
-            out[dist, adaptive] = log
-    pa, aa = _late_rms(out[wrench, "true"])
-    pb, ab = _late_rms(out[wrench, "false"])
-    assert pa < pb / 3 and aa < ab / 3, (pa, pb, aa, ab)
+    for dist, adaptive in [*runs, (none, "true, prediction_rate: 0")]:
+        sc = load_scenario(
+            "paper-nominal", [dist, f"controller={{kind: rigid_chain, adaptive: {adaptive}}}"]
+        )
+        log, m = run_scenario(sc, None, figure=False)
+        assert not m["diverged"] and log.meta["loop"] == "compiled"
+        out[dist, adaptive] = log
+    for dist, bound in ((wrench, 0.1), (bias, 0.1), (none, 1.2)):
+        pa, aa = _late_rms(out[dist, "true"])
+        pb, ab = _late_rms(out[dist, "false"])
+        assert pa < bound * pb and aa < bound * ab, (dist, pa, pb, aa, ab)
     np.testing.assert_allclose(
-        out["disturbances=[]", "true"]["x_L"], out["disturbances=[]", "false"]["x_L"], atol=1e-7
+        out[none, "true, prediction_rate: 0"]["x_L"], out[none, "false"]["x_L"], atol=1e-7
     )
 
 

@@ -78,6 +78,7 @@ def RIGID_CHAIN_LAYOUT_N(n: int, U: int) -> PackedLayout:  # noqa: N802  (a layo
             ("squeeze", 6 * (n - 1)),
             ("bound", 1),
             ("dead_zone", 1),
+            ("prediction", 2),
         ],  # fmt: skip
         ["adaptive"],
     )
@@ -118,8 +119,9 @@ def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, 
             offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq,
             xr, dxr, ddxr, e_I, uh, ffield(fp, ip, 0), ffield(fp, ip, 1), ffield(fp, ip, 2),
             ffield(fp, ip, 3), ffield(fp, ip, 4), ffield(fp, ip, 5), ffield(fp, ip, 6),
-            ffield(fp, ip, 7).reshape((u_hat.shape[0] - 6, u_hat.shape[0] - 6)), adaptive,
-            ffield(fp, ip, 8), ffield(fp, ip, 9)[0], ffield(fp, ip, 10)[0],
+            ffield(fp, ip, 7).reshape((ffield(fp, ip, 5).shape[0] - 6,
+                                       ffield(fp, ip, 5).shape[0] - 6)), adaptive,
+            ffield(fp, ip, 8), ffield(fp, ip, 9)[0], ffield(fp, ip, 10)[0], ffield(fp, ip, 11),
         )  # fmt: skip
         return u, du, e_P, e_D, z1, z2, uh
     if code == LAW_TRADITIONAL:

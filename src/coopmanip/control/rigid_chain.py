@@ -47,8 +47,39 @@ and these K_P, K_D; tests/test_rigid_chain.py checks the proof of each on the ri
 plant. Measured (``coopmanip targets rigid-chain``, README): neither is better on every target,
 so the default keeps the integral (``true``), as in the paper's law.
 
-A joint-torque bias maps to w = A tau_d, which varies with the configuration: expect a small
-residual, not zero (SPEC section 11).
+The composite term (``prediction_rate`` k_o > 0, the default; 0 leaves (11b) alone). (11b)
+learns w through the tracking error only, so its estimate lags a disturbance that changes
+along the path by the slow modes above: a joint-torque bias maps to w = A tau_d, which the
+moving configuration turns by tens of N on the paper's path, and a saturated joint's missing
+torque comes and goes. The plant itself says what w is: on (11a) with the command above,
+M_t (dv_L - dv_c) = w - w^. Filtered by H = omega / (s + omega), without differentiating the
+measured twist,
+
+    dv_f/dt = omega (v_L - v_f),   df_f/dt = omega (f - f_f),   f = M_t dv_c - w^
+    w_o = M_t omega (v_L - v_f) - f_f            (= H[w] while M_t is constant)
+
+and the estimate follows the prediction error w^ - w_o as well as the tracking error
+(composite adaptation, Slotine and Li 1989):
+
+    dw^/dt = -Gamma_w (Lambda_t^T z_2 + Sigma_w w^) - k_o (w^ - w_o)
+
+With w~ = w - w^ and e_o = w - w_o, for a constant w on (11a),
+
+    dV_t/dt = -|e_I|^2_G1 - |z_1|^2_G2 - |z_2|^2_G3 - k_o w~^T Gamma_w^-1 (w~ - e_o)
+    de_o/dt = -omega e_o - dM_t/dt omega (v_L - v_f)
+    V_c = V_t + k_o / (2 omega) |e_o|^2_(Gamma_w^-1):
+    dV_c/dt <= -|e_I|^2_G1 - |z_1|^2_G2 - |z_2|^2_G3 - k_o/2 (|w~|^2 + |e_o|^2)_(Gamma_w^-1)
+               - k_o/omega e_o^T Gamma_w^-1 dM_t/dt omega (v_L - v_f)
+
+(|w~|^2 - w~.e_o + |e_o|^2 >= (|w~|^2 + |e_o|^2)/2): V_c decreases but for the last term,
+which is as small as M_t's rate of change along the path (tests/test_rigid_chain.py checks
+dV_t/dt against the first line and V_c on the rigid-chain plant). v_f, f_f follow w^ in u^
+(u^ = [w^; tau^; v_f; f_f]); they start at zero (at rest, v_f = v_L). The dead zone holds the
+tracking-error term only. The defaults (k_o = 50 1/s, omega = 30 rad/s) were chosen by
+measurement (``coopmanip targets rigid-chain``, README).
+
+A joint-torque bias maps to w = A tau_d, which varies with the configuration: (11b) alone
+leaves a residual (SPEC section 11) that the composite term mostly removes.
 """
 
 from __future__ import annotations
@@ -83,6 +114,11 @@ GAMMA_W_DEFAULT = (3000.0, 3000.0, 3000.0, 4.0, 4.0, 4.0)
 ESTIMATE_BOUND_DEFAULT = 25.0
 GAMMA_TAU_DEFAULT = 0.05
 DEAD_ZONE_DEFAULT = 1e-4
+#: the composite term (module docstring): k_o [1/s] and the filter's omega [rad/s]; measured
+#: (k_o, omega) = (20, 30), (50, 30), (50, 60), (100, 30) all hold 26 of 27 targets, (50, 15)
+#: 21 (undisturbed worse than 1.2 x: the filter lags)
+PREDICTION_RATE_DEFAULT = 50.0
+OBSERVER_BANDWIDTH_DEFAULT = 30.0
 
 
 class RigidChainControllerConfig(WithAllocation):
@@ -95,6 +131,7 @@ class RigidChainControllerConfig(WithAllocation):
         sigma_w: Sigma_w, (6,), >= 0 (0: the proof's law; > 0: sigma-modification).
         squeeze: commanded internal wrench z_sq, 6(n-1) values, or None (zero).
         estimate_bound: projection bound on each |w^_k| [N, N m], or None.
+        prediction_rate, observer_bandwidth: the composite term's k_o and omega.
     """
 
     kind: Literal["rigid_chain"] = "rigid_chain"
@@ -126,6 +163,20 @@ class RigidChainControllerConfig(WithAllocation):
         "run's initial state (A tau^'s load-space gain A Gamma_tau A^T is Gamma_w there)",
     )
     sigma_tau: float = Field(0.0, ge=0, allow_inf_nan=False)
+    prediction_rate: float = Field(
+        PREDICTION_RATE_DEFAULT,
+        ge=0,
+        allow_inf_nan=False,
+        description="k_o [1/s]: the composite term's rate, w^ towards the filtered plant's "
+        "disturbance w_o (0: the tracking-error law (11b) alone)",
+    )
+    observer_bandwidth: float = Field(
+        OBSERVER_BANDWIDTH_DEFAULT,
+        gt=0,
+        allow_inf_nan=False,
+        description="omega [rad/s]: the bandwidth of the filter H = omega / (s + omega) that "
+        "gives w_o",
+    )
 
     @model_validator(mode="after")
     def _shapes(self) -> RigidChainControllerConfig:
@@ -175,11 +226,14 @@ class RigidChainControllerConfig(WithAllocation):
             dead_zone=self.dead_zone,
             integral=not self.adaptive if self.integral == "auto" else bool(self.integral),
             matched_joint_gain=self.joint_bias and self.gamma_tau == "matched",
+            prediction_rate=self.prediction_rate,
+            observer_bandwidth=self.observer_bandwidth,
         )
 
 
 class RigidChainController(Controller):
-    """The rigid-chain law (module docstring). Internal state: e_I (6,), u_hat = w^ (6,).
+    """The rigid-chain law (module docstring). Internal state: e_I (6,), u_hat = [w^ (6,);
+    tau^ (N,) with a joint-bias estimate; v_f, f_f (6,) each with the composite term].
 
     Args:
         team, reference: the model and the load-pose reference.
@@ -194,6 +248,8 @@ class RigidChainController(Controller):
         matched_joint_gain: with a joint-bias estimate, its gain Gamma_tau (N x N) is
             A0^+ diag(gamma_w[:6]) A0^+T (+ 1e-3 of its smallest gain times I) at the state
             :meth:`start` is given (else diag(gamma_w[6:])).
+        prediction_rate, observer_bandwidth: k_o [1/s] (0: no composite term) and omega
+            [rad/s] of the composite term.
         implementation: "fast" (compiled kernel, also the compiled loop's) or "reference"
             (numpy on coopmanip.model.rigid_chain's A, M_t, b_t, line by line); tests hold
             them equal.
@@ -218,9 +274,13 @@ class RigidChainController(Controller):
         dead_zone: float = 0.0,
         integral: bool = True,
         matched_joint_gain: bool = False,
+        prediction_rate: float = 0.0,
+        observer_bandwidth: float = OBSERVER_BANDWIDTH_DEFAULT,
         implementation: str = "fast",
     ) -> None:
         self.team = team
+        self.prediction_rate = float(prediction_rate)
+        self.observer_bandwidth = float(observer_bandwidth)
         self.reference = reference
         self.matched_joint_gain = bool(matched_joint_gain)
         self.integral = bool(integral)
@@ -269,7 +329,8 @@ class RigidChainController(Controller):
         return f"rigid_chain-{'adaptive' if self.adaptive else 'base'}"
 
     def initial_internal(self) -> ControllerInternal:
-        return ControllerInternal(np.zeros(6), np.zeros(len(self.gamma_w)))
+        extra = 12 if self.prediction_rate > 0 else 0
+        return ControllerInternal(np.zeros(6), np.zeros(len(self.gamma_w) + extra))
 
     def no_compiled_form(self) -> str:
         if not self._started:
@@ -288,6 +349,7 @@ class RigidChainController(Controller):
             gamma_w=self.gamma_w, sigma_w=self.sigma_w, gamma_tau=self.gamma_tau.ravel(),
             squeeze=self.squeeze,
             bound=self.estimate_bound or 0.0, dead_zone=self.dead_zone, adaptive=self.adaptive,
+            prediction=[self.prediction_rate, self.observer_bandwidth],
         )  # fmt: skip
         return CompiledLaw(LAW_RIGID_CHAIN, fp, ip)
 
@@ -302,7 +364,7 @@ class RigidChainController(Controller):
         if q is None:
             q = self.team.update(s)
         x_r, dx_r, ddx_r = self.reference(t)
-        w_hat = internal.u_hat.copy() if self.adaptive else np.zeros(len(self.gamma_w))
+        w_hat = internal.u_hat.copy() if self.adaptive else np.zeros(len(internal.u_hat))
         if self.implementation == "fast":
             u, du, e_P, e_D, z1, z2 = rigid_chain_kernel(
                 self.team.arm_offsets, self.team.mass_kg, q.T, q.T_inv, q.dT, q.deta, q.I_w,
@@ -310,6 +372,7 @@ class RigidChainController(Controller):
                 x_r, dx_r, ddx_r, internal.e_I, w_hat, self.K_I, self.K_P, self.K_D, self.G1,
                 self.G2, self.gamma_w, self.sigma_w, self.gamma_tau, self.adaptive,
                 self.squeeze, self.estimate_bound or 0.0, self.dead_zone,
+                np.array([self.prediction_rate, self.observer_bandwidth]),
             )  # fmt: skip
         else:
             u, du, e_P, e_D, z1, z2 = self._readable(q, s, x_r, dx_r, ddx_r, internal.e_I, w_hat)
@@ -349,26 +412,41 @@ class RigidChainController(Controller):
         e_D = dx_r - dx_L
         a = ddx_r + self.K_D * e_D + self.K_P * e_P + self.K_I * e_I
         dv_c = q.TT @ a + q.dTT @ dx_L
-        w_L, tau_d = w_hat[:6], w_hat[6:]
+        w_L, tau_d = w_hat[:6], w_hat[6 : len(self.gamma_w)]
         h = q.G_pinv @ (q.M @ dv_c + q.b_L - w_L) + internal_wrench_basis(q.r) @ self.squeeze
         tau = rigid_grasp_torques(tm, q, s, dv_c, h)
         if tau_d.size:
             tau = tau - tau_d  # so that A tau = M_t dv_c + b_t - (w_L^ + A tau_d^)
         z1 = -self.G1 * e_I - e_P
         z2 = -self.G2 * z1 + e_I + self.G1 * e_P + e_D
+        ne = len(self.gamma_w)
+        du = np.zeros(len(w_hat))
         if self.adaptive and np.linalg.norm(z2 / self.G2) >= self.dead_zone:
             Lambda_t = q.TT_inv @ np.linalg.inv(rc.M_t)
             g = Lambda_t.T @ z2
-            du = -self.gamma_w[:6] * (g + self.sigma_w[:6] * w_hat[:6])
+            du[:6] = -self.gamma_w[:6] * (g + self.sigma_w[:6] * w_hat[:6])
             if tau_d.size:  # the regressor of w = w_L + A tau_d is [I_6, A]
-                du_tau = -self.gamma_tau @ (rc.A.T @ g + self.sigma_w[6:] * tau_d)
-                du = np.concatenate([du, du_tau])
-            if self.estimate_bound is not None:
-                out = (np.abs(w_hat) >= self.estimate_bound) & (np.sign(du) == np.sign(w_hat))
-                du[out] = 0.0
-        else:
-            du = np.zeros(len(self.gamma_w))
+                du[6:ne] = -self.gamma_tau @ (rc.A.T @ g + self.sigma_w[6:] * tau_d)
+        if self.adaptive and self.prediction_rate > 0:  # the composite term (docstring)
+            w_tot = w_L + (rc.A @ tau_d if tau_d.size else 0.0)
+            w_obs, dvf = self.observed_disturbance(rc.M_t, s.v_L, w_hat)
+            du[:6] -= self.prediction_rate * (w_tot - w_obs)
+            du[ne : ne + 6] = dvf
+            f = rc.M_t @ dv_c - w_tot
+            du[ne + 6 : ne + 12] = self.observer_bandwidth * (f - w_hat[ne + 6 :])
+        if self.adaptive and self.estimate_bound is not None:
+            est, d_est = w_hat[:ne], du[:ne]
+            d_est[(np.abs(est) >= self.estimate_bound) & (np.sign(d_est) == np.sign(est))] = 0.0
         return np.concatenate([h, tau]), du, e_P, e_D, z1, z2
+
+    def observed_disturbance(self, M_t: Array, v_L: Array, u_hat: Array) -> tuple[Array, Array]:
+        """The filtered plant's load-space disturbance, w_o = M_t omega (v_L - v_f) - f_f, and
+        dv_f/dt = omega (v_L - v_f), from the filter states v_f, f_f that follow the estimate in
+        u_hat (module docstring, "The composite term")."""
+        ne = len(self.gamma_w)
+        vf, ff = u_hat[ne : ne + 6], u_hat[ne + 6 : ne + 12]
+        dvf = self.observer_bandwidth * (v_L - vf)
+        return M_t @ dvf - ff, dvf
 
 
 def rigid_chain_update_map(q: TeamQuantities, s: TeamState, team: TeamModel) -> Array:
@@ -398,10 +476,12 @@ def rigid_chain_update_map(q: TeamQuantities, s: TeamState, team: TeamModel) -> 
 @njit(cache=True)
 def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta,
                        v_L, dq, xr, dxr, ddxr, e_I, w_hat, K_I, K_P, K_D, G1, G2, gamma_w,
-                       sigma_w, gamma_tau, adaptive, squeeze, bound, dead_zone):  # fmt: skip
+                       sigma_w, gamma_tau, adaptive, squeeze, bound, dead_zone,
+                       prediction):  # fmt: skip
     """The rigid-chain law, one step (module docstring), block by block per arm: returns
-    u_c = [h; tau] (6n+N,), dw^/dt (6,), e_P, e_D, z1, z2 (6,). M_t = M + sum_i X_i^T B_i X_i
-    with X_i = J_i^-1 G_i^T (so A B A^T without forming A)."""
+    u_c = [h; tau] (6n+N,), du^/dt, e_P, e_D, z1, z2 (6,); prediction = [k_o, omega] of the
+    composite term. M_t = M + sum_i X_i^T B_i X_i with X_i = J_i^-1 G_i^T (so A B A^T without
+    forming A)."""
     n = offs.shape[0] - 1
     N = dq.shape[0]
     e_P, e_D, dv = load_pid_acceleration(xr, dxr, ddxr, p_L, eta, v_L, deta, e_I, K_I, K_P,
@@ -410,7 +490,7 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
     for k in range(6):
         F[k] -= w_hat[k]
     h = mv(Gp, F)
-    U = w_hat.shape[0]  # 6 (load wrench) or 6 + N (and a joint-torque bias)
+    U = gamma_w.shape[0]  # 6 (load wrench) or 6 + N (and a joint-torque bias)
     for j in range(1, n):  # N_G squeeze: h_j += e, h_1 -= G_1^-1 G_j e
         e = squeeze[6 * (j - 1) : 6 * j]
         d = r[j] - r[0]
@@ -427,11 +507,13 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
         for k in range(N):
             u[6 * n + k] -= w_hat[6 + k]
     z1, z2 = backstepping_errors(G1, G2, e_I, e_P, e_D)
-    du = np.zeros(U)
+    du = np.zeros(w_hat.shape[0])
     zn = 0.0  # |z_2 / G2|: z_2 in units of the pose error (m, rad) it mostly is
     for k in range(6):
         zn += (z2[k] / G2[k]) ** 2
-    if not adaptive or np.sqrt(zn) < dead_zone:
+    gradient = np.sqrt(zn) >= dead_zone
+    k_o, om = prediction[0], prediction[1]
+    if not adaptive or not (gradient or k_o > 0):
         return u, du, e_P, e_D, z1, z2
     Mt = np.zeros((6, 6))
     for k in range(3):
@@ -449,20 +531,34 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
         BX = np.ascontiguousarray(B[a0:a1, a0:a1]) @ X
         Mt += X.T @ BX
         Xs[a0:a1] = X
-    y = np.empty(6)  # TT^-T z2
-    y[:3] = z2[:3]
-    y[3:] = mtv(Ti, z2[3:])
-    g = lu_solve(0.5 * (Mt + Mt.T), y.reshape((6, 1)))[:, 0]  # Lambda_t^T z2
-    if U > 6:
-        gj = mv(Xs, g)  # A^T Lambda_t^T z2
-    for k in range(6):
-        du[k] = -gamma_w[k] * (g[k] + sigma_w[k] * w_hat[k])
-    if U > 6:  # d tau^/dt = -Gamma_tau (A^T Lambda_t^T z2 + Sigma_tau tau^)
-        for k in range(N):
-            gj[k] += sigma_w[6 + k] * w_hat[6 + k]
-        dt_ = mv(gamma_tau, gj)
-        for k in range(N):
-            du[6 + k] = -dt_[k]
+    if gradient:
+        y = np.empty(6)  # TT^-T z2
+        y[:3] = z2[:3]
+        y[3:] = mtv(Ti, z2[3:])
+        g = lu_solve(0.5 * (Mt + Mt.T), y.reshape((6, 1)))[:, 0]  # Lambda_t^T z2
+        for k in range(6):
+            du[k] = -gamma_w[k] * (g[k] + sigma_w[k] * w_hat[k])
+        if U > 6:  # d tau^/dt = -Gamma_tau (A^T Lambda_t^T z2 + Sigma_tau tau^)
+            gj = mv(Xs, g)  # A^T Lambda_t^T z2
+            for k in range(N):
+                gj[k] += sigma_w[6 + k] * w_hat[6 + k]
+            dt_ = mv(gamma_tau, gj)
+            for k in range(N):
+                du[6 + k] = -dt_[k]
+    if k_o > 0:  # the prediction error of the filtered plant (module docstring)
+        w_tot = w_hat[:6].copy()  # w^ = w_L^ + A tau^
+        if U > 6:
+            w_tot += mtv(Xs, w_hat[6:U])
+        vf, ff = w_hat[U : U + 6], w_hat[U + 6 : U + 12]
+        f = mv(Mt, dv) - w_tot
+        dvf = np.empty(6)
+        for k in range(6):
+            dvf[k] = om * (v_L[k] - vf[k])
+        w_obs = mv(Mt, dvf) - ff
+        for k in range(6):
+            du[k] -= k_o * (w_tot[k] - w_obs[k])
+            du[U + k] = dvf[k]
+            du[U + 6 + k] = om * (f[k] - ff[k])
     for k in range(U):
         if bound > 0 and abs(w_hat[k]) >= bound and du[k] * w_hat[k] > 0:
             du[k] = 0.0

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..control.controller import AdaptiveController, ControllerInternal
 from ..geometry import Array
+from ..model.rigid_chain import rigid_chain
 from ..model.team import TeamState
 from ..plant.base import PlantInput
 from ..plant.ideal import IdealPlant, pack, unpack
@@ -142,15 +143,18 @@ class RigidChainContinuousLog:
     dV_pred: Array
     e_P: Array
     w_hat: Array
+    V_c: Array
 
 
 def simulate_rigid_chain_continuous(
     controller: Any, plant: Any, t_end_s: float, dt_s: float, w_ext: Array
 ) -> RigidChainContinuousLog:
     """Integrate the rigid-chain plant (SPEC 11a, coopmanip.plant.rigid_chain_plant) and the
-    rigid-chain controller's e_I and w^ together by RK4, the law evaluated in every stage,
+    rigid-chain controller's e_I and u^ together by RK4, the law evaluated in every stage,
     under a constant external load wrench w_ext (6,): the system the proof of
-    coopmanip.control.rigid_chain is about."""
+    coopmanip.control.rigid_chain is about. Logs V_t, its derivative as derived (dV_pred) and,
+    with the composite term (k_o > 0), V_c = V_t + k_o / (2 omega) |w - w_o|^2_(Gamma_w^-1)
+    (V_c = V_t without it)."""
     w = np.asarray(w_ext, float)
     ny = plant.y.size
 
@@ -166,8 +170,9 @@ def simulate_rigid_chain_continuous(
 
     y = np.concatenate([plant.y, controller.internal.e_I, controller.internal.u_hat])
     steps = int(round(t_end_s / dt_s))
-    ts, V, dVp, eP, wh = [], [], [], [], []
+    ts, V, dVp, eP, wh, Vc = [], [], [], [], [], []
     G1, G2, G3, gam = controller.G1, controller.G2, controller.G3, controller.gamma_w
+    k_o, om = controller.prediction_rate, controller.observer_bandwidth
     for k in range(steps + 1):
         t = k * dt_s
         k1, cmd = f(t, y)
@@ -179,7 +184,15 @@ def simulate_rigid_chain_continuous(
             0.5 * (lt.e_I @ lt.e_I + lt.z1 @ lt.z1 + lt.z2 @ lt.z2)
             + 0.5 * float(w_err @ (w_err / gam[:6]))
         )
-        dVp.append(-(lt.e_I @ (G1 * lt.e_I) + lt.z1 @ (G2 * lt.z1) + lt.z2 @ (G3 * lt.z2)))
+        dV = -(lt.e_I @ (G1 * lt.e_I) + lt.z1 @ (G2 * lt.z1) + lt.z2 @ (G3 * lt.z2))
+        e_o = np.zeros(6)
+        if k_o > 0:
+            s = plant.state(y[:ny])[0]
+            M_t = rigid_chain(controller.team.update(s), s, controller.team.arm_slices).M_t
+            e_o = w - controller.observed_disturbance(M_t, s.v_L, internal.u_hat)[0]
+            dV -= k_o * float(w_err @ ((w_err - e_o) / gam[:6]))
+        dVp.append(dV)
+        Vc.append(V[-1] + k_o / (2 * om) * float(e_o @ (e_o / gam[:6])))
         eP.append(lt.e_P.copy())
         wh.append(internal.u_hat[:6].copy())
         if k == steps:
@@ -189,5 +202,5 @@ def simulate_rigid_chain_continuous(
         k4, _ = f(t + dt_s, y + dt_s * k3)
         y = y + dt_s / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return RigidChainContinuousLog(
-        np.array(ts), np.array(V), np.array(dVp), np.array(eP), np.array(wh)
+        np.array(ts), np.array(V), np.array(dVp), np.array(eP), np.array(wh), np.array(Vc)
     )
