@@ -528,8 +528,21 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
         GiT[1, 3], GiT[1, 5] = -ri[2], ri[0]
         GiT[2, 3], GiT[2, 4] = ri[1], -ri[0]
         X = lu_solve(np.ascontiguousarray(J[6 * i : 6 * i + 6, a0:a1]), GiT)
-        BX = np.ascontiguousarray(B[a0:a1, a0:a1]) @ X
-        Mt += X.T @ BX
+        m = a1 - a0  # Mt += X^T B_i X (loops: BLAS calls cost more at 6 x 6)
+        BX = np.zeros((m, 6))
+        for j in range(m):
+            for k in range(m):
+                bjk = B[a0 + j, a0 + k]
+                for c in range(6):
+                    BX[j, c] += bjk * X[k, c]
+        for a in range(6):
+            for c in range(a, 6):
+                acc = 0.0
+                for j in range(m):
+                    acc += X[j, a] * BX[j, c]
+                Mt[a, c] += acc
+                if c != a:
+                    Mt[c, a] += acc
         Xs[a0:a1] = X
     if gradient:
         y = np.empty(6)  # TT^-T z2
