@@ -116,6 +116,36 @@ def test_the_joint_bias_estimate_form_equals_the_readable_one(paper):
         assert out.any() and (d_est[out] * est[out] <= 0).all()  # |w^_k| <= bound kept
 
 
+def test_the_estimate_holds_on_a_joint_stop_and_the_filters_run_on(paper):
+    """limit_margin_rad: with a joint within the margin of its URDF limit, du^/dt is zero on
+    the estimate (w^, tau^) and not on the filter states, in both forms; 0.03 rad further
+    away the estimate moves again; margin 0 turns the hold off."""
+    import dataclasses
+
+    rng = np.random.default_rng(82)
+    tm = paper.model
+    cfg = RigidChainControllerConfig(joint_bias=True, dead_zone=0.0, limit_margin_rad=0.02)
+    forms = [cfg.build(tm, _reference(paper)) for _ in range(2)]
+    forms[1].implementation = "reference"
+    off = RigidChainControllerConfig(joint_bias=True, dead_zone=0.0, limit_margin_rad=0.0)
+    free = off.build(tm, _reference(paper))
+    ne = 6 + tm.N
+    s0 = random_state(paper, rng, spread=0.1)
+    internal = ControllerInternal(rng.normal(size=6) * 0.02, rng.normal(size=ne + 12))
+    for c in forms + [free]:
+        c.start(s0)
+    for joint, side in ((2, "lower"), (9, "upper")):
+        for gap, held in ((0.01, True), (0.05, False)):
+            q = s0.q.copy()
+            q[joint] = tm.q_lower[joint] + gap if side == "lower" else tm.q_upper[joint] - gap
+            s = dataclasses.replace(s0, q=q)
+            for c in forms:
+                du = c.evaluate(s, 1.0, internal)[2]
+                assert (np.abs(du[:ne]).max() == 0.0) == held, (joint, gap, c.implementation)
+                assert np.abs(du[ne:]).max() > 0  # the filters run on
+            assert np.abs(free.evaluate(s, 1.0, internal)[2][:ne]).max() > 0
+
+
 def test_the_matched_joint_gain_is_gamma_w_in_load_space(paper):
     """Gamma_tau = A0^+ diag(Gamma_w) A0^+T (+ a null-space floor): A0 Gamma_tau A0^T equals
     diag(Gamma_w) at the start state, Gamma_tau is symmetric positive definite; a scalar

@@ -64,7 +64,7 @@ TRADITIONAL_LAYOUT = PackedLayout([("K_I", 6), ("K_P", 6), ("K_D", 6), ("G4", 6)
 DECENTRALIZED_LAYOUT = PackedLayout([("lam", 2), ("K_D", 6), ("Gamma", 7)])
 
 
-def RIGID_CHAIN_LAYOUT_N(n: int, U: int) -> PackedLayout:  # noqa: N802  (a layout, like the others)
+def RIGID_CHAIN_LAYOUT_N(n: int, U: int, N: int) -> PackedLayout:  # noqa: N802  (a layout)
     return PackedLayout(
         [
             ("K_I", 6),
@@ -79,6 +79,9 @@ def RIGID_CHAIN_LAYOUT_N(n: int, U: int) -> PackedLayout:  # noqa: N802  (a layo
             ("bound", 1),
             ("dead_zone", 1),
             ("prediction", 2),
+            ("q_lower", N),
+            ("q_upper", N),
+            ("limit_margin", 1),
         ],  # fmt: skip
         ["adaptive"],
     )
@@ -98,7 +101,7 @@ def ifield(ip, j):
 
 @njit(cache=True)
 def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ,
-             B, b_R, r, p, p_L, eta, v_L, dq, xr, dxr, ddxr, e_I, u_hat):  # fmt: skip
+             B, b_R, r, p, p_L, eta, v_L, q, dq, xr, dxr, ddxr, e_I, u_hat):  # fmt: skip
     """One evaluation of the law with code ``code`` and parameters (fp, ip), at the model
     quantities of one state (names of coopmanip.model.team.TeamQuantities) and the reference
     row (xr, dxr, ddxr). e_I (S,), u_hat (U,): the internal state (read only).
@@ -122,6 +125,7 @@ def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, 
             ffield(fp, ip, 7).reshape((ffield(fp, ip, 5).shape[0] - 6,
                                        ffield(fp, ip, 5).shape[0] - 6)), adaptive,
             ffield(fp, ip, 8), ffield(fp, ip, 9)[0], ffield(fp, ip, 10)[0], ffield(fp, ip, 11),
+            q, ffield(fp, ip, 12), ffield(fp, ip, 13), ffield(fp, ip, 14)[0],
         )  # fmt: skip
         return u, du, e_P, e_D, z1, z2, uh
     if code == LAW_TRADITIONAL:

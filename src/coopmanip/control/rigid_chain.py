@@ -78,6 +78,13 @@ dV_t/dt against the first line and V_c on the rigid-chain plant). v_f, f_f follo
 tracking-error term only. The defaults (k_o = 50 1/s, omega = 30 rad/s) were chosen by
 measurement (``coopmanip targets rigid-chain``, README).
 
+Joint stops (``limit_margin_rad``): on a joint's position limit the plant is not (11a) (the
+stop's reaction joins w and no load-space wrench can move the joint through it), and both
+terms would wind the estimate up to its bound; while any joint is within the margin of its
+URDF limit the estimate holds (the filter states run on). Measured: the paper scene at base
+radius 0.6 m, load height 0.25 m rests a joint on its stop for 94 % of the run, and the
+estimate then made it 1.4 x worse than the non-adaptive law; with the hold it is 1.00 x.
+
 A joint-torque bias maps to w = A tau_d, which varies with the configuration: (11b) alone
 leaves a residual (SPEC section 11) that the composite term mostly removes.
 """
@@ -119,6 +126,8 @@ DEAD_ZONE_DEFAULT = 1e-4
 #: 21 (undisturbed worse than 1.2 x: the filter lags)
 PREDICTION_RATE_DEFAULT = 50.0
 OBSERVER_BANDWIDTH_DEFAULT = 30.0
+#: the estimate holds while a joint is this close [rad] to its stop (anti-windup, docstring)
+LIMIT_MARGIN_DEFAULT = 0.02
 
 
 class RigidChainControllerConfig(WithAllocation):
@@ -132,6 +141,7 @@ class RigidChainControllerConfig(WithAllocation):
         squeeze: commanded internal wrench z_sq, 6(n-1) values, or None (zero).
         estimate_bound: projection bound on each |w^_k| [N, N m], or None.
         prediction_rate, observer_bandwidth: the composite term's k_o and omega.
+        limit_margin_rad: the estimate holds while a joint is this close to a stop (0: off).
     """
 
     kind: Literal["rigid_chain"] = "rigid_chain"
@@ -176,6 +186,13 @@ class RigidChainControllerConfig(WithAllocation):
         allow_inf_nan=False,
         description="omega [rad/s]: the bandwidth of the filter H = omega / (s + omega) that "
         "gives w_o",
+    )
+    limit_margin_rad: float = Field(
+        LIMIT_MARGIN_DEFAULT,
+        ge=0,
+        allow_inf_nan=False,
+        description="no estimate update while a joint is within this [rad] of its position "
+        "limit (the URDF's): on a joint stop the plant is not (11a) (0: off)",
     )
 
     @model_validator(mode="after")
@@ -228,6 +245,7 @@ class RigidChainControllerConfig(WithAllocation):
             matched_joint_gain=self.joint_bias and self.gamma_tau == "matched",
             prediction_rate=self.prediction_rate,
             observer_bandwidth=self.observer_bandwidth,
+            limit_margin=self.limit_margin_rad,
         )
 
 
@@ -250,6 +268,8 @@ class RigidChainController(Controller):
             :meth:`start` is given (else diag(gamma_w[6:])).
         prediction_rate, observer_bandwidth: k_o [1/s] (0: no composite term) and omega
             [rad/s] of the composite term.
+        limit_margin: no estimate update while a joint is within this of its position limit
+            [rad] (0: off).
         implementation: "fast" (compiled kernel, also the compiled loop's) or "reference"
             (numpy on coopmanip.model.rigid_chain's A, M_t, b_t, line by line); tests hold
             them equal.
@@ -276,9 +296,11 @@ class RigidChainController(Controller):
         matched_joint_gain: bool = False,
         prediction_rate: float = 0.0,
         observer_bandwidth: float = OBSERVER_BANDWIDTH_DEFAULT,
+        limit_margin: float = 0.0,
         implementation: str = "fast",
     ) -> None:
         self.team = team
+        self.limit_margin = float(limit_margin)
         self.prediction_rate = float(prediction_rate)
         self.observer_bandwidth = float(observer_bandwidth)
         self.reference = reference
@@ -344,12 +366,13 @@ class RigidChainController(Controller):
             return None
         from .laws import LAW_RIGID_CHAIN, RIGID_CHAIN_LAYOUT_N
 
-        fp, ip = RIGID_CHAIN_LAYOUT_N(self.team.n, len(self.gamma_w)).pack(
+        fp, ip = RIGID_CHAIN_LAYOUT_N(self.team.n, len(self.gamma_w), self.team.N).pack(
             K_I=self.K_I, K_P=self.K_P, K_D=self.K_D, G1=self.G1, G2=self.G2,
             gamma_w=self.gamma_w, sigma_w=self.sigma_w, gamma_tau=self.gamma_tau.ravel(),
             squeeze=self.squeeze,
             bound=self.estimate_bound or 0.0, dead_zone=self.dead_zone, adaptive=self.adaptive,
             prediction=[self.prediction_rate, self.observer_bandwidth],
+            q_lower=self.team.q_lower, q_upper=self.team.q_upper, limit_margin=self.limit_margin,
         )  # fmt: skip
         return CompiledLaw(LAW_RIGID_CHAIN, fp, ip)
 
@@ -372,7 +395,8 @@ class RigidChainController(Controller):
                 x_r, dx_r, ddx_r, internal.e_I, w_hat, self.K_I, self.K_P, self.K_D, self.G1,
                 self.G2, self.gamma_w, self.sigma_w, self.gamma_tau, self.adaptive,
                 self.squeeze, self.estimate_bound or 0.0, self.dead_zone,
-                np.array([self.prediction_rate, self.observer_bandwidth]),
+                np.array([self.prediction_rate, self.observer_bandwidth]), s.q,
+                self.team.q_lower, self.team.q_upper, self.limit_margin,
             )  # fmt: skip
         else:
             u, du, e_P, e_D, z1, z2 = self._readable(q, s, x_r, dx_r, ddx_r, internal.e_I, w_hat)
@@ -437,6 +461,13 @@ class RigidChainController(Controller):
         if self.adaptive and self.estimate_bound is not None:
             est, d_est = w_hat[:ne], du[:ne]
             d_est[(np.abs(est) >= self.estimate_bound) & (np.sign(d_est) == np.sign(est))] = 0.0
+        if (
+            self.limit_margin > 0
+            and (
+                (s.q < tm.q_lower + self.limit_margin) | (s.q > tm.q_upper - self.limit_margin)
+            ).any()
+        ):
+            du[:ne] = 0.0  # a joint on its stop: the plant is not (11a) there (docstring)
         return np.concatenate([h, tau]), du, e_P, e_D, z1, z2
 
     def observed_disturbance(self, M_t: Array, v_L: Array, u_hat: Array) -> tuple[Array, Array]:
@@ -477,10 +508,11 @@ def rigid_chain_update_map(q: TeamQuantities, s: TeamState, team: TeamModel) -> 
 def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta,
                        v_L, dq, xr, dxr, ddxr, e_I, w_hat, K_I, K_P, K_D, G1, G2, gamma_w,
                        sigma_w, gamma_tau, adaptive, squeeze, bound, dead_zone,
-                       prediction):  # fmt: skip
+                       prediction, q, q_lower, q_upper, limit_margin):  # fmt: skip
     """The rigid-chain law, one step (module docstring), block by block per arm: returns
     u_c = [h; tau] (6n+N,), du^/dt, e_P, e_D, z1, z2 (6,); prediction = [k_o, omega] of the
-    composite term. M_t = M + sum_i X_i^T B_i X_i with X_i = J_i^-1 G_i^T (so A B A^T without
+    composite term; no estimate update while a joint of q is within limit_margin of q_lower or
+    q_upper (> 0). M_t = M + sum_i X_i^T B_i X_i with X_i = J_i^-1 G_i^T (so A B A^T without
     forming A)."""
     n = offs.shape[0] - 1
     N = dq.shape[0]
@@ -575,4 +607,9 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
     for k in range(U):
         if bound > 0 and abs(w_hat[k]) >= bound and du[k] * w_hat[k] > 0:
             du[k] = 0.0
+    if limit_margin > 0:
+        for k in range(N):
+            if q[k] < q_lower[k] + limit_margin or q[k] > q_upper[k] - limit_margin:
+                du[:U] = 0.0  # the plant is not (11a) on a joint stop
+                break
     return u, du, e_P, e_D, z1, z2

@@ -278,7 +278,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     xr, dxr, ddxr = table[k, 0:6], table[k, 6:12], table[k, 12:18]  # (read-only views)
     u, du, e_P, e_D, z1, z2, uh = law_step(
         code, lfp, lip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ,
-        B, b_R, r, p, p_L, eta, v_L, dq, xr, dxr, ddxr, e_I, u_hat,
+        B, b_R, r, p, p_L, eta, v_L, q, dq, xr, dxr, ddxr, e_I, u_hat,
     )  # fmt: skip
     eI = e_I
     peak = np.max(np.abs(u))
