@@ -56,6 +56,10 @@ def _refused(res, code, *needles):
             ["reference.displacement", "singularity"],
         ),  # fmt: skip
         (["team.base_radius_m=3.0"], ["team.base_radius_m", "reach"]),
+        (
+            ["controller={kind: rigid_chain}", "control_period_s=0.02", "plant.timestep_s=0.001"],
+            ["controller.prediction_rate", "100.0", "control_period_s", "< 50"],
+        ),  # the composite term's Euler step
         (["load.mass_kg"], ["--set", "key=value"]),
     ],
 )

@@ -52,12 +52,14 @@ def config_error(exc: ValidationError, data: Any, source: str) -> ConfigError:
         loc = f"{loc}.kind" if loc else "kind"
         value = ctx.get("tag", value)
         msg = f"one of the kinds {ctx.get('expected_tags', '')}"
-    m = re.match(r"([A-Za-z_][\w.]*?)(?: = [^:]*)?: (.*)$", msg, re.S)
+    m = re.match(r"([A-Za-z_][\w.]*?)(?: = ([^:]*))?: (.*)$", msg, re.S)
     if m:  # a dotted field from the top of data, or else from where the error is
-        inner, msg = m.group(1), m.group(2)
+        inner, stated, msg = m.group(1), m.group(2), m.group(3)
         nested = f"{loc}.{inner}" if loc else inner
         loc = nested if lookup(data, inner) == "?" and lookup(data, nested) != "?" else inner
         value = lookup(data, loc)
+        if value == "?" and stated is not None:  # a default the user did not write
+            value = stated
     field = ".".join(x for x in (source, loc) if x)
     return ConfigError(field, value, msg)
 

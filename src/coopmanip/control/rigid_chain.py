@@ -74,9 +74,12 @@ With w~ = w - w^ and e_o = w - w_o, for a constant w on (11a),
 (|w~|^2 - w~.e_o + |e_o|^2 >= (|w~|^2 + |e_o|^2)/2): V_c decreases but for the last term,
 which is as small as M_t's rate of change along the path (tests/test_rigid_chain.py checks
 dV_t/dt against the first line and V_c on the rigid-chain plant). v_f, f_f follow w^ in u^
-(u^ = [w^; tau^; v_f; f_f]); they start at zero (at rest, v_f = v_L). The dead zone holds the
-tracking-error term only. The defaults (k_o = 50 1/s, omega = 30 rad/s) were chosen by
-measurement (``coopmanip targets rigid-chain``, README).
+(u^ = [w^; tau^; v_f; f_f]); they start at zero (at rest, v_f = v_L). The dead zone holds
+both terms (the filters run on): without it on the composite term, the estimate chases the
+model's own small mismatch with MuJoCo: measured 1.28 x the non-adaptive RMS (0.018 mm
+against 0.014 mm) on the UR5 + Jaco2 team at base radius 0.65 m, undisturbed. The defaults
+(k_o = 100 1/s, omega = 60 rad/s) were chosen by measurement (``coopmanip targets
+rigid-chain``, README).
 
 Joint stops (``limit_margin_rad``): on a joint's position limit the plant is not (11a) (the
 stop's reaction joins w and no load-space wrench can move the joint through it), and both
@@ -121,11 +124,14 @@ GAMMA_W_DEFAULT = (3000.0, 3000.0, 3000.0, 4.0, 4.0, 4.0)
 ESTIMATE_BOUND_DEFAULT = 25.0
 GAMMA_TAU_DEFAULT = 0.05
 DEAD_ZONE_DEFAULT = 1e-4
-#: the composite term (module docstring): k_o [1/s] and the filter's omega [rad/s]; measured
-#: (k_o, omega) = (20, 30), (50, 30), (50, 60), (100, 30) all hold 26 of 27 targets, (50, 15)
-#: 21 (undisturbed worse than 1.2 x: the filter lags)
-PREDICTION_RATE_DEFAULT = 50.0
-OBSERVER_BANDWIDTH_DEFAULT = 30.0
+#: the composite term (module docstring): k_o [1/s] and the filter's omega [rad/s]. Measured
+#: (coopmanip targets rigid-chain, and 30 scenes outside it, README): (50, 30) holds 27 + 28
+#: (the UR5 + Jaco2 team on a faster path 1.34 x undisturbed, a 6 N m shoulder saturation
+#: 0.88), (100, 60) 27 + 30, (200, 100) 27 + 30 with somewhat smaller ratios; (100, 60) keeps
+#: k_o Tc, omega Tc <= 0.1 at 1 kHz (the Euler step of the estimate and the filters must stay
+#: below 1: checked against control_period_s) and less gain on a measured twist's noise.
+PREDICTION_RATE_DEFAULT = 100.0
+OBSERVER_BANDWIDTH_DEFAULT = 60.0
 #: the estimate holds while a joint is this close [rad] to its stop (anti-windup, docstring)
 LIMIT_MARGIN_DEFAULT = 0.02
 
@@ -194,6 +200,24 @@ class RigidChainControllerConfig(WithAllocation):
         description="no estimate update while a joint is within this [rad] of its position "
         "limit (the URDF's): on a joint stop the plant is not (11a) (0: off)",
     )
+
+    def check_control_period(self, control_period_s: float) -> str | None:
+        """Why this configuration cannot run at control_period_s, or None: the loop advances
+        the estimate and the filters by explicit Euler steps, whose factors 1 - k_o Tc and
+        1 - omega Tc must stay positive (with the composite term)."""
+        if not self.adaptive or self.prediction_rate == 0:
+            return None
+        for name, rate in (
+            ("prediction_rate", self.prediction_rate),
+            ("observer_bandwidth", self.observer_bandwidth),
+        ):
+            if rate * control_period_s >= 1.0:
+                return (
+                    f"controller.{name} = {rate}: {name} x control_period_s must be below 1 "
+                    f"(the Euler step of the composite term; control_period_s = "
+                    f"{control_period_s} s allows < {1.0 / control_period_s:.4g})"
+                )
+        return None
 
     @model_validator(mode="after")
     def _shapes(self) -> RigidChainControllerConfig:
@@ -445,7 +469,8 @@ class RigidChainController(Controller):
         z2 = -self.G2 * z1 + e_I + self.G1 * e_P + e_D
         ne = len(self.gamma_w)
         du = np.zeros(len(w_hat))
-        if self.adaptive and np.linalg.norm(z2 / self.G2) >= self.dead_zone:
+        outside = np.linalg.norm(z2 / self.G2) >= self.dead_zone  # (the dead zone)
+        if self.adaptive and outside:
             Lambda_t = q.TT_inv @ np.linalg.inv(rc.M_t)
             g = Lambda_t.T @ z2
             du[:6] = -self.gamma_w[:6] * (g + self.sigma_w[:6] * w_hat[:6])
@@ -454,7 +479,8 @@ class RigidChainController(Controller):
         if self.adaptive and self.prediction_rate > 0:  # the composite term (docstring)
             w_tot = w_L + (rc.A @ tau_d if tau_d.size else 0.0)
             w_obs, dvf = self.observed_disturbance(rc.M_t, s.v_L, w_hat)
-            du[:6] -= self.prediction_rate * (w_tot - w_obs)
+            if outside:
+                du[:6] -= self.prediction_rate * (w_tot - w_obs)
             du[ne : ne + 6] = dvf
             f = rc.M_t @ dv_c - w_tot
             du[ne + 6 : ne + 12] = self.observer_bandwidth * (f - w_hat[ne + 6 :])
@@ -601,7 +627,8 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
             dvf[k] = om * (v_L[k] - vf[k])
         w_obs = mv(Mt, dvf) - ff
         for k in range(6):
-            du[k] -= k_o * (w_tot[k] - w_obs[k])
+            if gradient:  # (the dead zone holds both terms)
+                du[k] -= k_o * (w_tot[k] - w_obs[k])
             du[U + k] = dvf[k]
             du[U + 6 + k] = om * (f[k] - ff[k])
     for k in range(U):

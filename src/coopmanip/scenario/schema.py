@@ -177,6 +177,9 @@ class Scenario(Strict):
                         f"disturbances.{i}.joint = {d.joint}: arm {d.arm} has {nj} joints "
                         f"(0..{nj - 1})"
                     )
+        check = getattr(self.controller, "check_control_period", None)
+        if check is not None and (why := check(self.control_period_s)) is not None:
+            raise ValueError(why)
         for name, w in self.windows.items():
             if not (w.t0 < w.t1 <= self.duration_s + 1e-12):
                 raise ValueError(f"windows.{name}: need t0 < t1 <= duration_s")
