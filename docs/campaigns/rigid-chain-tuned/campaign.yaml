@@ -3,7 +3,7 @@ description: the rigid-chain law with its defaults and with gains tuned on the p
 scenario: paper-nominal
 controllers:
   rigid-chain: ["controller={kind: rigid_chain}"]
-  rigid-chain-tuned: ["controller={kind: rigid_chain, gamma_w: [998.1, 998.1, 998.1, 19.93, 19.93, 19.93], dead_zone: 0.0003345}"]
+  rigid-chain-tuned: ["controller={kind: rigid_chain, gamma_w: [10760, 10760, 10760, 1.883, 1.883, 1.883], dead_zone: 8.18e-05, prediction_rate: 351.9, observer_bandwidth: 233.0}"]
 faults:
   kinds: [torque_saturation, joint_failure, torque_bias]
   onset_s: [2.0, 6.0]

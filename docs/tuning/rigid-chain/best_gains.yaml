@@ -1,7 +1,9 @@
 scenario: paper
-objective_m: 0.007863954133676928
-trial: 24
+objective_m: 0.000612848072097671
+trial: 26
 set:
-  controller.gamma_w.0: 998.1005940854462
-  controller.gamma_w.3: 19.93216224909438
-  controller.dead_zone: 0.00033454033794185753
+  controller.gamma_w.0: 10760.112708509394
+  controller.gamma_w.3: 1.8825589421922824
+  controller.dead_zone: 8.178954570375703e-05
+  controller.prediction_rate: 351.94708148268137
+  controller.observer_bandwidth: 233.02676610774162

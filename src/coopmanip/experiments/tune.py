@@ -44,6 +44,8 @@ DEFAULT_SPACES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "controller.gamma_w.0": (100.0, 20000.0, True),
         "controller.gamma_w.3": (0.3, 20.0, True),
         "controller.dead_zone": (1e-5, 1e-3, True),
+        "controller.prediction_rate": (10.0, 400.0, True),
+        "controller.observer_bandwidth": (10.0, 300.0, True),
     },
 }
 
