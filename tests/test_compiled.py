@@ -332,6 +332,16 @@ EQUAL_RUNS = {
             "t_start_s: 0.2, t_end_s: 0.4}]",
         ],
     ),
+    "rigid-chain-twist-noise": (
+        "paper",
+        [
+            "controller={kind: rigid_chain}",
+            "plant.twist_noise_m_s=0.002",
+            "plant.twist_noise_rad_s=0.01",
+            DIST + "[{kind: load_wrench, wrench_w: [5, 0, -10, 0, 0, 1], t_start_s: 0.1, "
+            "t_end_s: 0.5}]",
+        ],
+    ),
     "a-two-physics-steps-per-control-step": (
         "paper",
         [DIST + "[]", "plant.timestep_s=0.0005", "plant.weld_timeconst_s=0.002"],

@@ -116,11 +116,13 @@ from .rigid_grasp import rigid_grasp_torques
 
 LOAD_ROWS = ("load_pos", "phi", "theta", "psi")
 #: defaults chosen by measurement on MuJoCo (README, "The rigid-chain adaptive law"): Gamma_w for
-#: the force rows and the (slower: higher moment gains oscillate, 6 and more diverge under a
-#: +50 % payload) moment rows; a projection bound on |w^_k| [N, N m] against wind-up under faults
-#: no load-space wrench can mend (a locked joint); a dead zone on |z_2 / G2| that keeps the estimate
-#: still at the nominal tracking error (~3e-5 undisturbed, 1e-3 and more under a disturbance)
-GAMMA_W_DEFAULT = (3000.0, 3000.0, 3000.0, 4.0, 4.0, 4.0)
+#: the force and moment rows: with the composite term doing most of the work, 300 / 0.4 hold
+#: the same targets as 3000 / 4 (the defaults of (11b) alone) and inject a tenth of a noisy
+#: twist's error (measured: 25 of 27 targets against 22 under 2 mm/s, 0.01 rad/s of twist
+#: noise); a projection bound on |w^_k| [N, N m] against wind-up under faults no load-space
+#: wrench can mend (a locked joint); a dead zone on |z_2 / G2| that keeps the estimate still at
+#: the nominal tracking error (~3e-5 undisturbed, 1e-3 and more under a disturbance)
+GAMMA_W_DEFAULT = (300.0, 300.0, 300.0, 0.4, 0.4, 0.4)
 ESTIMATE_BOUND_DEFAULT = 25.0
 GAMMA_TAU_DEFAULT = 0.05
 DEAD_ZONE_DEFAULT = 1e-4

@@ -80,6 +80,13 @@ class MujocoSettings(Strict):
         0.0, allow_inf_nan=False, description="joint torque sensors: bias [N m]"
     )
     torque_sensor_seed: int = Field(0, ge=0, description="seed of the sensors' noise")
+    twist_noise_m_s: float = Field(
+        0.0, ge=0, allow_inf_nan=False, description="measured load twist: linear noise std [m/s]"
+    )
+    twist_noise_rad_s: float = Field(
+        0.0, ge=0, allow_inf_nan=False, description="measured load twist: angular noise std [rad/s]"
+    )
+    twist_sensor_seed: int = Field(1, ge=0, description="seed of the twist's noise")
 
     @model_validator(mode="after")
     def _stable_welds(self) -> MujocoSettings:
@@ -385,6 +392,7 @@ class MujocoPlant:
     def reset(self) -> None:
         self._weld_cache = None
         self._sensor_rng = np.random.default_rng(self.settings.torque_sensor_seed)
+        self._twist_rng = np.random.default_rng(self.settings.twist_sensor_seed)
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[self.qadr] = self._q0
         mujoco.mj_forward(self.model, self.data)
@@ -461,7 +469,18 @@ class MujocoPlant:
             int(self.load_qadr),
             int(self.load_dadr),
         )
+        if self._twist_noisy:
+            v = v + self._twist_scale * self._twist_rng.standard_normal(6)
         return TeamState(q=q, dq=dq, p_L=p, eta_L=eta, v_L=v, tau_sensed=self.sense_torque())
+
+    @property
+    def _twist_noisy(self) -> bool:
+        return self.settings.twist_noise_m_s > 0 or self.settings.twist_noise_rad_s > 0
+
+    @property
+    def _twist_scale(self) -> Array:
+        s = self.settings
+        return np.repeat([s.twist_noise_m_s, s.twist_noise_rad_s], 3)
 
     def sense_torque(self) -> Array:
         """What the joint torque sensors read, (N,) [N m]: the torque each motor delivered
@@ -474,12 +493,18 @@ class MujocoPlant:
         return tau
 
     def sensor_noise_table(self, steps: int) -> Array:
-        """The sensors' bias + noise for the next ``steps`` calls of :meth:`sense_torque`, (steps,
-        N): the same draws, in the same order (the compiled loop reads them from this table)."""
+        """The sensors' errors for the next ``steps`` calls of :meth:`measure`, (steps, N + 6):
+        the torque sensors' bias + noise, then the twist's noise; the same draws, in the same
+        order (the compiled loop reads them from this table)."""
         s = self.settings
-        out = np.full((steps, self.team.N), s.torque_bias_nm)
+        out = np.zeros((steps, self.team.N + 6))
+        out[:, : self.team.N] = s.torque_bias_nm
         if s.torque_noise_nm > 0:
-            out += s.torque_noise_nm * self._sensor_rng.standard_normal((steps, self.team.N))
+            out[:, : self.team.N] += s.torque_noise_nm * self._sensor_rng.standard_normal(
+                (steps, self.team.N)
+            )
+        if self._twist_noisy:
+            out[:, self.team.N :] = self._twist_scale * self._twist_rng.standard_normal((steps, 6))
         return out
 
     def load_rotation(self) -> Array:

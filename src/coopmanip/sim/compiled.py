@@ -146,7 +146,8 @@ def _put(row, lo, f, v):
 #   consts = [fp (the loop's: team model, plant), the law's CompiledLaw.fp, the allocation
 #             layer's aconst]; ints = [ip (the loop's), the law's CompiledLaw.ip, lo (the log's
 #             column offsets)]; work = [e_I, u^ (the controller's state), astate, scratch];
-#   table (K, 18 + N) = [x_r, dx_r, ddx_r, the torque sensors' bias + noise] per step.
+#   table (K, 24 + N) = [x_r, dx_r, ddx_r, the torque sensors' bias + noise, the measured
+#             twist's noise] per step.
 # fp / ip are prefixes of consts / ints, in _unpack's order (pack_parameters, held by a
 # round-trip test); the controller's parameters stay its own (packed by its layout, read back
 # by its kernel through _views), the loop only places them.
@@ -249,7 +250,8 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     the allocation layer's bounds, disturbances, ctrl, Euler update and the pre-step part of
     log row k (module docstring, step 2).
 
-    table (K, 18 + N): [x_r, dx_r, ddx_r, the torque sensors' bias + noise] per step; qpos,
+    table (K, 24 + N): [x_r, dx_r, ddx_r, the torque sensors' bias + noise, the twist's
+    noise] per step; qpos,
     qvel, ctrl, act (actuator_force): MuJoCo's; Jw, dJw, Mw, nle, oMi, support: Pinocchio's
     (PinocchioViews); consts, ints: pack_run (the loop's constants, the controller's
     CompiledLaw parameters, whose code is ints[4], the allocation layer's constants, the log's
@@ -269,6 +271,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     e_I = state[:S]
     u_hat = state[S:]
     q, dq, p_L, eta, v_L = measure_kernel(qpos, qvel, q0, q1, d0, d1, la_q, la_v)
+    v_L += table[k, 18 + N : 24 + N]  # the twist sensor's noise (zero without)
     J, dJ, p = grasp_kinematics(Jw, dJw, oMi, frame_parent, frame_t, support, dq)
     B = symmetrize_upper(Mw)  # crba fills the upper triangle
     b_R = nle
