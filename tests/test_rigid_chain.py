@@ -234,9 +234,9 @@ def _late_rms(log):
 def test_on_mujoco_adaptation_rejects_constant_disturbances_and_leaves_tracking_alone():
     """Paper scene, MuJoCo: a constant load wrench, and a 3 N m bias on arm 1's joint 3, from
     3 s on; late-window RMS of the adaptive law (composite term, the default) at most 1/10 of
-    the non-adaptive one's (measured 0.02 / 0.02 and 0.06 / 0.05; (11b) alone: 0.18 / 0.04 and
-    1.00 / 0.21). Undisturbed: at most 1.2 x (measured 0.99 / 1.01), and (11b) alone equals the
-    non-adaptive law (the dead zone keeps its estimate still)."""
+    the non-adaptive one's (measured 0.01 / 0.02 and 0.03 / 0.03; (11b) alone: 0.18 / 0.04 and
+    1.00 / 0.21). Undisturbed: at most 1.2 x (measured 0.98 / 0.99), and (11b) alone with a dead
+    zone above the nominal error (1e-4) equals the non-adaptive law: its estimate stays still."""
     from coopmanip.experiments.job import run_scenario
 
     wrench = ("disturbances=[{kind: load_wrench, wrench_w: [5, 0, -10, 0, 0, 1], t_start_s: 3, "
@@ -246,7 +246,7 @@ def test_on_mujoco_adaptation_rejects_constant_disturbances_and_leaves_tracking_
     none = "disturbances=[]"
     runs = [(d, a) for d in (wrench, bias, none) for a in ("true", "false")]
     out = {}
-    for dist, adaptive in [*runs, (none, "true, prediction_rate: 0")]:
+    for dist, adaptive in [*runs, (none, "true, prediction_rate: 0, dead_zone: 1e-4")]:
         sc = load_scenario(
             "paper-nominal", [dist, f"controller={{kind: rigid_chain, adaptive: {adaptive}}}"]
         )
@@ -258,7 +258,9 @@ def test_on_mujoco_adaptation_rejects_constant_disturbances_and_leaves_tracking_
         pb, ab = _late_rms(out[dist, "false"])
         assert pa < bound * pb and aa < bound * ab, (dist, pa, pb, aa, ab)
     np.testing.assert_allclose(
-        out[none, "true, prediction_rate: 0"]["x_L"], out[none, "false"]["x_L"], atol=1e-7
+        out[none, "true, prediction_rate: 0, dead_zone: 1e-4"]["x_L"],
+        out[none, "false"]["x_L"],
+        atol=1e-7,
     )
 
 

@@ -120,12 +120,15 @@ LOAD_ROWS = ("load_pos", "phi", "theta", "psi")
 #: the same targets as 3000 / 4 (the defaults of (11b) alone) and inject a tenth of a noisy
 #: twist's error (measured: 25 of 27 targets against 22 under 2 mm/s, 0.01 rad/s of twist
 #: noise); a projection bound on |w^_k| [N, N m] against wind-up under faults no load-space
-#: wrench can mend (a locked joint); a dead zone on |z_2 / G2| that keeps the estimate still at
-#: the nominal tracking error (~3e-5 undisturbed, 1e-3 and more under a disturbance)
+#: wrench can mend (a locked joint); a dead zone on |z_2 / G2| [~m, rad], below which the
+#: estimate holds: 1e-4 (above the nominal error, ~3e-5, so the estimate stayed still
+#: undisturbed) limited the payload error to what the dead zone lets through (0.053 mm on the
+#: paper team with +50 %); 1e-5 holds the same 27 + 30 targets clean and 25 of 27 under twist
+#: noise, and tracks that payload to 0.012 mm (3e-5: a minimum-jerk hold 1.33 x, at 0.9 um)
 GAMMA_W_DEFAULT = (300.0, 300.0, 300.0, 0.4, 0.4, 0.4)
 ESTIMATE_BOUND_DEFAULT = 25.0
 GAMMA_TAU_DEFAULT = 0.05
-DEAD_ZONE_DEFAULT = 1e-4
+DEAD_ZONE_DEFAULT = 1e-5
 #: the composite term (module docstring): k_o [1/s] and the filter's omega [rad/s]. Measured
 #: (coopmanip targets rigid-chain, and 30 scenes outside it, README): (50, 30) holds 27 + 28
 #: (the UR5 + Jaco2 team on a faster path 1.34 x undisturbed, a 6 N m shoulder saturation
