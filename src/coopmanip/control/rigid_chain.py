@@ -574,9 +574,9 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
     zn = 0.0  # |z_2 / G2|: z_2 in units of the pose error (m, rad) it mostly is
     for k in range(6):
         zn += (z2[k] / G2[k]) ** 2
-    gradient = np.sqrt(zn) >= dead_zone
+    outside = np.sqrt(zn) >= dead_zone  # (the dead zone holds both terms)
     k_o, om = prediction[0], prediction[1]
-    if not adaptive or not (gradient or k_o > 0):
+    if not adaptive or not (outside or k_o > 0):
         return u, du, e_P, e_D, z1, z2
     Mt = np.zeros((6, 6))
     for k in range(3):
@@ -607,7 +607,7 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
                 if c != a:
                     Mt[c, a] += acc
         Xs[a0:a1] = X
-    if gradient:
+    if outside:
         y = np.empty(6)  # TT^-T z2
         y[:3] = z2[:3]
         y[3:] = mtv(Ti, z2[3:])
@@ -632,7 +632,7 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
             dvf[k] = om * (v_L[k] - vf[k])
         w_obs = mv(Mt, dvf) - ff
         for k in range(6):
-            if gradient:  # (the dead zone holds both terms)
+            if outside:
                 du[k] -= k_o * (w_tot[k] - w_obs[k])
             du[U + k] = dvf[k]
             du[U + 6 + k] = om * (f[k] - ff[k])
