@@ -169,6 +169,11 @@ class MujocoPlant:
     ) -> None:
         self.team = team
         self.settings = s = settings or MujocoSettings()
+        # the twist sensor's noise std per row (linear, angular), or None without noise
+        noisy = s.twist_noise_m_s > 0 or s.twist_noise_rad_s > 0
+        self._twist_scale = (
+            np.repeat([s.twist_noise_m_s, s.twist_noise_rad_s], 3) if noisy else None
+        )
         self._q0 = np.asarray(q0, float).copy()
         self.lockable = sorted(set(int(k) for k in lockable_joints))
         self.obstacles = list(obstacles)
@@ -469,18 +474,9 @@ class MujocoPlant:
             int(self.load_qadr),
             int(self.load_dadr),
         )
-        if self._twist_noisy:
+        if self._twist_scale is not None:
             v = v + self._twist_scale * self._twist_rng.standard_normal(6)
         return TeamState(q=q, dq=dq, p_L=p, eta_L=eta, v_L=v, tau_sensed=self.sense_torque())
-
-    @property
-    def _twist_noisy(self) -> bool:
-        return self.settings.twist_noise_m_s > 0 or self.settings.twist_noise_rad_s > 0
-
-    @property
-    def _twist_scale(self) -> Array:
-        s = self.settings
-        return np.repeat([s.twist_noise_m_s, s.twist_noise_rad_s], 3)
 
     def sense_torque(self) -> Array:
         """What the joint torque sensors read, (N,) [N m]: the torque each motor delivered
@@ -503,7 +499,7 @@ class MujocoPlant:
             out[:, : self.team.N] += s.torque_noise_nm * self._sensor_rng.standard_normal(
                 (steps, self.team.N)
             )
-        if self._twist_noisy:
+        if self._twist_scale is not None:
             out[:, self.team.N :] = self._twist_scale * self._twist_rng.standard_normal((steps, 6))
         return out
 

@@ -472,10 +472,8 @@ class CompiledLoop:
         state = np.concatenate([controller.internal.e_I, controller.internal.u_hat])
         self.work = np.concatenate([state, astate, scratch]).astype(float)
         N = team.N
-        # views of work (what control_step and finish_step advance in place)
-        self.state = self.work[: S + U]
-        self.astate = self.work[S + U : S + U + 2 * N + 1]
-        self.scratch = self.work[S + U + 2 * N + 1 :]
+        # views of work (what control_step and finish_step advance in place), in _work's layout
+        self.state, self.astate, self.scratch = _work.py_func(self.work, S, U, N)
         q0, q1, d0, d1 = (int(v) for v in self.mv.index[:4])
         self.qv, self.dqv = self.mv.qpos[q0:q1], self.mv.qvel[d0:d1]
         mv, pv = self.mv, self.pv
