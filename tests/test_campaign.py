@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
 import yaml
@@ -152,3 +153,66 @@ def test_the_builtin_campaign_through_the_cli(tmp_path):
     res = subprocess.run([sys.executable, "-m", "coopmanip.cli", *args], capture_output=True,
                          text=True)  # fmt: skip
     assert res.returncode == 2 and "faults.onset_s" in res.stderr and "Traceback" not in res.stderr
+
+
+# -- the scoring behind the summary, against values computed by hand --------------------------
+
+
+def test_the_success_rule_is_strictly_below_the_bound_and_not_diverged():
+    from coopmanip.experiments.campaign import succeeded
+
+    assert succeeded(False, 0.000999, 0.001)
+    assert not succeeded(False, 0.001, 0.001)  # at the bound: not below it
+    assert not succeeded(False, 0.0011, 0.001)
+    assert not succeeded(True, 0.0001, 0.001)  # a diverged run never succeeds
+    assert not succeeded(False, None, 0.001)  # nor one without a score
+    assert not succeeded(False, float("nan"), 0.001)
+
+
+def test_the_bootstrap_interval_is_the_binomial_one():
+    """The rate of n resamples of k successes of n is Binomial(n, k/n)/n, so the 2.5 and
+    97.5 percentiles of 2000 resamples are its quantiles (at least 5 sampling standard
+    deviations from the neighbouring ranks here): 18 of 20 gives [15/20, 20/20] (the 5 and
+    95 percentiles would give 16/20), 9 of 10 [7/10, 1], all or none a point."""
+    from scipy.stats import binom
+
+    from coopmanip.experiments.campaign import bootstrap_ci
+
+    for k, n in ((18, 20), (9, 10), (2, 4)):
+        s = np.array([1.0] * k + [0.0] * (n - k))
+        lo, hi = bootstrap_ci(s)
+        assert lo == pytest.approx(binom.ppf(0.025, n, k / n) / n)
+        assert hi == pytest.approx(binom.ppf(0.975, n, k / n) / n)
+    assert bootstrap_ci(np.ones(5)) == (1.0, 1.0)
+    assert bootstrap_ci(np.zeros(7)) == (0.0, 0.0)
+    assert bootstrap_ci(np.array([1.0, 1.0, 0.0]), seed=3) == bootstrap_ci(
+        np.array([1.0, 1.0, 0.0]), seed=3
+    )
+
+
+def test_the_summary_statistics_by_hand():
+    """Rates, nearest-rank quantiles with a diverged run as an infinite error, per kind."""
+    from coopmanip.experiments.campaign import statistics
+
+    def row(ctrl, kind, rms, ok):
+        return {"controller": ctrl, "kind": kind, "rms_pos_m": rms, "success": ok}
+
+    rows = [
+        row("a", "bias", 0.0004, True), row("a", "bias", 0.0001, True),
+        row("a", "dead", 0.0003, True), row("a", "dead", None, False),
+        row("a", "dead", 0.0002, True), row("b", "dead", 0.002, False),
+    ]  # fmt: skip
+    st = {(s["controller"], s["kind"]): s for s in statistics(rows, ["a", "b"], ["bias", "dead"])}
+    assert set(st) == {("a", "all"), ("a", "bias"), ("a", "dead"), ("b", "all"), ("b", "dead")}
+    a = st[("a", "all")]
+    assert a["runs"] == 5 and a["success_rate"] == pytest.approx(0.8)
+    # sorted errors 0.1, 0.2, 0.3, 0.4, inf mm: the median is the 3rd, p90 (rank 3.6 -> 4) inf
+    assert a["median_rms_pos_m"] == pytest.approx(0.0003) and a["p90_rms_pos_m"] == np.inf
+    d = st[("a", "dead")]  # 0.2, 0.3, inf: median 0.3 mm, p90 (rank 1.8 -> 2) inf
+    assert d["runs"] == 3 and d["success_rate"] == pytest.approx(2 / 3)
+    assert d["median_rms_pos_m"] == pytest.approx(0.0003) and d["p90_rms_pos_m"] == np.inf
+    bias = st[("a", "bias")]  # 0.1, 0.4: median rank 0.5 -> 0 (half to even), p90 rank 0.9 -> 1
+    assert bias["median_rms_pos_m"] == pytest.approx(0.0001)
+    assert bias["p90_rms_pos_m"] == pytest.approx(0.0004)
+    assert (bias["ci_low"], bias["ci_high"]) == (1.0, 1.0)
+    assert st[("b", "all")]["success_rate"] == 0.0

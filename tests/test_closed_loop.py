@@ -171,3 +171,19 @@ def test_vectorised_error_series_equals_the_per_step_form(a_base, paper):
     for key, ref in slow.items():
         np.testing.assert_allclose(fast[key], ref, rtol=1e-9, atol=1e-12, err_msg=key)
     assert np.isnan(fast["internal_meas"][7]) and fast["att"][11] > 1.0
+
+
+def test_windows_and_rms_by_hand():
+    """A window is [t0, t1) on the logged steps (the last one closed at the run's end); RMS is
+    the root of the mean square, peak the largest value."""
+    from coopmanip.analysis.metrics import _peak, _rms, window_mask
+
+    t = np.arange(10000) * 1e-3  # a 10 s log at 1 kHz: 0 .. 9.999 s
+    assert window_mask(t, 4.0, 7.0).sum() == 3000
+    assert window_mask(t, 4.0, 7.0)[4000] and not window_mask(t, 4.0, 7.0)[7000]
+    late = window_mask(t, 7.0, 10.0)
+    assert late.sum() == 3000 and late[-1] and not late[6999]
+    assert _rms(np.array([3.0, -4.0])) == pytest.approx(np.sqrt(12.5))
+    assert _rms(np.array([1.0, 7.0])) == pytest.approx(5.0)
+    assert _peak(np.array([0.2, 0.9, 0.1])) == 0.9
+    assert np.isnan(_rms(np.array([])))

@@ -97,16 +97,64 @@ def test_paper_feedforward_is_measurably_inexact(runs):
     assert printed < 0.05  # a small deviation on this scene: a bound, not a pass/fail claim
 
 
+def _frozen_drive(paper, case):
+    """A controller with Table I's Sigma and the drive w = Lambda_d^T Gamma_a e of (6) at a
+    state held off the reference, from the readable form's dense terms (not from du^)."""
+    c = _setup(paper, case, sigma_zero=False)
+    s = _off_reference(paper)
+    q = paper.model.update(s)
+    e_I = np.zeros(c.case.integral_size)
+    terms = c.case.terms(q, s, e_I, c.reference(0.3))
+    return c, s, terms.Lambda_d.T @ (terms.Gamma_a @ terms.e)
+
+
+@pytest.mark.parametrize("case", ["a", "b"])
+@pytest.mark.parametrize("implementation", ["fast", "reference"])
+def test_the_update_law_leaks_by_sigma(paper, case, implementation):
+    """(6) with the sigma-modification is du^/dt = -Gamma_d (w + Sigma u^): at any u^ the law's
+    rate is that, to rounding, in both forms (Sigma dropped or its sign flipped fails here)."""
+    from coopmanip.control.base import ControllerInternal
+
+    c, s, w = _frozen_drive(paper, case)
+    c.implementation = implementation
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        u = rng.normal(size=len(w)) * 3.0
+        internal = ControllerInternal(np.zeros(c.case.integral_size), u)
+        _, _, du = c.evaluate(s, 0.3, internal)
+        want = -c.gamma_d_eff * (w + c.sigma * u)
+        assert np.abs(du - want).max() <= 1e-9 * np.abs(want).max()
+
+
 def test_sigma_modification_keeps_estimate_bounded(paper):
-    """With Sigma > 0 each row of (6) is a stable first-order filter of w = Lambda_d^T Gamma_a e:
-    du_i = -g_i (w_i + sigma_i u_i), so |u_i(t)| <= max(|u_i(0)|, sup |w_i| / sigma_i)."""
+    """With an error that does not go away (the state held off the reference, as on a joint
+    stop or under an unmodelled force), the estimate of (6) stays within max(|u_i(0)|,
+    |w_i| / sigma_i) and settles at -w_i / sigma_i, where without Sigma it would grow as
+    Gamma_d w t (past that bound by the factor gamma_i sigma_i t >= 1.8 here at 300 s)."""
+    from coopmanip.control.base import ControllerInternal
+
+    c, s, w = _frozen_drive(paper, "a")
+    u = np.zeros(len(w))
+    bound = np.abs(w) / c.sigma
+    dt, T = 0.1, 300.0  # Euler: dt gamma_i sigma_i <= 0.017 for every row
+    peak = np.zeros(len(w))
+    for _ in range(int(T / dt)):
+        _, _, du = c.evaluate(s, 0.3, ControllerInternal(np.zeros(c.case.integral_size), u))
+        u = u + dt * du
+        peak = np.maximum(peak, np.abs(u))
+    assert (peak <= bound * (1 + 1e-9)).all()
+    settled = c.gamma_d_eff * c.sigma * T > 5.0  # rows past five time constants
+    assert settled.sum() >= 6
+    np.testing.assert_allclose(u[settled], -w[settled] / c.sigma[settled], rtol=0.01)
+    assert (c.gamma_d_eff * c.sigma * T > 1.5).all()  # (the factor above)
+
+
+def test_sigma_modification_in_the_closed_loop(paper):
+    """On the ideal plant under a large constant disturbance the estimate adapts and does not
+    grow: its peak over the second half is near the first half's."""
     c = _setup(paper, "a", sigma_zero=False)
     log = simulate_ideal_continuous(c, _off_reference(paper), T_END, DT, U_D * 10)
-    w = -log.du_hat / c.gamma_d_eff - c.sigma * log.u_hat
-    bound = np.abs(w).max(axis=0) / c.sigma
-    assert (np.abs(log.u_hat).max(axis=0) <= bound * (1 + 1e-6) + 1e-12).all()
     assert np.abs(log.u_hat).max() > 0.1  # it did adapt
-    # and the estimate does not grow: its peak over the second half is near the first half's
     n = np.linalg.norm(log.u_hat, axis=1)
     assert n[log.t > 5].max() < 1.2 * n[log.t <= 5].max()
 

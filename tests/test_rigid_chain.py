@@ -338,3 +338,51 @@ def test_the_slow_modes_are_those_the_docstring_derives(paper):
     r = _axis_roots(two, 0, 1e6)
     r = r[np.abs(r) > 1e-9]  # (the e_I state is not integrated: a zero root that never moves)
     assert np.all(r.real < 0) and r.real.max() == pytest.approx(-G3 / 2, rel=0.02)
+
+
+# -- the defaults as the docstring and the README state them (a changed default fails here) ---
+
+
+def _default_on_the_rigid_chain(w, t_end=0.4):
+    sc = load_scenario(
+        "paper-nominal", ["plant={kind: rigid_chain}", "disturbances=[]", "controller.kind=rigid_chain"]
+    )
+    b = build(sc)
+    return simulate_rigid_chain_continuous(b.controller, b.plant, t_end, 0.002, np.asarray(w))
+
+
+def test_the_default_composite_term_learns_a_load_wrench_in_tens_of_milliseconds():
+    """Default k_o = 100 1/s, omega = 60 rad/s: a step load wrench from rest is 90 % learnt
+    after 54 ms and the load moves 0.66 mm at most (measured; k_o = 50: 72 ms, 0.88 mm; k_o =
+    20: 132 ms; omega = 30: 90 ms; (11b) alone: not in 0.4 s)."""
+    w = np.array([5.0, 0.0, -10.0, 0.0, 0.0, 1.0])
+    log = _default_on_the_rigid_chain(w)
+    frac = (log.w_hat @ w) / (w @ w)
+    assert (frac >= 0.9).any()
+    assert log.t[np.argmax(frac >= 0.9)] <= 0.062
+    assert np.abs(log.e_P).max() < 0.75e-3
+
+
+def test_the_default_dead_zone_lets_little_of_a_payload_error_through():
+    """Default dead zone 1e-5: the estimate of a 10 N weight error (a payload 1 kg heavier
+    than the model) ends within 4.3 mN of it after 1 s (measured; 3e-5: 6.6 mN, 1e-4: 12 mN)."""
+    w = np.array([0.0, 0.0, -10.0, 0.0, 0.0, 0.0])
+    log = _default_on_the_rigid_chain(w, t_end=1.0)
+    assert np.abs(log.w_hat[-1] - w).max() < 5.5e-3
+
+
+def test_the_default_holds_the_estimate_near_a_joint_stop(paper):
+    """Default limit_margin_rad = 0.02: 0.01 rad from a stop the estimate does not move; 0.05
+    rad away it does (the filter states run on in both)."""
+    rng = np.random.default_rng(83)
+    c = RigidChainControllerConfig(dead_zone=0.0).build(paper.model, _reference(paper))
+    tm = paper.model
+    s = random_state(paper, rng, spread=0.1)
+    internal = ControllerInternal(rng.normal(size=6) * 0.02, rng.normal(size=c.estimate_size))
+    for gap, held in ((0.01, True), (0.05, False)):
+        q = s.q.copy()
+        q[3] = tm.q_upper[3] - gap
+        s2 = type(s)(q, s.dq, s.p_L, s.eta_L, s.v_L)
+        _, _, du = c.evaluate(s2, 1.1, internal)
+        assert (np.abs(du[:6]).max() == 0.0) == held, gap
+        assert np.abs(du[6:]).max() > 0

@@ -106,3 +106,50 @@ def test_a_run_resumes_without_redoing_finished_rows(tmp_path):
     assert seen == [] and (out / "results.csv").read_text() == first
     cell = T.score(t, list(csv.DictReader(open(out / "results.csv"))), T.plan(t))[0]
     assert cell["holds"] is not None and set(cell["ratios"]) == {"a_pos", "a_att", "b_pos", "b_att"}
+
+
+def _scored(tmp_path, rows, **bounds):
+    spec = {"label": "r", "windows": ["a"], "max_ratio": 0.5, **bounds,
+            "scenes": [{"scenario": "paper-nominal", "label": s,
+                        "set": [f"team.load_height_m={0.34 + 0.01 * i}"]}
+                       for i, s in enumerate(sorted({r['scene'] for r in rows}))]}  # fmt: skip
+    t = T.load_targets(str(_file(tmp_path, [spec])))
+    return {c["scene"]: c for c in T.score(t, rows, T.plan(t))}
+
+
+def test_a_missing_or_unscorable_value_fails_the_claim_wherever_it_is(tmp_path):
+    """NaN anywhere (the first ratio or a later one), an empty value or a zero reference: the
+    claim fails and names the value, whatever the other ratios say."""
+    rows = [
+        _row("r", "p", "test", "", 0.1), _row("r", "p", "reference", 2.0, 2.0),  # pos missing
+        _row("r", "q", "test", 0.1, "nan"), _row("r", "q", "reference", 2.0, 2.0),  # att NaN
+        _row("r", "s", "test", 0.1, 0.1), _row("r", "s", "reference", 0.0, 2.0),  # zero ref
+        _row("r", "u", "test", 0.1, 0.1), _row("r", "u", "reference", 2.0, "inf"),
+        _row("r", "v", "test", 0.1, 0.1), _row("r", "v", "reference", 2.0, 2.0),  # holds
+    ]  # fmt: skip
+    cells = _scored(tmp_path, rows)
+    for scene, name in (("p", "a_pos"), ("q", "a_att"), ("s", "a_pos"), ("u", "a_att")):
+        assert cells[scene]["holds"] is False, scene
+        assert cells[scene]["missing"] == [name]
+    assert cells["v"]["holds"] is True and cells["v"]["missing"] == []
+
+
+def test_absolute_bounds_and_the_noise_floor(tmp_path):
+    """max_pos_m / max_att_rad bound the test run itself; the floor makes two noise-level
+    errors a ratio of 1 and leaves errors above it as they are."""
+    rows = [
+        _row("r", "p", "test", 0.002, 0.001), _row("r", "p", "reference", 0.01, 0.01),  # 0.2
+        _row("r", "q", "test", 0.0005, 0.001), _row("r", "q", "reference", 0.01, 0.01),
+    ]  # fmt: skip
+    cells = _scored(tmp_path, rows, max_pos_m=0.001, max_att_rad=0.002)
+    assert cells["p"]["holds"] is False and cells["p"]["over"] == ["a_pos"]
+    assert cells["q"]["holds"] is True and cells["q"]["over"] == []
+    noise = [
+        _row("r", "p", "test", 1e-6, 1e-6), _row("r", "p", "reference", 1e-7, 1e-7),  # 10 x
+        _row("r", "q", "test", 0.004, 1e-6), _row("r", "q", "reference", 0.01, 1e-7),
+    ]  # fmt: skip
+    plain = _scored(tmp_path, noise)
+    assert plain["p"]["holds"] is False and plain["p"]["worst_ratio"] == pytest.approx(10.0)
+    cells = _scored(tmp_path, noise, max_ratio=1.2, floor_pos_m=1e-5, floor_att_rad=1e-5)
+    assert cells["p"]["worst_ratio"] == pytest.approx(1.0) and cells["p"]["holds"] is True
+    assert cells["q"]["ratios"]["a_pos"]["ratio"] == pytest.approx(0.4)

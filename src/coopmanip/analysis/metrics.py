@@ -90,6 +90,12 @@ def error_series(log: Any) -> dict[str, Array]:
     }
 
 
+def window_mask(t: Array, t0: float, t1: float) -> Array:
+    """The steps of a window: t in [t0, t1), or [t0, end] for a window that reaches the
+    run's last step or beyond (so that a window [7, 10) of a 10 s run keeps its last sample)."""
+    return (t >= t0) & (t < t1) if t1 < t[-1] + 1e-9 else (t >= t0)
+
+
 def _rms(v: Array) -> float:
     return float(np.sqrt(np.mean(v**2))) if len(v) else float("nan")
 
@@ -108,7 +114,7 @@ def window_metrics(log: Any, windows: dict[str, tuple[float, float]]) -> dict[st
     es = error_series(log)
     out: dict[str, Any] = {}
     for name, (t0, t1) in windows.items():
-        m = (t >= t0) & (t < t1) if t1 < t[-1] + 1e-9 else (t >= t0)
+        m = window_mask(t, t0, t1)
         w = {
             "t0": t0,
             "t1": t1,

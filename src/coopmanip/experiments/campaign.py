@@ -175,10 +175,19 @@ def run_one(c: Campaign, i: int, controller: str, peak: list[float]) -> dict[str
         "rms_pos_m": rms,
         "rms_att_rad": w.get("rms_att_error_rad"),
         "peak_pos_m": w.get("peak_pos_error_m"),
-        "success": bool((not m["diverged"]) and rms is not None and rms < c.success_rms_m),
+        "success": succeeded(bool(m["diverged"]), rms, c.success_rms_m),
         "wall_time_s": m["wall_time_s"],
         "run_key": run_key(sc),
     }
+
+
+def succeeded(diverged: bool, rms_pos_m: float | None, bound_m: float) -> bool:
+    """The campaign's success rule: the run did not diverge and its RMS load position error
+    over the scored window (onset to end) is strictly below the bound (a missing or non-finite
+    error is a failure)."""
+    return (not diverged) and rms_pos_m is not None and bool(np.isfinite(rms_pos_m)) and (
+        rms_pos_m < bound_m
+    )
 
 
 def _row_key(c: Campaign, i: int, controller: str) -> str:
@@ -272,12 +281,35 @@ def table(rows: list[dict[str, Any]], path: Path) -> Path:
 
 
 def bootstrap_ci(success: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[float, float]:
-    """95 % percentile bootstrap interval of a success rate (seeded: reproducible)."""
+    """95 % percentile bootstrap interval of a success rate: the 2.5 and 97.5 percentiles of
+    the rates of ``reps`` resamples with replacement (seeded: reproducible)."""
     if len(success) == 0:
         return float("nan"), float("nan")
     rng = np.random.default_rng(seed)
     means = rng.choice(success, size=(reps, len(success)), replace=True).mean(axis=1)
     return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
+
+
+def statistics(rows: list[dict[str, Any]], controllers: list[str], kinds: list[str]) -> list[dict]:
+    """summary.md's table: per controller and fault kind ("all", then each kind with rows),
+    the run count, the success rate and its bootstrap interval, and the median and p90 of the
+    RMS load position error. A diverged run (no error) counts as an infinite error, so the
+    quantiles are the nearest-rank ones of the sorted errors (an interpolated quantile would
+    be infinite or undefined beside one)."""
+    out = []
+    for ctrl in controllers:
+        for kind in ("all", *kinds):
+            sel = [r for r in rows if r["controller"] == ctrl and kind in ("all", r["kind"])]
+            if not sel:
+                continue
+            s = np.array([r["success"] for r in sel], float)
+            lo, hi = bootstrap_ci(s)
+            err = np.array([r["rms_pos_m"] if r["rms_pos_m"] is not None else np.inf for r in sel])
+            med, p90 = (float(np.percentile(err, q, method="nearest")) for q in (50, 90))
+            out.append({"controller": ctrl, "kind": kind, "runs": len(sel),
+                        "success_rate": float(s.mean()), "ci_low": lo, "ci_high": hi,
+                        "median_rms_pos_m": med, "p90_rms_pos_m": p90})  # fmt: skip
+    return out
 
 
 def _fmt_mm(v: float) -> str:
@@ -297,21 +329,12 @@ def summarize(c: Campaign, rows: list[dict[str, Any]], out: Path) -> dict[str, P
         "| controller | fault | runs | success | 95 % CI | median RMS [mm] | p90 RMS [mm] |",
         "|---|---|---|---|---|---|---|",
     ]
-    for ctrl in c.controllers:
-        for kind in ("all", *c.faults.kinds):
-            sel = [r for r in rows if r["controller"] == ctrl and kind in ("all", r["kind"])]
-            if not sel:
-                continue
-            s = np.array([r["success"] for r in sel], float)
-            lo, hi = bootstrap_ci(s)
-            err = np.array([r["rms_pos_m"] if r["rms_pos_m"] is not None else np.inf for r in sel])
-            med, p90 = (
-                _fmt_mm(float(np.percentile(err, q, method="nearest"))) for q in (50, 90)
-            )  # a diverged run counts as an infinite error
-            lines.append(
-                f"| {ctrl} | {kind} | {len(sel)} | {s.mean():.0%} | {lo:.0%}-{hi:.0%} | "
-                f"{med} | {p90} |"
-            )
+    for st in statistics(rows, list(c.controllers), list(c.faults.kinds)):
+        lines.append(
+            f"| {st['controller']} | {st['kind']} | {st['runs']} | {st['success_rate']:.0%} | "
+            f"{st['ci_low']:.0%}-{st['ci_high']:.0%} | {_fmt_mm(st['median_rms_pos_m'])} | "
+            f"{_fmt_mm(st['p90_rms_pos_m'])} |"
+        )
     paths["summary.md"] = write_text_atomic(out / "summary.md", "\n".join(lines) + "\n")
     from ..analysis.figures import campaign_figures
 

@@ -8,7 +8,13 @@ or paths, each optionally with its own overrides, or a grid of field values over
 scenario), the overrides of that row (its disturbance), the windows it is scored over and the
 bound ``max_ratio``: RMS of ``test`` over RMS of ``reference`` (position and attitude, each
 window) must be at most that in every window, and no run may diverge. (``min_ratio`` is the
-same claim read the other way, e.g. ">= 3 x better" is max_ratio 1/3.)
+same claim read the other way, e.g. ">= 3 x better" is max_ratio 1/3.) A row may also bound
+the test variant's RMS in absolute terms (``max_pos_m``, ``max_att_rad``, every scored window),
+so that a claim cannot hold by a reference that got worse; and give a noise floor
+(``floor_pos_m``, ``floor_att_rad``): each error is raised to the floor before the ratio, so
+that two errors at noise level compare as equal instead of as a ratio of noise. A value that
+is missing or not finite (a run without that window, a zero reference) fails the claim and is
+named in it: it never passes.
 
 Every run is one row of ``results.csv`` (fsynced as it finishes, keyed as every resumable
 experiment here, coopmanip.experiments.resume: a kill loses at most the runs in flight, a
@@ -62,6 +68,14 @@ class TargetRow(Strict):
     set: list[str] = []
     windows: list[str] = Field(min_length=1, description="window names, or ['every']")
     max_ratio: float = Field(gt=0)
+    max_pos_m: float | None = Field(
+        None, gt=0, description="bound on the test variant's RMS position error [m], every window"
+    )
+    max_att_rad: float | None = Field(
+        None, gt=0, description="bound on the test variant's RMS attitude error [rad]"
+    )
+    floor_pos_m: float = Field(0.0, ge=0, description="noise floor of the position ratio [m]")
+    floor_att_rad: float = Field(0.0, ge=0, description="noise floor of the attitude ratio [rad]")
     note: str = ""
 
 
@@ -198,38 +212,68 @@ def _f(text: str | None) -> float:
 
 
 def score(t: Targets, rows: list[dict[str, str]], runs: list[dict[str, Any]]) -> list[dict]:
-    """Per (row, scene): the ratios test / reference per window (position, attitude), the
-    absolute RMS of both, and whether the claim holds there (None: a run is missing)."""
+    """Per (row, scene): the ratios test / reference per window (position, attitude; each
+    error raised to the row's floor first), the absolute RMS of both, and whether the claim
+    holds there (None: a run is missing). It holds when no run diverged, every value is there
+    and finite (``missing`` names those that are not), every ratio is at most the bound and
+    the test variant's RMS is within the row's absolute bounds (``over`` names those that
+    are not)."""
     by = {(r["row"], r["scene"], r["variant"]): r for r in rows}
-    bound = {r.label: r.max_ratio for r in t.rows}
+    spec = {r.label: r for r in t.rows}
     out = []
     for plan_row in runs:
         if plan_row["variant"] != "test":
             continue
         k = (plan_row["row"], plan_row["scene"])
+        row = spec[k[0]]
         a, b = by.get((*k, "test")), by.get((*k, "reference"))
-        cell: dict[str, Any] = {"row": k[0], "scene": k[1], "max_ratio": bound[k[0]]}
+        cell: dict[str, Any] = {"row": k[0], "scene": k[1], "max_ratio": row.max_ratio}
         if a is None or b is None:
             cell["holds"] = None
             out.append(cell)
             continue
         div = [v for v, r in (("test", a), ("reference", b)) if r["diverged"] == "True"]
         cell["diverged"] = div
-        ratios = {}
+        ratios, missing, over = {}, [], []
         for w in plan_row["windows"]:
-            for q, col in (("pos", f"rms_pos_{w}_m"), ("att", f"rms_att_{w}_rad")):
+            for q, col, floor, limit in (
+                ("pos", f"rms_pos_{w}_m", row.floor_pos_m, row.max_pos_m),
+                ("att", f"rms_att_{w}_rad", row.floor_att_rad, row.max_att_rad),
+            ):
                 x, y = _f(a.get(col)), _f(b.get(col))
-                ratios[f"{w}_{q}"] = {
-                    "test": x,
-                    "reference": y,
-                    "ratio": x / y if y > 0 else math.nan,
-                }
+                den = max(y, floor)
+                ratio = max(x, floor) / den if den > 0 else math.nan
+                name = f"{w}_{q}"
+                ratios[name] = {"test": x, "reference": y, "ratio": ratio}
+                if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(ratio)):
+                    missing.append(name)
+                elif limit is not None and not x <= limit:
+                    over.append(name)
         cell["ratios"] = ratios
-        worst = max((v["ratio"] for v in ratios.values()), default=math.nan)
+        cell["missing"] = missing
+        cell["over"] = over
+        finite = [v["ratio"] for v in ratios.values() if math.isfinite(v["ratio"])]
+        worst = max(finite) if finite and not missing else math.nan
         cell["worst_ratio"] = worst
-        cell["holds"] = not div and math.isfinite(worst) and worst <= bound[k[0]]
+        cell["holds"] = (
+            not div and not missing and not over and bool(ratios) and worst <= row.max_ratio
+        )
         out.append(cell)
     return out
+
+
+def _bounds(row: TargetRow) -> str:
+    """A row's bounds as its heading states them."""
+    parts = [f"ratio <= {row.max_ratio:.3g}"]
+    if row.max_pos_m is not None or row.max_att_rad is not None:
+        pos = "-" if row.max_pos_m is None else f"{1e3 * row.max_pos_m:.3g}"
+        att = "-" if row.max_att_rad is None else f"{1e3 * row.max_att_rad:.3g}"
+        parts.append(f"test RMS <= {pos} mm / {att} mrad")
+    if row.floor_pos_m or row.floor_att_rad:
+        parts.append(
+            f"floor {1e3 * row.floor_pos_m:.3g} mm / {1e3 * row.floor_att_rad:.3g} mrad"
+        )
+    return "; ".join(parts)
 
 
 def _mm(rs: dict, w: str, variant: str) -> str:
@@ -258,7 +302,7 @@ def summarize(t: Targets, out: Path, runs: list[dict[str, Any]] | None = None) -
     lines += [f"**{held} of {scored} scene claims hold** ({len(cells) - scored} not run yet).", ""]
     for row in t.rows:
         mine = [c for c in cells if c["row"] == row.label]
-        lines += [f"## {row.label} (ratio <= {row.max_ratio:.3g})", ""]
+        lines += [f"## {row.label} ({_bounds(row)})", ""]
         if row.note:
             lines += [row.note.strip(), ""]
         head = "| scene | worst ratio | holds | ratios (window: pos / att) | RMS test; reference |"
@@ -276,8 +320,9 @@ def summarize(t: Targets, out: Path, runs: list[dict[str, Any]] | None = None) -
                 f"{w}: {_mm(rs, w, 'test')}; {_mm(rs, w, 'reference')}" for w in wins
             )
             verdict = "yes" if c["holds"] else "**no**"
-            if c["diverged"]:
-                verdict += f" (diverged: {', '.join(c['diverged'])})"
+            for why in ("diverged", "missing", "over"):
+                if c[why]:
+                    verdict += f" ({why}: {', '.join(c[why])})"
             lines.append(
                 f"| {c['scene']} | {c['worst_ratio']:.2f} | {verdict} | {ratio_txt} | {abs_txt} |"
             )
