@@ -10,7 +10,7 @@ OUT ?= out
 NUMBA_KEY := $(shell cat $$(find src -name '*.py' | LC_ALL=C sort) | sha1sum | cut -c1-12)
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba-cache/$(NUMBA_KEY)
 
-.PHONY: install demo test bench lint clean clean-cache
+.PHONY: install demo test mutants bench lint clean clean-cache
 
 $(BIN)/python:
 	@command -v $(PY) >/dev/null 2>&1 || { echo "need $(PY) on PATH (set PY=...)"; exit 1; }
@@ -30,12 +30,17 @@ test: install
 	@find .numba-cache -mindepth 1 -maxdepth 1 ! -name $(NUMBA_KEY) -exec rm -rf {} + 2>/dev/null || true
 	$(BIN)/python -m pytest -q
 
+# deliberate bugs (tools/mutants.yaml), each of which the fast tests must catch: prints
+# "mutants: K killed of N" and fails unless every one is killed (a few minutes on 2 cores)
+mutants: install
+	$(BIN)/python tools/mutants.py --jobs 2
+
 bench: install
 	$(BIN)/coopmanip bench --out $(OUT)/bench.json
 
 lint: install
-	$(BIN)/ruff check src tests examples
-	$(BIN)/ruff format --check src tests examples
+	$(BIN)/ruff check src tests examples tools
+	$(BIN)/ruff format --check src tests examples tools
 	$(BIN)/mypy
 	$(BIN)/lint-imports
 

@@ -111,6 +111,15 @@ def test_the_joint_bias_estimate_form_equals_the_readable_one(paper):
         b, _, dub = slow.evaluate(s, 1.3, internal)
         assert np.abs(a.u_c - b.u_c).max() < 1e-9 * max(1.0, np.abs(b.u_c).max())
         np.testing.assert_allclose(dua, dub, rtol=1e-9, atol=1e-9)
+        # the identity with the bias estimate: A tau = M_t dv_c + b_t - (w_L^ + A tau_d^)
+        q = paper.model.update(s)
+        rc = rigid_chain(q, s, paper.model.arm_slices)
+        x_r, dx_r, ddx_r = fast.reference(1.3)
+        acc = ddx_r + fast.K_D * b.terms.e_D + fast.K_P * b.terms.e_P + fast.K_I * internal.e_I
+        dv_c = q.TT @ acc + q.dTT @ np.r_[s.v_L[:3], q.deta]
+        w_tot = internal.u_hat[:6] + rc.A @ internal.u_hat[6 : 6 + paper.model.N]
+        rhs = rc.M_t @ dv_c + rc.b_t - w_tot
+        assert np.abs(rc.A @ b.tau - rhs).max() < 1e-9 * max(1.0, np.abs(rhs).max())
         est, d_est = internal.u_hat[: 6 + paper.model.N], dua[: 6 + paper.model.N]
         out = np.abs(est) >= 5.0
         assert out.any() and (d_est[out] * est[out] <= 0).all()  # |w^_k| <= bound kept
@@ -345,7 +354,8 @@ def test_the_slow_modes_are_those_the_docstring_derives(paper):
 
 def _default_on_the_rigid_chain(w, t_end=0.4):
     sc = load_scenario(
-        "paper-nominal", ["plant={kind: rigid_chain}", "disturbances=[]", "controller.kind=rigid_chain"]
+        "paper-nominal",
+        ["plant={kind: rigid_chain}", "disturbances=[]", "controller.kind=rigid_chain"],
     )
     b = build(sc)
     return simulate_rigid_chain_continuous(b.controller, b.plant, t_end, 0.002, np.asarray(w))

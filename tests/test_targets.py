@@ -33,7 +33,7 @@ def _file(tmp_path, rows, name="t.yaml"):
 def test_the_builtin_file_plans_every_run_once():
     t = T.load_targets("rigid-chain")
     runs = T.plan(t)
-    assert len(runs) == 2 * (4 + 9 + 4 + 4 + 4 + 1 + 1)
+    assert len(runs) == 2 * (4 + 9 + 4 + 4 + 4 + 1 + 1 + 3 + 2)
     assert len({r["key"] for r in runs}) == len(runs)
     assert {r["variant"] for r in runs} == {"test", "reference"}
 
@@ -153,3 +153,17 @@ def test_absolute_bounds_and_the_noise_floor(tmp_path):
     cells = _scored(tmp_path, noise, max_ratio=1.2, floor_pos_m=1e-5, floor_att_rad=1e-5)
     assert cells["p"]["worst_ratio"] == pytest.approx(1.0) and cells["p"]["holds"] is True
     assert cells["q"]["ratios"]["a_pos"]["ratio"] == pytest.approx(0.4)
+
+
+def test_the_builtin_scene_sets_are_labelled_and_share_no_run():
+    """Selection sets (the defaults were chosen there) and the held-out set (nothing was):
+    each built-in file says which it is, and no run of one is a run of another."""
+    roles = {n: T.load_targets(n).role for n in T.builtin_targets()}
+    assert roles == {"rigid-chain": "selection", "rigid-chain-more": "selection",
+                     "rigid-chain-heldout": "held-out"}  # fmt: skip
+    keys: dict[str, str] = {}
+    for name in roles:
+        for r in T.plan(T.load_targets(name)):
+            where = f"{name}: {r['row']} / {r['scene']} / {r['variant']}"
+            assert r["key"] not in keys, f"{where} is {keys.get(r['key'])}"
+            keys[r["key"]] = where

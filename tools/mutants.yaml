@@ -24,3 +24,160 @@
       old: "du[k] -= k_o * (w_tot[k] - w_obs[k])"
       new: "du[k] += k_o * (w_tot[k] - w_obs[k])"
   tests: ["tests/test_rigid_chain.py::test_V_t_never_increases_on_the_rigid_chain"]
+- id: rc-prediction-default
+  kind: changed default
+  why: the composite term's rate k_o 100 -> 20 1/s
+  edits:
+    - {file: control/rigid_chain.py, old: "PREDICTION_RATE_DEFAULT = 100.0", new: "PREDICTION_RATE_DEFAULT = 20.0"}
+  tests: ["tests/test_rigid_chain.py::test_the_default_composite_term_learns_a_load_wrench_in_tens_of_milliseconds"]
+- id: rc-limit-hold-default
+  kind: changed default
+  why: the joint-stop hold turned off by default
+  edits:
+    - {file: control/rigid_chain.py, old: "LIMIT_MARGIN_DEFAULT = 0.02", new: "LIMIT_MARGIN_DEFAULT = 0.0"}
+  tests: ["tests/test_rigid_chain.py::test_the_default_holds_the_estimate_near_a_joint_stop"]
+- id: rc-dead-zone-default
+  kind: changed default
+  why: the dead zone 1e-5 -> 1e-4 (lets a payload error through)
+  edits:
+    - {file: control/rigid_chain.py, old: "DEAD_ZONE_DEFAULT = 1e-5", new: "DEAD_ZONE_DEFAULT = 1e-4"}
+  tests: ["tests/test_rigid_chain.py::test_the_default_dead_zone_lets_little_of_a_payload_error_through"]
+- id: rc-joint-bias-sign
+  kind: sign flip
+  why: the joint-bias estimate added to the command instead of subtracted, both forms
+  edits:
+    - {file: control/rigid_chain.py, old: "tau = tau - tau_d  # so that", new: "tau = tau + tau_d  # so that"}
+    - {file: control/rigid_chain.py, old: "u[6 * n + k] -= w_hat[6 + k]", new: "u[6 * n + k] += w_hat[6 + k]"}
+  tests: ["tests/test_rigid_chain.py::test_the_joint_bias_estimate_form_equals_the_readable_one"]
+- id: rc-bound-projection
+  kind: sign flip
+  why: the estimate bound's projection stops the wrong direction, both forms
+  edits:
+    - {file: control/rigid_chain.py, old: "(np.sign(d_est) == np.sign(est))", new: "(np.sign(d_est) != np.sign(est))"}
+    - {file: control/rigid_chain.py, old: "du[k] * w_hat[k] > 0:", new: "du[k] * w_hat[k] < 0:"}
+  tests: ["tests/test_rigid_chain.py::test_the_joint_bias_estimate_form_equals_the_readable_one"]
+- id: rc-filter-dropped
+  kind: dropped term
+  why: the composite term's filtered force f_f dropped from w_o, both forms
+  edits:
+    - {file: control/rigid_chain.py, old: "return M_t @ dvf - ff, dvf", new: "return M_t @ dvf, dvf"}
+    - {file: control/rigid_chain.py, old: "w_obs = mv(Mt, dvf) - ff", new: "w_obs = mv(Mt, dvf)"}
+  tests: ["tests/test_rigid_chain.py::test_V_t_never_increases_on_the_rigid_chain"]
+- id: grasp-cross-swapped
+  kind: swapped frame
+  why: the grasp point's acceleration alpha x r written r x alpha, both forms
+  edits:
+    - {file: control/rigid_grasp.py, old: "np.cross(dv_L[3:], r)", new: "np.cross(r, dv_L[3:])"}
+    - {file: control/fast.py, old: "rhs[:3] += cross3(dv[3:], ri)", new: "rhs[:3] += cross3(ri, dv[3:])"}
+  tests: ["tests/test_rigid_chain.py::test_the_command_has_the_load_effect_asked_for"]
+- id: grasp-dJ-dropped
+  kind: dropped term
+  why: the arms' dJ dgamma term dropped from the rigid-grasp torques, both forms
+  edits:
+    - {file: control/rigid_grasp.py, old: "rhs = a_grasp - q.dJ[6 * i : 6 * i + 6, sl] @ s.dq[sl]", new: "rhs = a_grasp"}
+    - {file: control/fast.py, old: "rhs -= mv(dJ[6 * i : 6 * i + 6, a0:a1], dq[a0:a1])", new: "rhs -= 0.0 * dq[0]"}
+  tests: ["tests/test_rigid_chain.py::test_the_command_has_the_load_effect_asked_for"]
+- id: paper-sigma-dropped
+  kind: dropped term
+  why: the sigma-modification removed from the paper's update law (6), all three forms
+  edits:
+    - {file: control/law.py, old: "(t.Lambda_d.T @ (t.Gamma_a @ t.e) + sigma * u_hat)", new: "(t.Lambda_d.T @ (t.Gamma_a @ t.e))"}
+    - {file: control/fast.py, old: "du[k] = -gamma_eff[k] * (g[k] + sigma[k] * u_hat[k])", new: "du[k] = -gamma_eff[k] * (g[k] + 0.0 * sigma[k])"}
+    - {file: control/fast.py, old: "du = -gamma_eff * (g + sigma * u_hat)", new: "du = -gamma_eff * (g + 0.0 * sigma)"}
+  tests: ["tests/test_lyapunov.py::test_sigma_modification_keeps_estimate_bounded"]
+- id: paper-update-sign
+  kind: sign flip
+  why: the paper's update law (6) flipped, all three forms
+  edits:
+    - {file: control/law.py, old: "out: Array = -gamma_d_eff *", new: "out: Array = gamma_d_eff *"}
+    - {file: control/fast.py, old: "du[k] = -gamma_eff[k] * (g[k] + sigma[k] * u_hat[k])", new: "du[k] = gamma_eff[k] * (g[k] + sigma[k] * u_hat[k])"}
+    - {file: control/fast.py, old: "du = -gamma_eff * (g + sigma * u_hat)", new: "du = gamma_eff * (g + sigma * u_hat)"}
+  tests: ["tests/test_lyapunov.py::test_V_A_never_increases"]
+- id: saturation-window-closed
+  kind: off-by-one window
+  why: a disturbance window read as closed [t0, t1], both forms
+  edits:
+    - {file: disturbances.py, old: "return bool(d.t_start_s <= t < d.t_end_s)", new: "return bool(d.t_start_s <= t <= d.t_end_s)"}
+    - {file: disturbances.py, old: "if not (self.t_start_s <= t < self.t_end_s):\n            return u, effect", new: "if not (self.t_start_s <= t <= self.t_end_s):\n            return u, effect"}
+    - {file: torque_rules.py, old: "if not (rules[r, 2] <= t < rules[r, 3]):", new: "if not (rules[r, 2] <= t <= rules[r, 3]):"}
+  tests: ["tests/test_disturbances.py"]
+- id: saturation-one-sided
+  kind: dropped term
+  why: a saturation that clips positive torques only, both forms
+  edits:
+    - {file: disturbances.py, old: "np.clip(u.tau[k], -self.limit_nm, self.limit_nm)", new: "min(u.tau[k], self.limit_nm)"}
+    - {file: torque_rules.py, old: "out = min(max(tau[k], -value), value)", new: "out = min(tau[k], value)"}
+  tests: ["tests/test_disturbances.py"]
+- id: bias-sign
+  kind: sign flip
+  why: a torque bias subtracted instead of added, both forms
+  edits:
+    - {file: disturbances.py, old: "out.tau[k] += self.bias_nm", new: "out.tau[k] -= self.bias_nm"}
+    - {file: torque_rules.py, old: "tau[k] += value\n", new: "tau[k] -= value\n"}
+  tests: ["tests/test_disturbances.py"]
+- id: allocation-correction-dropped
+  kind: dropped term
+  why: the allocation QP's correction D z not applied
+  edits:
+    - {file: control/allocation.py, old: "return AllocationResult(tau_c + D @ z, np.asarray(z, float), STATUS_CORRECTED, 0.0)", new: "return AllocationResult(tau_c, np.asarray(z, float), STATUS_CORRECTED, 0.0)"}
+  tests: ["tests/test_allocation.py::test_allocation_qp_matches_a_second_solver"]
+- id: allocation-capacity-ignores-sensor
+  kind: dropped term
+  why: the sensed capacity ignores a measured shortfall
+  edits:
+    - {file: control/allocation.py, old: "capacity[k] = min(delivered, limits[k])", new: "capacity[k] = limits[k]"}
+  tests: ["tests/test_allocation.py::test_capacity_tightens_on_a_shortfall_and_recovers_at_its_rate"]
+- id: metrics-window-shifted
+  kind: off-by-one window
+  why: a metrics window read as (t0, t1]
+  edits:
+    - {file: analysis/metrics.py, old: "mask: np.ndarray = (t >= t0) & (t < t1) if", new: "mask: np.ndarray = (t > t0) & (t <= t1) if"}
+  tests: ["tests/test_closed_loop.py::test_windows_and_rms_by_hand"]
+- id: metrics-rms-as-mean
+  kind: changed formula
+  why: RMS computed as the mean absolute value
+  edits:
+    - {file: analysis/metrics.py, old: "return float(np.sqrt(np.mean(v**2))) if len(v)", new: "return float(np.mean(np.abs(v))) if len(v)"}
+  tests: ["tests/test_closed_loop.py::test_windows_and_rms_by_hand"]
+- id: campaign-success-at-bound
+  kind: off-by-one bound
+  why: the campaign's success rule admits an error at the bound
+  edits:
+    - {file: experiments/campaign.py, old: "rms_pos_m < bound_m", new: "rms_pos_m <= bound_m"}
+  tests: ["tests/test_campaign.py::test_the_success_rule_is_strictly_below_the_bound_and_not_diverged"]
+- id: campaign-ci-90
+  kind: changed constant
+  why: the bootstrap interval's percentiles 2.5 / 97.5 -> 5 / 95
+  edits:
+    - {file: experiments/campaign.py, old: "np.percentile(means, 2.5)), float(np.percentile(means, 97.5))", new: "np.percentile(means, 5.0)), float(np.percentile(means, 95.0))"}
+  tests: ["tests/test_campaign.py::test_the_bootstrap_interval_is_the_binomial_one"]
+- id: campaign-quantile
+  kind: changed constant
+  why: the summary's p90 computed as p80
+  edits:
+    - {file: experiments/campaign.py, old: "for q in (50, 90))", new: "for q in (50, 80))"}
+  tests: ["tests/test_campaign.py::test_the_summary_statistics_by_hand"]
+- id: campaign-diverged-counts
+  kind: dropped term
+  why: a diverged campaign run left out of the quantiles instead of counted as infinite
+  edits:
+    - {file: experiments/campaign.py, old: "err = np.array([r[\"rms_pos_m\"] if r[\"rms_pos_m\"] is not None else np.inf for r in sel])", new: "err = np.array([r[\"rms_pos_m\"] for r in sel if r[\"rms_pos_m\"] is not None])"}
+  tests: ["tests/test_campaign.py::test_the_summary_statistics_by_hand"]
+- id: targets-nan-passes
+  kind: dropped check
+  why: a missing or NaN value in a target claim not counted (max over the finite ratios)
+  edits:
+    - {file: experiments/targets.py, old: "                    missing.append(name)\n", new: "                    pass\n"}
+  tests: ["tests/test_targets.py::test_a_missing_or_unscorable_value_fails_the_claim_wherever_it_is"]
+- id: targets-floor-ignored
+  kind: dropped term
+  why: the noise floor left out of the ratio's denominator
+  edits:
+    - {file: experiments/targets.py, old: "den = max(y, floor)", new: "den = y"}
+  tests: ["tests/test_targets.py::test_absolute_bounds_and_the_noise_floor"]
+- id: targets-abs-bound-ignored
+  kind: dropped check
+  why: a target's absolute bound not applied
+  edits:
+    - {file: experiments/targets.py, old: "elif limit is not None and not x <= limit:", new: "elif False:"}
+  tests: ["tests/test_targets.py::test_absolute_bounds_and_the_noise_floor"]

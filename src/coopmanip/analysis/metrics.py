@@ -90,10 +90,11 @@ def error_series(log: Any) -> dict[str, Array]:
     }
 
 
-def window_mask(t: Array, t0: float, t1: float) -> Array:
+def window_mask(t: Array, t0: float, t1: float) -> np.ndarray:
     """The steps of a window: t in [t0, t1), or [t0, end] for a window that reaches the
     run's last step or beyond (so that a window [7, 10) of a 10 s run keeps its last sample)."""
-    return (t >= t0) & (t < t1) if t1 < t[-1] + 1e-9 else (t >= t0)
+    mask: np.ndarray = (t >= t0) & (t < t1) if t1 < t[-1] + 1e-9 else (t >= t0)
+    return mask
 
 
 def _rms(v: Array) -> float:

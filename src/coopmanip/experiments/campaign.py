@@ -185,8 +185,11 @@ def succeeded(diverged: bool, rms_pos_m: float | None, bound_m: float) -> bool:
     """The campaign's success rule: the run did not diverge and its RMS load position error
     over the scored window (onset to end) is strictly below the bound (a missing or non-finite
     error is a failure)."""
-    return (not diverged) and rms_pos_m is not None and bool(np.isfinite(rms_pos_m)) and (
-        rms_pos_m < bound_m
+    return (
+        (not diverged)
+        and rms_pos_m is not None
+        and bool(np.isfinite(rms_pos_m))
+        and (rms_pos_m < bound_m)
     )
 
 

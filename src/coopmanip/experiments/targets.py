@@ -33,7 +33,7 @@ import json
 import math
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field, model_validator
 
@@ -47,6 +47,10 @@ from .resume import clean_partials, keep_current, run_key
 from .sweep import append_runs, run_cell, run_columns
 
 VARIANTS = ("test", "reference")
+ROLES = {
+    "selection": "the defaults of the law were chosen on these scenes",
+    "held-out": "no default was chosen on these scenes",
+}
 
 
 class Scene(Strict):
@@ -84,6 +88,11 @@ class Targets(Strict):
 
     name: str
     description: str = ""
+    role: Literal["selection", "held-out"] | None = Field(
+        None,
+        description="selection: scenes that defaults were chosen on; held-out: scenes never "
+        "used to choose anything (so that a claim there measures generalisation)",
+    )
     overrides: list[str] = []
     test: list[str] = Field(min_length=1)
     reference: list[str] = Field(min_length=1)
@@ -270,9 +279,7 @@ def _bounds(row: TargetRow) -> str:
         att = "-" if row.max_att_rad is None else f"{1e3 * row.max_att_rad:.3g}"
         parts.append(f"test RMS <= {pos} mm / {att} mrad")
     if row.floor_pos_m or row.floor_att_rad:
-        parts.append(
-            f"floor {1e3 * row.floor_pos_m:.3g} mm / {1e3 * row.floor_att_rad:.3g} mrad"
-        )
+        parts.append(f"floor {1e3 * row.floor_pos_m:.3g} mm / {1e3 * row.floor_att_rad:.3g} mrad")
     return "; ".join(parts)
 
 
@@ -290,6 +297,8 @@ def summarize(t: Targets, out: Path, runs: list[dict[str, Any]] | None = None) -
     lines = [f"# Targets: {t.name}", ""]
     if t.description:
         lines += [t.description.strip(), ""]
+    if t.role:
+        lines += [f"Scene set: **{t.role}** ({ROLES[t.role]}).", ""]
     lines += [
         f"test = `{' '.join(t.test)}`, reference = `{' '.join(t.reference)}`, common: "
         f"`{' '.join(t.overrides) or '-'}`. Ratio = RMS test / RMS reference (position / "

@@ -2,9 +2,13 @@
 # and sizes of a torque bias, other teams under it, a faster and larger path, a minimum-jerk
 # move, other geometries, other payload errors, other wrench directions, a shoulder saturation.
 # The bounds are the issue's (1.2 undisturbed, 1/3 disturbed, 1/10 on the rigid-chain plant).
+# A SELECTION set, as rigid-chain is: the law's defaults were chosen on these scenes too, so
+# they measure nothing about other scenes (rigid-chain-heldout does). The UR5 + Jaco2 bias of
+# 3 N m on arm 1 joint 3 was a second copy of a rigid-chain scene and is gone.
 # Regenerate: coopmanip targets rigid-chain-more --out docs/targets/rigid-chain-more
 name: rigid-chain adaptive law on scenes outside the issue's targets
 description: other joints, magnitudes, references, geometries, payloads and plants
+role: selection
 overrides: ["controller={kind: rigid_chain}"]
 test: ["controller.adaptive=true"]
 reference: ["controller.adaptive=false"]
@@ -38,9 +42,6 @@ rows:
       - scenario: trio
         label: trio a3j1 3
         set: ["disturbances=[{kind: torque_bias, arm: 2, joint: 0, bias_nm: 3.0, t_start_s: 3.0, t_end_s: 10.0}]"]
-      - scenario: mixed
-        label: mixed a1j3 3 (UR5)
-        set: ["disturbances=[{kind: torque_bias, arm: 0, joint: 2, bias_nm: 3.0, t_start_s: 3.0, t_end_s: 10.0}]"]
       - scenario: quad
         label: quad a4j4 1
         set: ["disturbances=[{kind: torque_bias, arm: 3, joint: 3, bias_nm: 1.0, t_start_s: 3.0, t_end_s: 10.0}]"]
