@@ -366,6 +366,25 @@ def targets(
 
 
 @app.command()
+def publish(
+    path: str = typer.Argument("README.md", help="the Markdown file whose blocks to render"),
+    check: bool = typer.Option(False, "--check", help="change nothing; exit 1 if a block differs"),
+) -> None:
+    """Render the file's published blocks from the saved results under docs/ (no simulation)."""
+    from .experiments.publish import publish as _publish
+
+    if not Path(path).is_file():
+        raise ConfigError("path", path, "an existing Markdown file")
+    changed = _publish(path, check=check)
+    verb = "differ from the saved results" if check else "rewritten"
+    typer.echo(
+        f"publish: {len(changed)} block(s) {verb}" + (f": {', '.join(changed)}" if changed else "")
+    )
+    if check and changed:
+        raise typer.Exit(1)
+
+
+@app.command()
 def tune(
     scenario: str = typer.Argument(..., help="built-in name or YAML path (with disturbances)"),
     trials: int = typer.Option(..., "--trials", help="trials to add to the study"),

@@ -1,0 +1,276 @@
+"""``coopmanip publish``: the README's numbers rendered from the saved results under ``docs/``.
+
+A published block of a Markdown file is the text between ``<!-- published: NAME -->`` and
+``<!-- /published -->`` (on one line for a number inside a sentence, or over several lines
+for a table or a paragraph). Each NAME is a renderer below that reads only saved results
+(``docs/targets/*/targets.json``, ``docs/campaigns/*/results.parquet``,
+``docs/comparison/results.csv``, ``docs/sweeps/*/results.csv``), never a simulation, and
+rounds as it states. ``coopmanip publish`` rewrites every block of README.md from them;
+``--check`` changes nothing and exits 1 when a block differs from what the saved results say
+(tests/test_published.py runs it), so that a number in a block cannot drift from the table it
+cites. A block whose NAME has no renderer is an error.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..io import write_text_atomic
+
+BLOCK = re.compile(r"<!-- published: ([\w:.-]+) -->(.*?)<!-- /published -->", re.S)
+
+
+def _g(v: float, digits: int = 2) -> str:
+    """v with `digits` significant digits, as the README writes numbers (0.012, 1.3, 16)."""
+    if not np.isfinite(v):
+        return "div"
+    return f"{float(f'{v:.{digits}g}'):g}"
+
+
+def _rng(vals: list[float], scale: float = 1e3, digits: int = 2) -> str:
+    lo, hi = _g(min(vals) * scale, digits), _g(max(vals) * scale, digits)
+    return lo if lo == hi else f"{lo}-{hi}"
+
+
+# -- targets ---------------------------------------------------------------------------------
+
+
+def _targets(docs: Path, name: str) -> dict[str, Any]:
+    path = docs / "targets" / name / "targets.json"
+    if not path.is_file():
+        raise ConfigError("published block", f"targets:{name}", f"saved results at {path}")
+    out: dict[str, Any] = json.loads(path.read_text())
+    return out
+
+
+def _values(cells: list[dict[str, Any]], suffix: str, key: str) -> list[float]:
+    """The `key` entries ("ratio", "test", "reference") of every window ending in suffix."""
+    return [v[key] for c in cells for k, v in c["ratios"].items()
+            if k.endswith(suffix) and v[key] is not None]  # fmt: skip
+
+
+def targets_table(docs: Path, name: str) -> str:
+    """One line per row of a targets file: its scenes held, the worst ratio (position and
+    attitude over the scored windows) and the worst test RMS, from targets.json."""
+    t = _targets(docs, name)
+    cells = t["cells"]
+    lines = [
+        f"**{t['held']} of {t['scored']} scene claims hold** "
+        f"([docs/targets/{name}](docs/targets/{name}/summary.md)).",
+        "",
+        "| claim | holds | worst ratio pos / att | worst test RMS [mm / mrad] |",
+        "|---|---|---|---|",
+    ]
+    for row in dict.fromkeys(c["row"] for c in cells):
+        mine = [c for c in cells if c["row"] == row and c["holds"] is not None]
+        if not mine:
+            continue
+        ratios = {q: _values(mine, q, "ratio") for q in ("_pos", "_att")}
+        rms = {q: _values(mine, q, "test") for q in ("_pos", "_att")}
+        held = sum(1 for c in mine if c["holds"])
+        lines.append(
+            f"| {row} | {held} of {len(mine)} | {_g(max(ratios['_pos']))} / "
+            f"{_g(max(ratios['_att']))} | {_g(1e3 * max(rms['_pos']))} / "
+            f"{_g(1e3 * max(rms['_att']))} |"
+        )
+    return "\n".join(lines)
+
+
+def targets_held(docs: Path, name: str) -> str:
+    t = _targets(docs, name)
+    return f"{t['held']} of {t['scored']}"
+
+
+def targets_cut(docs: Path, name: str) -> str:
+    """The range of reference / test RMS (the factor the adaptation cuts the error by) over
+    the disturbed late-window claims of the default law in a targets file (not the rows of
+    (11b) alone), position and attitude."""
+    t = _targets(docs, name)
+    f = [v["reference"] / v["test"] for c in t["cells"]
+         if c["holds"] is not None and not c["row"].startswith("(11b)")
+         for k, v in c.get("ratios", {}).items()
+         if k.startswith("late_") and c["max_ratio"] < 1 and v["test"]]  # fmt: skip
+    return f"{_g(min(f))}-{_g(max(f))} x"
+
+
+# -- campaigns -------------------------------------------------------------------------------
+
+
+def campaign_table(docs: Path, name: str) -> str:
+    """Per controller: the share of runs survived with its 95 % bootstrap interval and the
+    median RMS load position error, from results.parquet (coopmanip.experiments.campaign)."""
+    import pyarrow.parquet as pq
+
+    from .campaign import statistics
+
+    path = docs / "campaigns" / name / "results.parquet"
+    if not path.is_file():
+        raise ConfigError("published block", f"campaign:{name}", f"saved results at {path}")
+    rows = pq.read_table(path).to_pylist()
+    ctrls = list(dict.fromkeys(r["controller"] for r in rows))
+    st = [s for s in statistics(rows, ctrls, []) if s["kind"] == "all"]
+    st.sort(key=lambda s: (-s["success_rate"], s["median_rms_pos_m"]))
+    n = len(rows) // len(ctrls)
+    lines = [
+        f"{n} draws x {len(ctrls)} controllers = {len(rows)} runs "
+        f"([docs/campaigns/{name}](docs/campaigns/{name}/summary.md)):",
+        "",
+        "| controller | share of faults survived within the bound (95 % CI) | median RMS [mm] |",
+        "|---|---|---|",
+    ]
+    for s in st:
+        ci = f" ({s['ci_low']:.0%}-{s['ci_high']:.0%})" if s["ci_high"] > s["ci_low"] else ""
+        lines.append(
+            f"| {s['controller']} | {s['success_rate']:.0%}{ci} | "
+            f"{_g(1e3 * s['median_rms_pos_m'])} |"
+        )
+    return "\n".join(lines)
+
+
+# -- the comparison --------------------------------------------------------------------------
+
+
+def _comparison(docs: Path) -> dict[tuple[str, str, str], dict[str, float]]:
+    path = docs / "comparison" / "results.csv"
+    if not path.is_file():
+        raise ConfigError("published block", "comparison", f"saved results at {path}")
+    out = {}
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            div = r["diverged"] == "True"
+            out[(r["team"], r["controller"], r["disturbance"])] = {
+                "pos": float("inf") if div else float(r["rms_pos_during_m"]),
+                "att": float("inf") if div else float(r["rms_att_during_rad"]),
+            }
+    return out
+
+
+TEAMS = ("paper", "trio", "quad", "mixed")
+
+
+def comparison_facts(docs: Path) -> str:
+    """The comparison's findings in words, every number computed from results.csv (RMS over
+    [4, 7) s, mm / mrad, two significant digits)."""
+    c = _comparison(docs)
+    dists = sorted({k[2] for k in c})
+    ours = {k[1] for k in c if k[1].startswith("RC-")}
+    others = sorted({k[1] for k in c} - ours)
+
+    def v(team: str, ctrl: str, dist: str, q: str = "pos") -> float:
+        return c[(team, ctrl, dist)][q]
+
+    cells = [(t, d) for t in TEAMS for d in dists]
+    better_pos = sum(v(t, "A-adaptive", d) < v(t, "A-base", d) for t, d in cells)
+    better_att = sum(v(t, "A-adaptive", d, "att") < v(t, "A-base", d, "att") for t, d in cells)
+    div_adapt = {t: sum(not np.isfinite(v(t, "A-adaptive", d)) for d in dists) for t in TEAMS}
+    div_txt = ", ".join(f"{k} of {len(dists)} on {t}" for t, k in div_adapt.items() if k)
+    addressed = ("torque-bias", "wrench", "wrench-pulsed")
+    rc = [v(t, "RC-adaptive", d) for t in TEAMS for d in addressed]
+    best_other = [min(v(t, o, d) for o in others) for t in TEAMS for d in addressed]
+    sensed = [v(t, "RC-adaptive+sensed", d, q) for t in TEAMS
+              for d in ("saturation", "joint-free") for q in ("pos",)]  # fmt: skip
+    sensed_att = [v(t, "RC-adaptive+sensed", d, "att") for t in TEAMS
+                  for d in ("saturation", "joint-free")]  # fmt: skip
+    pay_rc = [v(t, "RC-adaptive", "payload+50%") for t in TEAMS]
+    pay_dec = [v(t, "decentralized", "payload+50%") for t in TEAMS]
+    rc_lock = [v(t, k, "joint-locked") for t in TEAMS for k in ("RC-base", "RC-adaptive")]
+    a_lock = [v(t, "A-base", "joint-locked") for t in TEAMS]
+    rc_coll = [v(t, k, "collision") for t in TEAMS for k in ("RC-base", "RC-adaptive")]
+    a_coll = [v(t, "A-base", "collision") for t in TEAMS]
+    worse = sum(v(t, k, d) > v(t, "A-base", d) for t in TEAMS for d in ("joint-locked",
+                "collision") for k in ("RC-base", "RC-adaptive"))  # fmt: skip
+    sat = [_g(1e3 * v(t, "A-base", "saturation")) for t in ("paper", "trio", "quad")]
+    return (
+        f"Case A *adaptive* is better than case A base on position in {better_pos} of "
+        f"{len(cells)} cells (team x disturbance) and on attitude in {better_att}, and "
+        f"diverges in {sum(div_adapt.values())} ({div_txt or 'none'}). The traditional "
+        f"computed-torque controller tracks the undisturbed reference to "
+        f"{_g(1e3 * v('paper', 'traditional', 'none'))} mm; case A base beats it on position "
+        f"under a locked joint ({_g(1e3 * v('paper', 'A-base', 'joint-locked'))} vs "
+        f"{_g(1e3 * v('paper', 'traditional', 'joint-locked'))} mm, paper team) and the "
+        f"collision ({_g(1e3 * v('paper', 'A-base', 'collision'))} vs "
+        f"{_g(1e3 * v('paper', 'traditional', 'collision'))} mm). Case A base under the "
+        f"saturation: {', '.join(sat)} mm for 2, 3, 4 arms, "
+        f"{_g(1e3 * v('mixed', 'A-base', 'saturation'))} mm on the mixed team. The rigid-chain "
+        f"adaptive law with the sensed allocation holds the saturation and the dead joint at "
+        f"{_rng(sensed)} mm / {_rng(sensed_att)} mrad on every team; alone it holds the torque "
+        f"bias and the constant and pulsed wrench at {_rng(rc)} mm, against {_rng(best_other)} "
+        f"mm for the best of the other controllers in each cell, and the +50 % payload at "
+        f"{_rng(pay_rc)} mm (the decentralized controller, which estimates the load's mass "
+        f"and inertia: {_rng(pay_dec)} mm). Not addressed by it: a locked joint and the "
+        f"collision, where the rigid-chain law, base or adaptive, is worse than case A base on "
+        f"position in {worse} of 16 cells (team x fault x law; {_rng(rc_lock)} against "
+        f"{_rng(a_lock)} mm under the locked joint, {_rng(rc_coll)} against {_rng(a_coll)} mm "
+        f"in the collision, over the four teams)."
+    )
+
+
+# -- sweeps ----------------------------------------------------------------------------------
+
+
+def saturation_sweep(docs: Path, name: str) -> str:
+    """Position error during / before the window at each limit of a saturation-limit sweep,
+    and the smallest limit from which the error during is that of the largest limit."""
+    path = docs / "sweeps" / name / "results.csv"
+    if not path.is_file():
+        raise ConfigError("published block", f"sweep:{name}", f"saved results at {path}")
+    with open(path, newline="") as f:
+        rows = sorted(csv.DictReader(f), key=lambda r: float(r["disturbances.0.limit_nm"]))
+    lim = [float(r["disturbances.0.limit_nm"]) for r in rows]
+    during = [float(r["rms_pos_during_m"]) for r in rows]
+    before = [float(r["rms_pos_before_m"]) for r in rows]
+    free = next(i for i in range(len(rows)) if abs(during[i] - during[-1]) <= 1e-9 * during[-1])
+    parts = [f"{_g(d / b)} x at {lim[i]:g}" for i, (d, b) in enumerate(zip(during, before,
+             strict=True)) if i < free]  # fmt: skip
+    return (
+        f"{', '.join(parts)} N m, and from {lim[free]:g} N m on the value of a limit that "
+        f"never binds ({_g(1e3 * during[free])} mm, {_g(during[free] / before[free])} x)"
+    )
+
+
+RENDERERS: dict[str, Callable[[Path, str], str]] = {
+    "targets": targets_table,
+    "targets-held": targets_held,
+    "targets-cut": targets_cut,
+    "campaign": campaign_table,
+    "comparison": lambda docs, _: comparison_facts(docs),
+    "sweep-saturation": saturation_sweep,
+}
+
+
+def render(name: str, docs: Path) -> str:
+    kind, _, arg = name.partition(":")
+    if kind not in RENDERERS:
+        raise ConfigError("published block", name, f"one of {sorted(RENDERERS)} (':' argument)")
+    return RENDERERS[kind](docs, arg)
+
+
+def publish(path: str | Path, check: bool = False) -> list[str]:
+    """Rewrite every published block of the file at path from the saved results of the
+    ``docs`` folder beside it; returns the names of the blocks that differed (check: without
+    writing)."""
+    p = Path(path)
+    docs = p.parent / "docs"
+    text = p.read_text()
+    changed: list[str] = []
+
+    def sub(m: re.Match[str]) -> str:
+        name, old = m.group(1), m.group(2)
+        body = render(name, docs)
+        new = f"\n{body}\n" if "\n" in old else body
+        if new != old:
+            changed.append(name)
+        return f"<!-- published: {name} -->{new}<!-- /published -->"
+
+    out = BLOCK.sub(sub, text)
+    if changed and not check:
+        write_text_atomic(p, out)
+    return changed

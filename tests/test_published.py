@@ -1,0 +1,45 @@
+"""The README's published numbers equal the saved results they cite (coopmanip.experiments.
+publish): every block renders from docs/ alone and reads as the README has it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from coopmanip.errors import ConfigError
+from coopmanip.experiments.publish import BLOCK, RENDERERS, publish, render
+
+ROOT = Path(__file__).resolve().parent.parent
+README = ROOT / "README.md"
+
+
+def test_every_published_block_of_the_readme_equals_the_saved_results():
+    assert publish(README, check=True) == []
+
+
+def test_the_readme_publishes_each_kind_of_result():
+    names = [m.group(1) for m in BLOCK.finditer(README.read_text())]
+    kinds = {n.partition(":")[0] for n in names}
+    assert kinds == set(RENDERERS), sorted(set(RENDERERS) - kinds)
+
+
+def test_a_block_that_drifted_is_found_and_rewritten(tmp_path):
+    """A number edited by hand in a block is reported by --check and restored by publish."""
+    (tmp_path / "docs").symlink_to(ROOT / "docs")
+    name = "targets-held:rigid-chain"
+    good = render(name, ROOT / "docs")
+    f = tmp_path / "R.md"
+    f.write_text(f"held: <!-- published: {name} -->99 of 99<!-- /published --> claims\n")
+    assert publish(f, check=True) == [name]
+    assert "99 of 99" in f.read_text()  # --check writes nothing
+    assert publish(f) == [name]
+    assert f.read_text() == f"held: <!-- published: {name} -->{good}<!-- /published --> claims\n"
+    assert publish(f, check=True) == []
+
+
+def test_an_unknown_block_or_missing_results_is_an_error(tmp_path):
+    with pytest.raises(ConfigError, match="published block"):
+        render("no-such-block", ROOT / "docs")
+    with pytest.raises(ConfigError, match="saved results"):
+        render("targets:no-such-targets", ROOT / "docs")
