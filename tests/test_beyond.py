@@ -44,7 +44,7 @@ def test_locked_joint_does_not_move_in_window():
     _, log, t, w = _run(
         f"{{kind: joint_failure, arm: 0, joint: 1, mode: locked, t_start_s: {T0}, t_end_s: {T1}}}"
     )
-    assert np.ptp(log["q"][w, 1]) < 1e-4  # braked (measured 1.7e-5 rad)
+    assert np.ptp(log["q"][w, 1]) < 5e-5  # braked (measured 1.7e-5 rad: 3 x)
     assert np.ptp(log["q"][t < T0, 1]) > 1e-3  # it moves otherwise
     assert np.ptp(log["q"][t >= T1 + 0.05, 1]) > 1e-3  # and the brake releases
 

@@ -195,41 +195,54 @@ def proof_run(request):
     )  # fmt: skip
     b = build(sc)
     w = np.array([5.0, 0.0, -10.0, 0.0, 0.0, 1.0])
-    return simulate_rigid_chain_continuous(b.controller, b.plant, 4.0, 0.004, w), w, k_o
+    return simulate_rigid_chain_continuous(b.controller, b.plant, 4.0, 0.004, w), w, (integral, k_o)
+
+
+#: bounds of the proof tests per (integral, k_o), about 2.5-3.5 x above what is measured
+#: (RK4 at 4 ms): V_c's largest step rise / V_c(0) (k_o = 0: none, it falls at every step by
+#: at least 1.47e-6 V_t(0); k_o = 50: +3.3e-9, the dM_t/dt term the derivation leaves), V_c at
+#: 4 s / V_c(0) (0.0030, 0.0030, 6.1e-8), dV_t/dt against its derivation / its peak (4.0e-4,
+#: 4.0e-4, 9.0e-6) and the estimate's final error / |w| (0.82 %, 0.80 %, 0.0093 %)
+PROOF_BOUNDS = {
+    ("true", 0): {"rise": 0.0, "end": 0.01, "dV": 1e-3, "w": 0.01},
+    ("false", 0): {"rise": 0.0, "end": 0.01, "dV": 1e-3, "w": 0.01},
+    ("true", 50): {"rise": 1e-8, "end": 2e-7, "dV": 3e-5, "w": 3e-4},
+}
 
 
 def test_V_t_never_increases_on_the_rigid_chain(proof_run):
     """(11b): V_t decreases at every step. With the composite term V_c = V_t + k_o / (2 omega)
     |e_o|^2 (module docstring) does, up to the term of dM_t/dt, and V_t itself may rise while
     the filter fills (e_o(0) = w)."""
-    log, _, k_o = proof_run
+    log, _, param = proof_run
+    b, k_o = PROOF_BOUNDS[param], param[1]
     V = log.V_c
     dV = np.diff(V)
     assert log.V[0] > 0.02  # the estimate error |w~|^2_(Gamma_w^-1)/2 at the start
     if k_o == 0:
         np.testing.assert_array_equal(log.V_c, log.V)
-        assert dV.max() <= 1e-6 * V[0]  # measured -1.5e-6 V_t(0): it decreases at every step
+        assert dV.max() < b["rise"]  # strictly, at every step
     else:
         assert V[0] > log.V[0]  # the filter's error term is there
-        assert dV.max() <= 1e-6 * V[0]  # measured +1.2e-8 V_c(0)
-    assert V[-1] < 0.05 * V[0]
+        assert dV.max() <= b["rise"] * V[0]
+    assert V[-1] < b["end"] * V[0]
 
 
 def test_dV_t_matches_its_derivation(proof_run):
     """dV_t/dt = -|e_I|^2_G1 - |z_1|^2_G2 - |z_2|^2_G3 (- k_o w~^T Gamma_w^-1 (w~ - e_o) with
     the composite term): the estimate's term cancels the disturbance's exactly (the signs of
     (11b) and of the composite term derived again and checked here)."""
-    log, _, _ = proof_run
+    log, _, param = proof_run
     num = np.gradient(log.V, log.t)
     # from 0.1 s on: the composite term's filter fills in 1/omega = 33 ms, which a central
     # difference over 4 ms steps does not resolve (7.8e-3 over its first 0.1 s)
     err = np.abs(num[25:-5] - log.dV_pred[25:-5]).max()
-    assert err < 2e-3 * np.abs(log.dV_pred).max()  # measured 6.5e-4, 6.5e-4, 1.7e-4
+    assert err < PROOF_BOUNDS[param]["dV"] * np.abs(log.dV_pred).max()
 
 
 def test_the_estimate_converges_to_the_load_wrench(proof_run):
-    log, w, _ = proof_run
-    assert np.abs(log.w_hat[-1] - w).max() < 0.01 * np.abs(w).max()  # measured 0.82, 0.80, 0.02 %
+    log, w, param = proof_run
+    assert np.abs(log.w_hat[-1] - w).max() < PROOF_BOUNDS[param]["w"] * np.abs(w).max()
 
 
 def _late_rms(log):
@@ -242,8 +255,8 @@ def _late_rms(log):
 
 def test_on_mujoco_adaptation_rejects_constant_disturbances_and_leaves_tracking_alone():
     """Paper scene, MuJoCo: a constant load wrench, and a 3 N m bias on arm 1's joint 3, from
-    3 s on; late-window RMS of the adaptive law (composite term, the default) at most 1/10 of
-    the non-adaptive one's (measured 0.01 / 0.02 and 0.03 / 0.03; (11b) alone: 0.18 / 0.04 and
+    3 s on; late-window RMS of the adaptive law (composite term, the default) at most 0.06 of
+    the non-adaptive one's (2-3 x above the measured 0.01 / 0.02 and 0.03 / 0.03; (11b) alone: 0.18 / 0.04 and
     1.00 / 0.21). Undisturbed: at most 1.2 x (measured 0.98 / 0.99), and (11b) alone with a dead
     zone above the nominal error (1e-4) equals the non-adaptive law: its estimate stays still."""
     from coopmanip.experiments.job import run_scenario
@@ -262,7 +275,7 @@ def test_on_mujoco_adaptation_rejects_constant_disturbances_and_leaves_tracking_
         log, m = run_scenario(sc, None, figure=False)
         assert not m["diverged"] and log.meta["loop"] == "compiled"
         out[dist, adaptive] = log
-    for dist, bound in ((wrench, 0.1), (bias, 0.1), (none, 1.2)):
+    for dist, bound in ((wrench, 0.06), (bias, 0.06), (none, 1.2)):
         pa, aa = _late_rms(out[dist, "true"])
         pb, ab = _late_rms(out[dist, "false"])
         assert pa < bound * pb and aa < bound * ab, (dist, pa, pb, aa, ab)
