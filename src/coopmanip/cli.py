@@ -72,7 +72,7 @@ def run(
     if gains is not None:
         from .experiments.tune import gains_overrides
 
-        overrides = [*gains_overrides(gains), *overrides]
+        overrides = gains_overrides(gains, scenario, overrides)
     if case is not None:
         overrides.append(f"controller.case={case}")
     if adaptive is not None:

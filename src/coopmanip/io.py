@@ -1,4 +1,5 @@
-"""Atomic writes: a file either appears whole or not at all (temp file + rename)."""
+"""Atomic writes: a file either appears whole or not at all (temp file + rename); YAML read
+strictly (a key given twice in one mapping is an error, not the last one winning)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,29 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
+
+import yaml
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """yaml's SafeLoader, refusing a key given twice in one mapping (the last would win)."""
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"the key {key!r} is given twice", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def load_yaml(text: str) -> Any:
+    """YAML as yaml.safe_load reads it, but a key given twice in one mapping raises
+    yaml.YAMLError (every file this package reads: scenarios, experiment and gains files)."""
+    return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
 
 
 @contextlib.contextmanager

@@ -12,6 +12,7 @@ from pydantic import BaseModel, ValidationError
 
 from ..config import config_error
 from ..errors import ConfigError
+from ..io import load_yaml
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -38,7 +39,7 @@ def load_model_file(kind: str, name_or_path: str, folder: str, model: type[M]) -
             )
         text = res.read_text()
     try:
-        data = yaml.safe_load(text)
+        data = load_yaml(text)
     except yaml.YAMLError as exc:
         raise ConfigError(kind, name_or_path, f"not valid YAML: {exc}") from None
     try:

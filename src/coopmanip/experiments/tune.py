@@ -17,13 +17,16 @@ trial: number, state, objective, attitude, parameters) and ``history.png``.
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
 import yaml
+from pydantic import Field, ValidationError
 
+from ..config import Strict, config_error
 from ..errors import ConfigError
-from ..io import write_text_atomic
+from ..io import load_yaml, write_text_atomic
 from ..scenario.schema import load_scenario
 
 #: the default search space per controller (dotted field: (low, high, log))
@@ -82,9 +85,14 @@ def default_space(
     return DEFAULT_SPACES[name]
 
 
-def _overrides(params: dict[str, float], scenario: str, base: tuple[str, ...]) -> list[str]:
-    """--set lines for the sampled values; list items (gamma_w.0) set inside the full list."""
-    out = list(base)
+def gain_lines(
+    params: dict[str, float], scenario: str, base: list[str] | tuple[str, ...]
+) -> list[str]:
+    """--set lines for the values of params, dotted fields of the scenario with the base
+    overrides applied; list items (gamma_w.0) are set inside the full list (the base's), a
+    group's first index setting the whole group (force rows 0-2, moment rows 3-5 of a 6-list).
+    A field that does not exist, or a list index out of range, is a ConfigError naming it."""
+    out: list[str] = []
     lists: dict[str, dict[int, float]] = {}
     for k, v in params.items():
         head, _, last = k.rpartition(".")
@@ -93,20 +101,34 @@ def _overrides(params: dict[str, float], scenario: str, base: tuple[str, ...]) -
         else:
             out.append(f"{k}={v!r}")
     if lists:
-        data = load_scenario(scenario, out).model_dump(mode="json")
+        data = load_scenario(scenario, [*base, *out]).model_dump(mode="json")
         for head, items in lists.items():
             node: Any = data
             for part in head.split("."):
-                node = node[int(part)] if isinstance(node, list) else node[part]
+                try:
+                    node = node[int(part)] if isinstance(node, list) else node[part]
+                except (KeyError, IndexError, ValueError, TypeError):
+                    raise ConfigError(
+                        f"{head}.{min(items)}", params[f"{head}.{min(items)}"],
+                        f"a field of the scenario's {head.split('.')[0]} block ('{part}' is not)",
+                    ) from None  # fmt: skip
+            if not isinstance(node, list):
+                raise ConfigError(head, node, "a list (an index was given after it)")
             vals = list(node)
             n = len(vals)
             for idx, v in items.items():
-                # a group's first index sets the whole group (force rows 0-2, moment rows 3-5)
+                if idx >= n:
+                    raise ConfigError(f"{head}.{idx}", v, f"an index below {n} ({head} has {n})")
                 group = range(idx, min(idx + 3, n)) if n == 6 and idx in (0, 3) else [idx]
                 for j in group:
                     vals[j] = v
             out.append(f"{head}={vals!r}")
     return out
+
+
+def _overrides(params: dict[str, float], scenario: str, base: tuple[str, ...]) -> list[str]:
+    """The base overrides followed by the gain lines of params (one trial's scenario)."""
+    return [*base, *gain_lines(params, scenario, base)]
 
 
 def objective_of(scenario: str, base: tuple[str, ...], params: dict[str, float]) -> dict:
@@ -125,6 +147,48 @@ def objective_of(scenario: str, base: tuple[str, ...], params: dict[str, float])
     }
 
 
+#: every running trial beats this often [s]; a trial whose process died (killed, a lost machine)
+#: misses its beats and is marked FAIL by the next trial any process of the study starts after
+#: GRACE_S (Optuna's heartbeat), so a kill leaves no trial RUNNING for ever
+HEARTBEAT_S = 2
+GRACE_S = 6
+
+
+def study_settings(scenario: str, overrides: tuple[str, ...], space: dict[str, Any]) -> str:
+    """What a study optimises, as one hash: the resolved scenario (its content, not its name
+    or path), the search space and the objective. Two processes, or a resume, share a study
+    only under the same settings."""
+    import hashlib
+    import json
+
+    from ..scenario.schema import dump_scenario
+
+    text = json.dumps(
+        {
+            "scenario": dump_scenario(load_scenario(scenario, list(overrides))),
+            "space": {k: list(v) for k, v in sorted(space.items())},
+            "objective": "worst window RMS load position error [m]",
+        },
+        sort_keys=True,
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def _claim_study(study: Any, settings: str, name: str) -> None:
+    """Mark a new study with its settings; refuse one that holds trials of other settings."""
+    have = study.user_attrs.get("settings")
+    if have is None and not study.trials:
+        study.set_user_attr("settings", settings)
+    elif have != settings:
+        why = "other settings" if have else "settings it does not record (an older study)"
+        raise ConfigError(
+            "--study",
+            name,
+            f"a study of these settings: this one holds trials of {why} (another scenario, "
+            "--set or --param); choose another --study name or --out",
+        )
+
+
 def _open_study(url: str, name: str, seed: int | None) -> Any:
     """The study, made if new. Processes that start together race to create the database's
     tables (and the study) and one of them gets an integrity error: it waits and retries; a
@@ -137,7 +201,14 @@ def _open_study(url: str, name: str, seed: int | None) -> Any:
     last: Exception | None = None
     for attempt in range(10):
         try:
-            storage = optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
+            with warnings.catch_warnings():  # (the heartbeat is "experimental" in Optuna 4)
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                storage = optuna.storages.RDBStorage(
+                    url,
+                    engine_kwargs=kwargs,
+                    heartbeat_interval=HEARTBEAT_S,
+                    grace_period=GRACE_S,
+                )
             return optuna.create_study(
                 study_name=name,
                 storage=storage,
@@ -175,6 +246,7 @@ def tune(
     url = storage or f"sqlite:///{(out / 'study.db').resolve()}"
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = _open_study(url, study_name, seed)
+    _claim_study(study, study_settings(scenario, overrides, space), study_name)
 
     def objective(trial: optuna.Trial) -> float:
         values = {k: trial.suggest_float(k, lo, hi, log=log) for k, (lo, hi, log) in space.items()}
@@ -203,6 +275,8 @@ def write_outputs(
         best = min(done, key=lambda t: t.value)
         gains = {
             "scenario": scenario,
+            "overrides": list(overrides),
+            "study": study.study_name,
             "objective_m": best.value,
             "trial": best.number,
             "set": dict(best.params),
@@ -225,17 +299,43 @@ def write_outputs(
     return paths
 
 
-def gains_overrides(path: str | Path) -> list[str]:
-    """The --set lines of a best_gains.yaml (``coopmanip run --gains FILE``)."""
+class GainsFile(Strict):
+    """best_gains.yaml: what ``tune`` writes and ``run --gains`` reads. ``overrides`` are the
+    --set lines the study ran under (the controller kind among them), ``set`` the tuned fields
+    (dotted paths, as ``--param`` names them) and their values."""
+
+    scenario: str
+    overrides: list[str] = []
+    set: dict[str, float] = Field(min_length=1)
+    objective_m: float | None = None
+    trial: int | None = None
+    study: str | None = None
+
+
+def load_gains(path: str | Path) -> GainsFile:
     p = Path(path)
     if not p.is_file():
         raise ConfigError("--gains", str(path), "a best_gains.yaml written by coopmanip tune")
     try:
-        data = yaml.safe_load(p.read_text())
-        items = data["set"]
-        if not isinstance(items, dict):
-            raise TypeError
-    except (yaml.YAMLError, KeyError, TypeError):
-        raise ConfigError("--gains", str(path), "a best_gains.yaml (a 'set' mapping)") from None
-    scenario = str(data.get("scenario", "paper"))
-    return _overrides({str(k): float(v) for k, v in items.items()}, scenario, ())
+        data = load_yaml(p.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError("--gains", str(path), f"valid YAML ({exc})") from None
+    if not isinstance(data, dict):
+        raise ConfigError("--gains", str(path), "a best_gains.yaml (a mapping with 'set')")
+    try:
+        return GainsFile.model_validate(data)
+    except ValidationError as exc:
+        raise config_error(exc, data, f"--gains {path}") from None
+
+
+def gains_overrides(
+    path: str | Path, scenario: str | None = None, run_overrides: list[str] | tuple[str, ...] = ()
+) -> list[str]:
+    """The --set lines of a best_gains.yaml for ``coopmanip run SCENARIO --gains FILE --set
+    ...``: the file's overrides (what it was tuned under), then the run's own, then the gains
+    (list items resolved against both); a field the run sets itself keeps the run's value."""
+    g = load_gains(path)
+    base = [*g.overrides, *run_overrides]
+    mine = {o.partition("=")[0].strip() for o in run_overrides}
+    params = {k: v for k, v in g.set.items() if k not in mine}
+    return [*base, *gain_lines(params, scenario or g.scenario, base)]

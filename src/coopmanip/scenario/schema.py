@@ -17,6 +17,7 @@ from ..config import Strict, config_error
 from ..control.registry import ControllerConfig
 from ..disturbances import DisturbanceConfig
 from ..errors import ConfigError, ModelError
+from ..io import load_yaml
 from ..model.arms import builtin_arm, movable_joint_count
 from ..plant.base import EULER_PITCH_LIMIT_RAD  # where the integrating plants stop
 from ..plant.mujoco_plant import MujocoSettings
@@ -198,21 +199,6 @@ def builtin_names() -> list[str]:
     )
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """yaml's SafeLoader, refusing a key given twice in one mapping (the last would win)."""
-
-    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
-        seen = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            if key in seen:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"the key {key!r} is given twice", key_node.start_mark
-                )
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
 def _raw(name_or_path: str | Path) -> dict[str, Any]:
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml") or p.exists():
@@ -229,7 +215,7 @@ def _raw(name_or_path: str | Path) -> dict[str, Any]:
             )
         text = res.read_text()
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
+        data = load_yaml(text)
     except yaml.YAMLError as exc:
         raise ConfigError("scenario", str(name_or_path), f"not valid YAML: {exc}") from None
     if not isinstance(data, dict):
