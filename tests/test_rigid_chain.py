@@ -256,9 +256,10 @@ def _late_rms(log):
 def test_on_mujoco_adaptation_rejects_constant_disturbances_and_leaves_tracking_alone():
     """Paper scene, MuJoCo: a constant load wrench, and a 3 N m bias on arm 1's joint 3, from
     3 s on; late-window RMS of the adaptive law (composite term, the default) at most 0.06 of
-    the non-adaptive one's (2-3 x above the measured 0.01 / 0.02 and 0.03 / 0.03; (11b) alone: 0.18 / 0.04 and
-    1.00 / 0.21). Undisturbed: at most 1.2 x (measured 0.98 / 0.99), and (11b) alone with a dead
-    zone above the nominal error (1e-4) equals the non-adaptive law: its estimate stays still."""
+    the non-adaptive one's (2-3 x above the measured 0.01 / 0.02 and 0.03 / 0.03; (11b) alone:
+    0.18 / 0.04 and 1.00 / 0.21). Undisturbed: at most 1.2 x (measured 0.98 / 0.99), and (11b)
+    alone with a dead zone above the nominal error (1e-4) equals the non-adaptive law: its
+    estimate stays still."""
     from coopmanip.experiments.job import run_scenario
 
     wrench = ("disturbances=[{kind: load_wrench, wrench_w: [5, 0, -10, 0, 0, 1], t_start_s: 3, "

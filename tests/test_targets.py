@@ -57,6 +57,12 @@ def _row(row, scene, variant, pos, att, diverged=False):
             KEY_FIELD: f"{row}{scene}{variant}"}  # fmt: skip
 
 
+def _keyed(rows, runs):
+    """The rows with the plan's run keys (the table's rows are found by key, not by label)."""
+    key = {(r["row"], r["scene"], r["variant"]): r["key"] for r in runs}
+    return [{**r, KEY_FIELD: key[(r["row"], r["scene"], r["variant"])]} for r in rows]
+
+
 def test_the_verdicts_follow_the_ratios(tmp_path):
     """holds = both ratios at most the bound and no run diverged; a missing run is not scored."""
     t = T.load_targets(
@@ -77,6 +83,7 @@ def test_the_verdicts_follow_the_ratios(tmp_path):
         _row("r", "r", "test", 0.1, 0.1, True), _row("r", "r", "reference", 2.5, 2.0),
         _row("r", "s", "test", 0.1, 0.1),  # no reference run
     ]  # fmt: skip
+    rows = _keyed(rows, runs)
     names = sorted({k for r in rows for k in r})
     with open(tmp_path / "results.csv", "w", newline="") as f:
         w = csv.DictWriter(f, names)
@@ -114,7 +121,8 @@ def _scored(tmp_path, rows, **bounds):
                         "set": [f"team.load_height_m={0.34 + 0.01 * i}"]}
                        for i, s in enumerate(sorted({r['scene'] for r in rows}))]}  # fmt: skip
     t = T.load_targets(str(_file(tmp_path, [spec])))
-    return {c["scene"]: c for c in T.score(t, rows, T.plan(t))}
+    runs = T.plan(t)
+    return {c["scene"]: c for c in T.score(t, _keyed(rows, runs), runs)}
 
 
 def test_a_missing_or_unscorable_value_fails_the_claim_wherever_it_is(tmp_path):

@@ -325,15 +325,24 @@ def campaign(
     out: str = typer.Option("out/campaign", "--out", help="output folder"),
     jobs: int = typer.Option(max(1, os.cpu_count() or 1), help="local parallel runs"),
     dask: str | None = typer.Option(None, "--dask", help="address of a Dask scheduler"),
+    set_: list[str] = typer.Option([], "--set", help="override a field of every run"),
+    seed: int | None = typer.Option(None, "--seed", help="seed of the draws (default: the file's)"),
 ) -> None:
     """Monte Carlo fault campaign: results.parquet (a row per run), summary.md, figures."""
     from .experiments.campaign import campaign as _campaign
-    from .experiments.campaign import load_campaign
+    from .experiments.campaign import check, load_campaign
 
     c = load_campaign(name)
+    update: dict[str, object] = {"overrides": [*c.overrides, *set_]}
+    if seed is not None:
+        if seed < 0:
+            raise ConfigError("--seed", seed, "a non-negative integer")
+        update["seed"] = seed
+    c = c.model_copy(update=update)
     _jobs(jobs)
     if runs < 1:
         raise ConfigError("--runs", runs, "at least 1 draw")
+    check(c)  # every controller's scenario and the fault ranges, before any output
     out_dir = ensure_output_dir(out)
     _with_progress(
         runs * len(c.controllers),

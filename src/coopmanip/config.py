@@ -47,6 +47,10 @@ def config_error(exc: ValidationError, data: Any, source: str) -> ConfigError:
     loc = _clean_loc(data, [x for x in err["loc"] if not str(x).startswith("function-")])
     msg = err["msg"].removeprefix("Value error, ")
     value = err.get("input")
+    if err["type"] == "missing":  # name the field that is missing, not its parent
+        where = _clean_loc(data, [x for x in err["loc"][:-1] if not str(x).startswith("function-")])
+        loc = ".".join(x for x in (where, str(err["loc"][-1])) if x)
+        return ConfigError(".".join(x for x in (source, loc) if x), "(missing)", "a required field")
     if err["type"] == "union_tag_invalid":  # an unknown kind: name the kind field
         ctx = err.get("ctx", {})
         loc = f"{loc}.kind" if loc else "kind"

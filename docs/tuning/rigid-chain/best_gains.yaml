@@ -1,4 +1,6 @@
 scenario: paper
+# the tune ran under this --set; the file of that time did not record it (added by hand)
+overrides: ['controller={kind: rigid_chain}']
 objective_m: 0.000612848072097671
 trial: 26
 set:

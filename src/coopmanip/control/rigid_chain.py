@@ -240,6 +240,16 @@ class RigidChainControllerConfig(WithAllocation):
                     f"controller.gains: G1, G2, G3 over {list(LOAD_ROWS)} (got "
                     f"{sorted(extra | rows)})"
                 )
+            for g, table in self.gains.items():
+                for row, gain in table.items():
+                    if not (np.isfinite(gain) and gain > 0):
+                        raise ValueError(
+                            f"controller.gains.{g}.{row} = {gain}: a backstepping gain, finite > 0"
+                        )
+        if self.gamma_tau != "matched" and not (np.isfinite(self.gamma_tau) and self.gamma_tau > 0):
+            raise ValueError(
+                f"controller.gamma_tau = {self.gamma_tau}: 'matched' or a finite gain > 0"
+            )
         return self
 
     def build(self, team: TeamModel, reference: Reference) -> RigidChainController:

@@ -65,6 +65,16 @@ class FaultDistribution(Strict):
                 raise ValueError(f"faults.{name}: [low, high] with low <= high (got {lo}, {hi})")
         if self.onset_s[0] < 0 or self.duration_s[0] <= 0 or self.payload_scale[0] <= 0:
             raise ValueError("faults.onset_s: onsets >= 0, durations and payload scales > 0")
+        if self.level[0] < 0:
+            raise ValueError(
+                f"faults.level: fractions of the joint's peak demand, >= 0 (got {list(self.level)})"
+            )
+        if "torque_saturation" in self.kinds and self.level[1] > 1:
+            raise ValueError(
+                f"faults.level: at most 1 with torque_saturation among the kinds (got "
+                f"{list(self.level)}; a limit above the joint's undisturbed peak demand never "
+                "binds)"
+            )
         return self
 
 
@@ -79,6 +89,25 @@ class Campaign(Strict):
     faults: FaultDistribution = FaultDistribution()
     success_rms_m: float = Field(0.001, gt=0)
     seed: int = Field(0, ge=0)
+
+
+def check(c: Campaign) -> None:
+    """Every controller's scenario loads, and the fault ranges fit it (onsets before the end of
+    the run, so that the scored window from the onset to the end is not empty): a ConfigError
+    naming the campaign's field, before any simulation."""
+    for name in c.controllers:
+        try:
+            sc = load_scenario(c.scenario, _base(c, name))
+        except ConfigError as exc:
+            raise ConfigError(
+                f"controllers.{name}", exc.value, f"{exc.field}: {exc.allowed}"
+            ) from None
+        if c.faults.onset_s[1] >= sc.duration_s:
+            raise ConfigError(
+                "faults.onset_s",
+                list(c.faults.onset_s),
+                f"onsets before the end of the run (duration_s = {sc.duration_s} s)",
+            )
 
 
 def builtin_campaigns() -> list[str]:
@@ -194,21 +223,40 @@ def succeeded(diverged: bool, rms_pos_m: float | None, bound_m: float) -> bool:
 
 
 def _row_key(c: Campaign, i: int, controller: str) -> str:
-    """What one row depends on: the base scenario, the controller's settings, the fault
-    distributions, the seed and success bound, the draw index and the code (so adding draws
-    or controllers keeps the others' rows; changing any of these redoes them)."""
+    """What one row depends on: the resolved scenario of the controller (its content after the
+    campaign's and the controller's overrides, not the scenario's name or path: an edited
+    scenario file redoes its rows), the fault distributions, the seed and success bound, the
+    draw index and the code (so adding draws or controllers keeps the others' rows; changing
+    any of these redoes them)."""
     import hashlib
 
+    from ..scenario.schema import dump_scenario
+
     faults = c.faults.model_dump(mode="json")
-    parts = [c.scenario, c.overrides, c.controllers.get(controller), faults, c.seed,
-             c.success_rms_m, i, controller, code_version()]  # fmt: skip
+    resolved = dump_scenario(load_scenario(c.scenario, _base(c, controller)))
+    parts = [resolved, faults, c.seed, c.success_rms_m, i, controller, code_version()]
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:20]
 
 
-def _task(args: tuple[Campaign, int, str, list[float], str]) -> dict[str, Any]:
-    c, i, ctrl, peak, out = args
-    row = run_one(c, i, ctrl, peak)
-    write_json_atomic(Path(out) / "runs" / f"{_row_key(c, i, ctrl)}.json", row)
+def _task(args: tuple[Campaign, int, str, list[float], str, str]) -> dict[str, Any]:
+    c, i, ctrl, peak, out, key = args
+    row = {**run_one(c, i, ctrl, peak), "row_key": key}
+    write_json_atomic(Path(out) / "runs" / f"{key}.json", row)
+    return row
+
+
+def _saved_row(path: Path, key: str) -> dict[str, Any] | None:
+    """The saved row of a run file, or None (and the file removed) when it is not one: not
+    JSON (a torn or edited file), or a row of another key."""
+    if not path.is_file():
+        return None
+    try:
+        row = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        row = None
+    if not isinstance(row, dict) or row.get("row_key") != key:
+        path.unlink(missing_ok=True)
+        return None
     return row
 
 
@@ -224,50 +272,96 @@ def campaign(
     summarize. ``dask_address``: run on that Dask cluster instead of local processes."""
     if runs < 1:
         raise ConfigError("--runs", runs, "at least 1")
-    out = Path(out_dir)
+    check(c)
+    client = _dask_client(dask_address) if dask_address else None
+    try:
+        return _campaign(c, Path(out_dir), runs, jobs, client, on_done)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _dask_client(address: str) -> Any:
+    """A client of the Dask scheduler at address (tcp://HOST:PORT or HOST:PORT); a malformed
+    address, or one where no scheduler answers within DASK_CONNECT_S, is a ConfigError (exit 2,
+    before any run)."""
+    import re
+
+    m = re.fullmatch(
+        r"(?:(?:tcp|tls)://)?(?:[A-Za-z0-9_.\-]+|\[[0-9a-fA-F:]+\]):(\d{1,5})", address
+    )
+    if m is None or not 0 < int(m.group(1)) < 65536:
+        raise ConfigError("--dask", address, "a scheduler address, tcp://HOST:PORT")
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=DASK_CONNECT_S)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ConfigError(
+            "--dask", address, f"a running Dask scheduler (none answered in {DASK_CONNECT_S} s: "
+            f"{type(exc).__name__})"
+        ) from None  # fmt: skip
+
+
+#: how long to wait for a Dask scheduler to answer [s]
+DASK_CONNECT_S = 10
+
+
+def _campaign(
+    c: Campaign,
+    out: Path,
+    runs: int,
+    jobs: int,
+    client: Any,
+    on_done: Callable[[dict[str, Any], int, int], None] | None,
+) -> dict[str, Path]:
     (out / "runs").mkdir(parents=True, exist_ok=True)
     clean_partials(out)
     peaks_file = out / "demand.json"
-    peaks = json.loads(peaks_file.read_text()) if peaks_file.is_file() else {"peak": {}}
+    try:
+        peaks = json.loads(peaks_file.read_text()) if peaks_file.is_file() else {"peak": {}}
+        if not isinstance(peaks.get("peak"), dict):
+            raise ValueError
+    except (ValueError, AttributeError):  # torn or edited: measured again
+        peaks = {"peak": {}}
     for name in c.controllers:  # each controller's undisturbed demand, once, keyed
         key = _row_key(c, -1, name)
         if peaks.get("key", {}).get(name) != key:
             peaks["peak"][name] = demand(c, name)
             peaks.setdefault("key", {})[name] = key
             write_json_atomic(peaks_file, peaks)
-    wanted = [(i, ctrl) for i in range(runs) for ctrl in c.controllers]
-    saved = {p.name for p in (out / "runs").glob("*.json")}
-    todo = [(i, ctrl) for i, ctrl in wanted if f"{_row_key(c, i, ctrl)}.json" not in saved]
-    tasks = [(c, i, ctrl, peaks["peak"][ctrl], str(out)) for i, ctrl in todo]
+    wanted = [(i, ctrl, _row_key(c, i, ctrl)) for i in range(runs) for ctrl in c.controllers]
+    rows: dict[str, dict[str, Any]] = {}
+    for _, _, key in wanted:
+        row = _saved_row(out / "runs" / f"{key}.json", key)
+        if row is not None:
+            rows[key] = row
+    todo = [(i, ctrl, key) for i, ctrl, key in wanted if key not in rows]
+    tasks = [(c, i, ctrl, peaks["peak"][ctrl], str(out), key) for i, ctrl, key in todo]
     done = len(wanted) - len(todo)
+
+    def finished(row: dict[str, Any]) -> None:
+        nonlocal done
+        rows[row["row_key"]] = row
+        done += 1
+        if on_done:
+            on_done(row, done, len(wanted))
+
     if tasks:
-        if dask_address:
-            from distributed import Client
+        if client is not None:
             from distributed import as_completed as dask_completed
 
-            with Client(dask_address) as client:
-                futs = client.map(_task, tasks, pure=False)
-                for fut in dask_completed(futs):
-                    row = fut.result()
-                    done += 1
-                    if on_done:
-                        on_done(row, done, len(wanted))
+            futs = client.map(_task, tasks, pure=False)
+            for fut in dask_completed(futs):
+                finished(fut.result())
         elif jobs <= 1:
             for t in tasks:
-                row = _task(t)
-                done += 1
-                if on_done:
-                    on_done(row, done, len(wanted))
+                finished(_task(t))
         else:
             with ProcessPoolExecutor(max_workers=jobs) as pool:
                 for fut in as_completed([pool.submit(_task, t) for t in tasks]):
-                    row = fut.result()
-                    done += 1
-                    if on_done:
-                        on_done(row, done, len(wanted))
-    rows = [json.loads((out / "runs" / f"{_row_key(c, i, ctrl)}.json").read_text())
-            for i, ctrl in wanted]  # fmt: skip
-    return summarize(c, rows, out)
+                    finished(fut.result())
+    return summarize(c, [rows[key] for _, _, key in wanted], out)
 
 
 def table(rows: list[dict[str, Any]], path: Path) -> Path:

@@ -43,7 +43,7 @@ from ..io import write_json_atomic, write_text_atomic
 from ..scenario.schema import load_scenario
 from .files import builtin_names, load_model_file
 from .job import default_windows
-from .resume import clean_partials, keep_current, run_key
+from .resume import KEY_FIELD, clean_partials, keep_current, run_key
 from .sweep import append_runs, run_cell, run_columns
 
 VARIANTS = ("test", "reference")
@@ -62,6 +62,13 @@ class Scene(Strict):
     grid: dict[str, list[Any]] = Field(
         default_factory=dict, description="field -> values: one scene per combination"
     )
+
+    @model_validator(mode="after")
+    def _grid(self) -> Scene:
+        empty = [k for k, v in self.grid.items() if not v]
+        if empty:
+            raise ValueError(f"grid: at least one value for each field (none for {empty})")
+        return self
 
 
 class TargetRow(Strict):
@@ -227,7 +234,8 @@ def score(t: Targets, rows: list[dict[str, str]], runs: list[dict[str, Any]]) ->
     and finite (``missing`` names those that are not), every ratio is at most the bound and
     the test variant's RMS is within the row's absolute bounds (``over`` names those that
     are not)."""
-    by = {(r["row"], r["scene"], r["variant"]): r for r in rows}
+    saved = {r.get(KEY_FIELD): r for r in rows}  # by run key: a renamed row keeps its runs
+    key_of = {(r["row"], r["scene"], r["variant"]): r["key"] for r in runs}
     spec = {r.label: r for r in t.rows}
     out = []
     for plan_row in runs:
@@ -235,7 +243,7 @@ def score(t: Targets, rows: list[dict[str, str]], runs: list[dict[str, Any]]) ->
             continue
         k = (plan_row["row"], plan_row["scene"])
         row = spec[k[0]]
-        a, b = by.get((*k, "test")), by.get((*k, "reference"))
+        a, b = saved.get(key_of[(*k, "test")]), saved.get(key_of[(*k, "reference")])
         cell: dict[str, Any] = {"row": k[0], "scene": k[1], "max_ratio": row.max_ratio}
         if a is None or b is None:
             cell["holds"] = None

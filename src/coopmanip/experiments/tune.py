@@ -338,4 +338,17 @@ def gains_overrides(
     base = [*g.overrides, *run_overrides]
     mine = {o.partition("=")[0].strip() for o in run_overrides}
     params = {k: v for k, v in g.set.items() if k not in mine}
-    return [*base, *gain_lines(params, scenario or g.scenario, base)]
+    name = scenario or g.scenario
+    load_scenario(name, base)  # the run's own settings first: their errors are theirs
+    try:
+        lines = [*base, *gain_lines(params, name, base)]
+        load_scenario(name, lines)
+    except ConfigError as exc:
+        hint = "" if g.overrides else (
+            " (the file records no overrides: were the gains tuned under --set "
+            "controller.kind=...? give it to run as well)"
+        )  # fmt: skip
+        raise ConfigError(
+            f"--gains {path}: {exc.field}", exc.value, f"{exc.allowed}{hint}"
+        ) from None
+    return lines

@@ -181,6 +181,24 @@ class Scenario(Strict):
         check = getattr(self.controller, "check_control_period", None)
         if check is not None and (why := check(self.control_period_s)) is not None:
             raise ValueError(why)
+        allocation = getattr(self.controller, "allocation", "none")
+        if allocation != "none" and self.plant.kind == "ideal":
+            raise ValueError(
+                f"controller.allocation = {allocation}: 'none' on the ideal plant (internal "
+                "wrenches move nothing only on a closed chain; the ideal plant applies h and tau "
+                "as given, so a redistributed torque accelerates the arms)"
+            )
+        joints = [joint_count_of_entry(a) for a in self.team.arms]
+        square = self.controller.kind == "rigid_chain" or allocation != "none"
+        if square and any(nj != 6 for nj in joints):
+            what = "controller.kind = rigid_chain" if self.controller.kind == "rigid_chain" else (
+                f"controller.allocation = {allocation}"
+            )  # fmt: skip
+            raise ValueError(
+                f"{what}: arms of 6 joints (the rigid-chain quantities invert each arm's 6 x 6 "
+                f"grasp Jacobian; the team's arms have {joints}); redundant arms are not "
+                "supported by it yet"
+            )
         for name, w in self.windows.items():
             if not (w.t0 < w.t1 <= self.duration_s + 1e-12):
                 raise ValueError(f"windows.{name}: need t0 < t1 <= duration_s")
