@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from coopmanip.errors import ConfigError
-from coopmanip.experiments.tune import gains_overrides, parse_params, tune
+from coopmanip.experiments.tune import DEFAULT_SPACES, gains_overrides, parse_params, tune
 
 SHORT = ("duration_s=0.5", "windows={all: {t0: 0, t1: 0.5}}", "disturbances=[]",
          "controller.case=b", "reference.blend_s=0.2")  # fmt: skip
@@ -76,3 +76,24 @@ def test_bad_parameters_are_refused():
     with pytest.raises(ConfigError, match="gains_b"):
         tune("paper", 1, "/tmp/unused-tune", ("controller.case=a",),
              parse_params(["controller.gains_b.G7.joint=1:2"]))  # fmt: skip
+
+
+@pytest.mark.parametrize("kind", sorted(DEFAULT_SPACES))
+def test_gains_files_round_trip_for_every_default_space(tmp_path, kind):
+    """What a trial of the default space ran is what run --gains rebuilds from the file tune
+    writes (its overrides recorded): the same resolved scenario, field by field."""
+    from coopmanip.experiments.tune import _overrides
+    from coopmanip.scenario.schema import load_scenario
+
+    base = {"framework-a": ("controller.case=a",), "framework-b": ("controller.case=b",),
+            "rigid_chain": ("controller={kind: rigid_chain}",)}[kind]  # fmt: skip
+    values = {k: (lo * hi) ** 0.5 for k, (lo, hi, _) in DEFAULT_SPACES[kind].items()}
+    f = tmp_path / "best_gains.yaml"
+    f.write_text(yaml.safe_dump({"scenario": "paper", "overrides": list(base), "set": values}))
+    trial = load_scenario("paper", _overrides(values, "paper", base)).model_dump(mode="json")
+    assert load_scenario("paper", gains_overrides(f)).model_dump(mode="json") == trial
+    # and with the run's own --set beside it (a gain it sets itself keeps the run's value)
+    first = next(iter(values))
+    mine = [f"{first}=1.5"] if not first.split(".")[-1].isdigit() else []
+    again = load_scenario("paper", gains_overrides(f, "paper", ["load.mass_kg=2.5", *mine]))
+    assert again.load.mass_kg == 2.5

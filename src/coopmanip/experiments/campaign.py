@@ -222,20 +222,23 @@ def succeeded(diverged: bool, rms_pos_m: float | None, bound_m: float) -> bool:
     )
 
 
-def _row_key(c: Campaign, i: int, controller: str) -> str:
-    """What one row depends on: the resolved scenario of the controller (its content after the
-    campaign's and the controller's overrides, not the scenario's name or path: an edited
-    scenario file redoes its rows), the fault distributions, the seed and success bound, the
-    draw index and the code (so adding draws or controllers keeps the others' rows; changing
-    any of these redoes them)."""
+def _row_key(c: Campaign, i: int, controller: str, scenario: dict[str, Any]) -> str:
+    """What one row depends on: the resolved scenario of the controller (``scenario``: its
+    content after the campaign's and the controller's overrides, not the scenario's name or
+    path, so that an edited scenario file redoes its rows), the fault distributions, the seed
+    and success bound, the draw index and the code (so adding draws or controllers keeps the
+    others' rows; changing any of these redoes them)."""
     import hashlib
 
-    from ..scenario.schema import dump_scenario
-
     faults = c.faults.model_dump(mode="json")
-    resolved = dump_scenario(load_scenario(c.scenario, _base(c, controller)))
-    parts = [resolved, faults, c.seed, c.success_rms_m, i, controller, code_version()]
+    parts = [scenario, faults, c.seed, c.success_rms_m, i, controller, code_version()]
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:20]
+
+
+def _resolved(c: Campaign, controller: str) -> dict[str, Any]:
+    """The controller's resolved base scenario, as the row keys hash it."""
+    out: dict[str, Any] = load_scenario(c.scenario, _base(c, controller)).model_dump(mode="json")
+    return out
 
 
 def _task(args: tuple[Campaign, int, str, list[float], str, str]) -> dict[str, Any]:
@@ -317,6 +320,7 @@ def _campaign(
 ) -> dict[str, Path]:
     (out / "runs").mkdir(parents=True, exist_ok=True)
     clean_partials(out)
+    resolved = {name: _resolved(c, name) for name in c.controllers}
     peaks_file = out / "demand.json"
     try:
         peaks = json.loads(peaks_file.read_text()) if peaks_file.is_file() else {"peak": {}}
@@ -325,12 +329,13 @@ def _campaign(
     except (ValueError, AttributeError):  # torn or edited: measured again
         peaks = {"peak": {}}
     for name in c.controllers:  # each controller's undisturbed demand, once, keyed
-        key = _row_key(c, -1, name)
+        key = _row_key(c, -1, name, resolved[name])
         if peaks.get("key", {}).get(name) != key:
             peaks["peak"][name] = demand(c, name)
             peaks.setdefault("key", {})[name] = key
             write_json_atomic(peaks_file, peaks)
-    wanted = [(i, ctrl, _row_key(c, i, ctrl)) for i in range(runs) for ctrl in c.controllers]
+    wanted = [(i, ctrl, _row_key(c, i, ctrl, resolved[ctrl])) for i in range(runs)
+              for ctrl in c.controllers]  # fmt: skip
     rows: dict[str, dict[str, Any]] = {}
     for _, _, key in wanted:
         row = _saved_row(out / "runs" / f"{key}.json", key)

@@ -161,11 +161,9 @@ def study_settings(scenario: str, overrides: tuple[str, ...], space: dict[str, A
     import hashlib
     import json
 
-    from ..scenario.schema import dump_scenario
-
     text = json.dumps(
         {
-            "scenario": dump_scenario(load_scenario(scenario, list(overrides))),
+            "scenario": load_scenario(scenario, list(overrides)).model_dump(mode="json"),
             "space": {k: list(v) for k, v in sorted(space.items())},
             "objective": "worst window RMS load position error [m]",
         },
