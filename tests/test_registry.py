@@ -88,3 +88,46 @@ def test_every_disturbance_kind_runs(kind):
 def test_every_plant_kind_runs(kind):
     overrides = ["disturbances=[]", f"plant={{kind: {kind}}}"]
     _assert_finite_and_repeatable("paper-nominal", overrides)
+
+
+def _by_hand(kind, team, ref):
+    """Each kind's controller as a user builds it in Python, with no options."""
+    from coopmanip import (
+        AdaptiveController,
+        DecentralizedAdaptiveController,
+        RigidChainController,
+        TraditionalController,
+    )
+
+    return {
+        "framework": lambda: AdaptiveController(team, "a", ref),
+        "traditional": lambda: TraditionalController(team, ref),
+        "decentralized": lambda: DecentralizedAdaptiveController(team, ref),
+        "rigid_chain": lambda: RigidChainController(team, ref),
+    }[kind]()
+
+
+@pytest.mark.parametrize("kind", sorted(CONTROLLER_KINDS))
+def test_a_controller_built_by_hand_is_the_law_its_default_config_builds(paper, kind):
+    """One source of defaults: the Python constructor with no options and the scenario's
+    default configuration give the same command and estimate rate at random states."""
+    from coopmanip.control.base import ControllerInternal
+    from coopmanip.control.reference import Sinusoid
+
+    from .conftest import random_state
+
+    ref = Sinusoid.create(np.r_[paper.spec.load_position0_m, 0, 0, 0], [0.05] * 3 + [0.1] * 3,
+                          5.0, 0.0, 1.0)  # fmt: skip
+    cfg = CONTROLLER_KINDS[kind]().build(paper.model, ref)
+    hand = _by_hand(kind, paper.model, ref)
+    assert type(hand) is type(cfg)
+    rng = np.random.default_rng(90)
+    for _ in range(3):
+        s = random_state(paper, rng, spread=0.1)
+        internal = ControllerInternal(rng.normal(size=cfg.integral_size) * 0.01,
+                                      rng.normal(size=cfg.estimate_size) * 0.5)  # fmt: skip
+        a, dIa, dua = cfg.evaluate(s, 1.7, internal)
+        b, dIb, dub = hand.evaluate(s, 1.7, internal)
+        np.testing.assert_array_equal(a.u_c, b.u_c)
+        np.testing.assert_array_equal(dua, dub)
+        np.testing.assert_array_equal(dIa, dIb)

@@ -47,3 +47,21 @@ def test_video_rejects_bad_input(run_dir, tmp_path):
     run_scenario(load_scenario("paper", [*SHORT, "plant.kind=ideal"]), ideal, figure=False)
     with pytest.raises(ConfigError, match="plant.kind"):
         render_run(ideal)
+
+
+def test_the_suffix_chooses_the_format_and_nothing_else_is_written(run_dir, tmp_path):
+    """--out FILE.mp4 is an H.264 MP4 (an ISO media file, frames of the asked size and count);
+    another suffix is refused, not written as a GIF under that name."""
+    import imageio_ffmpeg
+
+    path = render_run(run_dir, tmp_path / "run.mp4", fps=20, speed=1.0, width=96, height=72)
+    data = path.read_bytes()
+    assert data[4:8] == b"ftyp"  # an ISO base media (MP4) file
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    assert tuple(meta["size"]) == (96, 72) and meta["codec"].startswith("h264")
+    frames = [np.frombuffer(f, np.uint8) for f in reader]
+    assert len(frames) == 8 and frames[0].mean() > 5
+    with pytest.raises(ConfigError, match="--out"):
+        render_run(run_dir, tmp_path / "run.avi")
+    assert not (tmp_path / "run.avi").exists()

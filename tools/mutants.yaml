@@ -181,3 +181,9 @@
   edits:
     - {file: experiments/targets.py, old: "elif limit is not None and not x <= limit:", new: "elif False:"}
   tests: ["tests/test_targets.py::test_absolute_bounds_and_the_noise_floor"]
+- id: rc-constructor-default
+  kind: changed default
+  why: the rigid-chain constructor's default k_o differs from the scenario's (another law by hand)
+  edits:
+    - {file: control/rigid_chain.py, old: "prediction_rate: float = PREDICTION_RATE_DEFAULT,", new: "prediction_rate: float = 0.0,"}
+  tests: ["tests/test_registry.py::test_a_controller_built_by_hand_is_the_law_its_default_config_builds"]

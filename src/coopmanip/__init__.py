@@ -3,7 +3,7 @@
 The public API, flat (imported on first use, so that ``import coopmanip`` stays light)::
 
     from coopmanip import TeamModel, paper_team, solve_initial_configuration
-    from coopmanip import AdaptiveController, Sinusoid, MujocoPlant, PlantInput
+    from coopmanip import AdaptiveController, RigidChainController, Sinusoid, MujocoPlant
     from coopmanip import load_scenario, build, run_closed_loop, run_scenario
 """
 
@@ -41,6 +41,10 @@ _LAZY = {
     "MinimumJerk": "coopmanip.control.reference",
     "TraditionalController": "coopmanip.control.baselines",
     "DecentralizedAdaptiveController": "coopmanip.control.decentralized",
+    "RigidChainController": "coopmanip.control.rigid_chain",
+    "RigidChainControllerConfig": "coopmanip.control.rigid_chain",
+    "AllocatedController": "coopmanip.control.allocation",
+    "AllocationSettings": "coopmanip.control.allocation",
     # plants and disturbances
     "MujocoPlant": "coopmanip.plant.mujoco_plant",
     "MujocoSettings": "coopmanip.plant.mujoco_plant",

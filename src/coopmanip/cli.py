@@ -35,8 +35,20 @@ app = typer.Typer(
 )
 
 
+def _version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        typer.echo(f"coopmanip {__version__}")
+        raise typer.Exit()
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="print the version and exit"
+    ),
+) -> None:
     """Adaptive cooperative manipulation: simulate, reproduce, compare."""
 
 
@@ -194,13 +206,15 @@ def plot(
 @app.command()
 def video(
     run_dir: Path = typer.Argument(..., help="a folder written by `run`"),
-    out: str | None = typer.Option(None, "--out", help="GIF file (default: RUN_DIR/run.gif)"),
+    out: str | None = typer.Option(
+        None, "--out", help="a .gif or .mp4 file, by its suffix (default: RUN_DIR/run.gif)"
+    ),
     fps: float = typer.Option(20.0, help="frames per second of the animation"),
     speed: float = typer.Option(1.0, help="simulated seconds per second of animation"),
     width: int = typer.Option(480, help="pixels"),
     height: int = typer.Option(360, help="pixels"),
 ) -> None:
-    """Animate a saved run (replayed from its log, not simulated again) into a GIF."""
+    """Animate a saved run (replayed from its log, not simulated again): GIF or MP4."""
     from .analysis.video import render_run
 
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -372,6 +386,19 @@ def targets(
         lambda r: f"{r['row']} / {r['scene']}",
         lambda done: _targets(t, out_dir, jobs=jobs, on_done=done, runs=runs),
     )
+
+
+@app.command()
+def schema(
+    section: str | None = typer.Argument(
+        None, help="a dotted section (controller, plant, team.arms, disturbances, ...)"
+    ),
+    kind: str | None = typer.Option(None, "--kind", help="the kind of a registry section"),
+) -> None:
+    """Every field of a scenario (or one section): type, default, unit and description."""
+    from .scenario.fields import describe
+
+    typer.echo(describe(section, kind))
 
 
 @app.command()

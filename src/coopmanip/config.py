@@ -56,6 +56,12 @@ def config_error(exc: ValidationError, data: Any, source: str) -> ConfigError:
         loc = f"{loc}.kind" if loc else "kind"
         value = ctx.get("tag", value)
         msg = f"one of the kinds {ctx.get('expected_tags', '')}"
+        import difflib
+
+        tags = [t.strip(" '") for t in str(ctx.get("expected_tags", "")).split(",")]
+        close = difflib.get_close_matches(str(value), tags, n=1, cutoff=0.6)
+        if close:
+            msg += f" (did you mean {close[0]}?)"
     m = re.match(r"([A-Za-z_][\w.]*?)(?: = ([^:]*))?: (.*)$", msg, re.S)
     if m:  # a dotted field from the top of data, or else from where the error is
         inner, stated, msg = m.group(1), m.group(2), m.group(3)

@@ -1,6 +1,8 @@
 """An animation of a saved run (``coopmanip video RUN_DIR``): the log's joint angles and load
 poses replayed through MuJoCo's renderer, the time and any active disturbance written on each
-frame, saved as an animated GIF (Pillow, already installed with matplotlib)."""
+frame, saved as the output's suffix says: an animated GIF (``.gif``, Pillow) or an H.264 MP4
+(``.mp4``, imageio-ffmpeg's own ffmpeg); any other suffix is refused, never silently written
+as another format."""
 
 from __future__ import annotations
 
@@ -20,8 +22,8 @@ def render_run(
     width: int = 480,
     height: int = 360,
 ) -> Path:
-    """Write ``run_dir/run.gif`` (or out_path) from run_dir's log.npz and scenario.yaml: one
-    frame every speed / fps seconds of simulated time. Returns the path."""
+    """Write ``run_dir/run.gif`` (or out_path, .gif or .mp4) from run_dir's log.npz and
+    scenario.yaml: one frame every speed / fps seconds of simulated time. Returns the path."""
     from PIL import Image, ImageDraw
 
     from ..plant.render import render_states
@@ -30,6 +32,9 @@ def render_run(
     from ..sim.build import build
 
     run = Path(run_dir)
+    out = Path(out_path) if out_path is not None else run / "run.gif"
+    if out.suffix.lower() not in VIDEO_FORMATS:
+        raise ConfigError("--out", str(out), f"a file ending in one of {sorted(VIDEO_FORMATS)}")
     log_path, sc_path = run / "log.npz", run / "scenario.yaml"
     if not (log_path.is_file() and sc_path.is_file()):
         raise CoopmanipError(f"{run} holds no log.npz and scenario.yaml (a `coopmanip run` folder)")
@@ -62,14 +67,36 @@ def render_run(
         if active:
             draw.text((8, 20), " + ".join(active), fill=(255, 90, 90))
         images.append(im)
-    out = Path(out_path) if out_path is not None else run / "run.gif"
     with atomic_output(out) as tmp:
-        images[0].save(
-            tmp,
-            format="GIF",
-            save_all=True,
-            append_images=images[1:],
-            duration=int(round(1000.0 / fps)),
-            loop=0,
-        )
+        if VIDEO_FORMATS[out.suffix.lower()] == "GIF":
+            images[0].save(
+                tmp,
+                format="GIF",
+                save_all=True,
+                append_images=images[1:],
+                duration=int(round(1000.0 / fps)),
+                loop=0,
+            )
+        else:
+            _write_mp4(tmp, [np.asarray(im.convert("RGB")) for im in images], fps)
     return out
+
+
+#: output suffix -> format
+VIDEO_FORMATS = {".gif": "GIF", ".mp4": "MP4"}
+
+
+def _write_mp4(path: str, frames: list[np.ndarray], fps: float) -> None:
+    """H.264 in MP4 (yuv420p, the format every player reads); odd sizes are cropped by a pixel
+    (the chroma planes need even ones)."""
+    import imageio_ffmpeg
+
+    h, w = frames[0].shape[0] & ~1, frames[0].shape[1] & ~1
+    writer = imageio_ffmpeg.write_frames(
+        path, (w, h), fps=fps, codec="libx264", pix_fmt_out="yuv420p", macro_block_size=1,
+        output_params=["-f", "mp4"],
+    )  # fmt: skip
+    writer.send(None)
+    for f in frames:
+        writer.send(np.ascontiguousarray(f[:h, :w]))
+    writer.close()

@@ -141,6 +141,14 @@ OBSERVER_BANDWIDTH_DEFAULT = 60.0
 LIMIT_MARGIN_DEFAULT = 0.02
 
 
+def load_row_gains(overrides: dict[str, dict[str, float]] | None = None) -> list[Array]:
+    """G1, G2, G3 (6,) each: Table I's case A load rows (position x3, phi, theta, psi), with
+    the overrides {"G2": {"load_pos": ..}, ..} merged in."""
+    table = merged_table({k: dict(TABLE_I_A[k]) for k in ("G1", "G2", "G3")}, overrides)
+    return [np.array([table[g]["load_pos"]] * 3 + [table[g][k] for k in LOAD_ROWS[1:]])
+            for g in ("G1", "G2", "G3")]  # fmt: skip
+
+
 class RigidChainControllerConfig(WithAllocation):
     """``controller.kind: rigid_chain`` (module docstring).
 
@@ -253,9 +261,7 @@ class RigidChainControllerConfig(WithAllocation):
         return self
 
     def build(self, team: TeamModel, reference: Reference) -> RigidChainController:
-        table = merged_table({k: dict(TABLE_I_A[k]) for k in ("G1", "G2", "G3")}, self.gains)
-        G = [np.array([table[g]["load_pos"]] * 3 + [table[g][k] for k in LOAD_ROWS[1:]])
-             for g in ("G1", "G2", "G3")]  # fmt: skip
+        G = load_row_gains(self.gains)
         squeeze = None if self.squeeze is None else np.asarray(self.squeeze, float)
         if squeeze is not None and squeeze.shape != (6 * (team.n - 1),):
             from ..errors import ConfigError
@@ -292,11 +298,16 @@ class RigidChainController(Controller):
     """The rigid-chain law (module docstring). Internal state: e_I (6,), u_hat = [w^ (6,);
     tau^ (N,) with a joint-bias estimate; v_f, f_f (6,) each with the composite term].
 
+    Every default is the scenario's (``RigidChainControllerConfig()``): built by hand with no
+    options it is the law a scenario runs (tests/test_registry.py holds them equal).
+
     Args:
         team, reference: the model and the load-pose reference.
-        G1, G2, G3: backstepping gains of the load rows, (6,) each.
+        G1, G2, G3: backstepping gains of the load rows, (6,) each (default Table I's case A
+            load rows).
         gamma_w, sigma_w: the adaptation and sigma gains, (6,) for the load wrench alone, or
-            (6 + N,) to estimate a joint-torque bias too (u_hat = [w_L^; tau_d^]).
+            (6 + N,) to estimate a joint-torque bias too (u_hat = [w_L^; tau_d^]); default
+            GAMMA_W_DEFAULT and zeros.
             adaptive: False gives w^ = 0.
         squeeze: commanded internal wrench (6(n-1),) or None. estimate_bound: or None.
         dead_zone: no adaptation while |z_2 / G2| < dead_zone [~m, rad] (0: the proof's law).
@@ -322,22 +333,28 @@ class RigidChainController(Controller):
         team: TeamModel,
         reference: Reference,
         *,
-        G1: Array,
-        G2: Array,
-        G3: Array,
-        gamma_w: Array,
-        sigma_w: Array,
+        G1: Array | None = None,
+        G2: Array | None = None,
+        G3: Array | None = None,
+        gamma_w: Array | None = None,
+        sigma_w: Array | None = None,
         adaptive: bool = True,
         squeeze: Array | None = None,
-        estimate_bound: float | None = None,
-        dead_zone: float = 0.0,
+        estimate_bound: float | None = ESTIMATE_BOUND_DEFAULT,
+        dead_zone: float = DEAD_ZONE_DEFAULT,
         integral: bool = True,
         matched_joint_gain: bool = False,
-        prediction_rate: float = 0.0,
+        prediction_rate: float = PREDICTION_RATE_DEFAULT,
         observer_bandwidth: float = OBSERVER_BANDWIDTH_DEFAULT,
-        limit_margin: float = 0.0,
+        limit_margin: float = LIMIT_MARGIN_DEFAULT,
         implementation: str = "fast",
     ) -> None:
+        table = load_row_gains()
+        G1 = table[0] if G1 is None else G1
+        G2 = table[1] if G2 is None else G2
+        G3 = table[2] if G3 is None else G3
+        gamma_w = np.asarray(GAMMA_W_DEFAULT if gamma_w is None else gamma_w, float)
+        sigma_w = np.zeros(len(gamma_w)) if sigma_w is None else sigma_w
         self.team = team
         self.limit_margin = float(limit_margin)
         self.prediction_rate = float(prediction_rate)

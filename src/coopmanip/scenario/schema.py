@@ -284,7 +284,16 @@ def parse_scenario(data: dict[str, Any], source: str = "scenario") -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        raise config_error(exc, data, source) from None
+        err = config_error(exc, data, source)
+        first = exc.errors()[0]
+        if first["type"] == "extra_forbidden":  # a misspelt field: name the ones it may be
+            from .fields import allowed_at, did_you_mean
+
+            names = allowed_at(tuple(first["loc"][:-1]), data)
+            err = ConfigError(
+                err.field, err.value, f"{err.allowed}{did_you_mean(str(first['loc'][-1]), names)}"
+            )
+        raise err from None
 
 
 def load_scenario(
