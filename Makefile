@@ -5,10 +5,9 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 OUT ?= out
-# numba caches compiled kernels per source file and misses edits to the kernels they call:
-# key the cache on the whole source tree, so that a changed kernel never runs stale.
-NUMBA_KEY := $(shell cat $$(find src -name '*.py' | LC_ALL=C sort) | sha1sum | cut -c1-12)
-export NUMBA_CACHE_DIR := $(CURDIR)/.numba-cache/$(NUMBA_KEY)
+# numba's on-disk cache is keyed on the package's code by `import coopmanip` itself
+# (coopmanip.codehash: ~/.cache/coopmanip/numba/<hash of the sources>), so that a changed kernel
+# never runs stale, from make, scripts, the CLI or campaign workers alike.
 
 .PHONY: install demo test mutants bench lint clean clean-cache
 
@@ -27,7 +26,6 @@ demo: install
 	$(BIN)/coopmanip demo --out $(OUT)/demo
 
 test: install
-	@find .numba-cache -mindepth 1 -maxdepth 1 ! -name $(NUMBA_KEY) -exec rm -rf {} + 2>/dev/null || true
 	$(BIN)/python -m pytest -q
 
 # deliberate bugs (tools/mutants.yaml), each of which the fast tests must catch: prints
@@ -47,7 +45,7 @@ lint: install
 clean: clean-cache
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache .mypy_cache .hypothesis .numba-cache
 
-# numba's on-disk cache beside the sources (runs outside make) is keyed on each function's own
-# file: after editing a kernel, compiled callers in other files keep the old code until this runs.
+# the compiled kernels of every version of the sources run here so far
 clean-cache:
+	rm -rf $${XDG_CACHE_HOME:-$$HOME/.cache}/coopmanip/numba .numba-cache
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -193,7 +193,7 @@ def test_packed_constants_round_trip(paper, case):
     """The loop's constants (team, plant) and the controller's own (its CompiledLaw, packed by
     its layout) read back as they went in; a wrong field is an exception, not a silent shift."""
     from coopmanip.control.base import LayoutError
-    from coopmanip.control.laws import case_a_layout, case_b_layout
+    from coopmanip.control.layouts import case_a_layout, case_b_layout
 
     tm = paper.model
     ref = Sinusoid.create(np.r_[paper.spec.load_position0_m, 0, 0, 0], 0.05, 5.0)

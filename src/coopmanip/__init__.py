@@ -34,7 +34,7 @@ _LAZY = {
     "solve_initial_configuration": "coopmanip.model.ik",
     # control
     "AdaptiveController": "coopmanip.control.controller",
-    "Command": "coopmanip.control.controller",
+    "Command": "coopmanip.control.command",
     "GainsA": "coopmanip.control.gains",
     "GainsB": "coopmanip.control.gains",
     "Sinusoid": "coopmanip.control.reference",

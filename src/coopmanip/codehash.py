@@ -3,8 +3,9 @@
 numba caches each compiled function per source file and misses edits to the kernels it calls
 from other files: after an upgrade or an edit, a compiled caller in one file can keep running
 an old kernel from another (a green suite against stale kernels). Importing coopmanip
-therefore points ``NUMBA_CACHE_DIR`` (unless it is set already, as the Makefile does) at a
-folder named by :func:`source_hash`, so that any change to the code compiles afresh. It must
+therefore points ``NUMBA_CACHE_DIR`` (unless it is set already) at a folder named by
+:func:`source_hash`, the one mechanism that keys the cache (the Makefile relies on it too),
+so that any change to the code compiles afresh. It must
 happen before numba is first imported; a program that imports numba before coopmanip keeps
 numba's default (per-file) cache. :func:`source_hash` is also the code part of every run key
 (coopmanip.experiments.resume).

@@ -24,10 +24,10 @@ from ..geometry import Array, wrap_angle
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .allocation import WithAllocation
 from .base import CompiledLaw, Controller, ControllerInternal
-from .controller import Command
+from .command import Command
 from .gains import TABLE_I_B, GainsB, backstepping_diagonals, merged_table, paper_gains_b
 from .law import LawTerms, lyapunov_terms
-from .laws import LAW_TRADITIONAL, TRADITIONAL_LAYOUT
+from .layouts import LAW_TRADITIONAL, TRADITIONAL_LAYOUT
 from .reference import Reference
 from .rigid_grasp import rigid_grasp_torques
 

@@ -14,7 +14,6 @@ the controller as a continuous-time system (the Lyapunov tests on the ideal plan
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
@@ -27,6 +26,7 @@ from .allocation import WithAllocation
 from .base import CompiledLaw, Controller, ControllerInternal
 from .case_a import CaseA
 from .case_b import CaseB
+from .command import Command
 from .fast import case_a_kernel, case_b_kernel, grasp_point_reference_kernel
 from .gains import (
     TABLE_I_A,
@@ -38,39 +38,12 @@ from .gains import (
     paper_gains_b,
 )
 from .law import LawTerms, control_law, lyapunov_terms, update_law
-from .laws import LAW_CASE_A, LAW_CASE_B, case_a_layout, case_b_layout
+from .layouts import LAW_CASE_A, LAW_CASE_B, case_a_layout, case_b_layout
 from .reference import Reference
-from .rigid_chain import rigid_chain_update_map
+from .update_map import rigid_chain_update_map
 
 GAMMA_D_READINGS = ("literal", "inverse")
 IMPLEMENTATIONS = ("fast", "reference")
-
-
-@dataclass
-class Command:
-    """One control step's output.
-
-    Attributes:
-        tau: joint torques to send, (N,) [N m] (the tau block of u_c).
-        h_c: commanded grasp wrenches, (6n,) (the h block of u_c).
-        u_c: the full [h_c; tau], (6n+N,).
-        terms: the law terms (e, z_1, z_2, ...). u_hat: the estimate used, (6n+N,).
-        du_hat: its rate, (6n+N,). lyapunov: the error part of V_A.
-        x_r, dx_r: the load-pose reference and its rate at this step, (6,).
-        allocation: what the allocation layer did (coopmanip.control.allocation.
-            AllocationStep), or None without the layer; tau is then the allocated torque.
-    """
-
-    tau: Array
-    h_c: Array
-    u_c: Array
-    terms: LawTerms
-    u_hat: Array
-    du_hat: Array
-    lyapunov: dict[str, float] = field(default_factory=dict)
-    x_r: Array | None = None
-    dx_r: Array | None = None
-    allocation: Any = None
 
 
 class FrameworkConfig(WithAllocation):

@@ -42,9 +42,9 @@ from ..geometry import (
 from ..model.team import GRAVITY_MPS2, TeamModel, TeamQuantities, TeamState
 from .allocation import WithAllocation
 from .base import CompiledLaw, Controller, ControllerInternal
-from .controller import Command
+from .command import Command
 from .law import LawTerms, lyapunov_terms
-from .laws import DECENTRALIZED_LAYOUT, LAW_DECENTRALIZED
+from .layouts import DECENTRALIZED_LAYOUT, LAW_DECENTRALIZED
 from .reference import Reference
 from .rigid_grasp import rigid_grasp_torques
 

@@ -1,11 +1,12 @@
 """The compiled laws, by code: what a controller's :class:`~coopmanip.control.base.CompiledLaw`
 selects. :func:`law_step` is the one compiled entry point the compiled loop calls; each branch
-unpacks that controller's own parameters (packed by its PackedLayout, below) and calls its
-kernel in :mod:`coopmanip.control.fast` (the same kernels as the controller's Python "fast"
-implementation, held to the readable form by tests/test_fast.py).
+unpacks that controller's own parameters (packed by its PackedLayout, in
+:mod:`coopmanip.control.layouts`) and calls its kernel (coopmanip.control.fast, or the
+controller's own module: the same kernels as the controller's Python "fast" implementation,
+held to the readable form by tests/test_fast.py and tests/test_rigid_chain.py).
 
-Adding a compiled controller: its kernel, its layout and code here (one branch), and its class
-returning ``CompiledLaw(code, *layout.pack(...))``.
+Adding a compiled controller: its kernel, its code and layout in layouts.py, one branch here,
+and its class returning ``CompiledLaw(code, *layout.pack(...))``.
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .base import PackedLayout
 from .fast import (
     case_a_kernel,
     case_b_kernel,
@@ -21,70 +21,10 @@ from .fast import (
     grasp_point_reference_kernel,
     traditional_kernel,
 )
+from .layouts import LAW_CASE_B, LAW_DECENTRALIZED, LAW_RIGID_CHAIN, LAW_TRADITIONAL
 from .rigid_chain import rigid_chain_kernel
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
-
-LAW_CASE_A, LAW_CASE_B, LAW_TRADITIONAL, LAW_DECENTRALIZED, LAW_RIGID_CHAIN = 0, 1, 2, 3, 4
-
-
-def case_a_layout(S: int, U: int) -> PackedLayout:
-    return PackedLayout(
-        [
-            ("K_I", S),
-            ("K_P", S),
-            ("K_D", S),
-            ("G1", S),
-            ("G2", S),
-            ("gamma", U),
-            ("sigma", U),
-            ("k_null", 1),
-        ],  # fmt: skip
-        ["adaptive", "paper_ff", "pd_identity"],
-    )
-
-
-def case_b_layout(N: int, U: int) -> PackedLayout:
-    return PackedLayout(
-        [
-            ("K_I", 6),
-            ("K_P", 6),
-            ("K_D", 6),
-            ("G4", 6),
-            ("G5", 6),
-            ("G7", N),
-            ("gamma", U),
-            ("sigma", U),
-        ],  # fmt: skip
-        ["adaptive", "pd_identity"],
-    )
-
-
-TRADITIONAL_LAYOUT = PackedLayout([("K_I", 6), ("K_P", 6), ("K_D", 6), ("G4", 6), ("G5", 6)])
-DECENTRALIZED_LAYOUT = PackedLayout([("lam", 2), ("K_D", 6), ("Gamma", 7)])
-
-
-def RIGID_CHAIN_LAYOUT_N(n: int, U: int, N: int) -> PackedLayout:  # noqa: N802  (a layout)
-    return PackedLayout(
-        [
-            ("K_I", 6),
-            ("K_P", 6),
-            ("K_D", 6),
-            ("G1", 6),
-            ("G2", 6),
-            ("gamma_w", U),
-            ("sigma_w", U),
-            ("gamma_tau", (U - 6) ** 2),
-            ("squeeze", 6 * (n - 1)),
-            ("bound", 1),
-            ("dead_zone", 1),
-            ("prediction", 2),
-            ("q_lower", N),
-            ("q_upper", N),
-            ("limit_margin", 1),
-        ],  # fmt: skip
-        ["adaptive"],
-    )
 
 
 @njit(cache=True)

@@ -100,15 +100,17 @@ import numpy as np
 from numba import njit
 from pydantic import Field, model_validator
 
-from ..geometry import Array, skew, wrap_angle
+from ..geometry import Array, wrap_angle
 from ..linalg import cross3, lu_solve, mtv, mv
 from ..model.rigid_chain import internal_wrench_basis, rigid_chain
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .allocation import WithAllocation
 from .base import CompiledLaw, Controller, ControllerInternal
+from .command import Command
 from .fast import _rigid_grasp_torques, backstepping_errors, load_pid_acceleration, load_wrench
 from .gains import TABLE_I_A, backstepping_diagonals, merged_table
 from .law import LawTerms, lyapunov_terms
+from .layouts import LAW_RIGID_CHAIN, RIGID_CHAIN_LAYOUT_N
 from .reference import Reference
 from .rigid_grasp import rigid_grasp_torques
 
@@ -420,8 +422,6 @@ class RigidChainController(Controller):
             return None
         if not self._started:  # (the matched gain is fixed by start or by the first step)
             return None
-        from .laws import LAW_RIGID_CHAIN, RIGID_CHAIN_LAYOUT_N
-
         fp, ip = RIGID_CHAIN_LAYOUT_N(self.team.n, len(self.gamma_w), self.team.N).pack(
             K_I=self.K_I, K_P=self.K_P, K_D=self.K_D, G1=self.G1, G2=self.G2,
             gamma_w=self.gamma_w, sigma_w=self.sigma_w, gamma_tau=self.gamma_tau.ravel(),
@@ -436,8 +436,6 @@ class RigidChainController(Controller):
     def evaluate(
         self, s: TeamState, t: float, internal: ControllerInternal, q: TeamQuantities | None = None
     ) -> tuple[Any, Array, Array]:
-        from .controller import Command
-
         if not self._started:  # (a loop of the user's own that did not call start)
             self.start(s)
         if q is None:
@@ -536,30 +534,6 @@ class RigidChainController(Controller):
         vf, ff = u_hat[ne : ne + 6], u_hat[ne + 6 : ne + 12]
         dvf = self.observer_bandwidth * (v_L - vf)
         return M_t @ dvf - ff, dvf
-
-
-def rigid_chain_update_map(q: TeamQuantities, s: TeamState, team: TeamModel) -> Array:
-    """Lambda_d of the paper's case A law on the rigid chain, (S, 6n+N), S = 6 + 3n: how the
-    paper's disturbance u_d = [d; delta] accelerates case A's task x = [x_L; p] when the grasps
-    are rigid. A grasp-wrench disturbance d pushes the load by G d and the arms back by -J^T d,
-    whose load-space effect A J^T d = G d cancels it: on the rigid chain d moves nothing. A joint
-    torque delta moves the load by M_t^-1 A delta; the load pose follows through TT^-1 and each
-    grasp point through the linear rows of G_i^T = [I, -S(r_i)]:
-
-        Lambda_d,rc = W M_t^-1 [0_(6 x 6n), A],   W = [TT^-1; G_p^T]   (S x 6)
-
-    ``controller.update_map: rigid_chain`` puts it in place of the ideal plant's Lambda_d in
-    update law (6); the control law (5) is unchanged."""
-    rc = rigid_chain(q, s, team.arm_slices)
-    n, N = team.n, team.N
-    W = np.zeros((6 + 3 * n, 6))
-    W[:6] = q.TT_inv
-    for i in range(n):
-        W[6 + 3 * i : 9 + 3 * i, :3] = np.eye(3)
-        W[6 + 3 * i : 9 + 3 * i, 3:] = -skew(q.r[i])
-    out = np.zeros((6 + 3 * n, 6 * n + N))
-    out[:, 6 * n :] = W @ np.linalg.solve(rc.M_t, rc.A)
-    return out
 
 
 @njit(cache=True)

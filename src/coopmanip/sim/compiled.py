@@ -22,7 +22,7 @@ Per control step k (t_k = k T_c), the same sequence as the Python loop:
 
 (Over 500 lines on purpose: the compiled loop's steps share one packed layout and one log
 layout, and splitting them across files would put numba's per-file cache between callers and
-callees, the stale-kernel trap the Makefile's keyed cache guards against.)
+callees, the stale-kernel trap that coopmanip.codehash's keyed cache guards against.)
 
 So the loop costs MuJoCo + three Pinocchio calls + two compiled calls per step, with no Python
 objects made per step. The controller object is used for its configuration and its internal
@@ -61,11 +61,11 @@ from ..plant.mujoco_kernels import guard_kernel, measure_kernel, weld_rows_kerne
 from ..rotations import quat_to_matrix
 from ..runlog import RunLog
 from ..torque_rules import apply_torque_rules
-from .runner import ESTIMATE_BOUND, controller_divergence, log_shapes, run_meta, substeps
+from .loop import ESTIMATE_BOUND, controller_divergence, log_shapes, run_meta, substeps
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
-# Column blocks of the log, in the order of runner.log_shapes (indices into ``lo``).
+# Column blocks of the log, in the order of loop.log_shapes (indices into ``lo``).
 (
     F_T,
     F_XL,
@@ -452,7 +452,7 @@ class CompiledLoop:
         self.K, self.Tc = int(steps), float(control_period_s)
         self.nsub = substeps(self.Tc, plant.timestep_s)
         self.shapes = log_shapes(controller)
-        assert tuple(self.shapes) == tuple(LOG_ORDER)  # F_* follow runner.log_shapes
+        assert tuple(self.shapes) == tuple(LOG_ORDER)  # F_* follow loop.log_shapes
         self.widths = [int(np.prod(sh)) for sh in self.shapes.values()]
         self.lo = np.concatenate([[0], np.cumsum(self.widths)[:-1]]).astype(np.int64)
         self.log = np.full((self.K, int(sum(self.widths))), np.nan)
