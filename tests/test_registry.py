@@ -131,3 +131,39 @@ def test_a_controller_built_by_hand_is_the_law_its_default_config_builds(paper, 
         np.testing.assert_array_equal(a.u_c, b.u_c)
         np.testing.assert_array_equal(dua, dub)
         np.testing.assert_array_equal(dIa, dIb)
+
+
+@pytest.mark.parametrize("kind", sorted(CONTROLLER_KINDS))
+def test_the_estimates_a_controller_declares_are_its_own(paper, kind):
+    """estimate_groups (what figures and reports plot) lie inside u^, do not overlap, and are
+    empty for a controller that estimates nothing (no empty panel is drawn)."""
+    from coopmanip.control.reference import Sinusoid
+
+    ref = Sinusoid.create(np.r_[paper.spec.load_position0_m, 0, 0, 0], [0.05] * 6, 5.0, 0.0, 1.0)
+    for adaptive in (True, False):
+        cfg = CONTROLLER_KINDS[kind]()
+        if "adaptive" in type(cfg).model_fields:
+            cfg = cfg.model_copy(update={"adaptive": adaptive})
+        c = cfg.build(paper.model, ref)
+        groups = c.estimate_groups()
+        used = np.zeros(c.estimate_size, bool)
+        for label, a, b in groups:
+            assert 0 <= a < b <= c.estimate_size and not used[a:b].any(), label
+            used[a:b] = True
+        assert bool(groups) == bool(c.adaptive)
+
+
+def test_figure_labels_name_arms_and_joints_from_one_and_every_law():
+    from coopmanip.analysis.figures import cell_label, joint_label, run_title
+
+    meta = {"arm_starts": [0, 6], "scenario": "paper"}
+    assert joint_label(meta, 2) == "arm 1 joint 3" and joint_label(meta, 6) == "arm 2 joint 1"
+    a = run_title({**meta, "controller": "framework", "case": "a", "adaptive": False})
+    assert a == "paper: case A base"
+    rc = run_title({**meta, "controller": "rigid_chain", "adaptive": True, "allocation": "sensed"})
+    assert rc == "paper: rigid-chain adaptive + sensed"
+    assert run_title({**meta, "controller": "traditional"}) == "paper: traditional"
+    for v in np.logspace(-4, 4, 200):
+        text = cell_label(v)
+        assert len(text) <= 4, (v, text)
+        assert float(text.replace("k", "e3")) == pytest.approx(v, rel=0.06, abs=6e-4)

@@ -23,37 +23,78 @@ def _shade(ax: Any, log: Any) -> None:
         ax.axvspan(t0, t1, **SHADE)
 
 
+def joint_label(meta: dict[str, Any], k: int) -> str:
+    """'arm i joint j' (1-based, as in the paper) of the team's joint index k."""
+    starts = list(meta.get("arm_starts", [0]))
+    arm = max(i for i, a in enumerate(starts) if a <= k)
+    return f"arm {arm + 1} joint {k - starts[arm] + 1}"
+
+
+def run_title(meta: dict[str, Any]) -> str:
+    """What ran: the scenario, the controller (the paper's case and reading where it is the
+    paper's law) and the allocation layer."""
+    kind = meta.get("controller", "framework")
+    if kind == "framework":
+        law = f"case {str(meta.get('case')).upper()} " + (
+            f"adaptive ({meta.get('gamma_d_reading')} Gamma_d)" if meta.get("adaptive") else "base"
+        )
+    else:
+        law = kind.replace("_", "-") + (
+            "" if meta.get("adaptive") is None else (" adaptive" if meta["adaptive"] else " base")
+        )
+    alloc = meta.get("allocation", "none")
+    title = f"{meta.get('scenario')}: {law}" + ("" if alloc in (None, "none") else f" + {alloc}")
+    if meta.get("diverged"):
+        title += f" - DIVERGED at {meta.get('diverged_at_s'):.3f} s"
+    return title
+
+
 def run_figure(log: Any, path: str | Path) -> Path:
-    """One run: load position and attitude errors, estimate norms, saturated joint torque."""
+    """One run: load position and attitude errors, the estimates the controller declares
+    (Controller.estimate_groups; no panel when it estimates nothing), and the torque of the
+    disturbed joint (commanded, applied, and the bounds in force), disturbance windows shaded."""
+    from matplotlib.patches import Patch
+
     es = error_series(log)
     t = log["t"]
-    n6 = 6 * int(log.meta["n_arms"])
-    fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
-    ax[0].plot(t, es["pos"] * 1e3)
-    ax[0].set_ylabel("|e_p| load [mm]")
+    m = log.meta
+    groups = [g for g in m.get("estimate_groups", []) if g[2] > g[1]]
+    rows = 3 + bool(groups)
+    fig, ax = plt.subplots(rows, 1, figsize=(8, 2.3 * rows), sharex=True)
+    ax[0].plot(t, es["pos"] * 1e3, label="position")
+    ax[0].set_ylabel("load position\nerror [mm]")
     ax[1].plot(t, es["att"] * 1e3)
-    ax[1].set_ylabel("attitude error [mrad]")
-    ax[2].plot(t, np.linalg.norm(log["u_hat"][:, :n6], axis=1), label="|d^|")
-    ax[2].plot(t, np.linalg.norm(log["u_hat"][:, n6:], axis=1), label="|delta^|")
-    ax[2].set_ylabel("estimates")
-    ax[2].legend(loc="upper left")
-    sats = log.meta.get("saturations", [])
-    k = sats[0][0] if sats else 0
-    ax[3].plot(t, log["tau_cmd"][:, k], label=f"tau[{k}] commanded")
-    ax[3].plot(t, log["tau_applied"][:, k], "--", label=f"tau[{k}] applied")
-    ax[3].set_ylabel("torque [N m]")
-    ax[3].set_xlabel("t [s]")
-    ax[3].legend(loc="upper left")
+    ax[1].set_ylabel("load attitude\nerror [mrad]")
+    if groups:
+        for label, a, b in groups:
+            ax[2].plot(t, np.linalg.norm(log["u_hat"][:, a:b], axis=1), label=label)
+        ax[2].set_ylabel("estimates")
+        ax[2].legend(loc="upper left", fontsize=7)
+    faults = m.get("fault_joints", [])
+    sats = m.get("saturations", [])
+    k = faults[0] if faults else (sats[0][0] if sats else 0)
+    name = joint_label(m, k)
+    tq = ax[-1]
+    tq.plot(t, log["tau_cmd"][:, k], label=f"{name}: commanded")
+    if m.get("allocation") not in (None, "none"):
+        tq.plot(t, log["tau_sent"][:, k], label=f"{name}: sent (allocated)")
+    tq.plot(t, log["tau_applied"][:, k], "--", label=f"{name}: applied")
+    if "tau_hi" in log.data and np.isfinite(log["tau_hi"][:, k]).any():
+        hi = log["tau_hi"][:, k]
+        if np.ptp(hi) > 0:  # bounds that change (the allocation's, a fault's)
+            tq.plot(t, hi, ":", color="gray", lw=1, label="bounds in force")
+            tq.plot(t, -hi, ":", color="gray", lw=1)
+    tq.set_ylabel("torque [N m]")
+    tq.set_xlabel("t [s]")
+    tq.legend(loc="upper left", fontsize=7)
     for a in ax:
         _shade(a, log)
         a.grid(alpha=0.3)
-    m = log.meta
-    title = f"{m.get('scenario')}: case {m.get('case')}, " + (
-        f"adaptive ({m.get('gamma_d_reading')})" if m.get("adaptive") else "base"
-    )
-    if m.get("diverged"):
-        title += f" - DIVERGED at {m.get('diverged_at_s'):.3f} s"
-    fig.suptitle(title)
+    if m.get("disturbance_windows"):
+        kinds = sorted({w[0] for w in m["disturbance_windows"]})
+        band = Patch(color="orange", alpha=0.18, lw=0, label=f"{', '.join(kinds)} (window)")
+        ax[0].legend(handles=[band], loc="upper left", fontsize=7)
+    fig.suptitle(run_title(m))
     fig.tight_layout()
     out = savefig_atomic(fig, path, dpi=110)
     plt.close(fig)
@@ -104,6 +145,19 @@ def fig3(logs: dict[str, Any], path: str | Path) -> Path:
     return out
 
 
+def cell_label(v: float) -> str:
+    """A heat-map cell's number in at most four characters: 0.0088 -> .009, 0.23 -> .23,
+    1.34 -> 1.3, 22.4 -> 22, 133.8 -> 134, 1234 -> 1.2k."""
+    if v >= 999.5:
+        return f"{v / 1e3:.2g}k"
+    if v >= 9.95:
+        return f"{v:.0f}"
+    if v >= 0.995:
+        return f"{v:.1f}".rstrip("0").rstrip(".")
+    text = f"{v:.2f}" if v >= 0.0995 else f"{v:.3f}"
+    return text.lstrip("0")
+
+
 def compare_figure(
     rows: list[dict[str, str]],
     controllers: list[str],
@@ -113,8 +167,12 @@ def compare_figure(
 ) -> Path:
     """Heat maps, one per team: log10 RMS load position error during the disturbance, per
     controller (rows) and disturbance (columns); crossed cells diverged."""
+    width = 0.62 * len(disturbances) + 0.6  # a cell wide enough for its label
     fig, axes = plt.subplots(
-        1, len(teams), figsize=(4.2 * len(teams) + 1, 0.5 * len(controllers) + 2.5), squeeze=False
+        1,
+        len(teams),
+        figsize=(width * len(teams) + 2.5, 0.5 * len(controllers) + 2.5),
+        squeeze=False,
     )
     for ax, team in zip(axes[0], teams, strict=True):
         M = np.full((len(controllers), len(disturbances)), np.nan)
@@ -137,7 +195,7 @@ def compare_figure(
                     ax.text(
                         j,
                         i,
-                        f"{10 ** M[i, j]:.2g}",
+                        cell_label(10 ** M[i, j]),
                         ha="center",
                         va="center",
                         fontsize=7,

@@ -271,6 +271,9 @@ class AllocatedController(Controller):
     def initial_internal(self) -> ControllerInternal:
         return self.inner.initial_internal()
 
+    def estimate_groups(self) -> list[tuple[str, int, int]]:
+        return self.inner.estimate_groups()
+
     def start(self, s: TeamState) -> None:
         self.inner.start(s)
 

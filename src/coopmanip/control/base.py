@@ -141,6 +141,12 @@ class Controller(abc.ABC):
     def reset(self) -> None:
         self.internal = self.initial_internal()
 
+    def estimate_groups(self) -> list[tuple[str, int, int]]:
+        """What the logged u^ holds, for figures and reports: (label with unit, start, stop)
+        per group of its entries whose norm means something; [] for a controller that
+        estimates nothing (no estimate panel is drawn then)."""
+        return []
+
     @abc.abstractmethod
     def evaluate(
         self, s: TeamState, t: float, internal: ControllerInternal, q: TeamQuantities | None = None

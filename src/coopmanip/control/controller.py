@@ -228,6 +228,12 @@ class AdaptiveController(Controller):
             np.zeros(self.case.integral_size), np.zeros(6 * self.team.n + self.team.N)
         )
 
+    def estimate_groups(self) -> list[tuple[str, int, int]]:
+        if not self.adaptive:
+            return []
+        n6 = 6 * self.team.n
+        return [("|d^| [N, N m]", 0, n6), ("|delta^| [N m]", n6, n6 + self.team.N)]
+
     def evaluate(
         self, s: TeamState, t: float, internal: ControllerInternal, q: TeamQuantities | None = None
     ) -> tuple[Command, Array, Array]:

@@ -118,6 +118,10 @@ class DecentralizedAdaptiveController(Controller):
         self.gains.check()
         self.internal = self.initial_internal()
 
+    def estimate_groups(self) -> list[tuple[str, int, int]]:
+        return [(f"|a^_{i + 1}| arm {i + 1} (mass, m c, inertia)", 7 * i, 7 * i + 7)
+                for i in range(self.team.n)]  # fmt: skip
+
     def initial_internal(self) -> ControllerInternal:
         a0 = np.tile(np.asarray(self.gains.a0, float), self.team.n)
         return ControllerInternal(np.zeros(6), a0)

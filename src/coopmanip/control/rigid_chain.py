@@ -412,6 +412,14 @@ class RigidChainController(Controller):
         extra = 12 if self.prediction_rate > 0 else 0
         return ControllerInternal(np.zeros(6), np.zeros(len(self.gamma_w) + extra))
 
+    def estimate_groups(self) -> list[tuple[str, int, int]]:
+        if not self.adaptive:
+            return []
+        out = [("|w^| force [N]", 0, 3), ("|w^| moment [N m]", 3, 6)]
+        if len(self.gamma_w) > 6:
+            out.append(("|tau^| joint bias [N m]", 6, len(self.gamma_w)))
+        return out
+
     def no_compiled_form(self) -> str:
         if not self._started:
             return "needs start(s) first (the matched joint-bias gain depends on the state)"
