@@ -236,7 +236,18 @@ def saturation_sweep(docs: Path, name: str) -> str:
     )
 
 
+def mutant_count(docs: Path) -> str:
+    """How many mutants the suite's catalogue (tools/mutants.yaml beside docs/) holds."""
+    from ..io import load_yaml
+
+    path = docs.parent / "tools" / "mutants.yaml"
+    if not path.is_file():
+        raise ConfigError("published block", "mutants", f"the catalogue at {path}")
+    return str(len(load_yaml(path.read_text())))
+
+
 RENDERERS: dict[str, Callable[[Path, str], str]] = {
+    "mutants": lambda docs, _: mutant_count(docs),
     "targets": targets_table,
     "targets-held": targets_held,
     "targets-cut": targets_cut,
