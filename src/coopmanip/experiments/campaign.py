@@ -91,10 +91,12 @@ class Campaign(Strict):
     seed: int = Field(0, ge=0)
 
 
-def check(c: Campaign) -> None:
+def check(c: Campaign) -> dict[str, Any]:
     """Every controller's scenario loads, and the fault ranges fit it (onsets before the end of
     the run, so that the scored window from the onset to the end is not empty): a ConfigError
-    naming the campaign's field, before any simulation."""
+    naming the campaign's field, before any simulation. Returns each controller's resolved base
+    scenario (as the row keys hash it)."""
+    resolved = {}
     for name in c.controllers:
         try:
             sc = load_scenario(c.scenario, _base(c, name))
@@ -108,6 +110,8 @@ def check(c: Campaign) -> None:
                 list(c.faults.onset_s),
                 f"onsets before the end of the run (duration_s = {sc.duration_s} s)",
             )
+        resolved[name] = sc.model_dump(mode="json")
+    return resolved
 
 
 def builtin_campaigns() -> list[str]:
@@ -235,12 +239,6 @@ def _row_key(c: Campaign, i: int, controller: str, scenario: dict[str, Any]) -> 
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:20]
 
 
-def _resolved(c: Campaign, controller: str) -> dict[str, Any]:
-    """The controller's resolved base scenario, as the row keys hash it."""
-    out: dict[str, Any] = load_scenario(c.scenario, _base(c, controller)).model_dump(mode="json")
-    return out
-
-
 def _task(args: tuple[Campaign, int, str, list[float], str, str]) -> dict[str, Any]:
     c, i, ctrl, peak, out, key = args
     row = {**run_one(c, i, ctrl, peak), "row_key": key}
@@ -275,10 +273,10 @@ def campaign(
     summarize. ``dask_address``: run on that Dask cluster instead of local processes."""
     if runs < 1:
         raise ConfigError("--runs", runs, "at least 1")
-    check(c)
+    resolved = check(c)
     client = _dask_client(dask_address) if dask_address else None
     try:
-        return _campaign(c, Path(out_dir), runs, jobs, client, on_done)
+        return _campaign(c, Path(out_dir), runs, jobs, client, on_done, resolved)
     finally:
         if client is not None:
             client.close()
@@ -317,10 +315,10 @@ def _campaign(
     jobs: int,
     client: Any,
     on_done: Callable[[dict[str, Any], int, int], None] | None,
+    resolved: dict[str, Any],
 ) -> dict[str, Path]:
     (out / "runs").mkdir(parents=True, exist_ok=True)
     clean_partials(out)
-    resolved = {name: _resolved(c, name) for name in c.controllers}
     peaks_file = out / "demand.json"
     try:
         peaks = json.loads(peaks_file.read_text()) if peaks_file.is_file() else {"peak": {}}
