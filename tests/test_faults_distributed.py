@@ -135,8 +135,8 @@ def test_a_tune_process_killed_mid_trial_leaves_it_failed_not_running(tmp_path):
     from coopmanip.experiments.tune import GRACE_S
 
     args = [*CLI, "tune", "paper", "--out", str(tmp_path), "--param",
-            "controller.gains_a.G2.load_pos=5:50", "--set", "duration_s=0.3", "--set",
-            "windows={a: {t0: 0, t1: 0.3}}", "--set", "disturbances=[]"]  # fmt: skip
+            "controller.gains_a.G2.load_pos=5:50", "--set", "duration_s=2.0", "--set",
+            "windows={a: {t0: 0, t1: 2.0}}", "--set", "disturbances=[]"]  # fmt: skip
     url = f"sqlite:///{tmp_path / 'study.db'}"
 
     def states() -> list[str]:
@@ -146,14 +146,19 @@ def test_a_tune_process_killed_mid_trial_leaves_it_failed_not_running(tmp_path):
             return []
         return [t.state.name for t in s.trials]
 
-    a = subprocess.Popen([*args, "--trials", "200"], stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL, start_new_session=True)  # fmt: skip
-    _wait_for(lambda: states().count("COMPLETE") >= 1 and states()[-1:] == ["RUNNING"], 300,
-              "no trial ran")  # fmt: skip
-    os.killpg(a.pid, signal.SIGKILL)  # mid-trial: the last one is RUNNING
-    a.wait(timeout=30)
-    killed = len(states()) - 1
-    assert states()[killed] == "RUNNING"
+    killed = None
+    for _ in range(5):  # a kill that lands between two trials is tried again
+        a = subprocess.Popen([*args, "--trials", "200"], stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL, start_new_session=True)  # fmt: skip
+        _wait_for(lambda: states().count("COMPLETE") >= 1 and states()[-1:] == ["RUNNING"],
+                  300, "no trial ran")  # fmt: skip
+        os.killpg(a.pid, signal.SIGKILL)
+        a.wait(timeout=30)
+        now = states()
+        if "RUNNING" in now:
+            killed = now.index("RUNNING")
+            break
+    assert killed is not None, "every kill landed between trials"
     time.sleep(GRACE_S + 1)  # its heartbeat stops; the next process finds it stale
     res = subprocess.run([*args, "--trials", "2"], capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
