@@ -59,3 +59,14 @@ def test_a_misspelt_field_or_kind_is_answered_with_the_name_it_may_be(assignment
 def test_did_you_mean_through_the_cli(tmp_path):
     _refused(cli("run", "paper", "--out", tmp_path, "--set", "load.mass=3"), 2,
              "load.mass", "did you mean mass_kg?")  # fmt: skip
+
+
+def test_run_writes_under_out_by_default(tmp_path):
+    import subprocess
+
+    from .test_cli_errors import CLI, SHORT
+
+    res = subprocess.run([*CLI, "run", "paper", *SHORT], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=300)  # fmt: skip
+    _refused(res, 0)
+    assert (tmp_path / "out" / "run" / "metrics.json").is_file()

@@ -511,3 +511,6 @@ def test_bench_cli_rejects_bad_team_sizes():
     assert isinstance(res.exception, ConfigError) and "--arms" in str(res.exception)
     res = CliRunner().invoke(app, ["bench", "--arms", "1"])
     assert isinstance(res.exception, ConfigError) and "2 to 16" in str(res.exception)
+    res = CliRunner().invoke(app, ["bench", "--step-reps", "5"])
+    assert isinstance(res.exception, ConfigError) and "--step-reps" in str(res.exception)
+    assert CliRunner().invoke(app, ["bench", "--reps", "50"]).exit_code == 2  # one name each

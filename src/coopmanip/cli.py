@@ -69,7 +69,7 @@ def run(
     scenario: str = typer.Argument(
         ..., help="built-in name (see `coopmanip scenarios`) or a YAML path"
     ),
-    out: str = typer.Option(..., "--out", help="output folder"),
+    out: str = typer.Option("out/run", "--out", help="output folder"),
     case: str | None = typer.Option(None, help="a or b (overrides the scenario)"),
     adaptive: bool | None = typer.Option(None, "--adaptive/--no-adaptive"),
     plant: str | None = typer.Option(None, help="mujoco, ideal or rigid_chain"),
@@ -445,9 +445,11 @@ def tune(
 @app.command()
 def bench(
     out: str = typer.Option("out/bench.json", "--out", help="JSON results file"),
-    reps: int = typer.Option(2000, help="timed repetitions per benchmark"),
+    reps: int = typer.Option(2000, "--step-reps", help="timed repetitions of each per-step call"),
     arms: str = typer.Option("2,3,4,8", help="team sizes"),
-    repeats: int = typer.Option(3, help="timed runs of the 10-s closed loop (median)"),
+    repeats: int = typer.Option(
+        3, "--loop-runs", help="timed runs of the 10-s closed loop (median)"
+    ),
 ) -> None:
     """Benchmarks: model update, controller step, plant step, closed loop (medians, p99)."""
     from .experiments.bench import format_table, run_benchmarks
@@ -460,7 +462,9 @@ def bench(
     if not all(2 <= n <= 16 for n in ns):
         raise ConfigError("--arms", arms, "team sizes from 2 to 16")
     if reps < 10 or repeats < 1:
-        raise ConfigError("--reps/--repeats", (reps, repeats), "reps >= 10, repeats >= 1")
+        raise ConfigError(
+            "--step-reps/--loop-runs", (reps, repeats), "--step-reps >= 10, --loop-runs >= 1"
+        )
     out_file = ensure_output_file(out)
     res = run_benchmarks(ns, reps=reps, warmup=max(50, reps // 10), repeats=repeats)
     write_json_atomic(out_file, res)
