@@ -9,7 +9,7 @@ OUT ?= out
 # (coopmanip.codehash: ~/.cache/coopmanip/numba/<hash of the sources>), so that a changed kernel
 # never runs stale, from make, scripts, the CLI or campaign workers alike.
 
-.PHONY: install demo test mutants bench lint clean clean-cache
+.PHONY: install demo test mutants docs bench lint clean clean-cache
 
 $(BIN)/python:
 	@command -v $(PY) >/dev/null 2>&1 || { echo "need $(PY) on PATH (set PY=...)"; exit 1; }
@@ -17,7 +17,7 @@ $(BIN)/python:
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install --quiet -e ".[test,dev]"
+	$(BIN)/python -m pip install --quiet -e ".[test,dev,docs]"
 	@touch $(STAMP)
 
 install: $(STAMP)
@@ -32,6 +32,10 @@ test: install
 # "mutants: K killed of N" and fails unless every one is killed (a few minutes on 2 cores)
 mutants: install
 	$(BIN)/python tools/mutants.py --jobs 2
+
+# the documentation site from docs/ (MkDocs, strict: a broken link is an error): out/site
+docs: install
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir $(OUT)/site
 
 bench: install
 	$(BIN)/coopmanip bench --out $(OUT)/bench.json

@@ -14,6 +14,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
     [
         ("controller_in_your_loop.py", "0.3", "controller.step: median"),
         ("sweep_payload.py", "0.3", "1.50 | True"),
+        ("quickstart.py", "0.3", "RMS load error:"),
     ],
 )
 def test_example_runs(script, arg, expect):

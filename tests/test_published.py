@@ -12,16 +12,19 @@ from coopmanip.experiments.publish import BLOCK, RENDERERS, publish, render
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
+PAGES = [README, *sorted((ROOT / "docs").glob("*.md"))]  # the README and the manual's pages
 
 
-def test_every_published_block_of_the_readme_equals_the_saved_results():
-    assert publish(README, check=True) == []
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+def test_every_published_block_equals_the_saved_results(page):
+    assert publish(page, check=True) == []
 
 
-def test_the_readme_publishes_each_kind_of_result():
-    names = [m.group(1) for m in BLOCK.finditer(README.read_text())]
+def test_the_pages_publish_each_kind_of_result():
+    names = [m.group(1) for p in PAGES for m in BLOCK.finditer(p.read_text())]
     kinds = {n.partition(":")[0] for n in names}
     assert kinds == set(RENDERERS), sorted(set(RENDERERS) - kinds)
+    assert BLOCK.search(README.read_text())  # the front door states measured numbers too
 
 
 def test_a_block_that_drifted_is_found_and_rewritten(tmp_path):

@@ -44,8 +44,8 @@ Gamma_w / M_t^2 per row), which decay at ~G3 / 2 once kappa is large: 3 1/s on t
 rows, 0.4 1/s on yaw (Table I's G3_psi = 0.8), the mode that lingers. Both forms are the
 kernel's own with G1 = 0, e_I = 0 (z_1, z_2 above are then the three-stage formulas' values)
 and these K_P, K_D; tests/test_rigid_chain.py checks the proof of each on the rigid-chain
-plant. Measured (``coopmanip targets rigid-chain``, README): neither is better on every target,
-so the default keeps the integral (``true``), as in the paper's law.
+plant. Measured (``coopmanip targets rigid-chain``, docs/rigid-chain-law.md): neither is
+better on every target, so the default keeps the integral (``true``), as in the paper's law.
 
 The composite term (``prediction_rate`` k_o > 0, the default; 0 leaves (11b) alone). (11b)
 learns w through the tracking error only, so its estimate lags a disturbance that changes
@@ -79,7 +79,7 @@ both terms (the filters run on): without it on the composite term, the estimate 
 model's own small mismatch with MuJoCo: measured 1.28 x the non-adaptive RMS (0.018 mm
 against 0.014 mm) on the UR5 + Jaco2 team at base radius 0.65 m, undisturbed. The defaults
 (k_o = 100 1/s, omega = 60 rad/s) were chosen by measurement (``coopmanip targets
-rigid-chain``, README).
+rigid-chain``, docs/rigid-chain-law.md).
 
 Joint stops (``limit_margin_rad``): on a joint's position limit the plant is not (11a) (the
 stop's reaction joins w and no load-space wrench can move the joint through it), and both
@@ -117,7 +117,7 @@ from .rigid_grasp import rigid_grasp_torques
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
 LOAD_ROWS = ("load_pos", "phi", "theta", "psi")
-#: defaults chosen by measurement on MuJoCo (README, "The rigid-chain adaptive law"): Gamma_w for
+#: defaults chosen by measurement on MuJoCo (docs/rigid-chain-law.md): Gamma_w for
 #: the force and moment rows: with the composite term doing most of the work, 300 / 0.4 hold
 #: the same targets as 3000 / 4 (the defaults of (11b) alone) and inject a tenth of a noisy
 #: twist's error (measured: 25 of 27 targets against 22 under 2 mm/s, 0.01 rad/s of twist
@@ -132,7 +132,8 @@ ESTIMATE_BOUND_DEFAULT = 25.0
 GAMMA_TAU_DEFAULT = 0.05
 DEAD_ZONE_DEFAULT = 1e-5
 #: the composite term (module docstring): k_o [1/s] and the filter's omega [rad/s]. Measured
-#: (coopmanip targets rigid-chain, and 30 scenes outside it, README): (50, 30) holds 27 + 28
+#: (coopmanip targets rigid-chain and rigid-chain-more, docs/rigid-chain-law.md): (50, 30)
+#: holds 27 + 28
 #: (the UR5 + Jaco2 team on a faster path 1.34 x undisturbed, a 6 N m shoulder saturation
 #: 0.88), (100, 60) 27 + 30, (200, 100) 27 + 30 with somewhat smaller ratios; (100, 60) keeps
 #: k_o Tc, omega Tc <= 0.1 at 1 kHz (the Euler step of the estimate and the filters must stay

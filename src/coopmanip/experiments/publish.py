@@ -1,4 +1,5 @@
-"""``coopmanip publish``: the README's numbers rendered from the saved results under ``docs/``.
+"""``coopmanip publish``: the numbers of the README and of the manual's pages (docs/*.md)
+rendered from the saved results under ``docs/``.
 
 A published block of a Markdown file is the text between ``<!-- published: NAME -->`` and
 ``<!-- /published -->`` (on one line for a number inside a sentence, or over several lines
@@ -57,14 +58,14 @@ def _values(cells: list[dict[str, Any]], suffix: str, key: str) -> list[float]:
             if k.endswith(suffix) and v[key] is not None]  # fmt: skip
 
 
-def targets_table(docs: Path, name: str) -> str:
+def targets_table(docs: Path, name: str, link: str = "docs/") -> str:
     """One line per row of a targets file: its scenes held, the worst ratio (position and
     attitude over the scored windows) and the worst test RMS, from targets.json."""
     t = _targets(docs, name)
     cells = t["cells"]
     lines = [
         f"**{t['held']} of {t['scored']} scene claims hold** "
-        f"([docs/targets/{name}](docs/targets/{name}/summary.md)).",
+        f"([docs/targets/{name}]({link}targets/{name}/summary.md)).",
         "",
         "| claim | holds | worst ratio pos / att | worst test RMS [mm / mrad] |",
         "|---|---|---|---|",
@@ -84,12 +85,12 @@ def targets_table(docs: Path, name: str) -> str:
     return "\n".join(lines)
 
 
-def targets_held(docs: Path, name: str) -> str:
+def targets_held(docs: Path, name: str, link: str = "") -> str:
     t = _targets(docs, name)
     return f"{t['held']} of {t['scored']}"
 
 
-def targets_cut(docs: Path, name: str) -> str:
+def targets_cut(docs: Path, name: str, link: str = "") -> str:
     """The range of reference / test RMS (the factor the adaptation cuts the error by) over
     the disturbed late-window claims of the default law in a targets file (not the rows of
     (11b) alone), position and attitude."""
@@ -104,7 +105,7 @@ def targets_cut(docs: Path, name: str) -> str:
 # -- campaigns -------------------------------------------------------------------------------
 
 
-def campaign_table(docs: Path, name: str) -> str:
+def campaign_table(docs: Path, name: str, link: str = "docs/") -> str:
     """Per controller: the share of runs survived with its 95 % bootstrap interval and the
     median RMS load position error, from results.parquet (coopmanip.experiments.campaign)."""
     import pyarrow.parquet as pq
@@ -121,7 +122,7 @@ def campaign_table(docs: Path, name: str) -> str:
     n = len(rows) // len(ctrls)
     lines = [
         f"{n} draws x {len(ctrls)} controllers = {len(rows)} runs "
-        f"([docs/campaigns/{name}](docs/campaigns/{name}/summary.md)):",
+        f"([docs/campaigns/{name}]({link}campaigns/{name}/summary.md)):",
         "",
         "| controller | share of faults survived within the bound (95 % CI) | median RMS [mm] |",
         "|---|---|---|",
@@ -216,7 +217,7 @@ def comparison_facts(docs: Path) -> str:
 # -- sweeps ----------------------------------------------------------------------------------
 
 
-def saturation_sweep(docs: Path, name: str) -> str:
+def saturation_sweep(docs: Path, name: str, link: str = "") -> str:
     """Position error during / before the window at each limit of a saturation-limit sweep,
     and the smallest limit from which the error during is that of the largest limit."""
     path = docs / "sweeps" / name / "results.csv"
@@ -246,36 +247,40 @@ def mutant_count(docs: Path) -> str:
     return str(len(load_yaml(path.read_text())))
 
 
-RENDERERS: dict[str, Callable[[Path, str], str]] = {
-    "mutants": lambda docs, _: mutant_count(docs),
+RENDERERS: dict[str, Callable[[Path, str, str], str]] = {
+    "mutants": lambda docs, _, __: mutant_count(docs),
     "targets": targets_table,
     "targets-held": targets_held,
     "targets-cut": targets_cut,
     "campaign": campaign_table,
-    "comparison": lambda docs, _: comparison_facts(docs),
+    "comparison": lambda docs, _, __: comparison_facts(docs),
     "sweep-saturation": saturation_sweep,
 }
 
 
-def render(name: str, docs: Path) -> str:
+def render(name: str, docs: Path, link: str = "docs/") -> str:
+    """The block NAME from the saved results under docs; ``link``: how a rendered link reaches
+    docs/ from the page it goes into ("docs/" from the README, "" from a page of docs/)."""
     kind, _, arg = name.partition(":")
     if kind not in RENDERERS:
         raise ConfigError("published block", name, f"one of {sorted(RENDERERS)} (':' argument)")
-    return RENDERERS[kind](docs, arg)
+    return RENDERERS[kind](docs, arg, link)
 
 
 def publish(path: str | Path, check: bool = False) -> list[str]:
     """Rewrite every published block of the file at path from the saved results of the
-    ``docs`` folder beside it; returns the names of the blocks that differed (check: without
-    writing)."""
+    ``docs`` folder (beside it, or the file's own folder for a page of docs/); returns the
+    names of the blocks that differed (check: without writing)."""
     p = Path(path)
-    docs = p.parent / "docs"
+    in_docs = p.parent.name == "docs"
+    docs = p.parent if in_docs else p.parent / "docs"  # a page of docs/, or the README
+    link = "" if in_docs else "docs/"
     text = p.read_text()
     changed: list[str] = []
 
     def sub(m: re.Match[str]) -> str:
         name, old = m.group(1), m.group(2)
-        body = render(name, docs)
+        body = render(name, docs, link)
         new = f"\n{body}\n" if "\n" in old else body
         if new != old:
             changed.append(name)

@@ -1,0 +1,50 @@
+# The documentation site: `make docs` (mkdocs build --strict: a broken link or a missing page
+# is an error). The pages are the Markdown files under docs/, beside the saved results they cite.
+site_name: coopmanip
+site_description: Adaptive cooperative manipulation, reproduced and beyond
+docs_dir: docs
+site_dir: out/site
+strict: true
+theme:
+  name: material
+  features: [navigation.sections, content.code.copy]
+markdown_extensions: [tables, admonition, toc]
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: null  # the docstrings are prose and formulas, not sections
+            show_source: false
+            members_order: source
+            show_root_heading: true
+            heading_level: 3
+validation:
+  links:
+    not_found: warn
+    anchors: warn
+    absolute_links: warn
+    unrecognized_links: warn
+nav:
+  - Home: index.md
+  - The command line: guide.md
+  - The paper reproduced: reproduce.md
+  - Beyond the paper:
+      - Torque allocation: allocation.md
+      - The rigid-chain law: rigid-chain-law.md
+      - Comparison: compare.md
+      - Campaigns and tuning: campaigns-and-tuning.md
+  - Speed: speed.md
+  - Design notes: design.md
+  - Results:
+      - Reproduction report: reproduction/REPORT.md
+      - Comparison table: comparison/summary.md
+      - "Targets: rigid-chain": targets/rigid-chain/summary.md
+      - "Targets: rigid-chain-more": targets/rigid-chain-more/summary.md
+      - "Targets: held out": targets/rigid-chain-heldout/summary.md
+      - "Campaign: paper-faults": campaigns/paper-faults/summary.md
+      - "Campaign: rigid-chain tuned": campaigns/rigid-chain-tuned/summary.md
+  - API reference: api.md
+  - Changelog: changelog.md
