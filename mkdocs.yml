@@ -30,6 +30,7 @@ validation:
 nav:
   - Home: index.md
   - The command line: guide.md
+  - Theory: theory.md
   - The paper reproduced: reproduce.md
   - Beyond the paper:
       - Torque allocation: allocation.md

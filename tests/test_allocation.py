@@ -1,4 +1,4 @@
-"""Rigid-chain quantities (SPEC section 11) and the allocation layer (coopmanip.control.allocation):
+"""Rigid-chain quantities (theory §11) and the allocation layer (coopmanip.control.allocation):
 identities at random states of every built-in team, the QP against a second solver, the
 least-violation answer, MuJoCo against (11a), and closed-loop runs with faults."""
 

@@ -1,4 +1,4 @@
-"""The control framework: SPEC section 5 identities, the closed-loop error dynamics, gains."""
+"""The control framework: theory §5 identities, the closed-loop error dynamics, gains."""
 
 import dataclasses
 
@@ -71,7 +71,7 @@ def test_case_b_identities(any_team):
 
 
 def _gamma_from_spec(G1, G2, G3):
-    """Gamma and Gamma_a assembled literally from SPEC section 4 with dense matrices."""
+    """Gamma and Gamma_a assembled literally from theory §4 with dense matrices."""
     I = np.eye(len(G1))
     G1, G2, G3 = np.diag(G1), np.diag(G2), np.diag(G3)
     Gamma = np.hstack([G1 + G3 @ G2 @ G1 + G3, G2 @ G1 + G3 @ G1 + G3 @ G2 + 2 * I, G1 + G2 + G3])

@@ -65,7 +65,7 @@ def test_the_option_table_covers_every_option():
 
 def assert_fast_matches_readable(team, options, rng, samples=6, rtol=1e-10):
     """The law built from ``options`` in its fast form (compiled block kernels, the compiled
-    loop's too) against its readable form (SPEC's dense matrices) at random states."""
+    loop's too) against its readable form (the theory's dense matrices) at random states."""
     from coopmanip.control.controller import FrameworkConfig
 
     ref = Sinusoid.create(

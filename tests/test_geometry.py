@@ -1,4 +1,4 @@
-"""Property tests of the rotation, Euler and skew helpers (SPEC section 1)."""
+"""Property tests of the rotation, Euler and skew helpers (theory §1)."""
 
 import numpy as np
 from hypothesis import given, settings

@@ -1,4 +1,4 @@
-"""The Lyapunov property on the ideal plant (SPEC section 6), 10 s of the paper's sinusoid.
+"""The Lyapunov property on the ideal plant (theory §6), 10 s of the paper's sinusoid.
 
 The closed loop (plant + e_I + u^_d) is integrated by RK4 at 2 ms with the law evaluated in
 every stage (coopmanip.sim.continuous); the integrator's accuracy is what bounds the tests

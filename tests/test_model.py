@@ -1,4 +1,4 @@
-"""The team model (Pinocchio): SPEC sections 1, 2 and the model-only identities of section 5."""
+"""The team model (Pinocchio): theory §1, §2 and the model-only identities of section 5."""
 
 import numpy as np
 import pinocchio as pin

@@ -187,7 +187,7 @@ def test_bad_physics_settings():
 
 
 def test_ideal_plant_is_system_3(paper):
-    """One RK4 derivative equals BB^-1 (P_c u - b) exactly (SPEC eq. 3)."""
+    """One RK4 derivative equals BB^-1 (P_c u - b) exactly (theory (3))."""
     rng = np.random.default_rng(13)
     s = random_state(paper, rng)
     plant = IdealPlant(paper.model, s)

@@ -46,3 +46,26 @@ def test_an_unknown_block_or_missing_results_is_an_error(tmp_path):
         render("no-such-block", ROOT / "docs")
     with pytest.raises(ConfigError, match="saved results"):
         render("targets:no-such-targets", ROOT / "docs")
+
+
+def test_the_mathematics_the_code_cites_is_in_the_repository():
+    """Every "theory §N" and "theory (label)" a docstring or test cites is a section or an
+    equation label of docs/theory.md, and nothing points outside the repository (the
+    specification the project began from is not shipped)."""
+    import re
+
+    theory = (ROOT / "docs" / "theory.md").read_text()
+    sections = set(re.findall(r"^## §(\d+) ", theory, re.M))
+    labels = set(re.findall(r"\((\d+[a-z]?)\)\s*$", theory, re.M))
+    files = [*(ROOT / "src").rglob("*.py"), *(ROOT / "src").rglob("*.yaml"),
+             *(ROOT / "tests").glob("*.py"), *(ROOT / "docs").glob("*.md"), README]  # fmt: skip
+    cited_s, cited_l = set(), set()
+    for f in files:
+        text = f.read_text()
+        if f.name != "test_published.py":
+            assert "../shared" not in text and "SPEC" not in text, f
+        for a, b in re.findall(r"theory §(\d+)(?:-§(\d+))?", text):
+            cited_s |= {a, b} - {""}
+        cited_l |= set(re.findall(r"theory \((\d+[a-z]?)\)", text))
+    assert cited_s and cited_s <= sections, sorted(cited_s - sections)
+    assert cited_l and cited_l <= labels, sorted(cited_l - labels)

@@ -1,4 +1,4 @@
-"""The rigid-chain plant (SPEC 11a) and the rigid-chain adaptive law (coopmanip.control.
+"""The rigid-chain plant (theory (11a)) and the rigid-chain adaptive law (coopmanip.control.
 rigid_chain): the plant against MuJoCo, the law's identities, its fast form against its readable
 form, and its proof checked on the plant that has the grasp constraint."""
 
@@ -54,7 +54,7 @@ def test_the_rigid_chain_plant_moves_as_mujoco():
     [{}, {"adaptive": False}, {"squeeze": "random"}, {"integral": False}, {"prediction_rate": 0}],
 )
 def test_the_command_has_the_load_effect_asked_for(any_team, options):
-    """A tau_c = M_t dv_c + b_t - w^ (SPEC 11) at random states, and the squeeze adds exactly
+    """A tau_c = M_t dv_c + b_t - w^ (theory §11) at random states, and the squeeze adds exactly
     N_G z_sq to the grasp wrenches; fast and readable forms equal."""
     rng = np.random.default_rng(80)
     tm = any_team.model

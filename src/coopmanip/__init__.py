@@ -5,6 +5,9 @@ The public API, flat (imported on first use, so that ``import coopmanip`` stays 
     from coopmanip import TeamModel, paper_team, solve_initial_configuration
     from coopmanip import AdaptiveController, RigidChainController, Sinusoid, MujocoPlant
     from coopmanip import load_scenario, build, run_closed_loop, run_scenario
+
+The docstrings cite the mathematics they implement as "theory §N" and by equation label
+("(5)", "(11a)"): the sections and labels of docs/theory.md.
 """
 
 from __future__ import annotations

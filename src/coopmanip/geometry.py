@@ -1,4 +1,4 @@
-"""Rotation, Euler-angle and skew helpers (SPEC section 1).
+"""Rotation, Euler-angle and skew helpers (theory §1).
 
 Conventions: roll-pitch-yaw ``eta = [phi, theta, psi]`` with ``R(eta) = Rz(psi) Ry(theta) Rx(phi)``;
 angular velocity ``omega = T(eta) deta`` in world coordinates; quaternions are ``[w, x, y, z]``

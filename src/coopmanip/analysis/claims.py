@@ -1,4 +1,4 @@
-"""The claims of the paper's Section IV (SPEC section 8, last bullet) as measured comparisons.
+"""The claims of the paper's Section IV (theory §8, last bullet) as measured comparisons.
 
 Each claim is computed from metrics.json files (never written by hand): an id, the statement
 with the threshold that operationalises it, the numbers compared, and whether it holds. A run

@@ -1,4 +1,4 @@
-"""Fault-aware torque allocation across the team (SPEC section 11): a layer after any controller.
+"""Fault-aware torque allocation across the team (theory §11): a layer after any controller.
 
 With rigid grasps, tau -> tau + D z, D = J^T N_G (N_G a basis of ker G), changes only the
 internal wrench: A D = G N_G = 0, so the load and every joint move exactly as they would

@@ -1,7 +1,7 @@
 """Baseline controllers with the interface of the adaptive controller (step, evaluate, reset).
 
 ``TraditionalController``: the load-pose controller with open-loop torque allocation that the
-paper contrasts case B against (SPEC section 4, case B; the classical computed-torque
+paper contrasts case B against (theory §4, case B; the classical computed-torque
 cooperative scheme, e.g. Erhart & Hirche, IEEE T-RO 2015, for the load distribution):
 
   ddx_cmd = ddx_r + K_D e_D + K_P e_P + K_I e_I        (load-pose PID, case B's K from G4..G6)

@@ -1,4 +1,4 @@
-"""Case A (paper III-A): track the load pose and the grasp-point positions (SPEC section 4).
+"""Case A (paper III-A): track the load pose and the grasp-point positions (theory §4).
 
 x = [x_L; p] in R^S, S = 6 + 3n; dx/dt = W v with W = blkdiag(TT^-1, J_p);
 e = [e_I; e_P; e_D] in R^(3S).

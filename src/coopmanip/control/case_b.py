@@ -1,5 +1,5 @@
 """Case B (paper III-B): track the load pose, with the joint speeds in the Lyapunov function
-(SPEC section 4).
+(theory §4).
 
 x = x_L; e = [e_I; e_P; e_D; -dgamma] in R^(18+N).
 

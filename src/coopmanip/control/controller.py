@@ -47,15 +47,15 @@ IMPLEMENTATIONS = ("fast", "reference")
 
 
 class FrameworkConfig(WithAllocation):
-    """``controller.kind: framework``: the paper's law (5) with update law (6) (SPEC sections
-    3-4). Options that do not apply to the chosen case are errors, not ignored."""
+    """``controller.kind: framework``: the paper's law (5) with update law (6) (theory §3-§4).
+    Options that do not apply to the chosen case are errors, not ignored."""
 
     kind: Literal["framework"] = "framework"
     case: Literal["a", "b"] = "a"
     disturbance_map: Literal["P_d", "identity"] = "P_d"
     adaptive: bool = True
     feedforward: Literal["exact", "paper"] = Field(
-        "exact", description="case A's feed-forward (SPEC section 4)"
+        "exact", description="case A's feed-forward (theory §4)"
     )
     gamma_d_reading: Literal["literal", "inverse"] = "literal"
     null_space_damping: float = Field(0.0, ge=0, description="case A only [1/s]")
@@ -116,14 +116,14 @@ class AdaptiveController(Controller):
         reference: the load-pose reference.
         gains: GainsA/GainsB; default: Table I expanded to the team.
         adaptive: False gives the base controller (u^_d = 0, no update).
-        feedforward: case A only, "exact" (default) or "paper" (SPEC section 4).
+        feedforward: case A only, "exact" (default) or "paper" (theory §4).
         gamma_d_reading: "literal" (law (6) multiplies by Gamma_d, default) or "inverse"
             (the adaptation gain is Gamma_d^-1, the weight the printed V_A suggests).
         null_space_damping: case A only, see :mod:`coopmanip.control.case_a` (default 0).
         disturbance_map: "P_d" (the paper's law (5)) or "identity" (the baseline without the
             kernel projection: u_c = ... - u^_d), to measure what P_d buys.
         implementation: "fast" (compiled block kernels, coopmanip.control.fast) or
-            "reference" (the dense matrices of SPEC section 4, line by line); tests hold them
+            "reference" (the dense matrices of theory §4, line by line); tests hold them
             equal.
     """
 

@@ -4,7 +4,7 @@ law (5) + update law (6) for cases A and B, written block by block per arm.
 They compute exactly what :mod:`coopmanip.control.case_a` / :mod:`~coopmanip.control.case_b`
 and :func:`coopmanip.control.law.control_law` compute with dense matrices (the reference
 implementation, kept for readability and tests; tests/test_fast.py holds the two together).
-Block identities used (SPEC sections 3-4, with B and J block-diagonal per arm i):
+Block identities used (theory §3-§4, with B and J block-diagonal per arm i):
 
   Lambda (Gamma e + phi) + P_c^+ b - P_d u^ :
       h_c   = G^+ (M TT a + b_L - G d^)                         (a = first 6 rows of Gamma e + phi)

@@ -1,4 +1,4 @@
-"""Controller gains: Table I of the paper (SPEC section 8) as presets, and expansion of
+"""Controller gains: Table I of the paper (theory §8) as presets, and expansion of
 per-component-kind values to any team.
 
 Kinds (case A): ``load_pos`` (the 3 position rows), ``phi``, ``theta``, ``psi`` (attitude rows),
@@ -187,7 +187,7 @@ def _check_shapes(g: object, shapes: dict[str, int]) -> None:
 
 
 def backstepping_diagonals(Ga: Array, Gb: Array, Gc: Array) -> tuple[Array, ...]:
-    """Diagonals of the three blocks of Gamma and the first two of Gamma_a (SPEC section 4),
+    """Diagonals of the three blocks of Gamma and the first two of Gamma_a (theory §4),
     for diagonal gains (Ga, Gb, Gc) = (G1, G2, G3) in case A or (G4, G5, G6) in case B:
     K_I = Ga + Gc Gb Ga + Gc, K_P = Gb Ga + Gc Ga + Gc Gb + 2, K_D = Ga + Gb + Gc,
     A_I = Gb Ga + 1, A_P = Ga + Gb. Returns (K_I, K_P, K_D, A_I, A_P)."""

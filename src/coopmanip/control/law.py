@@ -1,4 +1,4 @@
-"""The general framework (SPEC section 3): control law (5) and update law (6).
+"""The general framework (theory §3): control law (5) and update law (6).
 
 Both are plain linear algebra on the terms a particularization (case A or B) supplies; see
 :mod:`coopmanip.control.case_a` and :mod:`coopmanip.control.case_b`.
@@ -62,7 +62,7 @@ class LawTerms:
 
 
 def control_law(t: LawTerms, q: TeamQuantities, u_hat: Array, pd_identity: bool = False) -> Array:
-    """u_c = Lambda (Gamma e + phi) + P_c^+ b - P_d u^_d, (6n+N,) (SPEC eq. 5).
+    """u_c = Lambda (Gamma e + phi) + P_c^+ b - P_d u^_d, (6n+N,) (theory (5)).
 
     P_c^+ b and P_d u^_d are evaluated block-wise (G^+, J^T G^+, P_G), never as dense products.
     """
@@ -88,9 +88,9 @@ def control_law(t: LawTerms, q: TeamQuantities, u_hat: Array, pd_identity: bool 
 
 
 def update_law(t: LawTerms, gamma_d_eff: Array, sigma: Array, u_hat: Array) -> Array:
-    """du^_d/dt = -Gamma_d (Lambda_d^T Gamma_a e + Sigma u^_d), (6n+N,) (SPEC eq. 6 with the
+    """du^_d/dt = -Gamma_d (Lambda_d^T Gamma_a e + Sigma u^_d), (6n+N,) (theory (6) with the
     sigma-modification). ``gamma_d_eff`` is the diagonal of the adaptation gain actually used
-    (Gamma_d, or Gamma_d^-1 under the alternative reading of SPEC section 9)."""
+    (Gamma_d, or Gamma_d^-1 under the alternative reading of theory §9)."""
     if t.Lambda_d is None or t.Gamma_a is None:
         raise ValueError("update_law needs the dense terms (LawTerms from a case's terms())")
     out: Array = -gamma_d_eff * (t.Lambda_d.T @ (t.Gamma_a @ t.e) + sigma * u_hat)

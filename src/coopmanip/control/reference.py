@@ -38,7 +38,7 @@ class Sinusoid:
     """x_r(t) = x0 + s(t) * A sin(2 pi t / period + phase), s a quintic blend-in over blend_s.
 
     The blend makes x_r, dx_r and ddx_r start at (x0, 0, 0), consistent with a load at rest:
-    a sinusoid that starts at full speed excites the slow integral mode (SPEC section 10).
+    a sinusoid that starts at full speed excites the slow integral mode (theory §10).
 
     Attributes:
         x0: centre pose, (6,). amplitude: A, (6,) [m, rad]. period_s: (6,) or scalar [s].
@@ -135,7 +135,7 @@ class MinimumJerk:
 def grasp_point_reference(
     x_r: Array, dx_r: Array, ddx_r: Array, r_b: Array
 ) -> tuple[Array, Array, Array]:
-    """Consistent grasp-point references of case A (SPEC section 4), each (3n,).
+    """Consistent grasp-point references of case A (theory §4), each (3n,).
 
     p_r,i = p_L,r + R(eta_r) r_i^b; dp = dp_L + omega_r x r_i;
     ddp = ddp_L + alpha_r x r_i + omega_r x (omega_r x r_i), with omega_r = T(eta_r) deta_r and

@@ -1,4 +1,4 @@
-"""An adaptive law derived on the rigid-chain dynamics (SPEC section 11): ``controller.kind:
+"""An adaptive law derived on the rigid-chain dynamics (theory §11): ``controller.kind:
 rigid_chain``.
 
 The plant is (11a), M_t dv_L + b_t = A (tau + tau_d) + w_ext, with w = A tau_d + w_ext the
@@ -89,7 +89,7 @@ radius 0.6 m, load height 0.25 m rests a joint on its stop for 94 % of the run, 
 estimate then made it 1.4 x worse than the non-adaptive law; with the hold it is 1.00 x.
 
 A joint-torque bias maps to w = A tau_d, which varies with the configuration: (11b) alone
-leaves a residual (SPEC section 11) that the composite term mostly removes.
+leaves a residual (theory §11) that the composite term mostly removes.
 """
 
 from __future__ import annotations

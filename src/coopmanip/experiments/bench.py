@@ -3,7 +3,7 @@
 Results (keys kept stable for other tools): ``results`` = list of {name, case, n_arms,
 median_us, p99_us} (over all calls of ROUNDS interleaved rounds) with names
 
-- ``model_update``: TeamModel.update (every quantity of SPEC sections 1-2, the Python API);
+- ``model_update``: TeamModel.update (every quantity of theory §1-§2, the Python API);
 - ``controller_step``: AdaptiveController.step (model update + law + adaptation, Python API:
   what a hardware loop calling the controller pays);
 - ``controller_step_compiled``: the same step inside the compiled loop (three Pinocchio calls

@@ -1,8 +1,8 @@
 """``coopmanip reproduce``: the paper's Section IV from one command.
 
 Runs the four configurations of Fig. 3 (case A and B, base and adaptive) on the saturated
-scenario and on the nominal one, each adaptive run under both readings of Gamma_d (SPEC
-section 9), in parallel; every run writes its own folder, and finished runs (a metrics.json)
+scenario and on the nominal one, each adaptive run under both readings of Gamma_d (theory
+§9), in parallel; every run writes its own folder, and finished runs (a metrics.json)
 are kept and skipped on a restart. Then claims.json, fig3.png and REPORT.md are computed from
 the saved outputs only (``coopmanip reproduce --report-only`` redoes just that).
 """

@@ -1,4 +1,4 @@
-"""The team model's per-step kinematics, compiled (numba): the load terms (SPEC section 2) and
+"""The team model's per-step kinematics, compiled (numba): the load terms (theory §2) and
 the grasp frames' J, dJ, positions and orientations from Pinocchio's joint quantities (held
 to pin.getFrameJacobian / getFrameJacobianTimeVariation by tests/test_compiled.py).
 """

@@ -1,4 +1,4 @@
-"""The rigid load and the grasps on it (SPEC sections 1-2)."""
+"""The rigid load and the grasps on it (theory §1-§2)."""
 
 from __future__ import annotations
 
@@ -126,7 +126,7 @@ def face_grasp_rotation(
 
 
 def grasp_matrix_block(r_w: Array) -> Array:
-    """G_i = [[I3, 0], [S(r_i), I3]], shape (6, 6), for the world vector r_i (SPEC section 2)."""
+    """G_i = [[I3, 0], [S(r_i), I3]], shape (6, 6), for the world vector r_i (theory §2)."""
     Gi = np.eye(6)
     Gi[3:, :3] = skew(r_w)
     return Gi

@@ -1,10 +1,10 @@
-"""The team as the closed chain it really is (SPEC section 11): rigid grasps, only tau acts.
+"""The team as the closed chain it really is (theory §11): rigid grasps, only tau acts.
 
 For n arms with square, nonsingular grasp Jacobians J_i (6-DoF arms away from singularities),
 eliminating the grasp wrenches h and the joint accelerations from (2a), (2b) and the rigid-grasp
 kinematics J ddgamma + dJ dgamma = G^T dv_L + dG^T v_L gives
 
-    M_t dv_L + b_t = A tau (+ w_ext)                                           (SPEC 11a)
+    M_t dv_L + b_t = A tau (+ w_ext)                                           (theory (11a))
     A   = G J^-T                       (6, N)   load-space effect of the joint torques
     M_t = M + A B A^T                  (6, 6)   symmetric positive definite
     b_t = b_L + A (b_R + B J^-1 (dG^T v_L - dJ dgamma)),  dG_i^T v_L = [w x (w x r_i); 0]
@@ -48,7 +48,7 @@ def internal_wrench_basis(r: Array) -> Array:
 
 @dataclass(frozen=True)
 class RigidChain:
-    """The rigid-chain quantities at one state (SPEC section 11); shapes for n arms, N joints.
+    """The rigid-chain quantities at one state (theory §11); shapes for n arms, N joints.
 
     Attributes:
         A (6, N): G J^-T. M_t (6, 6): M + A B A^T. b_t (6,): the bias of (11a).
@@ -83,7 +83,7 @@ def square_jacobian_blocks(q: TeamQuantities, arm_slices: list[slice]) -> None:
 
 
 def rigid_chain(q: TeamQuantities, s: TeamState, arm_slices: list[slice]) -> RigidChain:
-    """A, M_t, b_t, N_G, J^T N_G at the state s whose model quantities are q (SPEC 11a).
+    """A, M_t, b_t, N_G, J^T N_G at the state s whose model quantities are q (theory (11a)).
 
     Raises ModelError for an arm that is not 6-DoF or a J_i that is singular."""
     square_jacobian_blocks(q, arm_slices)

@@ -1,10 +1,10 @@
-"""The team model: n arms (one Pinocchio model) rigidly holding one load (SPEC sections 1-2).
+"""The team model: n arms (one Pinocchio model) rigidly holding one load (theory §1-§2).
 
 One :class:`TeamModel` wraps a single Pinocchio model in which each arm is a subtree of the
 universe placed at its base pose, so that every rigid-body algorithm runs once per control step
 for the whole team, and the joint-space inertia B and the stacked Jacobian J come out
 block-diagonal by construction. :meth:`TeamModel.update` computes, from one measured
-:class:`TeamState`, every model quantity of SPEC sections 1-2 (:class:`TeamQuantities`).
+:class:`TeamState`, every model quantity of theory §1-§2 (:class:`TeamQuantities`).
 """
 
 from __future__ import annotations
@@ -123,7 +123,7 @@ class TeamState:
 
 @dataclass
 class TeamQuantities:
-    """Every model quantity of SPEC sections 1-2 at one state (n arms, N joints).
+    """Every model quantity of theory §1-§2 at one state (n arms, N joints).
 
     Attributes (shapes):
         R_L (3,3): load attitude. r (n,3): world vectors CoM -> grasp point i.
@@ -207,7 +207,7 @@ class TeamQuantities:
 
     @property
     def P_c(self) -> Array:
-        """P_c = [[G, 0], [-J^T, I_N]], (6+N, 6n+N) (SPEC eq. 3)."""
+        """P_c = [[G, 0], [-J^T, I_N]], (6+N, 6n+N) (theory (3))."""
         n6, N = 6 * self.n, self.N
         out = np.zeros((6 + N, n6 + N))
         out[:6, :n6] = self.G
@@ -217,7 +217,7 @@ class TeamQuantities:
 
     @property
     def P_c_pinv(self) -> Array:
-        """P_c^+ = [[G^+, 0], [J^T G^+, I_N]], (6n+N, 6+N) (SPEC section 3)."""
+        """P_c^+ = [[G^+, 0], [J^T G^+, I_N]], (6n+N, 6+N) (theory §3)."""
         n6, N = 6 * self.n, self.N
         out = np.zeros((n6 + N, 6 + N))
         out[:n6, :6] = self.G_pinv
@@ -227,7 +227,7 @@ class TeamQuantities:
 
     @property
     def P_d(self) -> Array:
-        """P_d = [[G^+ G, 0], [-J^T P_G, I_N]], (6n+N, 6n+N) (SPEC section 3)."""
+        """P_d = [[G^+ G, 0], [-J^T P_G, I_N]], (6n+N, 6n+N) (theory §3)."""
         n6, N = 6 * self.n, self.N
         out = np.zeros((n6 + N, n6 + N))
         out[:n6, :n6] = self.G_pinv @ self.G

@@ -1,4 +1,4 @@
-"""The ideal plant of SPEC section 6: system (3) with u = [h; tau] applied as given.
+"""The ideal plant of theory §6: system (3) with u = [h; tau] applied as given.
 
     M dv_L + b_L = G h + w_ext          (2a, plus an optional external wrench on the load)
     B ddgamma + b_R = tau - J^T h       (2b)

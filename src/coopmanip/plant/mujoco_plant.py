@@ -1,4 +1,4 @@
-"""The physical plant: the closed kinematic chain simulated by MuJoCo (SPEC section 7).
+"""The physical plant: the closed kinematic chain simulated by MuJoCo (theory §7).
 
 Built programmatically with MjSpec from the controller's Pinocchio model of the same URDFs, so
 that both see the same kinematics and inertias (MuJoCo cannot read the URDFs' .dae meshes, and
@@ -623,7 +623,7 @@ class MujocoPlant:
 
     def grasp_wrenches(self) -> Array:
         """h measured: the wrench each weld transmits to the load, [f_i; m_i about grasp point
-        i], world, stacked (6n,) (SPEC section 1 convention), from the last constraint solve."""
+        i], world, stacked (6n,) (theory §1 convention), from the last constraint solve."""
         m, d = self.model, self.data
         n = self.team.n
         if d.nefc == 0:

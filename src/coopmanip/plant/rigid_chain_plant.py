@@ -1,5 +1,5 @@
 """The rigid-chain plant (``plant.kind: rigid_chain``): the closed chain without compliance,
-SPEC (11a) integrated directly, what the rigid-chain controller's proofs hold for (as the ideal
+theory (11a) integrated directly, what the rigid-chain controller's proofs hold for (as the ideal
 plant is for the paper's).
 
     M_t dv_L + b_t = A tau + w_ext,     A = G J^-T,  M_t = M + A B A^T      (11a)
@@ -50,7 +50,7 @@ class RigidChainConfig(Strict):
 
 
 class RigidChainPlant:
-    """SPEC (11a) integrated by RK4 (module docstring).
+    """theory (11a) integrated by RK4 (module docstring).
 
     Args:
         team: the model whose equations are integrated. q0: joint angles of the initial grasp

@@ -112,7 +112,7 @@ class Window(Strict):
 
 
 class Scenario(Strict):
-    """A whole run. Every choice the paper leaves open is a field here (SPEC section 9)."""
+    """A whole run. Every choice the paper leaves open is a field here (theory §9)."""
 
     name: str
     description: str = ""

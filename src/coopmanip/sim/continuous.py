@@ -1,4 +1,4 @@
-"""The continuous-time closed loop on the ideal plant (SPEC section 6).
+"""The continuous-time closed loop on the ideal plant (theory §6).
 
 The plant state, the integral e_I and the estimate u^_d are integrated together by RK4, with
 the control law evaluated inside every RK4 stage, so that the only deviation from the
@@ -149,7 +149,7 @@ class RigidChainContinuousLog:
 def simulate_rigid_chain_continuous(
     controller: Any, plant: Any, t_end_s: float, dt_s: float, w_ext: Array
 ) -> RigidChainContinuousLog:
-    """Integrate the rigid-chain plant (SPEC 11a, coopmanip.plant.rigid_chain_plant) and the
+    """Integrate the rigid-chain plant (theory (11a), coopmanip.plant.rigid_chain_plant) and the
     rigid-chain controller's e_I and u^ together by RK4, the law evaluated in every stage,
     under a constant external load wrench w_ext (6,): the system the proof of
     coopmanip.control.rigid_chain is about. Logs V_t, its derivative as derived (dV_pred) and,

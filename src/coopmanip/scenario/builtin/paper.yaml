@@ -1,5 +1,5 @@
-# The paper's test bench (Section IV; SPEC section 8). Every choice the paper leaves open is
-# stated here (SPEC section 9).
+# The paper's test bench (Section IV; theory §8). Every choice the paper leaves open is
+# stated here (theory §9).
 name: paper
 description: >-
   Two Kinova Jaco2 arms facing each other carry a 2.117 kg load along a sinusoid of all six pose
@@ -17,7 +17,7 @@ reference:
   amplitude: [0.05, 0.05, 0.05, 0.1, 0.1, 0.1]   # m and rad: the paper gives none
   period_s: 5.0                                   # the paper gives none
   phase_rad: 0.0
-  blend_s: 1.0     # quintic blend-in: starts at rest, consistent with the load (SPEC section 10)
+  blend_s: 1.0     # quintic blend-in: starts at rest, consistent with the load (theory §10)
 disturbances:
   - kind: torque_saturation
     arm: 0            # arm 1 of the paper

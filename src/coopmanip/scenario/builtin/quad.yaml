@@ -18,7 +18,7 @@ reference:
   amplitude: [0.05, 0.05, 0.05, 0.1, 0.1, 0.1]   # m and rad: the paper gives none
   period_s: 5.0                                   # the paper gives none
   phase_rad: 0.0
-  blend_s: 1.0     # quintic blend-in: starts at rest, consistent with the load (SPEC section 10)
+  blend_s: 1.0     # quintic blend-in: starts at rest, consistent with the load (theory §10)
 disturbances: []
 duration_s: 10.0
 control_period_s: 0.001
