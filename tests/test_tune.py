@@ -5,6 +5,7 @@ study file."""
 import csv
 import subprocess
 import sys
+import time
 
 import pytest
 import yaml
@@ -97,3 +98,23 @@ def test_gains_files_round_trip_for_every_default_space(tmp_path, kind):
     mine = [f"{first}=1.5"] if not first.split(".")[-1].isdigit() else []
     again = load_scenario("paper", gains_overrides(f, "paper", ["load.mass_kg=2.5", *mine]))
     assert again.load.mass_kg == 2.5
+
+
+def test_a_trial_killed_before_its_first_heartbeat_is_failed_by_the_next_process(
+    tmp_path, monkeypatch
+):
+    """Optuna fails a trial whose heartbeat went stale, not one that never beat (a process
+    killed between creating the trial and starting its heartbeat): the next process that
+    opens the study marks it FAIL once it is older than the grace period, not sooner."""
+    import optuna
+
+    from coopmanip.experiments import tune as T
+
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    study = T._open_study(url, "s", 0)
+    orphan = study.ask()  # RUNNING, no heartbeat: its process "died" here
+    assert T._open_study(url, "s", 0).trials[orphan.number].state.name == "RUNNING"  # too young
+    time.sleep(1.1)
+    monkeypatch.setattr(T, "GRACE_S", 1)
+    again = T._open_study(url, "s", 0)
+    assert again.trials[orphan.number].state == optuna.trial.TrialState.FAIL

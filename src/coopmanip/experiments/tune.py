@@ -187,6 +187,34 @@ def _claim_study(study: Any, settings: str, name: str) -> None:
         )
 
 
+def _fail_orphans(storage: Any, study: Any) -> list[int]:
+    """Mark FAIL the RUNNING trials that never beat and began over GRACE_S ago: a process
+    killed between creating a trial and its first heartbeat (Optuna's own check only fails
+    trials whose heartbeat went stale). Returns their numbers."""
+    import datetime
+
+    from optuna.storages._rdb import models
+    from optuna.trial import TrialState
+
+    now = datetime.datetime.now()
+    out = []
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        if t.datetime_start is None or (now - t.datetime_start).total_seconds() < GRACE_S:
+            continue
+        session = storage.scoped_session()
+        try:
+            beat = session.query(models.TrialHeartbeatModel.trial_id).filter(
+                models.TrialHeartbeatModel.trial_id == t._trial_id
+            )
+            orphan = beat.first() is None
+        finally:
+            storage.scoped_session.remove()
+        if orphan:
+            storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+            out.append(t.number)
+    return out
+
+
 def _open_study(url: str, name: str, seed: int | None) -> Any:
     """The study, made if new. Processes that start together race to create the database's
     tables (and the study) and one of them gets an integrity error: it waits and retries; a
@@ -207,13 +235,15 @@ def _open_study(url: str, name: str, seed: int | None) -> Any:
                     heartbeat_interval=HEARTBEAT_S,
                     grace_period=GRACE_S,
                 )
-            return optuna.create_study(
+            study = optuna.create_study(
                 study_name=name,
                 storage=storage,
                 load_if_exists=True,
                 direction="minimize",
                 sampler=optuna.samplers.TPESampler(seed=seed),
             )
+            _fail_orphans(storage, study)
+            return study
         except Exception as exc:  # sqlalchemy's IntegrityError / OperationalError of the race
             last = exc
             time.sleep(0.2 * (attempt + 1))
