@@ -20,7 +20,17 @@ $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[test,dev,docs]"
 	@touch $(STAMP)
 
-install: $(STAMP)
+# the system Chromium that the report's browser test drives (Playwright, no browser download):
+# Debian's package, installed when missing and we may (root); otherwise that test is skipped
+# (and fails under CI=true)
+BROWSER_STAMP := $(VENV)/.browser
+$(BROWSER_STAMP): $(BIN)/python
+	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && \
+	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } \
+	  || echo "no system chromium: tests/test_report.py's browser test will be skipped"; }
+	@touch $(BROWSER_STAMP)
+
+install: $(STAMP) $(BROWSER_STAMP)
 
 demo: install
 	$(BIN)/coopmanip demo --out $(OUT)/demo

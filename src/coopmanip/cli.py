@@ -389,6 +389,18 @@ def targets(
 
 
 @app.command()
+def report(
+    folder: Path = typer.Argument(
+        ..., help="a run, reproduction, comparison, campaign or targets folder"
+    ),
+) -> None:
+    """One self-contained report.html (plotly, offline) from a folder's saved results."""
+    from .analysis.html import write_report
+
+    typer.echo(f"report: {write_report(folder)}")
+
+
+@app.command()
 def schema(
     section: str | None = typer.Argument(
         None, help="a dotted section (controller, plant, team.arms, disturbances, ...)"
