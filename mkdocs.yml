@@ -29,6 +29,9 @@ validation:
     unrecognized_links: warn
 nav:
   - Home: index.md
+  - Getting started: getting-started.md
+  - Concepts: concepts.md
+  - How-to guides: howto.md
   - The command line: guide.md
   - Theory: theory.md
   - The paper reproduced: reproduce.md

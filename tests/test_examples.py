@@ -32,3 +32,17 @@ def test_public_api_resolves():
         assert getattr(coopmanip, name) is not None, name
     with pytest.raises(AttributeError, match="no attribute"):
         coopmanip.NoSuchThing  # noqa: B018
+
+
+@pytest.mark.parametrize("page", ["getting-started.md", "howto.md", "../README.md"])
+def test_the_python_in_the_manual_runs(page, tmp_path):
+    """Every ```python block of the page, as a reader would paste it (in a fresh folder)."""
+    import re
+
+    text = (EXAMPLES.parent / "docs" / page).read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert blocks
+    for code in blocks:
+        res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                             text=True, timeout=600)  # fmt: skip
+        assert res.returncode == 0, res.stderr
