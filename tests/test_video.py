@@ -65,3 +65,24 @@ def test_the_suffix_chooses_the_format_and_nothing_else_is_written(run_dir, tmp_
     with pytest.raises(ConfigError, match="--out"):
         render_run(run_dir, tmp_path / "run.avi")
     assert not (tmp_path / "run.avi").exists()
+
+
+def test_the_reference_is_a_ghost_and_the_faulted_joint_is_marked(run_dir):
+    """Offset the reference by 10 cm: the ghost appears where the load is not; mark joint 3 of
+    arm 1: red pixels appear that the plain frame lacks."""
+    from coopmanip.plant.render import render_states
+    from coopmanip.runlog import RunLog
+    from coopmanip.sim.build import build
+
+    log = RunLog.load(run_dir / "log.npz")
+    plant = build(load_scenario(run_dir / "scenario.yaml")).plant
+    q, x = log["q"][:1], log["x_L"][:1]
+    plain = render_states(plant, q, x, 96, 72)[0].astype(int)
+    ghost = render_states(plant, q, x, 96, 72, x_ref=x + [0.1, 0, 0.1, 0, 0, 0])[0].astype(int)
+    marked = render_states(plant, q, x, 96, 72, highlight=np.array([2]))[0].astype(int)
+    assert np.abs(ghost - plain).sum(axis=2).astype(bool).sum() > 20
+
+    changed = np.abs(marked - plain).sum(axis=2) > 0
+    assert changed.sum() > 5
+    px = marked[changed]  # what the marker drew is red: red well above green and blue
+    assert (px[:, 0] - np.maximum(px[:, 1], px[:, 2])).mean() > 40

@@ -1,8 +1,9 @@
 """An animation of a saved run (``coopmanip video RUN_DIR``): the log's joint angles and load
-poses replayed through MuJoCo's renderer, the time and any active disturbance written on each
-frame, saved as the output's suffix says: an animated GIF (``.gif``, Pillow) or an H.264 MP4
-(``.mp4``, imageio-ffmpeg's own ffmpeg); any other suffix is refused, never silently written
-as another format."""
+poses replayed through MuJoCo's renderer, the reference pose drawn as a translucent ghost of
+the load, a faulted joint marked red while its fault acts, the time and any active
+disturbance written on each frame, saved as the output's suffix says: an animated GIF
+(``.gif``, Pillow) or an H.264 MP4 (``.mp4``, imageio-ffmpeg's own ffmpeg); any other suffix
+is refused, never silently written as another format."""
 
 from __future__ import annotations
 
@@ -54,9 +55,16 @@ def render_run(
         raise CoopmanipError(f"{log_path} has no steps to show")
     step = max(1, int(round(speed / (fps * float(log.meta.get("control_period_s", 0.001))))))
     idx = np.arange(0, len(t), step)
+    b = build(sc)
+    joints = [(d.index(b.team), d.t_start_s, d.t_end_s) for d in b.disturbances
+              if hasattr(d, "index")]  # fmt: skip
+    faulted = np.full(len(idx), -1)
+    for j, a, e in joints:  # the faulted joint, marked while its fault acts
+        faulted[(t[idx] >= a) & (t[idx] < e)] = j
     frames = render_states(
-        build(sc).plant, log["q"][idx], log["x_L"][idx], width, height, times=t[idx]
-    )
+        b.plant, log["q"][idx], log["x_L"][idx], width, height, times=t[idx],
+        x_ref=log["x_r"][idx], highlight=faulted,
+    )  # fmt: skip
     windows = [(d.kind, d.t_start_s, d.t_end_s) for d in sc.disturbances]
     images = []
     for k, img in zip(idx, frames, strict=True):
