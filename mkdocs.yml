@@ -43,6 +43,7 @@ nav:
   - Speed: speed.md
   - Design notes: design.md
   - Results:
+      - The saved results: results.md
       - Reproduction report: reproduction/REPORT.md
       - Comparison table: comparison/summary.md
       - "Targets: rigid-chain": targets/rigid-chain/summary.md
