@@ -10,14 +10,14 @@ import sys
 from coopmanip import load_scenario, run_scenario
 
 T = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0
-scene = load_scenario(
-    "paper",
-    [
-        "controller={kind: rigid_chain, allocation: sensed}",
-        f"duration_s={T}",
-        f"windows={{all: {{t0: 0, t1: {T}}}}}",
-    ],
-)
+settings = [
+    "controller={kind: rigid_chain, allocation: sensed}",
+    f"duration_s={T}",
+    f"windows={{all: {{t0: 0, t1: {T}}}}}",
+]
+if T < 6.0:  # a run too short for the paper's saturation in [4, 6) s goes without it
+    settings.append("disturbances=[]")
+scene = load_scenario("paper", settings)
 log, metrics = run_scenario(scene, out_dir=None, figure=False)
 rms = metrics["windows"]["all"]
 print(
