@@ -514,3 +514,55 @@ def test_bench_cli_rejects_bad_team_sizes():
     res = CliRunner().invoke(app, ["bench", "--step-reps", "5"])
     assert isinstance(res.exception, ConfigError) and "--step-reps" in str(res.exception)
     assert CliRunner().invoke(app, ["bench", "--reps", "50"]).exit_code == 2  # one name each
+
+
+def _registry_product():
+    from coopmanip.control.allocation import ALLOCATION_MODES
+    from coopmanip.control.registry import CONTROLLER_KINDS
+
+    return [(k, a) for k in sorted(CONTROLLER_KINDS) for a in ALLOCATION_MODES]
+
+
+@pytest.mark.parametrize("kind,allocation", _registry_product())
+def test_every_controller_kind_and_allocation_mode_runs_alike_in_both_loops(kind, allocation):
+    """Generated from the registries (a new kind or mode is in the table the day it is added):
+    the paper's saturation moved to [0.2, 0.45) s, 0.5 s, both loops log the same run."""
+    over = [f"controller={{kind: {kind}, allocation: {allocation}}}",
+            "disturbances.0.t_start_s=0.2", "disturbances.0.t_end_s=0.45"]  # fmt: skip
+    out = _both("paper", over, 0.5)
+    (a, ia), (b, ib) = out["python"], out["compiled"]
+    assert not a.meta["diverged"] and not b.meta["diverged"]
+    if allocation == "sensed":
+        # the sensed layer decides by a threshold (a shortfall above 0.02 N m tightens the
+        # bound; a bound grows back by 0.01 N m a step): when the two loops' sensed torques,
+        # equal to rounding, straddle it, the bound steps once differently (seen: traditional,
+        # step 223 of 500, by 0.03 N m, the load then 0.7 um apart). Equal up to that step;
+        # that one step of one bound is all that differs in the decision; the load stays within
+        # 10 um
+        d = np.abs(a["tau_hi"] - b["tau_hi"]).max(axis=1)
+        k = int(np.argmax(d > 1e-9)) if (d > 1e-9).any() else len(d)
+        assert k == len(d) or d[k] <= 0.02 + 0.01 + 1e-9
+        head = type(a)({key: v[:k] for key, v in a.data.items()}, a.meta)
+        tail = type(b)({key: v[:k] for key, v in b.data.items()}, b.meta)
+        _assert_logs_equal(head, tail, 1e-7)
+        assert np.abs(a["x_L"] - b["x_L"]).max() < 1e-5
+        return
+    _assert_logs_equal(a, b, 1e-7)
+    assert np.abs(ia.u_hat - ib.u_hat).max() < 1e-7 * max(1.0, np.abs(ia.u_hat).max())
+
+
+@pytest.mark.parametrize("plant", ["ideal", "rigid_chain"])
+def test_a_plant_without_a_compiled_form_runs_the_python_loop_and_says_so(plant):
+    """Every plant kind but MuJoCo's: 'auto' takes the Python loop, 'compiled' is refused by
+    name (the registry's plants, so a new one is checked too)."""
+    from coopmanip.plant.registry import PLANT_KINDS
+
+    assert set(PLANT_KINDS) == {"mujoco", "ideal", "rigid_chain"}
+    sc = load_scenario("paper-nominal", ["duration_s=0.05", "windows={}", f"plant.kind={plant}",
+                                         "controller.kind=rigid_chain"])  # fmt: skip
+    b = build(sc)
+    args = (b.plant, b.controller, sc.duration_s, sc.control_period_s, b.disturbances)
+    assert run_closed_loop(*args, loop="auto").meta["loop"] == "python"
+    b = build(sc)
+    with pytest.raises(ConfigError, match="MuJoCo"):
+        run_closed_loop(b.plant, b.controller, sc.duration_s, sc.control_period_s, loop="compiled")

@@ -14,9 +14,9 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from coopmanip.analysis.html import folder_kind, write_report
 from coopmanip.errors import CoopmanipError
 from coopmanip.experiments.campaign import statistics
+from coopmanip.experiments.html_report import folder_kind, write_report
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

@@ -410,3 +410,66 @@ def test_the_default_holds_the_estimate_near_a_joint_stop(paper):
         _, _, du = c.evaluate(s2, 1.1, internal)
         assert (np.abs(du[:6]).max() == 0.0) == held, gap
         assert np.abs(du[6:]).max() > 0
+
+
+#: a value other than the default for every option of the rigid-chain law (the allocation's
+#: fields are the layer's, held by tests/test_allocation.py); a new option without an entry
+#: here fails the test below, so the fast form cannot gain an option the oracle never checks
+OTHER_VALUES = {
+    "kind": None,
+    "adaptive": [False],
+    "gains": [{"G1": {"phi": 1.0}, "G2": {"load_pos": 20.0}, "G3": {"psi": 1.5}}],
+    "gamma_w": [[100.0, 200.0, 300.0, 0.2, 0.3, 0.5]],
+    "sigma_w": [[0.1, 0.2, 0.3, 0.4, 0.5, 0.6]],
+    "squeeze": ["random"],
+    "estimate_bound": [2.0, None],
+    "dead_zone": [0.0, 1e9],  # the dead zone never, then always, holding
+    "integral": [False, "auto"],
+    "joint_bias": [True],
+    "gamma_tau": [0.05],  # (with joint_bias)
+    "sigma_tau": [0.1],  # (with joint_bias)
+    "prediction_rate": [0.0, 30.0],
+    "observer_bandwidth": [20.0],
+    "limit_margin_rad": [0.0, 3.0],  # off, and holding at every state
+}
+
+
+def _option_cases():
+    from coopmanip.control.allocation import WithAllocation
+
+    own = [
+        f for f in RigidChainControllerConfig.model_fields if f not in WithAllocation.model_fields
+    ]
+    missing = sorted(set(own) - set(OTHER_VALUES))
+    assert not missing, f"give OTHER_VALUES for {missing}"
+    for name in own:
+        for v in OTHER_VALUES[name] or []:
+            extra = {"joint_bias": True} if name in ("gamma_tau", "sigma_tau") else {}
+            yield pytest.param(name, v, extra, id=f"{name}={v}")
+
+
+@pytest.mark.parametrize("name,value,extra", list(_option_cases()))
+def test_every_option_of_the_law_leaves_its_fast_form_equal_to_its_readable_form(
+    paper, name, value, extra
+):
+    """The fast kernel and the readable numpy form at random states, for every option of the
+    configuration model set away from its default in turn (generated from its fields)."""
+    rng = np.random.default_rng(84)
+    tm = paper.model
+    if value == "random":
+        value = list(rng.normal(scale=5.0, size=6 * (tm.n - 1)))
+    cfg = RigidChainControllerConfig(**{name: value, **extra})
+    fast, slow = (cfg.build(tm, _reference(paper)) for _ in range(2))
+    slow.implementation = "reference"
+    s0 = random_state(paper, rng, spread=0.1)
+    fast.start(s0)
+    slow.start(s0)
+    for _ in range(3):
+        s = random_state(paper, rng, spread=0.12)
+        internal = ControllerInternal(rng.normal(size=6) * 0.02,
+                                      rng.normal(size=fast.estimate_size) * 3.0)  # fmt: skip
+        a, dIa, dua = fast.evaluate(s, 2.3, internal)
+        b, dIb, dub = slow.evaluate(s, 2.3, internal)
+        assert np.abs(a.u_c - b.u_c).max() <= 1e-10 * max(1.0, np.abs(b.u_c).max())
+        assert np.abs(dua - dub).max() <= 1e-10 * max(1.0, np.abs(dub).max())
+        np.testing.assert_array_equal(dIa, dIb)

@@ -395,7 +395,7 @@ def report(
     ),
 ) -> None:
     """One self-contained report.html (plotly, offline) from a folder's saved results."""
-    from .analysis.html import write_report
+    from .experiments.html_report import write_report
 
     typer.echo(f"report: {write_report(folder)}")
 

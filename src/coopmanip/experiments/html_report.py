@@ -104,9 +104,9 @@ def run_sections(folder: Path) -> tuple[str, list[str]]:
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
+    from ..analysis.figures import joint_label, run_title
+    from ..analysis.metrics import error_series
     from ..runlog import RunLog
-    from .figures import joint_label, run_title
-    from .metrics import error_series
 
     log = RunLog.load(folder / "log.npz")
     metrics = json.loads((folder / "metrics.json").read_text())
@@ -232,7 +232,7 @@ def campaign_sections(folder: Path) -> tuple[str, list[str]]:
     import plotly.graph_objects as go
     import pyarrow.parquet as pq
 
-    from ..experiments.campaign import statistics
+    from .campaign import statistics
 
     rows = pq.read_table(folder / "results.parquet").to_pylist()
     ctrls = list(dict.fromkeys(r["controller"] for r in rows))
