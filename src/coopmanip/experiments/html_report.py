@@ -83,21 +83,15 @@ def _table(head: list[str], rows: list[list[Any]], cls: str) -> str:
     return "".join(out)
 
 
-def _shade(fig: Any, windows: list[Any], rows: int) -> None:
+def _shade(fig: Any, windows: list[Any], rows: int = 0) -> None:
+    """Every disturbance window shaded (in each of ``rows`` stacked subplots, or the one plot)
+    and named above the plot."""
     for kind, t0, t1 in windows:
-        for r in range(1, rows + 1):
-            fig.add_vrect(
-                x0=t0, x1=t1, fillcolor="orange", opacity=0.18, line_width=0, row=r, col=1
-            )
-        fig.add_annotation(
-            x=(t0 + t1) / 2,
-            y=1.02,
-            xref="x",
-            yref="paper",
-            text=kind,
-            showarrow=False,
-            font=dict(size=10, color="#b35900"),
-        )
+        shade = dict(x0=t0, x1=t1, fillcolor="orange", opacity=0.18, line_width=0)
+        for r in range(1, rows + 1) if rows else [None]:
+            fig.add_vrect(**shade, **({} if r is None else {"row": r, "col": 1}))
+        fig.add_annotation(x=(t0 + t1) / 2, y=1.02, xref="x", yref="paper", text=kind,
+                           showarrow=False, font=dict(size=10, color="#b35900"))  # fmt: skip
 
 
 def run_sections(folder: Path) -> tuple[str, list[str]]:
@@ -132,25 +126,11 @@ def run_sections(folder: Path) -> tuple[str, list[str]]:
     fig.add_trace(
         go.Scatter(x=t, y=log["tau_applied"][:, k], name="applied", line=dict(dash="dash"))
     )
-    fig.add_trace(
-        go.Scatter(
-            x=t,
-            y=log["tau_hi"][:, k],
-            name="upper bound in force",
-            line=dict(color="gray", dash="dot"),
-        )
-    )
-    fig.add_trace(
-        go.Scatter(
-            x=t,
-            y=log["tau_lo"][:, k],
-            name="lower bound in force",
-            line=dict(color="gray", dash="dot"),
-        )
-    )
-    _shade(fig, windows, 0)
-    for _, t0, t1 in windows:
-        fig.add_vrect(x0=t0, x1=t1, fillcolor="orange", opacity=0.18, line_width=0)
+    for side, key in (("upper", "tau_hi"), ("lower", "tau_lo")):
+        bound = go.Scatter(x=t, y=log[key][:, k], name=f"{side} bound in force",
+                           line=dict(color="gray", dash="dot"))  # fmt: skip
+        fig.add_trace(bound)
+    _shade(fig, windows)
     fig.update_layout(
         title=f"{name}: torque [N m] against the bounds in force",
         xaxis_title="t [s]",
@@ -160,8 +140,7 @@ def run_sections(folder: Path) -> tuple[str, list[str]]:
     fig = go.Figure()
     fig.add_trace(go.Scatter(x=t, y=es["internal_cmd"], name="commanded |P_G h_c + N_G z|"))
     fig.add_trace(go.Scatter(x=t, y=es["internal_meas"], name="measured |P_G h|"))
-    for _, t0, t1 in windows:
-        fig.add_vrect(x0=t0, x1=t1, fillcolor="orange", opacity=0.18, line_width=0)
+    _shade(fig, windows)
     fig.update_layout(title="internal wrench, commanded and measured", xaxis_title="t [s]")
     out.append(_fig(fig, "internal"))
     groups = [g for g in m.get("estimate_groups", []) if g[2] > g[1]]
