@@ -37,6 +37,17 @@ def _numeric(ann: Any) -> bool:
     return any(a in (int, float) for a in typing.get_args(ann)) and bool not in typing.get_args(ann)
 
 
+def did_you_mean(word: Any, candidates: list[Any]) -> str:
+    """' (did you mean X?)' for the closest candidates (or those it begins), or ''."""
+    import difflib
+
+    names = [str(c) for c in candidates if c]
+    close = difflib.get_close_matches(str(word), names, n=2, cutoff=0.6)
+    if not close:
+        close = [c for c in names if c.startswith(str(word))][:2]
+    return f" (did you mean {' or '.join(close)}?)" if close else ""
+
+
 def config_error(exc: ValidationError, data: Any, source: str) -> ConfigError:
     """The first error of a pydantic ValidationError as ConfigError(dotted field, value, what is
     allowed), the field prefixed by ``source``. A check across fields starts its message with
@@ -55,13 +66,8 @@ def config_error(exc: ValidationError, data: Any, source: str) -> ConfigError:
         ctx = err.get("ctx", {})
         loc = f"{loc}.kind" if loc else "kind"
         value = ctx.get("tag", value)
-        msg = f"one of the kinds {ctx.get('expected_tags', '')}"
-        import difflib
-
         tags = [t.strip(" '") for t in str(ctx.get("expected_tags", "")).split(",")]
-        close = difflib.get_close_matches(str(value), tags, n=1, cutoff=0.6)
-        if close:
-            msg += f" (did you mean {close[0]}?)"
+        msg = f"one of the kinds {ctx.get('expected_tags', '')}{did_you_mean(value, tags)}"
     m = re.match(r"([A-Za-z_][\w.]*?)(?: = ([^:]*))?: (.*)$", msg, re.S)
     if m:  # a dotted field from the top of data, or else from where the error is
         inner, stated, msg = m.group(1), m.group(2), m.group(3)

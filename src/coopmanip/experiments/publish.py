@@ -6,7 +6,7 @@ A published block of a Markdown file is the text between ``<!-- published: NAME 
 for a table or a paragraph). Each NAME is a renderer below that reads only saved results
 (``docs/targets/*/targets.json``, ``docs/campaigns/*/results.parquet``,
 ``docs/comparison/results.csv``, ``docs/sweeps/*/results.csv``), never a simulation, and
-rounds as it states. ``coopmanip publish`` rewrites every block of README.md from them;
+rounds as it states. ``coopmanip publish FILE`` rewrites every block of the file from them;
 ``--check`` changes nothing and exits 1 when a block differs from what the saved results say
 (tests/test_published.py runs it), so that a number in a block cannot drift from the table it
 cites. A block whose NAME has no renderer is an error.
@@ -29,6 +29,13 @@ from ..io import write_text_atomic
 BLOCK = re.compile(r"<!-- published: ([\w:.-]+) -->(.*?)<!-- /published -->", re.S)
 
 
+def _saved(path: Path, block: str) -> Path:
+    """path, which the block renders from, or a ConfigError naming the block."""
+    if not path.is_file():
+        raise ConfigError("published block", block, f"saved results at {path}")
+    return path
+
+
 def _g(v: float, digits: int = 2) -> str:
     """v with `digits` significant digits, as the README writes numbers (0.012, 1.3, 16)."""
     if not np.isfinite(v):
@@ -46,8 +53,7 @@ def _rng(vals: list[float], scale: float = 1e3, digits: int = 2) -> str:
 
 def _targets(docs: Path, name: str) -> dict[str, Any]:
     path = docs / "targets" / name / "targets.json"
-    if not path.is_file():
-        raise ConfigError("published block", f"targets:{name}", f"saved results at {path}")
+    _saved(path, f"targets:{name}")
     out: dict[str, Any] = json.loads(path.read_text())
     return out
 
@@ -113,8 +119,7 @@ def campaign_table(docs: Path, name: str, link: str = "docs/") -> str:
     from .campaign import statistics
 
     path = docs / "campaigns" / name / "results.parquet"
-    if not path.is_file():
-        raise ConfigError("published block", f"campaign:{name}", f"saved results at {path}")
+    _saved(path, f"campaign:{name}")
     rows = pq.read_table(path).to_pylist()
     ctrls = list(dict.fromkeys(r["controller"] for r in rows))
     st = [s for s in statistics(rows, ctrls, []) if s["kind"] == "all"]
@@ -141,8 +146,7 @@ def campaign_table(docs: Path, name: str, link: str = "docs/") -> str:
 
 def _comparison(docs: Path) -> dict[tuple[str, str, str], dict[str, float]]:
     path = docs / "comparison" / "results.csv"
-    if not path.is_file():
-        raise ConfigError("published block", "comparison", f"saved results at {path}")
+    _saved(path, "comparison")
     out = {}
     with open(path, newline="") as f:
         for r in csv.DictReader(f):
@@ -221,8 +225,7 @@ def saturation_sweep(docs: Path, name: str, link: str = "") -> str:
     """Position error during / before the window at each limit of a saturation-limit sweep,
     and the smallest limit from which the error during is that of the largest limit."""
     path = docs / "sweeps" / name / "results.csv"
-    if not path.is_file():
-        raise ConfigError("published block", f"sweep:{name}", f"saved results at {path}")
+    _saved(path, f"sweep:{name}")
     with open(path, newline="") as f:
         rows = sorted(csv.DictReader(f), key=lambda r: float(r["disturbances.0.limit_nm"]))
     lim = [float(r["disturbances.0.limit_nm"]) for r in rows]

@@ -8,13 +8,13 @@ a new field or kind is listed the day it is added. Units are read off the field 
 
 from __future__ import annotations
 
-import difflib
 import typing
 from typing import Any
 
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
 
+from ..config import did_you_mean
 from ..errors import ConfigError
 
 #: name suffix -> unit, longest first
@@ -150,11 +150,3 @@ def allowed_at(loc: tuple[Any, ...], data: Any) -> list[str]:
         kind = node.get("kind") if isinstance(node, dict) else None
         models = [m for m in nxt if kind is None or _kind(m) in (None, kind)] or nxt
     return sorted({n for m in models for n in m.model_fields})
-
-
-def did_you_mean(word: str, candidates: list[Any]) -> str:
-    """' (did you mean X?)' for the closest candidates, or ''."""
-    close = difflib.get_close_matches(str(word), [str(c) for c in candidates if c], n=2, cutoff=0.6)
-    if not close:
-        close = [str(c) for c in candidates if c and str(c).startswith(str(word))][:2]
-    return f" (did you mean {' or '.join(close)}?)" if close else ""

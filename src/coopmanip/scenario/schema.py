@@ -13,7 +13,7 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import Field, ValidationError, model_validator
 
-from ..config import Strict, config_error
+from ..config import Strict, config_error, did_you_mean
 from ..control.registry import ControllerConfig
 from ..disturbances import DisturbanceConfig
 from ..errors import ConfigError, ModelError
@@ -287,7 +287,7 @@ def parse_scenario(data: dict[str, Any], source: str = "scenario") -> Scenario:
         err = config_error(exc, data, source)
         first = exc.errors()[0]
         if first["type"] == "extra_forbidden":  # a misspelt field: name the ones it may be
-            from .fields import allowed_at, did_you_mean
+            from .fields import allowed_at
 
             names = allowed_at(tuple(first["loc"][:-1]), data)
             err = ConfigError(
