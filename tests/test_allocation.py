@@ -12,6 +12,7 @@ from coopmanip.control.allocation import (
     STATUS_LEAST_VIOLATION,
     AllocationSettings,
     internal_torque_map,
+    sensor_state_size,
     solve_allocation,
     update_capacity,
 )
@@ -192,14 +193,19 @@ def test_infeasible_request_gets_the_least_violation():
 def test_capacity_tightens_on_a_shortfall_and_recovers_at_its_rate():
     limits = np.array([40.0, 40.0])
     cap = limits.copy()
+    sens = np.zeros(sensor_state_size(2))  # exact sensors: no calibration (0 steps)
+
+    def update(sent, sensed, mode=2):
+        return update_capacity(cap, limits, np.array(sent, float), np.array(sensed, float),
+                               0.02, 10.0, 1e-3, mode, sens, 0, 6.0, 5.0)  # fmt: skip
+
     # joint 0 was sent 8 N m and delivered 4: capacity 4; joint 1 delivered what it was sent
-    update_capacity(cap, limits, np.array([8.0, -3.0]), np.array([4.0, -3.0]), 0.02, 10.0, 1e-3, 2)
+    update([8.0, -3.0], [4.0, -3.0])
     np.testing.assert_allclose(cap, [4.0, 40.0])
     for _ in range(100):  # fault gone: it delivers what it is sent, and grows back at 10 N m/s
-        update_capacity(cap, limits, np.array([4.0, 1.0]), np.array([4.0, 1.0]), 0.02, 10.0,
-                        1e-3, 2)  # fmt: skip
+        assert update([4.0, 1.0], [4.0, 1.0]) == 0  # (the ideal actuator's response in use)
     np.testing.assert_allclose(cap, [5.0, 40.0])
-    update_capacity(cap, limits, np.zeros(2), np.zeros(2), 0.02, 10.0, 1e-3, 1)  # limits mode
+    update([0.0, 0.0], [0.0, 0.0], mode=1)  # limits mode
     np.testing.assert_allclose(cap, limits)
     with pytest.raises(ConfigError, match="controller.allocation"):
         AllocationSettings("always")

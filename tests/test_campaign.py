@@ -21,7 +21,9 @@ SMALL = {
     "overrides": ["duration_s=1.0", "reference.blend_s=0.3", "windows={}"],
     "controllers": {
         "traditional": ["controller={kind: traditional}"],
-        "traditional+sensed": ["controller={kind: traditional, allocation: sensed}"],
+        "traditional+sensed": [
+            "controller={kind: traditional, allocation: sensed, allocation_calibration_s: 0.1}"
+        ],
     },
     "faults": {"onset_s": [0.2, 0.5], "duration_s": [0.1, 0.4], "level": [0.0, 1.0]},
     "success_rms_m": 0.001,

@@ -284,6 +284,7 @@ EQUAL_RUNS = {
         [
             "controller.kind=traditional",
             "controller.allocation=sensed",
+            "controller.allocation_calibration_s=0",
             "controller.allocation_detect_nm=0.05",
             "plant.torque_noise_nm=0.01",
             "plant.torque_bias_nm=0.002",
@@ -297,6 +298,7 @@ EQUAL_RUNS = {
         [
             "controller.case=b",
             "controller.allocation=sensed",
+            "controller.allocation_calibration_s=0",
             # every joint held to 1 N m for 50 ms: no internal wrench can help, the QP has no
             # feasible point, the least violation is sent and integrators/estimates freeze
             DIST
@@ -326,7 +328,7 @@ EQUAL_RUNS = {
         "trio",
         [
             "controller={kind: rigid_chain, joint_bias: true, integral: false, dead_zone: 0.0, "
-            "allocation: sensed}",
+            "allocation: sensed, allocation_calibration_s: 0}",
             DIST + "[{kind: torque_bias, arm: 0, joint: 2, bias_nm: 3.0, t_start_s: 0.1, "
             "t_end_s: 0.5}, {kind: torque_saturation, arm: 1, joint: 1, limit_nm: 2.0, "
             "t_start_s: 0.2, t_end_s: 0.4}]",
@@ -495,6 +497,7 @@ def test_bench_writes_the_promised_keys(monkeypatch):
     assert res["realtime_factor_python_loop"] > 0
     assert res["realtime_factor_allocation"] > 0
     assert res["realtime_factor_rigid_chain"] > 0
+    assert res["realtime_factor_lab"] > 0
     assert [r["n_arms"] for r in res["closed_loop_by_n"]] == [2, 3, 4]
     assert res["closed_loop"]["simulated_s"] == pytest.approx(0.2)
     assert "cpu" in res["machine"] and "mujoco" in res["versions"]
@@ -527,7 +530,7 @@ def _registry_product():
 def test_every_controller_kind_and_allocation_mode_runs_alike_in_both_loops(kind, allocation):
     """Generated from the registries (a new kind or mode is in the table the day it is added):
     the paper's saturation moved to [0.2, 0.45) s, 0.5 s, both loops log the same run."""
-    over = [f"controller={{kind: {kind}, allocation: {allocation}}}",
+    over = [f"controller={{kind: {kind}, allocation: {allocation}, allocation_calibration_s: 0}}",
             "disturbances.0.t_start_s=0.2", "disturbances.0.t_end_s=0.45"]  # fmt: skip
     out = _both("paper", over, 0.5)
     (a, ia), (b, ib) = out["python"], out["compiled"]

@@ -67,7 +67,11 @@ def test_every_builtin_scenario_runs(name):
 def test_every_controller_kind_runs(kind, allocation):
     log = _assert_finite_and_repeatable(
         "paper",
-        [*_shrunk_windows("paper"), f"controller={{kind: {kind}, allocation: {allocation}}}"],
+        [
+            *_shrunk_windows("paper"),
+            # (a fault early in a short run: exact sensors trusted from the start)
+            f"controller={{kind: {kind}, allocation: {allocation}, allocation_calibration_s: 0}}",
+        ],
     )
     assert log.meta["loop"] in ("compiled", "python")
     if allocation == "sensed":

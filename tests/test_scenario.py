@@ -218,6 +218,8 @@ def _short_reproduction(tmp_path):
         },
     )
     sat = dict(base, disturbances=[{**base["disturbances"][0], "t_start_s": 0.2, "t_end_s": 0.3}])
+    # (a fault at 0.2 s: the sensed runs trust their exact sensors from the start)
+    sat["controller"] = {**sat["controller"], "allocation_calibration_s": 0.0}
     nom = dict(base, name="paper-nominal", disturbances=[])
     (tmp_path / "sat.yaml").write_text(yaml.safe_dump(sat))
     (tmp_path / "nom.yaml").write_text(yaml.safe_dump(nom))

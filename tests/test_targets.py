@@ -168,10 +168,35 @@ def test_the_builtin_scene_sets_are_labelled_and_share_no_run():
     each built-in file says which it is, and no run of one is a run of another."""
     roles = {n: T.load_targets(n).role for n in T.builtin_targets()}
     assert roles == {"rigid-chain": "selection", "rigid-chain-more": "selection",
-                     "rigid-chain-heldout": "held-out"}  # fmt: skip
+                     "rigid-chain-heldout": "held-out", "rigid-chain-lab": "held-out"}  # fmt: skip
     keys: dict[str, str] = {}
     for name in roles:
+        mine: dict[str, str] = {}
         for r in T.plan(T.load_targets(name)):
             where = f"{name}: {r['row']} / {r['scene']} / {r['variant']}"
             assert r["key"] not in keys, f"{where} is {keys.get(r['key'])}"
-            keys[r["key"]] = where
+            # inside one file only a reference may serve several claims
+            assert r["key"] not in mine or r["variant"] == "reference", where
+            mine.setdefault(r["key"], where)
+        keys.update(mine)
+
+
+def test_a_row_of_absolute_bounds_runs_no_reference_and_counts_detections(tmp_path):
+    """A row without max_ratio runs its test variant only and holds on its absolute bounds;
+    max_detections bounds the run's fault detections (a false alarm fails the claim)."""
+    spec = {"label": "r", "windows": ["a"], "max_pos_m": 1e-3, "max_detections": 0,
+            "scenes": [{"scenario": "paper-nominal", "label": s,
+                        "set": [f"team.load_height_m={0.34 + 0.01 * i}"]}
+                       for i, s in enumerate(["p", "q", "u"])]}  # fmt: skip
+    t = T.load_targets(str(_file(tmp_path, [spec])))
+    runs = T.plan(t)
+    assert {r["variant"] for r in runs} == {"test"}
+    rows = [{**_row("r", "p", "test", 5e-4, 1e-3), "fault_detections": "0"},
+            {**_row("r", "q", "test", 5e-4, 1e-3), "fault_detections": "2"},
+            {**_row("r", "u", "test", 2e-3, 1e-3), "fault_detections": "0"}]  # fmt: skip
+    cells = {c["scene"]: c for c in T.score(t, _keyed(rows, runs), runs)}
+    assert cells["p"]["holds"] is True
+    assert cells["q"]["holds"] is False and cells["q"]["over"] == ["fault_detections"]
+    assert cells["u"]["holds"] is False and cells["u"]["over"] == ["a_pos"]
+    with pytest.raises(ConfigError, match="max_ratio"):
+        T.load_targets(str(_file(tmp_path, [{**spec, "max_pos_m": None}])))

@@ -138,3 +138,27 @@ def window_metrics(log: Any, windows: dict[str, tuple[float, float]]) -> dict[st
             w["alloc_max_slack_nm"] = _peak(log["alloc_slack"][m])
         out[name] = {k: (_clean(v) if isinstance(v, float) else v) for k, v in w.items()}
     return out
+
+
+def fault_detections(log: Any) -> list[dict[str, Any]]:
+    """The allocation layer's detection events of a run: each time a joint's bound (logged
+    ``tau_hi``) drops below its actuator limit after being at it (the limits:
+    ``meta['torque_limits']``; the first step counts as "at it"). One event per fault found:
+    while a joint stays tightened (its bound growing back, re-tightened) it is one event.
+    [{"t_s", "joint" (team index), "arm", "arm_joint"}], in time order; [] without the layer's
+    sensed mode or without the limits in the log."""
+    limits = log.meta.get("torque_limits")
+    if limits is None or "tau_hi" not in log.data or len(log["t"]) == 0:
+        return []
+    hi = np.asarray(log["tau_hi"], float)
+    lim = np.asarray(limits, float)
+    tight = hi < lim * (1.0 - 1e-12)
+    prev = np.vstack([np.zeros((1, tight.shape[1]), bool), tight[:-1]])
+    ks, js = np.nonzero(tight & ~prev)
+    starts = list(log.meta.get("arm_starts", [0]))
+    t = np.asarray(log["t"], float)
+    out = []
+    for k, j in sorted(zip(ks.tolist(), js.tolist(), strict=True)):
+        arm = max(i for i, s in enumerate(starts) if s <= j)
+        out.append({"t_s": float(t[k]), "joint": j, "arm": arm, "arm_joint": j - starts[arm]})
+    return out

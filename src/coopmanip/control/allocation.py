@@ -18,9 +18,36 @@ tests hold the answer to a second solver, ProxQP, through qpsolvers).
 Bounds (:func:`update_capacity`): lo = -c, hi = c with c the capacity of each joint. Mode
 ``limits``: c = the actuator (URDF effort) limits. Mode ``sensed``: the joint torque sensors
 show what each joint delivered during the last control period; a joint that delivered less
-than commanded by more than ``detect_nm`` gets c = |what it delivered|; otherwise c grows back
+than commanded by more than its threshold gets c = |what it delivered|; otherwise c grows back
 toward its limit at ``recover_nm_per_s``, so that the end of a fault is found (a joint still
 clipped shows its shortfall again and is tightened again).
+
+Sensors as a lab has them (theory §12): an offset, noise, a slow drift. The layer trusts its
+sensors only once it has learned them: over the first ``calibration_s`` of the run (the team at
+rest, then starting slowly; no fault is tested then, and a scenario with a joint fault inside
+that time is refused) it estimates each sensor's offset o^ (the mean of sensed - sent) and its
+noise s^ (the standard deviation), then tests
+
+    |expected| - |sensed - o^| > detect_nm + n_sigma s^
+
+where the expected torque is what the joint's actuator should have delivered: a motor lags
+its command and a loop delays it, so that a healthy joint whose command jumps (as when this
+layer moves a torque onto it) shows a shortfall to the command just sent. The layer runs a
+set of candidate responses (a delay of 0-3 control periods and a first-order lag of 0-4 ms,
+RESPONSE_DELAYS x RESPONSE_LAGS_S) beside its actuators and uses the one whose predictions of
+the healthy joints' sensed torques have the least mean squared error (time constant
+RESPONSE_MEMORY_S); a shortfall must be one to every response whose error is within
+RESPONSE_CONSISTENT of the best's (smooth commands do not tell a delay from a lag; the jump a
+fault brings does). With ideal actuators the ideal response is the only one with zero error,
+and the test is the one with the command just sent. A healthy joint (capacity at its limit)
+whose residual lies inside its threshold teaches the responses their errors and tracks o^
+online with time constant ``track_s``, so that a drift is followed (a residual outside the
+threshold teaches nothing: a fault must not teach the layer to expect it). False alarms: for
+Gaussian noise of std s a healthy sample fires with probability Phi(-n_sigma) (n_sigma = 6:
+1e-9; 1.2e-4 per 10 s run of 12 joints at 1 kHz), plus what the residual's other parts add (a
+scale error times the torque's change; with noise-free sensors that have a scale error, a
+jump of the command can fire); measured: no detection in any undisturbed ``lab`` run
+(tests/test_realism.py). With exact sensors o^ = s^ = 0 and the threshold is detect_nm.
 
 No wind-up: when the command cannot be brought inside the bounds (status 2), the load moves
 differently from what the controller asked for, so its integrators and adaptive estimates are
@@ -30,6 +57,7 @@ exactly the commanded load-space effect and nothing needs to be frozen.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -69,10 +97,31 @@ class WithAllocation(Strict):
     allocation_recover_nm_per_s: float = Field(
         10.0, gt=0, description="rate [N m/s] at which a tightened bound grows back"
     )
+    allocation_calibration_s: float = Field(
+        0.5,
+        ge=0,
+        allow_inf_nan=False,
+        description="time [s] at the start over which the torque sensors' offsets and noise are "
+        "learned before a fault is tested (0: trust the sensors as they read)",
+    )
+    allocation_n_sigma: float = Field(
+        6.0, ge=0, allow_inf_nan=False, description="fault threshold in learned noise stds"
+    )
+    allocation_track_s: float = Field(
+        5.0,
+        ge=0,
+        allow_inf_nan=False,
+        description="time constant [s] of the online offset tracking on healthy joints (0: off)",
+    )
 
     def allocation_settings(self) -> AllocationSettings:
         return AllocationSettings(
-            self.allocation, self.allocation_detect_nm, self.allocation_recover_nm_per_s
+            self.allocation,
+            self.allocation_detect_nm,
+            self.allocation_recover_nm_per_s,
+            self.allocation_calibration_s,
+            self.allocation_n_sigma,
+            self.allocation_track_s,
         )
 
 
@@ -86,11 +135,15 @@ class AllocationSettings:
         detect_nm: a joint that delivered less than commanded by more than this [N m] is taken
             as unable to deliver more (keep it above the sensor noise).
         recover_nm_per_s: rate [N m/s] at which a tightened capacity grows back to its limit.
+        calibration_s / n_sigma / track_s: the sensors' calibration (module docstring).
     """
 
     mode: str = "none"
     detect_nm: float = 0.02
     recover_nm_per_s: float = 10.0
+    calibration_s: float = 0.5
+    n_sigma: float = 6.0
+    track_s: float = 5.0
 
     def __post_init__(self) -> None:
         if self.mode not in ALLOCATION_MODES:
@@ -105,6 +158,10 @@ class AllocationSettings:
                 self.recover_nm_per_s,
                 "a finite rate > 0 [N m/s]",
             )
+        for name in ("calibration_s", "n_sigma", "track_s"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ConfigError(f"controller.allocation_{name}", v, "a finite value >= 0")
 
 
 @njit(cache=True)
@@ -136,22 +193,129 @@ def internal_torque_map(J, offs, r):
     return D
 
 
+ACONST_HEAD = 6  # the layer's constants before the limits: mode, detect, recover, calibration
+#                 steps, n_sigma, track_s (Controller.compiled_allocation)
+
+# The actuators' responses the layer chooses among (module docstring): a delay of whole control
+# periods and a first-order lag, every pair of these; index 0 is the ideal actuator.
+RESPONSE_DELAYS = np.array([0, 1, 2, 3], np.int64)
+RESPONSE_LAGS_S = np.array([0.0, 0.0005, 0.001, 0.002, 0.004])
+RESPONSE_MEMORY_S = 1.0  # time constant of each response's mean squared prediction error
+CALIBRATION_SETTLE = 0.2  # the first fifth of the calibration is the motors' settling, left out
+RESPONSE_CONSISTENT = 2.0  # a response whose error is within this factor of the best's is kept
+
+
+def calibration_steps(settings: AllocationSettings, control_period_s: float) -> int:
+    """How many control periods the sensors' calibration takes."""
+    return int(round(settings.calibration_s / control_period_s))
+
+
 @njit(cache=True)
-def update_capacity(capacity, limits, sent_prev, sensed, detect, rate, dt, mode):
-    """Advance the per-joint capacity c (N,) in place (module docstring) and return nothing.
+def sensor_state_size(N):
+    """Size of the layer's sensor state (update_capacity's ``sens``) for N joints."""
+    P = RESPONSE_DELAYS.shape[0] * RESPONSE_LAGS_S.shape[0]
+    D = RESPONSE_DELAYS.max() + 1
+    return 2 * N + 1 + D * N + P * N + P + 1
+
+
+@njit(cache=True)
+def _sensor_views(sens, N):
+    """(offset o^ (N), noise std s^ (N), [samples], history (D, N) newest first, predictions
+    (P, N), mean squared errors (P,), [initialised]): views of the sensor state."""
+    P = RESPONSE_DELAYS.shape[0] * RESPONSE_LAGS_S.shape[0]
+    D = RESPONSE_DELAYS.max() + 1
+    o = 2 * N + 1
+    hist = sens[o : o + D * N].reshape((D, N))
+    o += D * N
+    pred = sens[o : o + P * N].reshape((P, N))
+    o += P * N
+    return sens[:N], sens[N : 2 * N], sens[2 * N : 2 * N + 1], hist, pred, sens[o : o + P], \
+        sens[o + P : o + P + 1]  # fmt: skip
+
+
+@njit(cache=True)
+def _advance_responses(hist, pred, sent_prev, dt):
+    """Push the command just sent into the history and advance every candidate response's
+    prediction of the torque delivered over the last period."""
+    D = hist.shape[0]
+    for d in range(D - 1, 0, -1):
+        hist[d] = hist[d - 1]
+    hist[0] = sent_prev
+    L = RESPONSE_LAGS_S.shape[0]
+    for p in range(pred.shape[0]):
+        lag = RESPONSE_LAGS_S[p % L]
+        a = 1.0 if lag == 0.0 else 1.0 - math.exp(-dt / lag)
+        src = hist[RESPONSE_DELAYS[p // L]]
+        for k in range(pred.shape[1]):
+            pred[p, k] += a * (src[k] - pred[p, k])
+
+
+@njit(cache=True)
+def update_capacity(capacity, limits, sent_prev, sensed, detect, rate, dt, mode, sens,
+                    calib_steps, n_sigma, track_s):  # fmt: skip
+    """Advance the per-joint capacity c (N,) and the layer's sensor state ``sens``
+    (sensor_state_size(N): the sensors' offsets o^ and noise s^, the candidate actuator
+    responses and their errors) in place (module docstring); return the index of the response
+    in use (0: the ideal actuator).
 
     mode 1 (limits): c = limits. mode 2 (sensed): sent_prev (N,) is what the layer sent during
     the last period, sensed (N,) what the sensors measured over it."""
     N = capacity.shape[0]
+    if mode != 2:
+        capacity[:] = limits
+        return 0
+    off, sig, count, hist, pred, err, init = _sensor_views(sens, N)
+    if init[0] == 0.0:  # the first command stands in for the ones before it
+        for d in range(hist.shape[0]):
+            hist[d] = sent_prev
+        for p in range(pred.shape[0]):
+            pred[p] = sent_prev
+        init[0] = 1.0
+    _advance_responses(hist, pred, sent_prev, dt)
+    c = count[0]
+    if c < calib_steps:  # learning the sensors (Welford's running mean and variance)
+        c += 1.0
+        count[0] = c
+        settle = math.floor(CALIBRATION_SETTLE * calib_steps)
+        if c > settle:  # (the motors' first response to the first command left out)
+            m = c - settle
+            for k in range(N):
+                r = sensed[k] - sent_prev[k]
+                d = r - off[k]
+                off[k] += d / m
+                sig[k] += d * (r - off[k])
+        if c >= calib_steps:
+            for k in range(N):
+                sig[k] = math.sqrt(sig[k] / max(c - settle - 1.0, 1.0))
+        return 0
+    best = 0  # the response that predicted the healthy joints best (ties: the simplest)
+    for p in range(1, err.shape[0]):
+        if err[p] < err[best]:
+            best = p
+    beta = dt / RESPONSE_MEMORY_S
     for k in range(N):
-        if mode != 2:
-            capacity[k] = limits[k]
-            continue
-        delivered = abs(sensed[k])
-        if abs(sent_prev[k]) - delivered > detect:
+        signed = sensed[k] - off[k]
+        delivered = abs(signed)
+        expected = pred[best, k]
+        # the shortfall to the least that any response the data has not ruled out expected
+        short = abs(expected) - delivered
+        for p in range(err.shape[0]):
+            if err[p] <= RESPONSE_CONSISTENT * err[best]:
+                short = min(short, abs(pred[p, k]) - delivered)
+        threshold = detect + n_sigma * sig[k]
+        if short > threshold:
             capacity[k] = min(delivered, limits[k])
         else:
             capacity[k] = min(limits[k], capacity[k] + rate * dt)
+        # a healthy joint whose residual is within the band teaches the offset and the
+        # responses (a fault below the threshold must not teach the layer to expect it)
+        if capacity[k] >= limits[k] and abs(signed - expected) <= threshold:
+            if track_s > 0:
+                off[k] += (dt / track_s) * (signed - expected)
+            for p in range(err.shape[0]):
+                e = signed - pred[p, k]
+                err[p] += beta * (e * e - err[p]) / N
+    return best
 
 
 @njit(cache=True)
@@ -250,6 +414,8 @@ class AllocatedController(Controller):
         self.limits = self.team.torque_limits
         self.capacity: Array = self.limits.copy()
         self.sent_prev: Array | None = None
+        self.calib_steps = calibration_steps(settings, self.control_period_s)
+        self.sensors: Array = np.zeros(sensor_state_size(self.team.N))
 
     # -- the wrapped controller's interface --------------------------------------------
     @property
@@ -283,13 +449,18 @@ class AllocatedController(Controller):
     def no_compiled_form(self) -> str:
         return self.inner.no_compiled_form()
 
-    def compiled_allocation(self) -> tuple[list[float], Array | None]:
+    def compiled_allocation(self) -> tuple[list[float], Array | None, Array | None]:
         st = self.settings
-        return [float(self.mode_code), st.detect_nm, st.recover_nm_per_s], self.capacity
+        head = [float(self.mode_code), st.detect_nm, st.recover_nm_per_s]
+        head += [float(self.calib_steps), st.n_sigma, st.track_s]
+        return head, self.capacity, self.sensors
 
-    def store_compiled_allocation(self, capacity: Array, sent_prev: Array | None) -> None:
+    def store_compiled_allocation(
+        self, capacity: Array, sent_prev: Array | None, sensors: Array
+    ) -> None:
         self.capacity = capacity
         self.sent_prev = sent_prev
+        self.sensors = sensors
 
     def reset(self) -> None:
         self.inner.reset()
@@ -298,6 +469,7 @@ class AllocatedController(Controller):
     def reset_allocation(self) -> None:
         self.capacity = self.limits.copy()
         self.sent_prev = None
+        self.sensors = np.zeros(sensor_state_size(self.team.N))
 
     @property
     def mode_code(self) -> int:
@@ -323,6 +495,7 @@ class AllocatedController(Controller):
                 update_capacity(
                     self.capacity, self.limits, self.sent_prev, s.tau_sensed,
                     st.detect_nm, st.recover_nm_per_s, self.control_period_s, mode,
+                    self.sensors, self.calib_steps, st.n_sigma, st.track_s,
                 )  # fmt: skip
         elif mode == 1:
             self.capacity[:] = self.limits

@@ -174,12 +174,16 @@ class Controller(abc.ABC):
         """Why :meth:`compiled_law` is None (for the loop's error message)."""
         return f"has no compiled form for {type(self).__name__}"
 
-    def compiled_allocation(self) -> tuple[list[float], Array | None]:
+    def compiled_allocation(self) -> tuple[list[float], Array | None, Array | None]:
         """The allocation layer's constants for the compiled loop: ([mode, detect_nm,
-        recover_nm_per_s], capacity (N,) or None). No layer: mode 0."""
-        return [0.0, 0.0, 1.0], None
+        recover_nm_per_s, calibration steps, n_sigma, track_s] (coopmanip.control.allocation.
+        ACONST_HEAD values), capacity (N,) or None, sensor calibration (2N + 1,) or None). No
+        layer: mode 0."""
+        return [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], None, None
 
-    def store_compiled_allocation(self, capacity: Array, sent_prev: Array | None) -> None:
+    def store_compiled_allocation(
+        self, capacity: Array, sent_prev: Array | None, calibration: Array
+    ) -> None:
         """The compiled loop hands back the allocation layer's state at the end of a run
         (no layer: nothing to keep)."""
         return None

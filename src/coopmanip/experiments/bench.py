@@ -12,8 +12,11 @@ median_us, p99_us} (over all calls of ROUNDS interleaved rounds) with names
 
 and top-level ``realtime_factor`` and ``closed_loop_over_plant`` for the paper scenario end to
 end (compiled loop, full logging; median of ``repeats`` runs after a warm-up run), with the
-Python loop's figure beside it (``realtime_factor_python_loop``) and the compiled loop's
-real-time factor per team size (``closed_loop_by_n``). Timing is wall-clock
+Python loop's figure beside it (``realtime_factor_python_loop``), the same scene with the
+sensed allocation (``realtime_factor_allocation``), with the rigid-chain law
+(``realtime_factor_rigid_chain``) and on ``lab`` arms and sensors (``realtime_factor_lab``,
+coopmanip.plant.realism), and the compiled loop's real-time factor per team size
+(``closed_loop_by_n``). Timing is wall-clock
 (perf_counter_ns) per call after a warm-up; machines are shared, so compare numbers from one
 run, not across runs.
 """
@@ -183,6 +186,11 @@ def _with_controller(sc: Any, controller: dict[str, Any]) -> Any:
     return parse_scenario(data, "bench")
 
 
+def _on_lab_arms(sc: Any) -> Any:
+    """sc on the ``lab`` profile's arms and sensors (coopmanip.plant.realism)."""
+    return sc.model_copy(update={"plant": sc.plant.model_copy(update={"realism": "lab"})})
+
+
 def load_scenario_copy(sc: Any, allocation: str) -> Any:
     """sc with the controller's allocation layer set (a validated copy)."""
     return sc.model_copy(
@@ -223,10 +231,13 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
     sc_alloc = load_scenario_copy(sc, "sensed")
     # and the rigid-chain adaptive law (coopmanip.control.rigid_chain) in its place
     sc_rc = _with_controller(sc, {"kind": "rigid_chain"})
+    # and on lab arms (coopmanip.plant.realism): friction, lag, delay, sensors through copies
+    sc_lab = _on_lab_arms(sc)
     _timed_run(_paper(0.5), "compiled")  # warm-up: numba's cache, allocator, branch history
     _timed_run(load_scenario_copy(_paper(0.5), "sensed"), "compiled")
     _timed_run(_with_controller(_paper(0.5), {"kind": "rigid_chain"}), "compiled")
-    walls, walls_alloc, walls_rc, steps, diverged = [], [], [], 0, False
+    _timed_run(_on_lab_arms(_paper(0.5)), "compiled")
+    walls, walls_alloc, walls_rc, walls_lab, steps, diverged = [], [], [], [], 0, False
     for _ in range(max(1, repeats)):  # interleaved, so that a slow spell hits all alike
         wall, steps, div = _timed_run(sc, "compiled")
         walls.append(wall)
@@ -237,9 +248,13 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
         wall_r, steps_r, div = _timed_run(sc_rc, "compiled")
         walls_rc.append(wall_r)
         diverged |= div
+        wall_l, steps_l, div = _timed_run(sc_lab, "compiled")
+        walls_lab.append(wall_l)
+        diverged |= div
     wall = float(np.median(walls))
     wall_alloc = float(np.median(walls_alloc))
     wall_rc = float(np.median(walls_rc))
+    wall_lab = float(np.median(walls_lab))
     wall_py, steps_py, _ = _timed_run(sc, "python")
     # the floor: the same number of bare MuJoCo steps from the same start
     b2 = build(sc)
@@ -256,12 +271,14 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
         "realtime_factor_python_loop": steps_py * sc.control_period_s / wall_py,
         "realtime_factor_allocation": steps_a * sc.control_period_s / wall_alloc,
         "realtime_factor_rigid_chain": steps_r * sc.control_period_s / wall_rc,
+        "realtime_factor_lab": steps_l * sc.control_period_s / wall_lab,
         "closed_loop": {
             "simulated_s": steps * sc.control_period_s,
             "wall_s": wall,
             "wall_s_runs": walls,
             "wall_s_runs_allocation": walls_alloc,
             "wall_s_runs_rigid_chain": walls_rc,
+            "wall_s_runs_lab": walls_lab,
             "us_per_control_step": wall / steps * 1e6,
             "us_per_control_step_python_loop": wall_py / steps_py * 1e6,
             "us_per_bare_plant_step": bare / steps * 1e6,
@@ -286,7 +303,8 @@ def format_table(res: dict[str, Any]) -> str:
         f"control step vs {cl['us_per_bare_plant_step']:.0f} us per bare MuJoCo step "
         f"(ratio {res['closed_loop_over_plant']:.1f}); with the sensed allocation layer "
         f"{res['realtime_factor_allocation']:.1f}; the rigid-chain adaptive law "
-        f"{res['realtime_factor_rigid_chain']:.1f}"
+        f"{res['realtime_factor_rigid_chain']:.1f}; on lab arms (plant.realism=lab) "
+        f"{res['realtime_factor_lab']:.1f}"
     )
     by_n = ", ".join(
         f"n={r['n_arms']}: {r['realtime_factor']:.1f}" for r in res.get("closed_loop_by_n", [])

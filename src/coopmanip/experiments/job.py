@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.metrics import window_metrics
+from ..analysis.metrics import fault_detections, window_metrics
 from ..io import write_json_atomic, write_text_atomic
 from ..runlog import RunLog
 from ..scenario.schema import Scenario, dump_scenario
@@ -45,6 +45,9 @@ def metrics_from_log(log: RunLog, sc: Scenario) -> dict[str, Any]:
         "wall_time_s": meta.get("wall_time_s"),
         "realtime_factor": meta.get("realtime_factor"),
         "loop": meta.get("loop"),
+        "realism": meta.get("realism"),
+        # the allocation layer's detection events (coopmanip.analysis.metrics.fault_detections)
+        "fault_detections": fault_detections(log),
     }
     if out["diverged"]:
         out.update(
@@ -63,6 +66,19 @@ def _plant_load_mass(b: Any) -> float:
     if hasattr(plant, "load_body"):
         return float(plant.model.body_mass[plant.load_body])
     return float(plant.team.mass_kg)
+
+
+def _plant_realism(plant: Any) -> dict[str, Any]:
+    """What the run log records of the plant's realism (coopmanip.plant.realism): the resolved
+    values and the drawn errors (the plant's truth, for analysis; no controller reads it)."""
+    r = getattr(plant, "realism", None)
+    if r is None:
+        return {}
+    return {
+        "realism": plant.settings.realism,
+        "realism_values": r.as_dict(),
+        "model_error": plant.model_error.summary(),
+    }
 
 
 def run_scenario(
@@ -113,6 +129,8 @@ def run_scenario(
         wall_time_s=wall,
         realtime_factor=(len(log["t"]) * sc.control_period_s) / wall,
         sigma_min_initial=b.ik.sigma_min.tolist(),
+        torque_limits=b.team.torque_limits.tolist(),
+        **_plant_realism(b.plant),
     )
     metrics = metrics_from_log(log, sc)
     metrics["run_key"] = run_key(sc)

@@ -78,7 +78,18 @@ class TargetRow(Strict):
     scenes: list[Scene] = Field(min_length=1)
     set: list[str] = []
     windows: list[str] = Field(min_length=1, description="window names, or ['every']")
-    max_ratio: float = Field(gt=0)
+    test: list[str] | None = Field(
+        None, description="this row's test variant (default: the file's)"
+    )
+    reference: list[str] | None = Field(
+        None, description="this row's reference variant (default: the file's)"
+    )
+    max_ratio: float | None = Field(
+        None, gt=0, description="bound on RMS test / RMS reference; None: absolute bounds only"
+    )
+    max_detections: int | None = Field(
+        None, ge=0, description="bound on the test run's fault detections (e.g. 0: no false alarm)"
+    )
     max_pos_m: float | None = Field(
         None, gt=0, description="bound on the test variant's RMS position error [m], every window"
     )
@@ -88,6 +99,16 @@ class TargetRow(Strict):
     floor_pos_m: float = Field(0.0, ge=0, description="noise floor of the position ratio [m]")
     floor_att_rad: float = Field(0.0, ge=0, description="noise floor of the attitude ratio [rad]")
     note: str = ""
+
+    @model_validator(mode="after")
+    def _a_bound(self) -> TargetRow:
+        if self.max_ratio is None and self.max_pos_m is None and self.max_att_rad is None:
+            raise ValueError("give max_ratio, or an absolute bound (max_pos_m / max_att_rad)")
+        return self
+
+    def variants(self) -> tuple[str, ...]:
+        """The variants this row runs: the reference only when a ratio is claimed."""
+        return VARIANTS if self.max_ratio is not None else ("test",)
 
 
 class Targets(Strict):
@@ -148,8 +169,14 @@ def plan(t: Targets) -> list[dict[str, Any]]:
     seen: dict[str, str] = {}
     for row in t.rows:
         for label, scenario, sets in expand_scenes(row):
-            for variant in VARIANTS:
-                ov = [*t.overrides, *sets, *row.set, *getattr(t, variant)]
+            for variant in row.variants():
+                mine = getattr(row, variant)
+                ov = [
+                    *t.overrides,
+                    *sets,
+                    *row.set,
+                    *(getattr(t, variant) if mine is None else mine),
+                ]
                 where = f"rows[{row.label}].scenes[{label}].{variant}"
                 try:
                     sc = load_scenario(scenario, ov)
@@ -162,9 +189,12 @@ def plan(t: Targets) -> list[dict[str, Any]]:
                     raise ConfigError(f"rows[{row.label}].windows", missing, f"one of {windows}")
                 key = run_key(sc)
                 name = f"{row.label} / {label} / {variant}"
-                if key in seen:
+                # a test run is one claim's alone; references may be shared (one undisturbed
+                # run against several faults), never with a test run of the same scene
+                if key in seen and (variant == "test" or seen[key].endswith(
+                        f"{row.label} / {label} / test")):  # fmt: skip
                     raise ConfigError(where, name, f"the same run as {seen[key]}")
-                seen[key] = name
+                seen.setdefault(key, name)
                 runs.append({"row": row.label, "scene": label, "variant": variant,
                              "scenario": scenario, "overrides": ov, "key": key,
                              "windows": asked, "all_windows": windows})  # fmt: skip
@@ -204,8 +234,9 @@ def targets(
     clean_partials(out)
     table = out / "results.csv"
     done_keys, _ = keep_current(table, names, {r["key"] for r in runs})
-    todo = [r for r in runs if r["key"] not in done_keys]
-    append_runs(table, names, _run, todo, jobs, on_done, len(runs) - len(todo), len(runs))
+    todo = list({r["key"]: r for r in runs if r["key"] not in done_keys}.values())
+    total = len({r["key"] for r in runs})
+    append_runs(table, names, _run, todo, jobs, on_done, total - len(todo), total)
     return summarize(t, out, runs)
 
 
@@ -243,13 +274,16 @@ def score(t: Targets, rows: list[dict[str, str]], runs: list[dict[str, Any]]) ->
             continue
         k = (plan_row["row"], plan_row["scene"])
         row = spec[k[0]]
-        a, b = saved.get(key_of[(*k, "test")]), saved.get(key_of[(*k, "reference")])
+        ratio_row = row.max_ratio is not None
+        a = saved.get(key_of[(*k, "test")])
+        b = saved.get(key_of[(*k, "reference")]) if ratio_row else {}
         cell: dict[str, Any] = {"row": k[0], "scene": k[1], "max_ratio": row.max_ratio}
         if a is None or b is None:
             cell["holds"] = None
             out.append(cell)
             continue
-        div = [v for v, r in (("test", a), ("reference", b)) if r["diverged"] == "True"]
+        runs_of = (("test", a), ("reference", b)) if ratio_row else (("test", a),)
+        div = [v for v, r in runs_of if r["diverged"] == "True"]
         cell["diverged"] = div
         ratios, missing, over = {}, [], []
         for w in plan_row["windows"]:
@@ -257,43 +291,56 @@ def score(t: Targets, rows: list[dict[str, str]], runs: list[dict[str, Any]]) ->
                 ("pos", f"rms_pos_{w}_m", row.floor_pos_m, row.max_pos_m),
                 ("att", f"rms_att_{w}_rad", row.floor_att_rad, row.max_att_rad),
             ):
-                x, y = _f(a.get(col)), _f(b.get(col))
+                x = _f(a.get(col))
+                y = _f(b.get(col)) if ratio_row else math.nan
                 den = max(y, floor)
-                ratio = max(x, floor) / den if den > 0 else math.nan
+                ratio = max(x, floor) / den if ratio_row and den > 0 else math.nan
                 name = f"{w}_{q}"
                 ratios[name] = {"test": x, "reference": y, "ratio": ratio}
-                if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(ratio)):
+                scored = (x, y, ratio) if ratio_row else (x,)
+                if not all(math.isfinite(v) for v in scored):
                     missing.append(name)
                 elif limit is not None and not x <= limit:
                     over.append(name)
+        detections = _f(a.get("fault_detections"))
+        cell["fault_detections"] = detections
+        if row.max_detections is not None:
+            if not math.isfinite(detections):
+                missing.append("fault_detections")
+            elif detections > row.max_detections:
+                over.append("fault_detections")
         cell["ratios"] = ratios
         cell["missing"] = missing
         cell["over"] = over
         finite = [v["ratio"] for v in ratios.values() if math.isfinite(v["ratio"])]
         worst = max(finite) if finite and not missing else math.nan
         cell["worst_ratio"] = worst
-        cell["holds"] = (
-            not div and not missing and not over and bool(ratios) and worst <= row.max_ratio
-        )
+        within = (worst <= row.max_ratio) if row.max_ratio is not None else True
+        cell["holds"] = not div and not missing and not over and bool(ratios) and within
         out.append(cell)
     return out
 
 
 def _bounds(row: TargetRow) -> str:
     """A row's bounds as its heading states them."""
-    parts = [f"ratio <= {row.max_ratio:.3g}"]
+    parts = [f"ratio <= {row.max_ratio:.3g}"] if row.max_ratio is not None else []
     if row.max_pos_m is not None or row.max_att_rad is not None:
         pos = "-" if row.max_pos_m is None else f"{1e3 * row.max_pos_m:.3g}"
         att = "-" if row.max_att_rad is None else f"{1e3 * row.max_att_rad:.3g}"
         parts.append(f"test RMS <= {pos} mm / {att} mrad")
     if row.floor_pos_m or row.floor_att_rad:
         parts.append(f"floor {1e3 * row.floor_pos_m:.3g} mm / {1e3 * row.floor_att_rad:.3g} mrad")
+    if row.max_detections is not None:
+        parts.append(f"fault detections <= {row.max_detections}")
     return "; ".join(parts)
 
 
 def _mm(rs: dict, w: str, variant: str) -> str:
-    """'pos / att' RMS of one variant in window w, in mm / mrad."""
-    return f"{1e3 * rs[w + '_pos'][variant]:.3g} / {1e3 * rs[w + '_att'][variant]:.3g}"
+    """'pos / att' RMS of one variant in window w, in mm / mrad ('-' where it was not run)."""
+    p, a = rs[w + "_pos"][variant], rs[w + "_att"][variant]
+    if not (math.isfinite(p) or math.isfinite(a)):
+        return "-"
+    return f"{1e3 * p:.3g} / {1e3 * a:.3g}"
 
 
 def summarize(t: Targets, out: Path, runs: list[dict[str, Any]] | None = None) -> dict[str, Path]:
@@ -332,7 +379,9 @@ def summarize(t: Targets, out: Path, runs: list[dict[str, Any]] | None = None) -
             wins = list(dict.fromkeys(k.rsplit("_", 1)[0] for k in rs))
             ratio_txt = "; ".join(
                 f"{w}: {rs[w + '_pos']['ratio']:.2f} / {rs[w + '_att']['ratio']:.2f}" for w in wins
-            )
+            ) if row.max_ratio is not None else "-"  # fmt: skip
+            if row.max_detections is not None:
+                ratio_txt += f" (detections: {c['fault_detections']:.0f})"
             abs_txt = "; ".join(
                 f"{w}: {_mm(rs, w, 'test')}; {_mm(rs, w, 'reference')}" for w in wins
             )
@@ -340,9 +389,8 @@ def summarize(t: Targets, out: Path, runs: list[dict[str, Any]] | None = None) -
             for why in ("diverged", "missing", "over"):
                 if c[why]:
                     verdict += f" ({why}: {', '.join(c[why])})"
-            lines.append(
-                f"| {c['scene']} | {c['worst_ratio']:.2f} | {verdict} | {ratio_txt} | {abs_txt} |"
-            )
+            worst = f"{c['worst_ratio']:.2f}" if math.isfinite(c["worst_ratio"]) else "-"
+            lines.append(f"| {c['scene']} | {worst} | {verdict} | {ratio_txt} | {abs_txt} |")
         lines.append("")
     paths = {
         "summary.md": write_text_atomic(out / "summary.md", "\n".join(lines)),

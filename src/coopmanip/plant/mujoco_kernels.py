@@ -92,3 +92,25 @@ def measure_kernel(qpos, qvel, q0, q1, d0, d1, la_q, la_v):
     v[:3] = qvel[la_v : la_v + 3]
     v[3:] = mv(R, qvel[la_v + 3 : la_v + 6])
     return q, dq, p, eta, v
+
+
+@njit(cache=True)
+def sense_joints(q, dq, resolution, noise):
+    """What the encoders and rate sensors report for joint angles q and rates dq (N,): q
+    quantised to ``resolution`` [rad] (0: exact), dq plus ``noise`` (N,)."""
+    qm = q.copy()
+    if resolution > 0:
+        for i in range(q.shape[0]):
+            qm[i] = resolution * np.round(q[i] / resolution)
+    return qm, dq + noise
+
+
+@njit(cache=True)
+def sense_state(qpos, qvel, q0, q1, d0, d1, resolution, noise, qpos_m, qvel_m):
+    """The measured copy (qpos_m, qvel_m, written in place) of MuJoCo's state: the arm joints
+    through :func:`sense_joints`, everything else as it is."""
+    qpos_m[:] = qpos
+    qvel_m[:] = qvel
+    q, dq = sense_joints(qpos[q0:q1], qvel[d0:d1], resolution, noise)
+    qpos_m[q0:q1] = q
+    qvel_m[d0:d1] = dq

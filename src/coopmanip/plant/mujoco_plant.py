@@ -33,12 +33,18 @@ from ..errors import DivergenceError, ModelError
 from ..geometry import Array, matrix_to_quat, rotation_log
 from ..model.team import TeamModel, TeamState
 from .base import PlantInput
-from .mujoco_kernels import guard_kernel, measure_kernel, weld_rows_kernel
+from .mujoco_kernels import guard_kernel, measure_kernel, sense_joints, weld_rows_kernel
+from .realism import REALISM_FIELDS, ArmErrors, Realism, draw_model_error, resolve
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 LOAD_BIT = 1 << 30
 OBSTACLE_BIT = 1 << 29
 PARK = np.array([0.0, 0.0, -5.0])
+
+
+def _realism(description: str, le: float | None = None) -> Any:
+    """A realism field (coopmanip.plant.realism): None takes the profile's value."""
+    return Field(None, ge=0, le=le, allow_inf_nan=False, description=description)
 
 
 class MujocoSettings(Strict):
@@ -57,9 +63,10 @@ class MujocoSettings(Strict):
         solver_iterations / solver_tolerance: Newton solver settings.
         collisions: enable contacts (arm-arm and arm-load).
         max_joint_speed_rad_s / max_load_excursion_m: bounds of the divergence guard.
-        torque_noise_nm / torque_bias_nm / torque_sensor_seed: the joint torque sensors
-            (:meth:`MujocoPlant.measure` reports tau_sensed = delivered torque + bias + white
-            Gaussian noise of this standard deviation, drawn from a generator of this seed).
+        realism, model_error_seed and the fields after them: the arms' and sensors' errors
+            (coopmanip.plant.realism; None takes the profile's value). The joint torque
+            sensors report tau_sensed = (1 + scale error) delivered torque + offset + drift t
+            + torque_bias_nm + white Gaussian noise (torque_sensor_seed).
     """
 
     kind: Literal["mujoco"] = "mujoco"
@@ -73,20 +80,51 @@ class MujocoSettings(Strict):
     collisions: bool = True
     max_joint_speed_rad_s: float = Field(50.0, gt=0)
     max_load_excursion_m: float = Field(2.0, gt=0)
-    torque_noise_nm: float = Field(
-        0.0, ge=0, allow_inf_nan=False, description="joint torque sensors: noise std [N m]"
+    realism: Literal["exact", "lab", "harsh"] = Field(
+        "exact",
+        description="how far the plant's arms and sensors are from the controller's model "
+        "(coopmanip.plant.realism): exact (a perfect twin), lab, harsh; any field below "
+        "left unset takes the profile's value",
+    )
+    model_error_seed: int = Field(
+        0, ge=0, description="seed of the arms' errors (masses, inertias, CoMs, sensor offsets)"
+    )
+    mass_error: float | None = _realism("link masses: bound of the fractional error")
+    inertia_error: float | None = _realism("link inertias: bound of the fractional error")
+    com_error_m: float | None = _realism("link centres of mass: radius of the shift [m]")
+    friction_coulomb_frac: float | None = _realism(
+        "joint Coulomb friction as a fraction of the effort limit", le=1.0
+    )
+    friction_viscous_nms: float | None = _realism("joint viscous friction [N m s/rad]")
+    armature_kgm2: float | None = _realism("rotor inertia reflected to each joint [kg m^2]")
+    actuator_lag_s: float | None = _realism("first-order lag of the motors' torque [s]", le=0.1)
+    loop_delay_periods: int | None = Field(
+        None, ge=0, le=10, description="control periods between a command and its application"
+    )
+    encoder_resolution_rad: float | None = _realism("joint encoders' quantisation [rad]", le=0.1)
+    rate_noise_rad_s: float | None = _realism("measured joint rates: noise std [rad/s]")
+    torque_noise_nm: float | None = _realism("joint torque sensors: noise std [N m]")
+    torque_offset_nm: float | None = _realism(
+        "joint torque sensors: bound of each one's offset [N m]"
+    )
+    torque_drift_nm_s: float | None = _realism(
+        "joint torque sensors: bound of each one's drift rate [N m/s]"
+    )
+    torque_scale_error: float | None = _realism(
+        "joint torque sensors: bound of each one's scale error (fraction)", le=0.5
     )
     torque_bias_nm: float = Field(
-        0.0, allow_inf_nan=False, description="joint torque sensors: bias [N m]"
+        0.0, allow_inf_nan=False, description="joint torque sensors: a bias common to all [N m]"
     )
     torque_sensor_seed: int = Field(0, ge=0, description="seed of the sensors' noise")
-    twist_noise_m_s: float = Field(
-        0.0, ge=0, allow_inf_nan=False, description="measured load twist: linear noise std [m/s]"
-    )
-    twist_noise_rad_s: float = Field(
-        0.0, ge=0, allow_inf_nan=False, description="measured load twist: angular noise std [rad/s]"
-    )
+    twist_noise_m_s: float | None = _realism("measured load twist: linear noise std [m/s]")
+    twist_noise_rad_s: float | None = _realism("measured load twist: angular noise std [rad/s]")
     twist_sensor_seed: int = Field(1, ge=0, description="seed of the twist's noise")
+    rate_sensor_seed: int = Field(2, ge=0, description="seed of the joint rates' noise")
+
+    def realism_values(self) -> Realism:
+        """The resolved realism: the profile, with every field set here on top."""
+        return resolve(self.realism, {k: getattr(self, k) for k in REALISM_FIELDS})
 
     @model_validator(mode="after")
     def _stable_welds(self) -> MujocoSettings:
@@ -169,10 +207,13 @@ class MujocoPlant:
     ) -> None:
         self.team = team
         self.settings = s = settings or MujocoSettings()
+        self.realism = r = s.realism_values()
+        # one draw of the arms' errors (coopmanip.plant.realism); the controller never sees it
+        self.model_error: ArmErrors = draw_model_error(r, s.model_error_seed, team.N, team.N)
         # the twist sensor's noise std per row (linear, angular), or None without noise
-        noisy = s.twist_noise_m_s > 0 or s.twist_noise_rad_s > 0
+        noisy = r.twist_noise_m_s > 0 or r.twist_noise_rad_s > 0
         self._twist_scale = (
-            np.repeat([s.twist_noise_m_s, s.twist_noise_rad_s], 3) if noisy else None
+            np.repeat([r.twist_noise_m_s, r.twist_noise_rad_s], 3) if noisy else None
         )
         self._q0 = np.asarray(q0, float).copy()
         self.lockable = sorted(set(int(k) for k in lockable_joints))
@@ -257,7 +298,13 @@ class MujocoPlant:
                 name=f"{pm.names[j]}", pos=X.translation.copy(), quat=matrix_to_quat(X.rotation)
             )
             Y = pm.inertias[j]
-            _body_inertial(b, Y.mass, np.array(Y.lever), np.array(Y.inertia))
+            err = self.model_error
+            _body_inertial(
+                b,
+                Y.mass * err.mass_factor[k],
+                np.array(Y.lever) + err.com_shift_m[k],
+                np.array(Y.inertia) * err.inertia_factor[k],
+            )
             short = jm.shortname()
             if short.startswith("JointModelR") and short[-1] in _AXES and "Unaligned" not in short:
                 axis = _AXES[short[-1]]
@@ -271,6 +318,9 @@ class MujocoPlant:
                 axis=axis,
                 range=[pm.lowerPositionLimit[k], pm.upperPositionLimit[k]],
                 limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                frictionloss=self.realism.friction_coulomb_frac * float(team.effort_limit[k]),
+                damping=self.realism.friction_viscous_nms,
+                armature=self.realism.armature_kgm2,
             )
             bodies[j] = b
         # Grasp sites on the arms.
@@ -387,6 +437,11 @@ class MujocoPlant:
                 name=f"motor{k}", target=f"j{k}", trntype=mujoco.mjtTrn.mjTRN_JOINT
             )
             a.set_to_motor()
+            if self.realism.actuator_lag_s > 0:  # torque = a filtered command (first order)
+                a.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
+                prm = np.zeros(len(a.dynprm))
+                prm[0] = self.realism.actuator_lag_s
+                a.dynprm = prm
             lim = float(team.effort_limit[k])
             if lim > 0:
                 a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
@@ -398,6 +453,8 @@ class MujocoPlant:
         self._weld_cache = None
         self._sensor_rng = np.random.default_rng(self.settings.torque_sensor_seed)
         self._twist_rng = np.random.default_rng(self.settings.twist_sensor_seed)
+        self._rate_rng = np.random.default_rng(self.settings.rate_sensor_seed)
+        self._pending: list[Array] = []  # the commands on their way (loop_delay_periods)
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[self.qadr] = self._q0
         mujoco.mj_forward(self.model, self.data)
@@ -476,32 +533,65 @@ class MujocoPlant:
         )
         if self._twist_scale is not None:
             v = v + self._twist_scale * self._twist_rng.standard_normal(6)
+        r = self.realism
+        if r.joint_sensors:
+            q, dq = sense_joints(q, dq, r.encoder_resolution_rad, self._rate_noise(1)[0])
         return TeamState(q=q, dq=dq, p_L=p, eta_L=eta, v_L=v, tau_sensed=self.sense_torque())
+
+    def _rate_noise(self, steps: int) -> Array:
+        """The joint rates' noise of the next ``steps`` measurements, (steps, N)."""
+        sd = self.realism.rate_noise_rad_s
+        if sd == 0:
+            return np.zeros((steps, self.team.N))
+        return sd * self._rate_rng.standard_normal((steps, self.team.N))
 
     def sense_torque(self) -> Array:
         """What the joint torque sensors read, (N,) [N m]: the torque each motor delivered
         over the last step (MuJoCo's actuator_force: ctrl after every disturbance and the
-        effort limits), plus the sensors' bias and noise (one draw per call)."""
-        s = self.settings
-        tau = self.data.actuator_force[self.act_ids] + s.torque_bias_nm
-        if s.torque_noise_nm > 0:
-            tau = tau + s.torque_noise_nm * self._sensor_rng.standard_normal(self.team.N)
-        return tau
+        effort limits, through the motor's lag), through the sensor's scale, plus its offset,
+        drift, the common bias and noise (one draw per call)."""
+        gain, add = self._torque_sensor_errors(np.array([self.data.time]), 1)
+        return gain * self.data.actuator_force[self.act_ids] + add[0]
 
-    def sensor_noise_table(self, steps: int) -> Array:
-        """The sensors' errors for the next ``steps`` calls of :meth:`measure`, (steps, N + 6):
-        the torque sensors' bias + noise, then the twist's noise; the same draws, in the same
-        order (the compiled loop reads them from this table)."""
-        s = self.settings
-        out = np.zeros((steps, self.team.N + 6))
-        out[:, : self.team.N] = s.torque_bias_nm
-        if s.torque_noise_nm > 0:
-            out[:, : self.team.N] += s.torque_noise_nm * self._sensor_rng.standard_normal(
-                (steps, self.team.N)
-            )
+    def _torque_sensor_errors(self, times: Array, steps: int) -> tuple[Array, Array]:
+        """(gain (N,), additive error (steps, N)) of the torque sensors at ``times``."""
+        s, r, err = self.settings, self.realism, self.model_error
+        N = self.team.N
+        add = np.zeros((steps, N)) + s.torque_bias_nm + err.torque_offset_nm
+        add += np.asarray(times, float)[:, None] * err.torque_drift_nm_s
+        if r.torque_noise_nm > 0:
+            add += r.torque_noise_nm * self._sensor_rng.standard_normal((steps, N))
+        return err.torque_scale, add
+
+    def sensor_noise_table(self, steps: int, control_period_s: float) -> Array:
+        """The sensors' errors for the next ``steps`` calls of :meth:`measure`, one per
+        control period, (steps, 3N + 6): the torque sensors' additive error (offset, drift,
+        bias, noise), the twist's noise, the torque sensors' gain, the joint rates' noise; the
+        same draws, in the same order (the compiled loop reads them from this table)."""
+        N = self.team.N
+        nsub = int(round(control_period_s / self.timestep_s))
+        # the times measure() sees: MuJoCo's clock after k periods of nsub steps
+        times = self.data.time + np.arange(steps) * (nsub * self.timestep_s)
+        gain, add = self._torque_sensor_errors(times, steps)
+        out = np.zeros((steps, 3 * N + 6))
+        out[:, :N] = add
         if self._twist_scale is not None:
-            out[:, self.team.N :] = self._twist_scale * self._twist_rng.standard_normal((steps, 6))
+            out[:, N : N + 6] = self._twist_scale * self._twist_rng.standard_normal((steps, 6))
+        out[:, N + 6 : 2 * N + 6] = gain
+        out[:, 2 * N + 6 :] = self._rate_noise(steps)
         return out
+
+    def delay_command(self, ctrl: Array) -> None:
+        """The loop's delay (``loop_delay_periods``): ctrl (N,) holds the command just sent;
+        replace it, in place, by the one sent that many periods ago (the first command
+        stands in for those before it)."""
+        d = self.realism.loop_delay_periods
+        if d == 0:
+            return
+        if not self._pending:
+            self._pending = [ctrl.copy() for _ in range(d)]
+        self._pending.append(ctrl.copy())
+        ctrl[:] = self._pending.pop(0)
 
     def load_rotation(self) -> Array:
         a = self.load_qadr
@@ -514,6 +604,7 @@ class MujocoPlant:
         """Hold ``u.tau`` (clipped to the effort limits) and ``u.load_wrench_w`` for n_steps."""
         d = self.data
         d.ctrl[: self.team.N] = u.tau
+        self.delay_command(d.ctrl[: self.team.N])
         if u.load_wrench_w is not None:
             d.xfrc_applied[self.load_body] = u.load_wrench_w
         else:

@@ -41,9 +41,11 @@ import numpy as np
 from numba import njit
 
 from ..control.allocation import (
+    ACONST_HEAD,
     STATUS_LEAST_VIOLATION,
     breaks_bounds,
     internal_torque_map,
+    sensor_state_size,
     solve_allocation,
     update_capacity,
 )
@@ -57,7 +59,7 @@ from ..linalg import symmetrize_upper
 from ..model.kinematics import grasp_kinematics, load_terms
 from ..model.rigid_chain import internal_wrench_basis
 from ..model.team import GRAVITY_MPS2
-from ..plant.mujoco_kernels import guard_kernel, measure_kernel, weld_rows_kernel
+from ..plant.mujoco_kernels import guard_kernel, measure_kernel, sense_state, weld_rows_kernel
 from ..rotations import quat_to_matrix
 from ..runlog import RunLog
 from ..torque_rules import apply_torque_rules
@@ -121,14 +123,23 @@ def unsupported(plant: Any, controller: Controller, disturbances: Sequence[Any])
 
 def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Array, Array]:
     """(aconst, astate, scratch) of the allocation layer for control_step / finish_step:
-    aconst = [mode, detect_nm, recover_nm_per_s, limits (N)]; astate = [capacity (N), last
-    sent (N), has-last flag]; scratch = [tau_c (N), e_P (S), du (U), r (3n), D (N m)]."""
+    aconst = [the ACONST_HEAD constants (Controller.compiled_allocation), limits (N)]; astate =
+    [capacity (N), last sent (N), has-last flag, the sensor state (sensor_state_size)]; scratch =
+    [tau_c (N), e_P (S), du (U), r (3n), D (N m)]."""
     team = controller.team
     n, N = team.n, team.N
     limits = team.torque_limits
-    head, cap = controller.compiled_allocation()
+    head, cap, cal = controller.compiled_allocation()
+    assert len(head) == ACONST_HEAD
     aconst = np.concatenate([head, limits])
-    astate = np.concatenate([limits if cap is None else cap, np.zeros(N), [0.0]])
+    astate = np.concatenate(
+        [
+            limits if cap is None else cap,
+            np.zeros(N),
+            [0.0],
+            np.zeros(sensor_state_size(N)) if cal is None else cal,
+        ]
+    )
     scratch = np.zeros(N + S + U + 3 * n + N * 6 * (n - 1))
     return aconst, astate, scratch
 
@@ -146,8 +157,9 @@ def _put(row, lo, f, v):
 #   consts = [fp (the loop's: team model, plant), the law's CompiledLaw.fp, the allocation
 #             layer's aconst]; ints = [ip (the loop's), the law's CompiledLaw.ip, lo (the log's
 #             column offsets)]; work = [e_I, u^ (the controller's state), astate, scratch];
-#   table (K, 24 + N) = [x_r, dx_r, ddx_r, the torque sensors' bias + noise, the measured
-#             twist's noise] per step.
+#   table (K, 24 + 3N) = [x_r, dx_r, ddx_r, the torque sensors' additive error, the
+#             measured twist's noise, the torque sensors' gain, the joint rates' noise] per
+#             step (MujocoPlant.sensor_noise_table).
 # fp / ip are prefixes of consts / ints, in _unpack's order (pack_parameters, held by a
 # round-trip test); the controller's parameters stay its own (packed by its layout, read back
 # by its kernel through _views), the loop only places them.
@@ -233,14 +245,26 @@ def _views(consts, ints):
     f0, i0 = loop_sizes(n)
     f1 = f0 + ints[7]
     i1 = i0 + ints[17]
-    return consts[f0:f1], ints[i0:i1], consts[f1 : f1 + 3 + N], ints[i1 : i1 + LOG_FIELDS]
+    return (
+        consts[f0:f1],
+        ints[i0:i1],
+        consts[f1 : f1 + ACONST_HEAD + N],
+        ints[i1 : i1 + LOG_FIELDS],
+    )
+
+
+@njit(cache=True)
+def ASTATE_SIZE(N):  # noqa: N802  (a layout's size)
+    """The allocation layer's state (allocation_arrays): capacity, last sent, flag, sensors."""
+    return 2 * N + 1 + sensor_state_size(N)
 
 
 @njit(cache=True)
 def _work(work, S, U, N):
     """(state, astate, scratch): views of the run's work array (allocation_arrays' layout)."""
     a = S + U
-    return work[:a], work[a : a + 2 * N + 1], work[a + 2 * N + 1 :]
+    b = a + ASTATE_SIZE(N)
+    return work[:a], work[a:b], work[b:]
 
 
 @njit(cache=True)
@@ -250,8 +274,8 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     the allocation layer's bounds, disturbances, ctrl, Euler update and the pre-step part of
     log row k (module docstring, step 2).
 
-    table (K, 24 + N): [x_r, dx_r, ddx_r, the torque sensors' bias + noise, the twist's
-    noise] per step; qpos,
+    table (K, 24 + 3N): [x_r, dx_r, ddx_r, the torque sensors' additive error, the twist's
+    noise, the torque sensors' gain, the joint rates' noise] per step; qpos,
     qvel, ctrl, act (actuator_force): MuJoCo's; Jw, dJw, Mw, nle, oMi, support: Pinocchio's
     (PinocchioViews); consts, ints: pack_run (the loop's constants, the controller's
     CompiledLaw parameters, whose code is ints[4], the allocation layer's constants, the log's
@@ -323,17 +347,20 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
             acc -= Gp[i, j] * Ghc[j]
         row[o + i] = acc
     o = lo[F_TAU_SENSED]
-    for i in range(N):
-        row[o + i] = act[i] + table[k, 18 + i]
+    for i in range(N):  # the torque sensors: gain x delivered + additive error
+        row[o + i] = table[k, 24 + N + i] * act[i] + table[k, 18 + i]
     sensed = row[o : o + N]
     mode = int(aconst[0])
     if mode == 0:  # no layer: the bounds are the limits, written into the log once (CompiledLoop)
         finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, consts, ints, rules, work, log)
         return 0, 0.0
-    limits = aconst[3 : 3 + N]
+    limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
     cap = astate[:N]
     if mode == 2 and astate[2 * N] > 0:
-        update_capacity(cap, limits, astate[N : 2 * N], sensed, aconst[1], aconst[2], Tc, 2)
+        update_capacity(
+            cap, limits, astate[N : 2 * N], sensed, aconst[1], aconst[2], Tc, 2,
+            astate[2 * N + 1 :], aconst[3], aconst[4], aconst[5],
+        )  # fmt: skip
     elif mode == 1:
         cap[:] = limits
     for i in range(N):
@@ -461,7 +488,8 @@ class CompiledLoop:
         law = controller.compiled_law()
         assert isinstance(law, CompiledLaw)  # pack_parameters raised otherwise
         ref = reference_table(controller.reference, self.K, self.Tc)
-        self.table = np.ascontiguousarray(np.hstack([ref, plant.sensor_noise_table(self.K)]))
+        sensors = plant.sensor_noise_table(self.K, self.Tc)
+        self.table = np.ascontiguousarray(np.hstack([ref, sensors]))
         self.rules = np.array(
             [d.torque_rule(team) for d in disturbances if hasattr(d, "torque_rule")], float
         ).reshape(-1, 5)
@@ -475,9 +503,19 @@ class CompiledLoop:
         # views of work (what control_step and finish_step advance in place), in _work's layout
         self.state, self.astate, self.scratch = _work.py_func(self.work, S, U, N)
         q0, q1, d0, d1 = (int(v) for v in self.mv.index[:4])
-        self.qv, self.dqv = self.mv.qpos[q0:q1], self.mv.qvel[d0:d1]
         mv, pv = self.mv, self.pv
-        self.ctrl_args = (mv.qpos, mv.qvel, mv.ctrl, mv.actuator_force, pv.J, pv.dJ, pv.M,
+        realism = plant.realism
+        # the measured joint state: MuJoCo's own buffers, or copies through the encoders and
+        # rate sensors (coopmanip.plant.mujoco_kernels.sense_state) when they are not exact
+        self.sensed = realism.joint_sensors
+        self.qpos_m, self.qvel_m = (
+            (mv.qpos.copy(), mv.qvel.copy()) if self.sensed else (mv.qpos, mv.qvel)
+        )
+        self.sense_args = (q0, q1, d0, d1, realism.encoder_resolution_rad)
+        self.rate_cols = slice(24 + 2 * N, 24 + 3 * N)
+        self.qv, self.dqv = self.qpos_m[q0:q1], self.qvel_m[d0:d1]
+        self.delayed = realism.loop_delay_periods > 0
+        self.ctrl_args = (self.qpos_m, self.qvel_m, mv.ctrl, mv.actuator_force, pv.J, pv.dJ, pv.M,
                           pv.nle, pv.oMi, pv.support, self.consts, self.ints, self.rules,
                           self.work, self.log)  # fmt: skip
         self.finish_args = (mv.ctrl, self.consts, self.ints, self.rules, self.work, self.log)
@@ -486,7 +524,7 @@ class CompiledLoop:
         self._r_slice = slice(o, o + 3 * n)
         self._D_slice = slice(o + 3 * n, None)
         self._hint = slice(int(self.lo[F_HINT_CMD]), int(self.lo[F_HINT_CMD]) + 6 * n)
-        self.limits = aconst[3 : 3 + N]
+        self.limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
         if aconst[0] == 0:  # no allocation layer: the bounds in force are the limits
             a, b = int(self.lo[F_TAU_LO]), int(self.lo[F_TAU_HI])
             self.log[:, a : a + N] = -self.limits
@@ -506,10 +544,18 @@ class CompiledLoop:
         e_P, du = sc[N : N + S].copy(), sc[N + S : N + S + U].copy()
         finish_step(k, t, res.tau, res.status, res.slack_nm, e_P, du, *self.finish_args)
 
+    def sense(self, k: int) -> None:
+        """The measured joint state of step k (only when the sensors are not exact)."""
+        mv = self.mv
+        noise = self.table[k, self.rate_cols]
+        sense_state(mv.qpos, mv.qvel, *self.sense_args, noise, self.qpos_m, self.qvel_m)
+
     def controller_step(self, k: int) -> None:
         """Model (Pinocchio), control_step and (when needed) the allocation QP at step k,
         raising DivergenceError on a bad command (the plant is not stepped)."""
         t = k * self.Tc
+        if self.sensed:
+            self.sense(k)
         self.team.compute_in_place(self.qv, self.dqv)
         code, value = control_step(k, t, self.table, *self.ctrl_args)
         if code == NEEDS_QP:
@@ -537,7 +583,8 @@ class CompiledLoop:
         has_obstacles = bool(getattr(plant, "obstacles", None))
         every = max(1, int(round(0.01 / Tc)))
         compute, raw_step, rows = team.compute_in_place, plant.raw_step, plant.constraint_rows
-        qv, dqv = self.qv, self.dqv
+        qv, dqv, sensed, delayed = self.qv, self.dqv, self.sensed, self.delayed
+        ctrl = mv.ctrl[: team.N]
         qpos, qvel, act, warn = mv.qpos, mv.qvel, mv.actuator_force, mv.warning_number
         sxp = mv.site_xpos
         meta = run_meta(Tc, plant.timestep_s, K, "compiled")
@@ -545,12 +592,16 @@ class CompiledLoop:
         try:
             for k in range(K):
                 t = k * Tc
+                if sensed:
+                    self.sense(k)
                 compute(qv, dqv)
                 code, value = control_step(k, t, table, *ctrl_args)
                 if code == NEEDS_QP:
                     self._allocate(k, t)
                 elif code != 0:
                     raise controller_divergence(t, code, value)
+                if delayed:
+                    plant.delay_command(ctrl)
                 if wrenches:
                     w = sum((d.wrench_at(t) for d in wrenches), np.zeros(6))
                     mv.load_xfrc[:] = w
@@ -619,7 +670,7 @@ def _store_allocation(controller: Controller, astate: Array) -> None:
     """Hand the layer's bound state back to the controller (as the Python loop leaves it)."""
     N = controller.team.N
     sent = astate[N : 2 * N].copy() if astate[2 * N] > 0 else None
-    controller.store_compiled_allocation(astate[:N].copy(), sent)
+    controller.store_compiled_allocation(astate[:N].copy(), sent, astate[2 * N + 1 :].copy())
 
 
 def reference_table(reference: Any, K: int, Tc: float) -> Array:
