@@ -40,6 +40,7 @@ nav:
       - The rigid-chain law: rigid-chain-law.md
       - Comparison: compare.md
       - Campaigns and tuning: campaigns-and-tuning.md
+      - Arms that differ from their model: realism.md
   - Speed: speed.md
   - Design notes: design.md
   - Results:
@@ -49,7 +50,11 @@ nav:
       - "Targets: rigid-chain": targets/rigid-chain/summary.md
       - "Targets: rigid-chain-more": targets/rigid-chain-more/summary.md
       - "Targets: held out": targets/rigid-chain-heldout/summary.md
+      - "Targets: lab arms": targets/rigid-chain-lab/summary.md
+      - "Targets: lab arms, held out": targets/rigid-chain-lab-heldout/summary.md
+      - "Comparison on lab arms": comparison-lab/summary.md
       - "Campaign: paper-faults": campaigns/paper-faults/summary.md
       - "Campaign: rigid-chain tuned": campaigns/rigid-chain-tuned/summary.md
+      - "Campaign: paper-faults on lab arms": campaigns/paper-faults-lab/summary.md
   - API reference: api.md
   - Changelog: changelog.md

@@ -168,7 +168,8 @@ def test_the_builtin_scene_sets_are_labelled_and_share_no_run():
     each built-in file says which it is, and no run of one is a run of another."""
     roles = {n: T.load_targets(n).role for n in T.builtin_targets()}
     assert roles == {"rigid-chain": "selection", "rigid-chain-more": "selection",
-                     "rigid-chain-heldout": "held-out", "rigid-chain-lab": "held-out"}  # fmt: skip
+                     "rigid-chain-heldout": "held-out", "rigid-chain-lab": "selection",
+                     "rigid-chain-lab-heldout": "held-out"}  # fmt: skip
     keys: dict[str, str] = {}
     for name in roles:
         mine: dict[str, str] = {}

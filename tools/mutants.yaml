@@ -187,3 +187,39 @@
   edits:
     - {file: control/rigid_chain.py, old: "prediction_rate: float = PREDICTION_RATE_DEFAULT,", new: "prediction_rate: float = 0.0,"}
   tests: ["tests/test_registry.py::test_a_controller_built_by_hand_is_the_law_its_default_config_builds"]
+- id: realism-offset-not-subtracted
+  kind: dropped term
+  why: the sensed layer learns its torque sensors' offsets but does not subtract them
+  edits:
+    - {file: control/allocation.py, old: "signed = sensed[k] - off[k]", new: "signed = sensed[k] + 0.0 * off[k]"}
+  tests: ["tests/test_realism.py::test_no_false_detection_undisturbed_and_the_dead_joint_found_at_once"]
+- id: realism-ideal-response-only
+  kind: dropped term
+  why: the shortfall tested against the best-fitting response alone (a lagging or delayed healthy joint cascades into false detections after a jump)
+  edits:
+    - {file: control/allocation.py, old: "if err[p] <= RESPONSE_CONSISTENT * err[best]:", new: "if p == best:"}
+  tests: ["tests/test_realism.py::test_no_false_detection_undisturbed_and_the_dead_joint_found_at_once"]
+- id: realism-friction-dropped
+  kind: dropped term
+  why: the plant's Coulomb friction not applied
+  edits:
+    - {file: plant/mujoco_plant.py, old: "frictionloss=self.realism.friction_coulomb_frac * float(team.effort_limit[k]),", new: "frictionloss=0.0 * float(team.effort_limit[k]),"}
+  tests: ["tests/test_realism.py::test_the_plant_carries_the_drawn_errors_and_the_controller_never_sees_them"]
+- id: realism-lag-doubled
+  kind: changed constant
+  why: the motor's lag time constant twice what was asked
+  edits:
+    - {file: plant/mujoco_plant.py, old: "prm[0] = self.realism.actuator_lag_s", new: "prm[0] = 2 * self.realism.actuator_lag_s"}
+  tests: ["tests/test_realism.py::test_the_motor_lags_its_command_by_the_first_order_filter"]
+- id: realism-delay-not-applied
+  kind: dropped term
+  why: the loop's delay buffered but the command applied at once
+  edits:
+    - {file: plant/mujoco_plant.py, old: "ctrl[:] = self._pending.pop(0)", new: "self._pending.pop(0)"}
+  tests: ["tests/test_realism.py::test_the_loop_delays_each_command_by_whole_periods_and_the_encoders_quantise"]
+- id: realism-sensor-gain-compiled
+  kind: dropped term
+  why: the compiled loop's torque sensors ignore their scale error (the Python loop's do not)
+  edits:
+    - {file: sim/compiled.py, old: "row[o + i] = table[k, 24 + N + i] * act[i] + table[k, 18 + i]", new: "row[o + i] = act[i] + table[k, 18 + i]"}
+  tests: ["tests/test_realism.py::test_both_loops_take_the_same_draws_on_lab_arms"]

@@ -239,7 +239,11 @@ def compare(
     teams: str = typer.Option("paper,trio,quad,mixed", help="comma-separated team names"),
     controllers: str = typer.Option("", help="comma-separated (default: all)"),
     disturbances: str = typer.Option("", help="comma-separated (default: all)"),
-    seeds: int = typer.Option(1, help="runs per cell (nothing is random: a determinism check)"),
+    seeds: int = typer.Option(
+        1,
+        help="runs per cell: seed s is plant.model_error_seed = s (one set of arms under "
+        "--set plant.realism=lab; on exact arms nothing is random: a determinism check)",
+    ),
     jobs: int = typer.Option(max(1, os.cpu_count() or 1), help="parallel runs"),
     set_: list[str] = typer.Option([], "--set", help="override a field of every run"),
 ) -> None:

@@ -5,7 +5,9 @@ controllers to compare and the distributions of single-joint faults. Draw i (i =
 comes from ``numpy.random.default_rng([seed, i])``: a fault kind, an arm and a joint (uniform),
 an onset and a duration (uniform in their ranges), a level (uniform, as a fraction of that
 joint's undisturbed peak demand under that controller: the saturation limit, or the size of a
-bias of random sign), a payload scale and a base-radius jitter. Every controller runs every
+bias of random sign), a payload scale and a base-radius jitter; on the MuJoCo plant draw i is
+also a set of arms (``plant.model_error_seed = i``: it matters off exact arms, ``--set
+plant.realism=lab``, coopmanip.plant.realism). Every controller runs every
 draw (paired comparison), so a row is (draw, controller) and any row can be re-run alone from
 its seed and index (:func:`run_one`).
 
@@ -178,6 +180,8 @@ def run_spec(c: Campaign, d: dict[str, Any], controller: str, peak: list[float])
             f"windows={{score: {{t0: {t0}, t1: {T}}}}}"]  # fmt: skip
     if d["base_jitter_m"]:
         over.append(f"team.base_radius_m={sc0.team.base_radius_m + d['base_jitter_m']}")
+    if sc0.plant.kind == "mujoco":  # each draw its own arms (only off exact arms: realism)
+        over.append(f"plant.model_error_seed={d['draw']}")
     return over
 
 

@@ -5,9 +5,12 @@ run appends one row to ``results.csv`` (flushed and fsynced), so an interrupted 
 loses at most the runs in flight; a restart reads the table and skips finished rows. Then
 ``summary.md`` and ``summary.png`` are computed from the table alone.
 
-Nothing in these runs is random (the plant, the references and the disturbances are
-deterministic), so one seed is the default; ``seeds`` > 1 reruns each cell and the table keeps
-them apart (the rows must then agree: a check of determinism).
+On exact arms (the default, ``plant.realism: exact``) nothing in these runs is random (the
+plant, the references and the disturbances are deterministic), so one seed is the default;
+``seeds`` > 1 reruns each cell and the table keeps them apart (the rows must then agree: a
+check of determinism). On arms that differ from their model (``--set plant.realism=lab``,
+coopmanip.plant.realism) seed s is one set of arms: ``plant.model_error_seed = s`` and the
+sensors' noise seeds 3s, 3s + 1, 3s + 2 (seed 0: the defaults).
 """
 
 from __future__ import annotations
@@ -142,12 +145,20 @@ def grid(
 
 def cell_scenario(cell: dict[str, Any], overrides: tuple[str, ...] = ()) -> Any:
     """The resolved scenario of one grid cell."""
+    s = int(cell["seed"])
+    seeds = [
+        f"plant.model_error_seed={s}",
+        f"plant.torque_sensor_seed={3 * s}",
+        f"plant.twist_sensor_seed={3 * s + 1}",
+        f"plant.rate_sensor_seed={3 * s + 2}",
+    ]
     return load_scenario(
         TEAMS[cell["team"]],
         [
             WINDOWS,
             *CONTROLLERS[cell["controller"]],
             *DISTURBANCES[cell["disturbance"]],
+            *seeds,
             *overrides,
         ],
     )

@@ -5,7 +5,7 @@ A published block of a Markdown file is the text between ``<!-- published: NAME 
 ``<!-- /published -->`` (on one line for a number inside a sentence, or over several lines
 for a table or a paragraph). Each NAME is a renderer below that reads only saved results
 (``docs/targets/*/targets.json``, ``docs/campaigns/*/results.parquet``,
-``docs/comparison/results.csv``, ``docs/sweeps/*/results.csv``), never a simulation, and
+``docs/comparison*/results.csv``, ``docs/sweeps/*/results.csv``), never a simulation, and
 rounds as it states. ``coopmanip publish FILE`` rewrites every block of the file from them;
 ``--check`` changes nothing and exits 1 when a block differs from what the saved results say
 (tests/test_published.py runs it), so that a number in a block cannot drift from the table it
@@ -83,9 +83,11 @@ def targets_table(docs: Path, name: str, link: str = "docs/") -> str:
         ratios = {q: _values(mine, q, "ratio") for q in ("_pos", "_att")}
         rms = {q: _values(mine, q, "test") for q in ("_pos", "_att")}
         held = sum(1 for c in mine if c["holds"])
+        worst = (  # (a row of absolute bounds only claims no ratio)
+            f"{_g(max(ratios['_pos']))} / {_g(max(ratios['_att']))}" if ratios["_pos"] else "-"
+        )
         lines.append(
-            f"| {row} | {held} of {len(mine)} | {_g(max(ratios['_pos']))} / "
-            f"{_g(max(ratios['_att']))} | {_g(1e3 * max(rms['_pos']))} / "
+            f"| {row} | {held} of {len(mine)} | {worst} | {_g(1e3 * max(rms['_pos']))} / "
             f"{_g(1e3 * max(rms['_att']))} |"
         )
     return "\n".join(lines)
@@ -144,18 +146,53 @@ def campaign_table(docs: Path, name: str, link: str = "docs/") -> str:
 # -- the comparison --------------------------------------------------------------------------
 
 
-def _comparison(docs: Path) -> dict[tuple[str, str, str], dict[str, float]]:
-    path = docs / "comparison" / "results.csv"
-    _saved(path, "comparison")
-    out = {}
+def _comparison(
+    docs: Path, folder: str = "comparison"
+) -> dict[tuple[str, str, str], dict[str, float]]:
+    """(team, controller, disturbance) -> RMS over [4, 7) s (inf: diverged); with several
+    seeds per cell (arms drawn per seed: coopmanip.experiments.compare), the median."""
+    path = docs / folder / "results.csv"
+    _saved(path, folder)
+    runs: dict[tuple[str, str, str], dict[str, list[float]]] = {}
     with open(path, newline="") as f:
         for r in csv.DictReader(f):
             div = r["diverged"] == "True"
-            out[(r["team"], r["controller"], r["disturbance"])] = {
-                "pos": float("inf") if div else float(r["rms_pos_during_m"]),
-                "att": float("inf") if div else float(r["rms_att_during_rad"]),
-            }
-    return out
+            cell = runs.setdefault((r["team"], r["controller"], r["disturbance"]),
+                                   {"pos": [], "att": []})  # fmt: skip
+            cell["pos"].append(float("inf") if div else float(r["rms_pos_during_m"]))
+            cell["att"].append(float("inf") if div else float(r["rms_att_during_rad"]))
+    return {k: {q: float(np.median(v)) for q, v in c.items()} for k, c in runs.items()}
+
+
+def realism_table(docs: Path, folder: str = "comparison-lab", link: str = "docs/") -> str:
+    """Every controller on exact arms (docs/comparison) beside the same on lab arms
+    (docs/<folder>: the comparison under plant.realism=lab, the median over its seeds, each a
+    set of arms), the paper team, RMS load position error over [4, 7) s, undisturbed and under
+    the faults both tables hold."""
+    exact, lab = _comparison(docs), _comparison(docs, folder)
+    team = "paper"
+    dists = [d for d in ("none", "saturation", "joint-free", "torque-bias", "wrench")
+             if (team, "A-base", d) in lab]  # fmt: skip
+    ctrls = list(dict.fromkeys(k[1] for k in lab if k[0] == team))
+    with open(docs / folder / "results.csv", newline="") as f:
+        seeds = len({r["seed"] for r in csv.DictReader(f)})
+    head = " | ".join(f"{d} exact / lab" for d in dists)
+    lines = [
+        f"RMS load position error over [4, 7) s [mm], paper team, exact arms / lab arms (the "
+        f"median of {seeds} sets of arms; [docs/comparison]({link}comparison/summary.md), "
+        f"[docs/{folder}]({link}{folder}/summary.md)); div: diverged:",
+        "",
+        f"| controller | {head} |",
+        "|---|" + "---|" * len(dists),
+    ]
+    for c in ctrls:
+        cells = []
+        for d in dists:
+            e = exact.get((team, c, d), {}).get("pos", float("nan"))
+            x = lab[(team, c, d)]["pos"]
+            cells.append(f"{_g(1e3 * e)} / {_g(1e3 * x)}")
+        lines.append(f"| {c} | {' | '.join(cells)} |")
+    return "\n".join(lines)
 
 
 TEAMS = ("paper", "trio", "quad", "mixed")
@@ -258,6 +295,7 @@ RENDERERS: dict[str, Callable[[Path, str, str], str]] = {
     "campaign": campaign_table,
     "comparison": lambda docs, _, __: comparison_facts(docs),
     "sweep-saturation": saturation_sweep,
+    "realism": lambda docs, arg, link: realism_table(docs, arg or "comparison-lab", link),
 }
 
 

@@ -383,7 +383,10 @@ def summarize(t: Targets, out: Path, runs: list[dict[str, Any]] | None = None) -
             if row.max_detections is not None:
                 ratio_txt += f" (detections: {c['fault_detections']:.0f})"
             abs_txt = "; ".join(
-                f"{w}: {_mm(rs, w, 'test')}; {_mm(rs, w, 'reference')}" for w in wins
+                f"{w}: {_mm(rs, w, 'test')}; {_mm(rs, w, 'reference')}"
+                if row.max_ratio is not None
+                else f"{w}: {_mm(rs, w, 'test')}"
+                for w in wins
             )
             verdict = "yes" if c["holds"] else "**no**"
             for why in ("diverged", "missing", "over"):

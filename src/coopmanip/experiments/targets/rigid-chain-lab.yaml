@@ -6,16 +6,17 @@
 # sensed allocation, RMS <= 0.5 mm / 2 mrad in every window and no fault detection; with the
 # sensed allocation, the paper's saturation and a dead joint (either arm, any of its first
 # four joints) cost at most 1.5x the same controller's undisturbed lab run over [4, 7) s.
-# No default was chosen on these scenes (the sensed layer's calibration, thresholds and
-# responses were set from their definitions, theory §12, and checked on seed 0 of the paper
-# scene only): role held-out.
+# The sensed layer's design (its calibration, the candidate responses, the threshold) was
+# worked out on seed 0 of the paper scene under these faults, so the file is a selection set;
+# the other teams and seeds 1-4 chose nothing (the test test_targets.py keeps it apart from
+# the held-out file).
 # Regenerate: coopmanip targets rigid-chain-lab --out docs/targets/rigid-chain-lab
 name: rigid-chain adaptive law on lab arms
 description: >-
   plant.realism=lab, five draws of the arms' errors (plant.model_error_seed 0-4); the
   controller keeps the nominal URDF. Undisturbed: absolute bounds and no fault detection.
   Faults (with the sensed allocation, 4 to 6 s): at most 1.5x the undisturbed run, over [4, 7) s.
-role: held-out
+role: selection
 overrides: ["plant.realism=lab"]
 test: ["controller={kind: rigid_chain}"]
 reference: ["controller={kind: rigid_chain}"]
