@@ -217,3 +217,19 @@ def test_no_false_detection_undisturbed_and_the_dead_joint_found_at_once(lab_sen
     r0 = m0["windows"]["w"]["rms_pos_error_m"]
     r1 = m1["windows"]["w"]["rms_pos_error_m"]
     assert r1 <= 1.5 * r0, (r1, r0)
+
+
+def test_a_lagging_delayed_healthy_joint_is_not_taken_for_faulty_when_torque_jumps_onto_it():
+    """Noise-free sensors (the tightest threshold, 0.02 N m) on motors that lag 1 ms, one
+    period late: when the layer moves a dead shoulder's torque onto the other joints, their
+    readings trail the commands just sent. Only the dead joint may be detected."""
+    keep = {"actuator_lag_s", "loop_delay_periods"}
+    zero = [f"plant.{g}=0" for g in REALISM_FIELDS if g not in keep]
+    sc = load_scenario("paper", [
+        "disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 1, t_start_s: 1.0, "
+        "t_end_s: 1.4}]", "duration_s=1.4", "windows={}", "plant.realism=lab", *zero,
+        "controller.kind=rigid_chain", "controller.allocation=sensed"])  # fmt: skip
+    _, m = run_scenario(sc, None, figure=False)
+    ev = m["fault_detections"]
+    assert ev and {e["joint"] for e in ev} == {1}, ev
+    assert ev[0]["t_s"] < 1.005

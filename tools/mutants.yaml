@@ -198,7 +198,7 @@
   why: the shortfall tested against the best-fitting response alone (a lagging or delayed healthy joint cascades into false detections after a jump)
   edits:
     - {file: control/allocation.py, old: "if err[p] <= RESPONSE_CONSISTENT * err[best]:", new: "if p == best:"}
-  tests: ["tests/test_realism.py::test_no_false_detection_undisturbed_and_the_dead_joint_found_at_once"]
+  tests: ["tests/test_realism.py::test_a_lagging_delayed_healthy_joint_is_not_taken_for_faulty_when_torque_jumps_onto_it"]
 - id: realism-friction-dropped
   kind: dropped term
   why: the plant's Coulomb friction not applied
