@@ -200,7 +200,7 @@ def test_packed_constants_round_trip(paper, case):
     c = AdaptiveController(tm, case, ref, null_space_damping=2.5 if case == "a" else 0.0)
     plant = MujocoPlant(tm, paper.q0)
     pv, mv_ = tm.compiled_views(), plant.compiled_views()
-    fp, ip = compiled.pack_parameters(c, mv_, pv, 0.002)
+    fp, ip = compiled.pack_parameters(c, mv_, pv, 0.002, plant.realism)
     r_b, I_b, frame_t, offs, parent, eq, sites = compiled._unpack(fp, ip)
     np.testing.assert_array_equal(r_b, tm.r_b)
     np.testing.assert_array_equal(I_b, tm.inertia_b)

@@ -3,7 +3,9 @@ everything between MuJoCo's step and Pinocchio's algorithms in two compiled call
 
 Per control step k (t_k = k T_c), the same sequence as the Python loop:
 
-1. Pinocchio, at the measured joint state (views of MuJoCo's qpos/qvel, no copies):
+1. Pinocchio, at the measured joint state (views of MuJoCo's qpos/qvel, no copies; off exact
+   arms, coopmanip.plant.realism, copies through the encoders and rate sensors, measured by
+   the previous step's after_step):
    computeJointJacobiansTimeVariation, crba, nonLinearEffects (three C++ calls; results are
    read in place through :meth:`~coopmanip.model.team.TeamModel.compiled_views`).
 2. :func:`control_step` (one compiled call): measurement (quaternion -> roll-pitch-yaw, world
@@ -13,7 +15,8 @@ Per control step k (t_k = k T_c), the same sequence as the Python loop:
    ``AdaptiveController(implementation="fast")`` (or the baselines' kernels, traditional
    and decentralized, each held to its Python class by a test), the controller's divergence
    check, the joint-torque disturbances (:func:`coopmanip.torque_rules.apply_torque_rules`),
-   ctrl, forward Euler of e_I and u^_d, and the pre-step part of log row k.
+   ctrl (through the loop's delay, as MujocoPlant.delay_command), forward Euler of e_I and
+   u^_d, and the pre-step part of log row k.
 3. Python hooks only for disturbances that act on the plant itself (load wrench, obstacle,
    brake), as in the Python loop.
 4. mj_step, T_c / dt times (the guard after each).
@@ -163,7 +166,8 @@ def _put(row, lo, f, v):
 # fp / ip are prefixes of consts / ints, in _unpack's order (pack_parameters, held by a
 # round-trip test); the controller's parameters stay its own (packed by its layout, read back
 # by its kernel through _views), the loop only places them.
-FP_SCALARS = 10  # mass, g, (unused), T_c, bound, max joint speed, max excursion, p0 (3)
+FP_SCALARS = 12  # mass, g, loop delay [periods], T_c, bound, max joint speed, max excursion,
+#                  p0 (3), encoder resolution, joint sensors on (1) / off (0)
 IP_SCALARS = 18  # n N S U law integrates lyap_dq law_fp_size q0 q1 d0 d1 la_q la_v nv eq bad
 #                  law_ip_size
 
@@ -174,9 +178,9 @@ def loop_sizes(n):
     return FP_SCALARS + 6 * n + 9, IP_SCALARS + 4 * n + 1
 
 
-def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float) -> tuple:
-    """(fp, ip): float and int constants of the run (the team, the plant, the loop), in
-    _unpack's order; the controller contributes only what its interface declares."""
+def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float, realism: Any) -> tuple:
+    """(fp, ip): float and int constants of the run (the team, the plant and its realism, the
+    loop), in _unpack's order; the controller contributes only what its interface declares."""
     tm = controller.team
     n, N = tm.n, tm.N
     law = controller.compiled_law()
@@ -185,8 +189,17 @@ def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float) -> tupl
     S, U = controller.integral_size, controller.estimate_size
     fp = np.concatenate(
         [
-            [tm.mass_kg, GRAVITY_MPS2, 0.0, Tc, ESTIMATE_BOUND, mv.guard[0], mv.guard[1]],
+            [
+                tm.mass_kg,
+                GRAVITY_MPS2,
+                float(realism.loop_delay_periods),
+                Tc,
+                ESTIMATE_BOUND,
+                mv.guard[0],
+                mv.guard[1],
+            ],  # fmt: skip
             mv.load_p0,
+            [realism.encoder_resolution_rad, 1.0 if realism.joint_sensors else 0.0],
             tm.r_b.ravel(),
             tm.inertia_b.ravel(),
             pv.frame_t.ravel(),
@@ -269,7 +282,7 @@ def _work(work, S, U, N):
 
 @njit(cache=True)
 def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, support, consts,
-                 ints, rules, work, log):  # fmt: skip
+                 ints, rules, work, ring, log):  # fmt: skip
     """Measurement, model, the controller's compiled law (coopmanip.control.laws.law_step),
     the allocation layer's bounds, disturbances, ctrl, Euler update and the pre-step part of
     log row k (module docstring, step 2).
@@ -352,7 +365,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     sensed = row[o : o + N]
     mode = int(aconst[0])
     if mode == 0:  # no layer: the bounds are the limits, written into the log once (CompiledLoop)
-        finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, consts, ints, rules, work, log)
+        finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, consts, ints, rules, work, ring, log)
         return 0, 0.0
     limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
     cap = astate[:N]
@@ -375,16 +388,18 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
         o += r.size
         scratch[o:] = internal_torque_map(J, offs, r).ravel()
         return NEEDS_QP, 0.0
-    finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, consts, ints, rules, work, log)
+    finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, consts, ints, rules, work, ring, log)
     return 0, 0.0
 
 
 @njit(cache=True)
-def finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, work, log):
+def finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, work, ring, log):
     """The rest of control step k once the torque to send, tau (N,), is known (allocated or
-    not; changed in place): the torque disturbances, ctrl, the log's tau_sent, effect and
-    allocation status, and the Euler update of e_I (by e_P) and u^_d (by du) (not on a
-    least-violation step: no wind-up)."""
+    not; changed in place): the torque disturbances, ctrl (through the loop's delay: ring
+    (d + 1, N) holds the last d + 1 commands, the first standing in for those before it, as
+    MujocoPlant.delay_command), the log's tau_sent, effect and allocation status, and the
+    Euler update of e_I (by e_P) and u^_d (by du) (not on a least-violation step: no
+    wind-up)."""
     N, S, U, integrates = ints[1], ints[2], ints[3], ints[5] != 0
     Tc = consts[3]
     state, astate, _ = _work(work, S, U, N)
@@ -394,7 +409,15 @@ def finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, wo
     astate[N : 2 * N] = tau
     effect = np.zeros(N)
     apply_torque_rules(t, tau, rules, effect)
-    ctrl[:N] = tau
+    d = int(consts[2])
+    if d == 0:
+        ctrl[:N] = tau
+    else:
+        if k == 0:
+            for i in range(d + 1):
+                ring[i] = tau
+        ring[k % (d + 1)] = tau
+        ctrl[:N] = ring[(k + 1) % (d + 1)] if k >= d else ring[0]
     _put(row, lo, F_EFFECT, effect)
     row[lo[F_ALLOC_STATUS]] = status
     row[lo[F_ALLOC_SLACK]] = slack
@@ -410,10 +433,12 @@ def finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, wo
 
 @njit(cache=True)
 def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, efc_pos,
-               efc_type, efc_id, site_xpos, consts, ints, log):  # fmt: skip
-    """The plant's guard, then the post-step part of log row k (module docstring, step 5).
-    Returns (code, value, joint, rows_ok): code as MujocoPlant.divergence; rows_ok False when
-    the constraint rows are not the welds' (the caller then logs through the plant)."""
+               efc_type, efc_id, site_xpos, consts, ints, log, table, qpos_m, qvel_m):  # fmt: skip
+    """The plant's guard, the measured joint state of step k + 1 (qpos_m, qvel_m, through the
+    encoders and rate sensors when they are not exact: sense_state), then the post-step part
+    of log row k (module docstring, step 5). Returns (code, value, joint, rows_ok): code as
+    MujocoPlant.divergence; rows_ok False when the constraint rows are not the welds' (the
+    caller then logs through the plant)."""
     fp, ip = consts, ints  # (their prefixes are the loop's fp, ip)
     _, _, _, _, _, eq_ids, load_sites = _unpack(fp, ip)
     lo = _views(consts, ints)[3]
@@ -432,6 +457,10 @@ def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, 
     code, value, j = guard_kernel(qvel, qpos, d0, d1, la_q, fp[7:10], fp[5], fp[6])
     if code != 0:
         return code, value, j, True
+    if fp[11] > 0 and k + 1 < table.shape[0]:
+        q0, q1 = ip[8], ip[9]
+        sense_state(qpos, qvel, q0, q1, d0, d1, fp[10], table[k + 1, 24 + 2 * N : 24 + 3 * N],
+                    qpos_m, qvel_m)  # fmt: skip
     row = log[k]
     _put(row, lo, F_TAU_APP, actuator_force[:N])
     nefc = efc_force.shape[0]
@@ -484,7 +513,7 @@ class CompiledLoop:
         self.lo = np.concatenate([[0], np.cumsum(self.widths)[:-1]]).astype(np.int64)
         self.log = np.full((self.K, int(sum(self.widths))), np.nan)
         self.pv, self.mv = team.views, plant.compiled_views()
-        fp, ip = pack_parameters(controller, self.mv, self.pv, self.Tc)
+        fp, ip = pack_parameters(controller, self.mv, self.pv, self.Tc, plant.realism)
         law = controller.compiled_law()
         assert isinstance(law, CompiledLaw)  # pack_parameters raised otherwise
         ref = reference_table(controller.reference, self.K, self.Tc)
@@ -514,11 +543,13 @@ class CompiledLoop:
         self.sense_args = (q0, q1, d0, d1, realism.encoder_resolution_rad)
         self.rate_cols = slice(24 + 2 * N, 24 + 3 * N)
         self.qv, self.dqv = self.qpos_m[q0:q1], self.qvel_m[d0:d1]
-        self.delayed = realism.loop_delay_periods > 0
+        # the commands on their way (the loop's delay, finish_step)
+        self.ring = np.zeros((realism.loop_delay_periods + 1, N))
         self.ctrl_args = (self.qpos_m, self.qvel_m, mv.ctrl, mv.actuator_force, pv.J, pv.dJ, pv.M,
                           pv.nle, pv.oMi, pv.support, self.consts, self.ints, self.rules,
-                          self.work, self.log)  # fmt: skip
-        self.finish_args = (mv.ctrl, self.consts, self.ints, self.rules, self.work, self.log)
+                          self.work, self.ring, self.log)  # fmt: skip
+        self.finish_args = (mv.ctrl, self.consts, self.ints, self.rules, self.work, self.ring,
+                            self.log)  # fmt: skip
         n = team.n
         o = N + S + U
         self._r_slice = slice(o, o + 3 * n)
@@ -545,7 +576,8 @@ class CompiledLoop:
         finish_step(k, t, res.tau, res.status, res.slack_nm, e_P, du, *self.finish_args)
 
     def sense(self, k: int) -> None:
-        """The measured joint state of step k (only when the sensors are not exact)."""
+        """The measured joint state of step k (only when the sensors are not exact; in a run,
+        after_step measures it for the next step)."""
         mv = self.mv
         noise = self.table[k, self.rate_cols]
         sense_state(mv.qpos, mv.qvel, *self.sense_args, noise, self.qpos_m, self.qvel_m)
@@ -583,8 +615,10 @@ class CompiledLoop:
         has_obstacles = bool(getattr(plant, "obstacles", None))
         every = max(1, int(round(0.01 / Tc)))
         compute, raw_step, rows = team.compute_in_place, plant.raw_step, plant.constraint_rows
-        qv, dqv, sensed, delayed = self.qv, self.dqv, self.sensed, self.delayed
-        ctrl = mv.ctrl[: team.N]
+        qv, dqv = self.qv, self.dqv
+        qpos_m, qvel_m = self.qpos_m, self.qvel_m
+        if self.sensed:
+            self.sense(0)  # (after_step measures every later step's)
         qpos, qvel, act, warn = mv.qpos, mv.qvel, mv.actuator_force, mv.warning_number
         sxp = mv.site_xpos
         meta = run_meta(Tc, plant.timestep_s, K, "compiled")
@@ -592,16 +626,12 @@ class CompiledLoop:
         try:
             for k in range(K):
                 t = k * Tc
-                if sensed:
-                    self.sense(k)
                 compute(qv, dqv)
                 code, value = control_step(k, t, table, *ctrl_args)
                 if code == NEEDS_QP:
                     self._allocate(k, t)
                 elif code != 0:
                     raise controller_divergence(t, code, value)
-                if delayed:
-                    plant.delay_command(ctrl)
                 if wrenches:
                     w = sum((d.wrench_at(t) for d in wrenches), np.zeros(6))
                     mv.load_xfrc[:] = w
@@ -613,7 +643,19 @@ class CompiledLoop:
                     plant.check_state()
                 raw_step()
                 code, value, j, ok = after_step(  # type: ignore[call-arg]
-                    k, qpos, qvel, act, warn, *rows(), sxp, consts, ints, log
+                    k,
+                    qpos,
+                    qvel,
+                    act,
+                    warn,
+                    *rows(),
+                    sxp,
+                    consts,
+                    ints,
+                    log,
+                    table,
+                    qpos_m,
+                    qvel_m,
                 )
                 if code != 0:
                     raise plant.divergence(code, value, j)
