@@ -152,7 +152,7 @@ def test_the_torque_sensors_read_gain_times_delivered_plus_offset_drift_and_nois
     # row k's reading is of the torque delivered during period k-1 (tau_applied of row k-1)
     t = log["t"][1:]
     resid = log["tau_sensed"][1:] - err.torque_scale * log["tau_applied"][:-1]
-    resid -= err.torque_offset_nm + t[:, None] * err.torque_drift_nm_s
+    resid -= err.torque_offset_nm + t[:, None] * err.torque_drift_nm_per_s
     assert abs(resid.mean()) < 5 * LAB.torque_noise_nm / math.sqrt(resid.size)
     assert resid.std() == pytest.approx(LAB.torque_noise_nm, rel=0.03)
 

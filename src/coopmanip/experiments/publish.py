@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..io import write_text_atomic
 
-BLOCK = re.compile(r"<!-- published: ([\w:.-]+) -->(.*?)<!-- /published -->", re.S)
+BLOCK = re.compile(r"<!-- published: ([\w:.,-]+) -->(.*?)<!-- /published -->", re.S)
 
 
 def _saved(path: Path, block: str) -> Path:
@@ -140,6 +140,44 @@ def campaign_table(docs: Path, name: str, link: str = "docs/") -> str:
             f"| {s['controller']} | {s['success_rate']:.0%}{ci} | "
             f"{_g(1e3 * s['median_rms_pos_m'])} |"
         )
+    return "\n".join(lines)
+
+
+def campaign_pair(docs: Path, names: str, link: str = "docs/") -> str:
+    """Two campaigns side by side ("exact,lab" folder names): per controller, the share of
+    faults survived in each (95 % CI), from their results.parquet."""
+    import pyarrow.parquet as pq
+
+    from .campaign import statistics
+
+    pair = [n.strip() for n in names.split(",")]
+    if len(pair) != 2:
+        raise ConfigError("published block", f"campaign-pair:{names}", "two folder names")
+    stats, sizes = [], []
+    for name in pair:
+        path = docs / "campaigns" / name / "results.parquet"
+        _saved(path, f"campaign-pair:{name}")
+        rows = pq.read_table(path).to_pylist()
+        ctrls = list(dict.fromkeys(r["controller"] for r in rows))
+        stats.append(
+            {s["controller"]: s for s in statistics(rows, ctrls, []) if s["kind"] == "all"}
+        )
+        sizes.append(len(rows) // len(ctrls))
+    order = sorted(stats[0], key=lambda c: -stats[0][c]["success_rate"])
+
+    def cell(s: dict[str, Any] | None) -> str:
+        if s is None:
+            return "-"
+        ci = f" ({s['ci_low']:.0%}-{s['ci_high']:.0%})" if s["ci_high"] > s["ci_low"] else ""
+        return f"{s['success_rate']:.0%}{ci}"
+
+    lines = [
+        f"| controller | [{pair[0]}]({link}campaigns/{pair[0]}/summary.md), {sizes[0]} draws "
+        f"| [{pair[1]}]({link}campaigns/{pair[1]}/summary.md), {sizes[1]} draws |",
+        "|---|---|---|",
+    ]
+    for c in order:
+        lines.append(f"| {c} | {cell(stats[0].get(c))} | {cell(stats[1].get(c))} |")
     return "\n".join(lines)
 
 
@@ -293,6 +331,7 @@ RENDERERS: dict[str, Callable[[Path, str, str], str]] = {
     "targets-held": targets_held,
     "targets-cut": targets_cut,
     "campaign": campaign_table,
+    "campaign-pair": campaign_pair,
     "comparison": lambda docs, _, __: comparison_facts(docs),
     "sweep-saturation": saturation_sweep,
     "realism": lambda docs, arg, link: realism_table(docs, arg or "comparison-lab", link),

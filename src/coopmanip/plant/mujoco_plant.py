@@ -107,7 +107,7 @@ class MujocoSettings(Strict):
     torque_offset_nm: float | None = _realism(
         "joint torque sensors: bound of each one's offset [N m]"
     )
-    torque_drift_nm_s: float | None = _realism(
+    torque_drift_nm_per_s: float | None = _realism(
         "joint torque sensors: bound of each one's drift rate [N m/s]"
     )
     torque_scale_error: float | None = _realism(
@@ -558,7 +558,7 @@ class MujocoPlant:
         s, r, err = self.settings, self.realism, self.model_error
         N = self.team.N
         add = np.zeros((steps, N)) + s.torque_bias_nm + err.torque_offset_nm
-        add += np.asarray(times, float)[:, None] * err.torque_drift_nm_s
+        add += np.asarray(times, float)[:, None] * err.torque_drift_nm_per_s
         if r.torque_noise_nm > 0:
             add += r.torque_noise_nm * self._sensor_rng.standard_normal((steps, N))
         return err.torque_scale, add

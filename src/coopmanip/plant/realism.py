@@ -68,7 +68,7 @@ class Realism:
         rate_noise_rad_s: std of the measured joint rates' noise [rad/s].
         torque_noise_nm: std of the joint torque sensors' noise [N m].
         torque_offset_nm: bound of each torque sensor's offset [N m].
-        torque_drift_nm_s: bound of each torque sensor's drift rate [N m/s].
+        torque_drift_nm_per_s: bound of each torque sensor's drift rate [N m/s].
         torque_scale_error: bound of each torque sensor's scale error (fraction).
         twist_noise_m_s / twist_noise_rad_s: std of the measured load twist's noise.
     """
@@ -85,7 +85,7 @@ class Realism:
     rate_noise_rad_s: float = 0.0
     torque_noise_nm: float = 0.0
     torque_offset_nm: float = 0.0
-    torque_drift_nm_s: float = 0.0
+    torque_drift_nm_per_s: float = 0.0
     torque_scale_error: float = 0.0
     twist_noise_m_s: float = 0.0
     twist_noise_rad_s: float = 0.0
@@ -116,7 +116,7 @@ LAB = Realism(
     rate_noise_rad_s=3e-3,
     torque_noise_nm=0.1,
     torque_offset_nm=0.5,
-    torque_drift_nm_s=0.01,
+    torque_drift_nm_per_s=0.01,
     torque_scale_error=0.02,
     twist_noise_m_s=1e-3,
     twist_noise_rad_s=3e-3,
@@ -146,7 +146,7 @@ class ArmErrors:
     inertia_factor: Array  # (B,)
     com_shift_m: Array  # (B, 3)
     torque_offset_nm: Array  # (N,)
-    torque_drift_nm_s: Array  # (N,)
+    torque_drift_nm_per_s: Array  # (N,)
     torque_scale: Array  # (N,) 1 + scale error
 
     def summary(self) -> dict[str, Any]:
@@ -156,7 +156,7 @@ class ArmErrors:
             "inertia_factor": self.inertia_factor.round(6).tolist(),
             "com_shift_m": self.com_shift_m.round(6).tolist(),
             "torque_offset_nm": self.torque_offset_nm.round(6).tolist(),
-            "torque_drift_nm_s": self.torque_drift_nm_s.round(8).tolist(),
+            "torque_drift_nm_per_s": self.torque_drift_nm_per_s.round(8).tolist(),
             "torque_scale": self.torque_scale.round(6).tolist(),
         }
 
@@ -179,6 +179,6 @@ def draw_model_error(r: Realism, seed: int, links: int, joints: int) -> ArmError
         inertia_factor=1.0 + uniform(g[1], r.inertia_error, links),
         com_shift_m=direction * radius[:, None],
         torque_offset_nm=uniform(g[3], r.torque_offset_nm, joints),
-        torque_drift_nm_s=uniform(g[4], r.torque_drift_nm_s, joints),
+        torque_drift_nm_per_s=uniform(g[4], r.torque_drift_nm_per_s, joints),
         torque_scale=1.0 + uniform(g[5], r.torque_scale_error, joints),
     )
