@@ -53,6 +53,7 @@ nav:
       - "Targets: lab arms": targets/rigid-chain-lab/summary.md
       - "Targets: lab arms, held out": targets/rigid-chain-lab-heldout/summary.md
       - "Comparison on lab arms": comparison-lab/summary.md
+      - "Comparison on lab arms, friction compensated": comparison-lab-friction/summary.md
       - "Campaign: paper-faults": campaigns/paper-faults/summary.md
       - "Campaign: rigid-chain tuned": campaigns/rigid-chain-tuned/summary.md
       - "Campaign: paper-faults on lab arms": campaigns/paper-faults-lab/summary.md

@@ -233,3 +233,56 @@ def test_a_lagging_delayed_healthy_joint_is_not_taken_for_faulty_when_torque_jum
     ev = m["fault_detections"]
     assert ev and {e["joint"] for e in ev} == {1}, ev
     assert ev[0]["t_s"] < 1.005
+
+
+def test_friction_compensation_is_the_same_in_both_loops_and_checks_its_lists():
+    sets = ["disturbances=[]", "duration_s=0.3", "windows={}", "plant.realism=lab",
+            "controller={kind: traditional, friction_coulomb_nm: [0.6, 1.2, 0.6, 0.3, 0.3, 0.3, "
+            "0.6, 1.2, 0.6, 0.3, 0.3, 0.3], friction_viscous_nms: 0.3}"]  # fmt: skip
+    logs = {}
+    for loop in ("python", "compiled"):
+        logs[loop], m = run_scenario(load_scenario("paper", [*sets, f"loop={loop}"]), figure=False)
+        assert m["loop"] == loop
+    a, b = logs["python"], logs["compiled"]
+    for name in ("x_L", "tau_cmd", "tau_sent", "tau_applied"):
+        scale = max(1.0, float(np.nanmax(np.abs(a[name]))))
+        np.testing.assert_allclose(b[name], a[name], atol=1e-8 * scale, rtol=0, err_msg=name)
+    # the command sent is the law's plus c tanh(dq / eps) + v dq at the measured rates
+    base = run_scenario(load_scenario("paper", [*sets[:4], "controller={kind: traditional}",
+                                                "loop=python"]), figure=False)[0]  # fmt: skip
+    c = np.array([0.6, 1.2, 0.6, 0.3, 0.3, 0.3] * 2)
+    np.testing.assert_allclose(
+        a["tau_cmd"][0], base["tau_cmd"][0] + c * np.tanh(a["dq"][0] / 0.05) + 0.3 * a["dq"][0]
+    )
+    with pytest.raises(ConfigError, match="friction_coulomb_nm"):
+        build(load_scenario("paper", ["controller.friction_coulomb_nm=[1, 2]"]))
+
+
+def test_friction_identified_from_a_run_cuts_the_error_on_lab_arms(tmp_path):
+    """identify-friction on a run of the rigid-chain law on lab arms: the fit explains most of
+    the law's estimate, and the compensation it gives cuts the RMS error of that law and of the
+    traditional controller (measured: 0.39 -> 0.09 mm and 7.5 -> 0.45 mm over 10 s)."""
+    from coopmanip.experiments.friction import identify_friction, set_lines
+
+    common = ["disturbances=[]", "plant.realism=lab", "duration_s=6.0",
+              "windows={w: {t0: 1.0, t1: 6.0}}"]  # fmt: skip
+    sc = load_scenario("paper", [*common, "controller={kind: rigid_chain}"])
+    _, m0 = run_scenario(sc, tmp_path / "rc", figure=False)
+    res = identify_friction(tmp_path / "rc", stride=10)
+    assert res["residual_rms"] < 0.25 * res["estimate_rms"], res
+    assert min(res["coulomb_nm"]) >= 0 and min(res["viscous_nms"]) >= 0
+    comp = set_lines(res)
+    _, m1 = run_scenario(load_scenario("paper", [*common, "controller={kind: rigid_chain}",
+                                                 *comp]), figure=False)  # fmt: skip
+    r0, r1 = m0["windows"]["w"]["rms_pos_error_m"], m1["windows"]["w"]["rms_pos_error_m"]
+    assert r1 < 0.5 * r0, (r1, r0)
+    _, t0 = run_scenario(load_scenario("paper", [*common, "controller={kind: traditional}"]),
+                         figure=False)  # fmt: skip
+    _, t1 = run_scenario(load_scenario("paper", [*common, "controller={kind: traditional}",
+                                                 *comp]), figure=False)  # fmt: skip
+    assert t1["windows"]["w"]["rms_pos_error_m"] < 0.25 * t0["windows"]["w"]["rms_pos_error_m"]
+    with pytest.raises(ConfigError, match="rigid-chain"):
+        exact_tr = tmp_path / "tr"
+        run_scenario(load_scenario("paper", [*common, "controller={kind: traditional}"]),
+                     exact_tr, figure=False)  # fmt: skip
+        identify_friction(exact_tr)

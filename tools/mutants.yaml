@@ -213,9 +213,15 @@
   tests: ["tests/test_realism.py::test_the_motor_lags_its_command_by_the_first_order_filter"]
 - id: realism-delay-not-applied
   kind: dropped term
-  why: the loop's delay buffered but the command applied at once
+  why: the Python loop's delay buffered but the command applied at once (the plant's FIFO)
   edits:
     - {file: plant/mujoco_plant.py, old: "ctrl[:] = self._pending.pop(0)", new: "self._pending.pop(0)"}
+  tests: ["tests/test_realism.py::test_both_loops_take_the_same_draws_on_lab_arms"]
+- id: realism-delay-not-applied-compiled
+  kind: dropped term
+  why: the compiled loop's delay ring filled but the command applied at once
+  edits:
+    - {file: sim/compiled.py, old: "ctrl[:N] = ring[(k + 1) % (d + 1)] if k >= d else ring[0]", new: "ctrl[:N] = tau"}
   tests: ["tests/test_realism.py::test_the_loop_delays_each_command_by_whole_periods_and_the_encoders_quantise"]
 - id: realism-sensor-gain-compiled
   kind: dropped term
@@ -223,3 +229,9 @@
   edits:
     - {file: sim/compiled.py, old: "row[o + i] = table[k, 24 + N + i] * act[i] + table[k, 18 + i]", new: "row[o + i] = act[i] + table[k, 18 + i]"}
   tests: ["tests/test_realism.py::test_both_loops_take_the_same_draws_on_lab_arms"]
+- id: friction-compensation-sign
+  kind: flipped sign
+  why: the friction compensation subtracts what it should add (both loops share the kernel)
+  edits:
+    - {file: control/allocation.py, old: "tau[k] += coulomb[k] * math.tanh(dq[k] / eps) + viscous[k] * dq[k]", new: "tau[k] -= coulomb[k] * math.tanh(dq[k] / eps) + viscous[k] * dq[k]"}
+  tests: ["tests/test_realism.py::test_friction_compensation_is_the_same_in_both_loops_and_checks_its_lists"]

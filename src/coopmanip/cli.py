@@ -404,6 +404,26 @@ def report(
     typer.echo(f"report: {write_report(folder)}")
 
 
+@app.command("identify-friction")
+def identify_friction(
+    folder: Path = typer.Argument(..., help="a run folder of the adaptive rigid-chain law"),
+    out: Path | None = typer.Option(None, "--out", help="friction.yaml (default: in the folder)"),
+) -> None:
+    """The joints' friction from a run's load-space estimate (least squares): friction.yaml and
+    the --set lines that give any controller the compensation."""
+    from .experiments.friction import FRICTION_FILE, identify_friction, set_lines, write_friction
+
+    res = identify_friction(folder)
+    path = write_friction(res, out or folder / FRICTION_FILE)
+    typer.echo(
+        f"{res['rows']} steps; the fit leaves {res['residual_rms']:.3g} of the estimate's "
+        f"{res['estimate_rms']:.3g} (RMS, N and N m)"
+    )
+    for line in set_lines(res):
+        typer.echo(f"--set '{line}'")
+    typer.echo(f"friction: {path}")
+
+
 @app.command()
 def schema(
     section: str | None = typer.Argument(

@@ -114,6 +114,18 @@ class WithAllocation(Strict):
         description="time constant [s] of the online offset tracking on healthy joints (0: off)",
     )
 
+    friction_coulomb_nm: float | list[float] = Field(
+        0.0,
+        description="friction compensation: Coulomb level per joint (or one for all) [N m], "
+        "e.g. from coopmanip identify-friction; 0: off",
+    )
+    friction_viscous_nms: float | list[float] = Field(
+        0.0, description="friction compensation: viscous coefficient per joint [N m s/rad]"
+    )
+    friction_smoothing_rad_s: float = Field(
+        0.05, gt=0, allow_inf_nan=False, description="joint rate of the tanh that smooths sign"
+    )
+
     def allocation_settings(self) -> AllocationSettings:
         return AllocationSettings(
             self.allocation,
@@ -122,7 +134,27 @@ class WithAllocation(Strict):
             self.allocation_calibration_s,
             self.allocation_n_sigma,
             self.allocation_track_s,
+            _per_joint(self.friction_coulomb_nm),
+            _per_joint(self.friction_viscous_nms),
+            self.friction_smoothing_rad_s,
         )
+
+    @property
+    def compensates_friction(self) -> bool:
+        return any(v != 0 for v in _per_joint(self.friction_coulomb_nm)) or any(
+            v != 0 for v in _per_joint(self.friction_viscous_nms)
+        )
+
+
+def _per_joint(v: float | list[float]) -> tuple[float, ...]:
+    return tuple(float(x) for x in (v if isinstance(v, list) else [v]))
+
+
+@njit(cache=True)
+def friction_compensation(tau, dq, coulomb, viscous, eps):
+    """Add c tanh(dq / eps) + v dq to tau (N,) in place (coulomb, viscous: (N,))."""
+    for k in range(tau.shape[0]):
+        tau[k] += coulomb[k] * math.tanh(dq[k] / eps) + viscous[k] * dq[k]
 
 
 @dataclass(frozen=True)
@@ -136,6 +168,9 @@ class AllocationSettings:
             as unable to deliver more (keep it above the sensor noise).
         recover_nm_per_s: rate [N m/s] at which a tightened capacity grows back to its limit.
         calibration_s / n_sigma / track_s: the sensors' calibration (module docstring).
+        friction_coulomb_nm / friction_viscous_nms / friction_smoothing_rad_s: the friction
+            compensation added to the controller's command before the allocation, c tanh(dq /
+            eps) + v dq per joint at the measured rates (one value: every joint).
     """
 
     mode: str = "none"
@@ -144,6 +179,24 @@ class AllocationSettings:
     calibration_s: float = 0.5
     n_sigma: float = 6.0
     track_s: float = 5.0
+    friction_coulomb_nm: tuple[float, ...] = (0.0,)
+    friction_viscous_nms: tuple[float, ...] = (0.0,)
+    friction_smoothing_rad_s: float = 0.05
+
+    def friction(self, N: int) -> tuple[Array, Array]:
+        """(c, v) per joint for a team of N joints; ConfigError when a list is not N long."""
+        out = []
+        for name, vals in (("friction_coulomb_nm", self.friction_coulomb_nm),
+                           ("friction_viscous_nms", self.friction_viscous_nms)):  # fmt: skip
+            if len(vals) not in (1, N):
+                raise ConfigError(
+                    f"controller.{name}", list(vals), f"one value or one per joint ({N})"
+                )
+            a = np.full(N, vals[0]) if len(vals) == 1 else np.asarray(vals, float)
+            if not np.all(np.isfinite(a)):
+                raise ConfigError(f"controller.{name}", list(vals), "finite values")
+            out.append(a)
+        return out[0], out[1]
 
     def __post_init__(self) -> None:
         if self.mode not in ALLOCATION_MODES:
@@ -193,8 +246,9 @@ def internal_torque_map(J, offs, r):
     return D
 
 
-ACONST_HEAD = 6  # the layer's constants before the limits: mode, detect, recover, calibration
-#                 steps, n_sigma, track_s (Controller.compiled_allocation)
+ACONST_HEAD = 7  # the layer's constants before the limits: mode, detect, recover, calibration
+#                 steps, n_sigma, track_s, friction smoothing (0: no compensation)
+#                 (Controller.compiled_allocation); after the limits: Coulomb (N), viscous (N)
 
 # The actuators' responses the layer chooses among (module docstring): a delay of whole control
 # periods and a first-order lag, every pair of these; index 0 is the ideal actuator.
@@ -415,6 +469,8 @@ class AllocatedController(Controller):
         self.capacity: Array = self.limits.copy()
         self.sent_prev: Array | None = None
         self.calib_steps = calibration_steps(settings, self.control_period_s)
+        self.coulomb, self.viscous = settings.friction(self.team.N)
+        self.compensates = bool(np.any(self.coulomb != 0) or np.any(self.viscous != 0))
         self.sensors: Array = np.zeros(sensor_state_size(self.team.N))
 
     # -- the wrapped controller's interface --------------------------------------------
@@ -453,7 +509,11 @@ class AllocatedController(Controller):
         st = self.settings
         head = [float(self.mode_code), st.detect_nm, st.recover_nm_per_s]
         head += [float(self.calib_steps), st.n_sigma, st.track_s]
+        head += [st.friction_smoothing_rad_s if self.compensates else 0.0]
         return head, self.capacity, self.sensors
+
+    def compiled_friction(self) -> tuple[Array, Array]:
+        return self.coulomb, self.viscous
 
     def store_compiled_allocation(
         self, capacity: Array, sent_prev: Array | None, sensors: Array
@@ -482,6 +542,10 @@ class AllocatedController(Controller):
             q = self.team.update(s)
         cmd, de_I, du = self.inner.evaluate(s, t, internal, q)
         tau_c = np.asarray(cmd.tau, float).copy()
+        if self.compensates:
+            st = self.settings
+            friction_compensation(tau_c, s.dq, self.coulomb, self.viscous,
+                                  st.friction_smoothing_rad_s)  # fmt: skip
         mode = self.mode_code
         if mode == 2:
             if s.tau_sensed is None:

@@ -179,7 +179,11 @@ class Controller(abc.ABC):
         recover_nm_per_s, calibration steps, n_sigma, track_s] (coopmanip.control.allocation.
         ACONST_HEAD values), capacity (N,) or None, sensor calibration (2N + 1,) or None). No
         layer: mode 0."""
-        return [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], None, None
+        return [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], None, None
+
+    def compiled_friction(self) -> tuple[Array, Array]:
+        """The friction compensation's (Coulomb, viscous) per joint (no layer: zeros)."""
+        return np.zeros(self.team.N), np.zeros(self.team.N)
 
     def store_compiled_allocation(
         self, capacity: Array, sent_prev: Array | None, calibration: Array

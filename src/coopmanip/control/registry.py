@@ -44,6 +44,6 @@ def build_controller(
 ) -> Controller:
     """The controller of a configuration, followed by the allocation layer when it asks."""
     ctrl: Controller = config_model(cfg.kind).build(cfg, team, reference)
-    if cfg.allocation != "none":
+    if cfg.allocation != "none" or cfg.compensates_friction:
         ctrl = AllocatedController(ctrl, cfg.allocation_settings(), control_period_s)
     return ctrl

@@ -202,23 +202,34 @@ def _comparison(
     return {k: {q: float(np.median(v)) for q, v in c.items()} for k, c in runs.items()}
 
 
-def realism_table(docs: Path, folder: str = "comparison-lab", link: str = "docs/") -> str:
+def realism_table(docs: Path, folders: str = "comparison-lab", link: str = "docs/") -> str:
     """Every controller on exact arms (docs/comparison) beside the same on lab arms
     (docs/<folder>: the comparison under plant.realism=lab, the median over its seeds, each a
-    set of arms), the paper team, RMS load position error over [4, 7) s, undisturbed and under
-    the faults both tables hold."""
+    set of arms) and, given a second folder ("lab,lab-compensated"), on lab arms with the
+    friction compensation; the paper team, RMS load position error over [4, 7) s, undisturbed
+    and under the faults the tables hold."""
+    names = [f.strip() for f in folders.split(",")]
+    folder = names[0]
     exact, lab = _comparison(docs), _comparison(docs, folder)
+    comp = _comparison(docs, names[1]) if len(names) > 1 else None
     team = "paper"
     dists = [d for d in ("none", "saturation", "joint-free", "torque-bias", "wrench")
              if (team, "A-base", d) in lab]  # fmt: skip
     ctrls = list(dict.fromkeys(k[1] for k in lab if k[0] == team))
     with open(docs / folder / "results.csv", newline="") as f:
         seeds = len({r["seed"] for r in csv.DictReader(f)})
-    head = " | ".join(f"{d} exact / lab" for d in dists)
+    what = "exact / lab / lab compensated" if comp else "exact / lab"
+    head = " | ".join(f"{d}: {what}" for d in dists)
+    extra = (
+        f", lab arms with the identified friction compensation ([docs/{names[1]}]"
+        f"({link}{names[1]}/summary.md))"
+        if comp
+        else ""
+    )
     lines = [
         f"RMS load position error over [4, 7) s [mm], paper team, exact arms / lab arms (the "
         f"median of {seeds} sets of arms; [docs/comparison]({link}comparison/summary.md), "
-        f"[docs/{folder}]({link}{folder}/summary.md)); div: diverged:",
+        f"[docs/{folder}]({link}{folder}/summary.md)){extra}; div: diverged:",
         "",
         f"| controller | {head} |",
         "|---|" + "---|" * len(dists),
@@ -228,7 +239,11 @@ def realism_table(docs: Path, folder: str = "comparison-lab", link: str = "docs/
         for d in dists:
             e = exact.get((team, c, d), {}).get("pos", float("nan"))
             x = lab[(team, c, d)]["pos"]
-            cells.append(f"{_g(1e3 * e)} / {_g(1e3 * x)}")
+            text = f"{_g(1e3 * e)} / {_g(1e3 * x)}"
+            if comp is not None:
+                y = comp.get((team, c, d), {}).get("pos", float("nan"))
+                text += f" / {_g(1e3 * y)}"
+            cells.append(text)
         lines.append(f"| {c} | {' | '.join(cells)} |")
     return "\n".join(lines)
 

@@ -47,6 +47,7 @@ from ..control.allocation import (
     ACONST_HEAD,
     STATUS_LEAST_VIOLATION,
     breaks_bounds,
+    friction_compensation,
     internal_torque_map,
     sensor_state_size,
     solve_allocation,
@@ -126,7 +127,8 @@ def unsupported(plant: Any, controller: Controller, disturbances: Sequence[Any])
 
 def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Array, Array]:
     """(aconst, astate, scratch) of the allocation layer for control_step / finish_step:
-    aconst = [the ACONST_HEAD constants (Controller.compiled_allocation), limits (N)]; astate =
+    aconst = [the ACONST_HEAD constants (Controller.compiled_allocation), limits (N), the friction
+    compensation's Coulomb (N) and viscous (N) coefficients]; astate =
     [capacity (N), last sent (N), has-last flag, the sensor state (sensor_state_size)]; scratch =
     [tau_c (N), e_P (S), du (U), r (3n), D (N m)]."""
     team = controller.team
@@ -134,7 +136,8 @@ def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Ar
     limits = team.torque_limits
     head, cap, cal = controller.compiled_allocation()
     assert len(head) == ACONST_HEAD
-    aconst = np.concatenate([head, limits])
+    coulomb, viscous = controller.compiled_friction()
+    aconst = np.concatenate([head, limits, coulomb, viscous])
     astate = np.concatenate(
         [
             limits if cap is None else cap,
@@ -261,7 +264,7 @@ def _views(consts, ints):
     return (
         consts[f0:f1],
         ints[i0:i1],
-        consts[f1 : f1 + ACONST_HEAD + N],
+        consts[f1 : f1 + ACONST_HEAD + 3 * N],
         ints[i1 : i1 + LOG_FIELDS],
     )
 
@@ -328,6 +331,10 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
         return 2, peak
     n6 = u.shape[0] - N
     tau = u[n6:].copy()
+    eps = aconst[6]
+    if eps > 0:  # the friction compensation (coopmanip.control.allocation), at the measured rates
+        a = ACONST_HEAD + N
+        friction_compensation(tau, dq, aconst[a : a + N], aconst[a + N : a + 2 * N], eps)
     row = log[k]
     row[lo[F_T]] = t
     _put(row, lo, F_XL, p_L)
@@ -340,7 +347,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     _put(row, lo, F_ED, e_D[:S])
     _put(row, lo, F_Q, q)
     _put(row, lo, F_DQ, dq)
-    _put(row, lo, F_TAU_CMD, u[n6:])
+    _put(row, lo, F_TAU_CMD, tau)
     _put(row, lo, F_HC, u[:n6])
     _put(row, lo, F_UHAT, uh)
     v = lo[F_V]
