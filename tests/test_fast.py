@@ -20,11 +20,13 @@ def law_option_table() -> list[dict]:
     """Every option of the framework's law, one at a time from the defaults, in each case where
     it applies, generated from FrameworkConfig's fields (a new option joins the table the day
     it is added): Literal and bool fields take each of their values, non-negative numbers 0 and
-    a positive one; the allocation layer's keys are not the law's and are left out."""
+    a positive one; the allocation layer's keys (and its friction compensation's) are not the
+    law's and are left out."""
     import typing
 
     from pydantic import ValidationError
 
+    from coopmanip.control.allocation import WithAllocation
     from coopmanip.control.controller import FrameworkConfig
 
     skip = {"kind", "case", "gains_a", "gains_b"}
@@ -32,7 +34,7 @@ def law_option_table() -> list[dict]:
     for case in typing.get_args(FrameworkConfig.model_fields["case"].annotation):
         rows.append({"case": case})
         for name, f in FrameworkConfig.model_fields.items():
-            if name in skip or name.startswith("allocation"):
+            if name in skip or name in WithAllocation.model_fields:
                 continue
             ann = f.annotation
             if typing.get_origin(ann) is typing.Literal:
