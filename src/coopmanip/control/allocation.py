@@ -141,9 +141,7 @@ class WithAllocation(Strict):
 
     @property
     def compensates_friction(self) -> bool:
-        return any(v != 0 for v in _per_joint(self.friction_coulomb_nm)) or any(
-            v != 0 for v in _per_joint(self.friction_viscous_nms)
-        )
+        return self.allocation_settings().compensates
 
 
 def _per_joint(v: float | list[float]) -> tuple[float, ...]:
@@ -182,6 +180,11 @@ class AllocationSettings:
     friction_coulomb_nm: tuple[float, ...] = (0.0,)
     friction_viscous_nms: tuple[float, ...] = (0.0,)
     friction_smoothing_rad_s: float = 0.05
+
+    @property
+    def compensates(self) -> bool:
+        """Whether the friction compensation is on (a coefficient not zero)."""
+        return any(v != 0 for v in (*self.friction_coulomb_nm, *self.friction_viscous_nms))
 
     def friction(self, N: int) -> tuple[Array, Array]:
         """(c, v) per joint for a team of N joints; ConfigError when a list is not N long."""
@@ -254,6 +257,8 @@ ACONST_HEAD = 7  # the layer's constants before the limits: mode, detect, recove
 # periods and a first-order lag, every pair of these; index 0 is the ideal actuator.
 RESPONSE_DELAYS = np.array([0, 1, 2, 3], np.int64)
 RESPONSE_LAGS_S = np.array([0.0, 0.0005, 0.001, 0.002, 0.004])
+RESPONSES = RESPONSE_DELAYS.shape[0] * RESPONSE_LAGS_S.shape[0]  # P candidate responses
+HISTORY = int(RESPONSE_DELAYS.max()) + 1  # D commands kept (newest first)
 RESPONSE_MEMORY_S = 1.0  # time constant of each response's mean squared prediction error
 CALIBRATION_SETTLE = 0.2  # the first fifth of the calibration is the motors' settling, left out
 RESPONSE_CONSISTENT = 2.0  # a response whose error is within this factor of the best's is kept
@@ -267,8 +272,7 @@ def calibration_steps(settings: AllocationSettings, control_period_s: float) -> 
 @njit(cache=True)
 def sensor_state_size(N):
     """Size of the layer's sensor state (update_capacity's ``sens``) for N joints."""
-    P = RESPONSE_DELAYS.shape[0] * RESPONSE_LAGS_S.shape[0]
-    D = RESPONSE_DELAYS.max() + 1
+    P, D = RESPONSES, HISTORY
     return 2 * N + 1 + D * N + P * N + P + 1
 
 
@@ -276,8 +280,7 @@ def sensor_state_size(N):
 def _sensor_views(sens, N):
     """(offset o^ (N), noise std s^ (N), [samples], history (D, N) newest first, predictions
     (P, N), mean squared errors (P,), [initialised]): views of the sensor state."""
-    P = RESPONSE_DELAYS.shape[0] * RESPONSE_LAGS_S.shape[0]
-    D = RESPONSE_DELAYS.max() + 1
+    P, D = RESPONSES, HISTORY
     o = 2 * N + 1
     hist = sens[o : o + D * N].reshape((D, N))
     o += D * N
@@ -352,7 +355,8 @@ def update_capacity(capacity, limits, sent_prev, sensed, detect, rate, dt, mode,
         delivered = abs(signed)
         expected = pred[best, k]
         # the shortfall to the least that any response the data has not ruled out expected
-        short = abs(expected) - delivered
+        # (the best one among them)
+        short = math.inf
         for p in range(err.shape[0]):
             if err[p] <= RESPONSE_CONSISTENT * err[best]:
                 short = min(short, abs(pred[p, k]) - delivered)
@@ -470,7 +474,7 @@ class AllocatedController(Controller):
         self.sent_prev: Array | None = None
         self.calib_steps = calibration_steps(settings, self.control_period_s)
         self.coulomb, self.viscous = settings.friction(self.team.N)
-        self.compensates = bool(np.any(self.coulomb != 0) or np.any(self.viscous != 0))
+        self.compensates = settings.compensates
         self.sensors: Array = np.zeros(sensor_state_size(self.team.N))
 
     # -- the wrapped controller's interface --------------------------------------------
