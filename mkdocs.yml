@@ -41,6 +41,7 @@ nav:
       - Comparison: compare.md
       - Campaigns and tuning: campaigns-and-tuning.md
       - Arms that differ from their model: realism.md
+      - Faults without torque sensors: faults-without-sensors.md
   - Speed: speed.md
   - Design notes: design.md
   - Results:

@@ -312,6 +312,22 @@ EQUAL_RUNS = {
             + "]",
         ],
     ),
+    "rigid-chain-observed-dead-joint": (
+        "paper",
+        [
+            "controller={kind: rigid_chain, allocation: observed, allocation_calibration_s: 0.1}",
+            DIST + "[{kind: joint_failure, arm: 0, joint: 2, mode: free, t_start_s: 0.25, "
+            "t_end_s: 0.45}]",
+        ],
+    ),
+    "rigid-chain-observed-bias-accommodated": (
+        "paper",
+        [
+            "controller={kind: rigid_chain, allocation: observed, allocation_calibration_s: 0.1}",
+            DIST + "[{kind: torque_bias, arm: 0, joint: 2, bias_nm: -3.0, t_start_s: 0.25, "
+            "t_end_s: 0.45}]",
+        ],
+    ),
     "decentralized-limits-allocation": (
         "mixed",
         ["controller.kind=decentralized", "controller.allocation=limits", DIST + "[]"],
@@ -414,6 +430,13 @@ def test_compiled_loop_equals_python_loop(run):
         status = b["alloc_status"]
         assert (status > 0).any() == ("limits" not in run)
         assert (status == 2).any() == ("infeasible" in run)
+    if "observed" in run:  # the fault estimator isolated the faulty joint, and only it
+        fe = b["fault_estimate"]
+        assert np.abs(fe[:, 2]).max() > 1.0
+        assert np.abs(np.delete(fe, 2, axis=1)).max() == 0.0
+    if "accommodated" in run:  # the bias found to add torque and cancelled from the command
+        cancel = b["tau_sent"][:, 2] - b["tau_cmd"][:, 2]
+        assert np.abs(cancel - 3.0).min() < 0.1
     if run == "mixed-plant-hooks":
         assert np.nanmax(b["contact_force"]) > 1.0  # the obstacle struck
         assert np.abs(b["load_wrench_ext"]).max() == 3.0
@@ -498,6 +521,7 @@ def test_bench_writes_the_promised_keys(monkeypatch):
     assert res["realtime_factor_allocation"] > 0
     assert res["realtime_factor_rigid_chain"] > 0
     assert res["realtime_factor_lab"] > 0
+    assert res["realtime_factor_observed"] > 0
     assert [r["n_arms"] for r in res["closed_loop_by_n"]] == [2, 3, 4]
     assert res["closed_loop"]["simulated_s"] == pytest.approx(0.2)
     assert "cpu" in res["machine"] and "mujoco" in res["versions"]

@@ -169,7 +169,8 @@ def test_the_builtin_scene_sets_are_labelled_and_share_no_run():
     roles = {n: T.load_targets(n).role for n in T.builtin_targets()}
     assert roles == {"rigid-chain": "selection", "rigid-chain-more": "selection",
                      "rigid-chain-heldout": "held-out", "rigid-chain-lab": "selection",
-                     "rigid-chain-lab-heldout": "held-out"}  # fmt: skip
+                     "rigid-chain-lab-heldout": "held-out", "observed": "selection",
+                     "observed-heldout": "held-out"}  # fmt: skip
     keys: dict[str, str] = {}
     for name in roles:
         mine: dict[str, str] = {}
@@ -201,3 +202,24 @@ def test_a_row_of_absolute_bounds_runs_no_reference_and_counts_detections(tmp_pa
     assert cells["u"]["holds"] is False and cells["u"]["over"] == ["a_pos"]
     with pytest.raises(ConfigError, match="max_ratio"):
         T.load_targets(str(_file(tmp_path, [{**spec, "max_pos_m": None}])))
+
+
+def test_a_row_bounds_the_peak_and_the_detections_not_of_the_fault(tmp_path):
+    """max_peak_pos_m bounds the test run's peak in every window; max_wrong_detections the
+    detections that are not of the run's joint fault; a missing value fails the claim."""
+    spec = {"label": "r", "windows": ["a"], "max_pos_m": 1e-3, "max_peak_pos_m": 2e-3,
+            "max_wrong_detections": 0,
+            "scenes": [{"scenario": "paper-nominal", "label": s,
+                        "set": [f"team.load_height_m={0.34 + 0.01 * i}"]}
+                       for i, s in enumerate(["p", "q", "u", "v"])]}  # fmt: skip
+    t = T.load_targets(str(_file(tmp_path, [spec])))
+    runs = T.plan(t)
+    rows = [{**_row("r", "p", "test", 5e-4, 1e-3), "peak_pos_a_m": 1e-3, "wrong_detections": "0"},
+            {**_row("r", "q", "test", 5e-4, 1e-3), "peak_pos_a_m": 3e-3, "wrong_detections": "0"},
+            {**_row("r", "u", "test", 5e-4, 1e-3), "peak_pos_a_m": 1e-3, "wrong_detections": "1"},
+            {**_row("r", "v", "test", 5e-4, 1e-3), "peak_pos_a_m": 1e-3}]  # fmt: skip
+    cells = {c["scene"]: c for c in T.score(t, _keyed(rows, runs), runs)}
+    assert cells["p"]["holds"] is True
+    assert cells["q"]["holds"] is False and cells["q"]["over"] == ["a_peak_pos"]
+    assert cells["u"]["holds"] is False and cells["u"]["over"] == ["wrong_detections"]
+    assert cells["v"]["holds"] is False and cells["v"]["missing"] == ["wrong_detections"]

@@ -235,3 +235,39 @@
   edits:
     - {file: control/allocation.py, old: "tau[k] += coulomb[k] * math.tanh(dq[k] / eps) + viscous[k] * dq[k]", new: "tau[k] -= coulomb[k] * math.tanh(dq[k] / eps) + viscous[k] * dq[k]"}
   tests: ["tests/test_realism.py::test_friction_compensation_is_the_same_in_both_loops_and_checks_its_lists"]
+- id: observer-residual-sign
+  kind: flipped sign
+  why: the fault estimator's residual adds the sent torque's load-space effect instead of subtracting it
+  edits:
+    - {file: control/fault_observer.py, old: "acc -= Ap[a, k] * sent_prev[k]", new: "acc += Ap[a, k] * sent_prev[k]"}
+  tests: ["tests/test_fault_observer.py::test_a_dead_joint_on_the_rigid_chain_plant_is_isolated_and_estimated"]
+- id: observer-no-isolation-margin
+  kind: dropped term
+  why: the bank isolates whichever joint explains most, however close the next one comes
+  edits:
+    - {file: control/fault_observer.py, old: "and E0 - second >= margin * (E0 - best_E)", new: "and True"}
+  tests: ["tests/test_fault_observer.py::test_a_load_wrench_or_a_payload_error_is_not_a_joint_fault"]
+- id: observer-no-shortfall-test
+  kind: dropped term
+  why: a joint that delivers more than it is sent is taken as a fault to bound
+  edits:
+    - {file: control/fault_observer.py, old: "and abs(tau_k + f_hat) < abs(tau_k)", new: "and True"}
+  tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_is_found_estimated_and_cancelled"]
+- id: rigid-chain-terms-no-arm-inertia
+  kind: dropped term
+  why: the compiled M_t leaves out A B A^T (the arms' reflected inertia)
+  edits:
+    - {file: model/rigid_chain.py, old: "                Mt[a, e] += acc\n", new: "                pass\n"}
+  tests: ["tests/test_fault_observer.py::test_the_compiled_rigid_chain_terms_equal_the_readable_ones"]
+- id: accommodation-sign
+  kind: flipped sign
+  why: the accommodation adds the estimated bias to the command instead of cancelling it
+  edits:
+    - {file: control/allocation.py, old: "return min(limit, max(-limit, tau - f))", new: "return min(limit, max(-limit, tau + f))"}
+  tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_is_found_estimated_and_cancelled"]
+- id: accommodation-dropped-compiled
+  kind: dropped term
+  why: the compiled loop finds the bias but never cancels it (the Python loop does)
+  edits:
+    - {file: sim/compiled.py, old: "tau[kf] = accommodate(tau[kf], row[o + kf], limits[kf])", new: "pass"}
+  tests: ["tests/test_compiled.py::test_compiled_loop_equals_python_loop"]

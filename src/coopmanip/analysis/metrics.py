@@ -141,18 +141,23 @@ def window_metrics(log: Any, windows: dict[str, tuple[float, float]]) -> dict[st
 
 
 def fault_detections(log: Any) -> list[dict[str, Any]]:
-    """The allocation layer's detection events of a run: each time a joint's bound (logged
-    ``tau_hi``) drops below its actuator limit after being at it (the limits:
-    ``meta['torque_limits']``; the first step counts as "at it"). One event per fault found:
-    while a joint stays tightened (its bound growing back, re-tightened) it is one event.
-    [{"t_s", "joint" (team index), "arm", "arm_joint"}], in time order; [] without the layer's
-    sensed mode or without the limits in the log."""
+    """The allocation layer's detection events of a run: each time a joint becomes flagged
+    after not being flagged (the first step counts as not flagged). A joint is flagged while
+    its bound (logged ``tau_hi``) is below its actuator limit (the limits:
+    ``meta['torque_limits']``) or while the observed mode's fault estimator holds it isolated
+    (a nonzero logged ``fault_estimate``: a fault that adds torque is accommodated, not
+    bounded). One event per fault found: while a joint stays flagged (its bound growing back,
+    re-tightened) it is one event. [{"t_s", "joint" (team index), "arm", "arm_joint"}], in
+    time order; [] without the layer's sensed or observed mode or without the limits in the
+    log."""
     limits = log.meta.get("torque_limits")
     if limits is None or "tau_hi" not in log.data or len(log["t"]) == 0:
         return []
     hi = np.asarray(log["tau_hi"], float)
     lim = np.asarray(limits, float)
     tight = hi < lim * (1.0 - 1e-12)
+    if "fault_estimate" in log.data:
+        tight = tight | (np.asarray(log["fault_estimate"], float) != 0.0)
     prev = np.vstack([np.zeros((1, tight.shape[1]), bool), tight[:-1]])
     ks, js = np.nonzero(tight & ~prev)
     starts = list(log.meta.get("arm_starts", [0]))
@@ -161,4 +166,59 @@ def fault_detections(log: Any) -> list[dict[str, Any]]:
     for k, j in sorted(zip(ks.tolist(), js.tolist(), strict=True)):
         arm = max(i for i, s in enumerate(starts) if s <= j)
         out.append({"t_s": float(t[k]), "joint": j, "arm": arm, "arm_joint": j - starts[arm]})
+    return out
+
+
+#: the joint faults a diagnosis is scored for, and the sign that turns each one's logged
+#: ``dist_effect`` (coopmanip.torque_rules) into the fault f (the joint delivers sent + f)
+FAULT_SIGN = {"torque_saturation": -1.0, "joint_failure": -1.0, "torque_bias": 1.0}
+FALSE_ALARM_GRACE_S = 0.1  # a detection this soon after a fault's end still belongs to it
+
+
+def fault_diagnosis(
+    log: Any, detections: list[dict[str, Any]], faults: list[tuple[str, int, float, float]]
+) -> dict[str, Any]:
+    """How the run's fault detection did (theory §13), for a run with at most one joint fault
+    ``faults`` = [(kind, team joint index, t_start_s, t_end_s)] (kinds of FAULT_SIGN):
+
+    detected: a detection in [t_start, t_end); isolated_joint: the joint of the first one (team
+    index; None without); detection_delay_s: its time from the onset; estimate_error_nm: the
+    RMS, over the steps of the window in which the estimator held that joint isolated (a
+    nonzero ``fault_estimate``, the observed mode), of f^ against the fault of the period it
+    estimates (the previous step's f, from ``dist_effect``); None without such steps (the
+    sensed mode has no estimate); false_alarm: a detection outside [t_start, t_end + grace),
+    or any detection in a run without a joint fault; wrong_detections: how many detections
+    were not of the faulty joint in its window (every one without a joint fault). With more
+    than one joint fault nothing is scored (all None)."""
+    keys = ("detected", "isolated_joint", "detection_delay_s", "estimate_error_nm", "false_alarm",
+            "wrong_detections")  # fmt: skip
+    out: dict[str, Any] = dict.fromkeys(keys)
+    if len(faults) > 1:
+        return out
+    if not faults:
+        out["false_alarm"] = bool(detections)
+        out["wrong_detections"] = len(detections)
+        return out
+    kind, j, t0, t1 = faults[0]
+    inside = [d for d in detections if t0 <= d["t_s"] < t1]
+    out["detected"] = bool(inside)
+    if inside:
+        out["isolated_joint"] = int(inside[0]["joint"])
+        out["detection_delay_s"] = float(inside[0]["t_s"] - t0)
+
+    def of_the_fault(d: dict[str, Any]) -> bool:
+        return t0 <= d["t_s"] < t1 + FALSE_ALARM_GRACE_S
+
+    out["false_alarm"] = not all(of_the_fault(d) for d in detections)
+    out["wrong_detections"] = sum(
+        1 for d in detections if not (of_the_fault(d) and d["joint"] == j)
+    )
+    if "fault_estimate" in log.data and len(log["t"]) > 1:
+        t = np.asarray(log["t"], float)
+        fe = np.asarray(log["fault_estimate"], float)[:, j]
+        f = FAULT_SIGN[kind] * np.asarray(log["dist_effect"], float)[:, j]
+        ks = np.nonzero((t >= t0) & (t < t1) & (fe != 0.0))[0]
+        ks = ks[ks >= 1]
+        if len(ks):
+            out["estimate_error_nm"] = float(np.sqrt(np.mean((fe[ks] - f[ks - 1]) ** 2)))
     return out

@@ -69,14 +69,15 @@ from pydantic import Field
 from ..config import Strict
 from ..errors import ConfigError
 from ..geometry import Array
-from ..model.rigid_chain import internal_wrench_basis
+from ..model.rigid_chain import internal_wrench_basis, rigid_chain_terms
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .base import CompiledLaw, Controller, ControllerInternal
+from .fault_observer import load_weights, observe_faults, observer_state_size, release
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
-ALLOCATION_MODES = ("none", "limits", "sensed")
-MODE_CODES = {"none": 0, "limits": 1, "sensed": 2}
+ALLOCATION_MODES = ("none", "limits", "sensed", "observed")
+MODE_CODES = {"none": 0, "limits": 1, "sensed": 2, "observed": 3}
 STATUS_NONE, STATUS_CORRECTED, STATUS_LEAST_VIOLATION = 0, 1, 2
 LEAST_VIOLATION_REG = 1e-6  # weight of |D z|^2_W beside |s|^2_W when infeasible
 _DAQP_OPTIMAL = (1, 2)  # DAQP's exit flags for an optimal (2: soft-optimal) solution
@@ -85,11 +86,12 @@ _DAQP_OPTIMAL = (1, 2)  # DAQP's exit flags for an optimal (2: soft-optimal) sol
 class WithAllocation(Strict):
     """The allocation layer's keys, common to every controller kind's configuration."""
 
-    allocation: Literal["none", "limits", "sensed"] = Field(
+    allocation: Literal["none", "limits", "sensed", "observed"] = Field(
         "none",
         description="torque allocation after the controller (coopmanip.control.allocation): "
         "none; limits (the actuator limits as bounds); sensed (bounds from the joint torque "
-        "sensors)",
+        "sensors); observed (bounds from the fault estimator on the load's motion, no torque "
+        "sensors: coopmanip.control.fault_observer)",
     )
     allocation_detect_nm: float = Field(
         0.02, ge=0, description="shortfall [N m] that marks a joint as unable to deliver"
@@ -113,6 +115,28 @@ class WithAllocation(Strict):
         allow_inf_nan=False,
         description="time constant [s] of the online offset tracking on healthy joints (0: off)",
     )
+    allocation_window_s: float = Field(
+        0.01,
+        gt=0,
+        le=1.0,
+        allow_inf_nan=False,
+        description="observed mode: the fault estimator's window [s] (onsets within it are tested)",
+    )
+    allocation_baseline_s: float = Field(
+        0.05,
+        ge=0,
+        le=10.0,
+        allow_inf_nan=False,
+        description="observed mode: time constant [s] of the residual's baseline (the model's "
+        "slowly varying error, learned from the samples leaving the window; 0: none)",
+    )
+    allocation_isolation_margin: float = Field(
+        3.0,
+        ge=1,
+        allow_inf_nan=False,
+        description="observed mode: the second-best joint hypothesis must leave this many times "
+        "the unexplained energy of the best",
+    )
 
     friction_coulomb_nm: float | list[float] = Field(
         0.0,
@@ -134,6 +158,9 @@ class WithAllocation(Strict):
             self.allocation_calibration_s,
             self.allocation_n_sigma,
             self.allocation_track_s,
+            self.allocation_window_s,
+            self.allocation_isolation_margin,
+            self.allocation_baseline_s,
             _per_joint(self.friction_coulomb_nm),
             _per_joint(self.friction_viscous_nms),
             self.friction_smoothing_rad_s,
@@ -165,7 +192,10 @@ class AllocationSettings:
         detect_nm: a joint that delivered less than commanded by more than this [N m] is taken
             as unable to deliver more (keep it above the sensor noise).
         recover_nm_per_s: rate [N m/s] at which a tightened capacity grows back to its limit.
-        calibration_s / n_sigma / track_s: the sensors' calibration (module docstring).
+        calibration_s / n_sigma / track_s: the sensors' calibration (module docstring);
+            observed: calibration_s and n_sigma are the fault estimator's noise calibration.
+        window_s / isolation_margin / baseline_s: the observed mode's fault estimator
+            (coopmanip.control.fault_observer).
         friction_coulomb_nm / friction_viscous_nms / friction_smoothing_rad_s: the friction
             compensation added to the controller's command before the allocation, c tanh(dq /
             eps) + v dq per joint at the measured rates (one value: every joint).
@@ -177,6 +207,9 @@ class AllocationSettings:
     calibration_s: float = 0.5
     n_sigma: float = 6.0
     track_s: float = 5.0
+    window_s: float = 0.01
+    isolation_margin: float = 3.0
+    baseline_s: float = 0.05
     friction_coulomb_nm: tuple[float, ...] = (0.0,)
     friction_viscous_nms: tuple[float, ...] = (0.0,)
     friction_smoothing_rad_s: float = 0.05
@@ -218,6 +251,20 @@ class AllocationSettings:
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ConfigError(f"controller.allocation_{name}", v, "a finite value >= 0")
+        if not (np.isfinite(self.window_s) and 0 < self.window_s <= 1):
+            raise ConfigError(
+                "controller.allocation_window_s", self.window_s, "0 < window <= 1 [s]"
+            )
+        if not (np.isfinite(self.baseline_s) and 0 <= self.baseline_s <= 10):
+            raise ConfigError(
+                "controller.allocation_baseline_s", self.baseline_s, "0 <= value <= 10 [s]"
+            )
+        if not (np.isfinite(self.isolation_margin) and self.isolation_margin >= 1):
+            raise ConfigError(
+                "controller.allocation_isolation_margin",
+                self.isolation_margin,
+                "a finite ratio >= 1",
+            )
 
 
 @njit(cache=True)
@@ -249,8 +296,9 @@ def internal_torque_map(J, offs, r):
     return D
 
 
-ACONST_HEAD = 7  # the layer's constants before the limits: mode, detect, recover, calibration
-#                 steps, n_sigma, track_s, friction smoothing (0: no compensation)
+ACONST_HEAD = 10  # the layer's constants before the limits: mode, detect, recover, calibration
+#                 steps, n_sigma, track_s, friction smoothing (0: no compensation), the fault
+#                 estimator's window [steps], isolation margin and baseline [steps]
 #                 (Controller.compiled_allocation); after the limits: Coulomb (N), viscous (N)
 
 # The actuators' responses the layer chooses among (module docstring): a delay of whole control
@@ -267,6 +315,66 @@ RESPONSE_CONSISTENT = 2.0  # a response whose error is within this factor of the
 def calibration_steps(settings: AllocationSettings, control_period_s: float) -> int:
     """How many control periods the sensors' calibration takes."""
     return int(round(settings.calibration_s / control_period_s))
+
+
+def window_steps(settings: AllocationSettings, control_period_s: float) -> int:
+    """How many samples the fault estimator's window holds (at least 1)."""
+    return max(1, int(round(settings.window_s / control_period_s)))
+
+
+@njit(cache=True)
+def layer_state_size(N, W):
+    """The layer's state after capacity, last sent and its flag: the sensed mode's sensor state
+    and the observed mode's fault estimator (coopmanip.control.fault_observer)."""
+    return sensor_state_size(N) + observer_state_size(N, W)
+
+
+@njit(cache=True)
+def accommodate(tau, f, limit):
+    """The command of a joint that adds f to what it is sent: tau - f, within +-limit."""
+    return min(limit, max(-limit, tau - f))
+
+
+@njit(cache=True)
+def observe_capacity(capacity, limits, obs, W, A, Mt, bt, v_L, sent_prev, M, detect, rate, dt,
+                     calib_steps, n_sigma, margin, baseline_steps, fault):  # fmt: skip
+    """The observed mode's step (module docstring of coopmanip.control.fault_observer):
+    advance the fault estimator ``obs`` with this step's rigid-chain terms A, M_t, b_t and
+    twist v_L (M: the load's inertia, for the metric), then the capacities (N,) in place. A
+    fault that bounds the isolated joint: its capacity is |d^| while it delivers short of what
+    it was sent by more than the threshold, and grows back otherwise; a fault that adds a
+    torque: the capacity stays at the limit and the caller cancels f^ from the command
+    (accommodation). Every other bound grows back toward its limit at ``rate``. The hypothesis
+    is released when the bound is back at its limit, or when an added torque has gone (|f^|
+    within the threshold). fault (N,) gets f^ over the last period at the isolated joint (it
+    delivered sent + f^), 0 elsewhere. Returns (the isolated joint or -1, whether to cancel
+    fault from the command)."""
+    settle = math.floor(CALIBRATION_SETTLE * calib_steps)
+    k, d_hat, thr, f_hat, adds = observe_faults(obs, W, A, Mt, bt, v_L, sent_prev,
+                                                load_weights(M), dt, calib_steps, settle,
+                                                n_sigma, detect, margin,
+                                                baseline_steps)  # fmt: skip
+    fault[:] = 0.0
+    for j in range(capacity.shape[0]):
+        if j != k:
+            capacity[j] = min(limits[j], capacity[j] + rate * dt)
+    if k < 0:
+        return -1, False
+    fault[k] = f_hat
+    if adds:
+        capacity[k] = limits[k]  # (a bound set before the fault was found to add torque)
+        if abs(f_hat) <= thr:
+            release(obs)
+            fault[k] = 0.0
+            return -1, False
+        return k, True
+    if abs(sent_prev[k]) - abs(d_hat) > thr:
+        capacity[k] = min(abs(d_hat), limits[k])
+    else:
+        capacity[k] = min(limits[k], capacity[k] + rate * dt)
+        if capacity[k] >= limits[k]:
+            release(obs)
+    return k, False
 
 
 @njit(cache=True)
@@ -432,7 +540,9 @@ class AllocationStep:
     """What the layer did at one control step (carried by the Command).
 
     tau_c (N,): the controller's command; lo, hi (N,): the bounds in force; status, slack_nm
-    as AllocationResult; h_int_cmd (6n,): the commanded internal wrench P_G h_c + N_G z."""
+    as AllocationResult; h_int_cmd (6n,): the commanded internal wrench P_G h_c + N_G z;
+    fault_estimate (N,): the observed mode's estimate f^ of the isolated joint's fault over the
+    last period (it delivered what was sent + f^), zeros elsewhere and in the other modes."""
 
     tau_c: Array
     lo: Array
@@ -440,6 +550,7 @@ class AllocationStep:
     status: int
     slack_nm: float
     h_int_cmd: Array
+    fault_estimate: Array
 
 
 class AllocatedController(Controller):
@@ -473,9 +584,19 @@ class AllocatedController(Controller):
         self.capacity: Array = self.limits.copy()
         self.sent_prev: Array | None = None
         self.calib_steps = calibration_steps(settings, self.control_period_s)
+        self.window = window_steps(settings, self.control_period_s)
+        self.baseline_steps = int(round(settings.baseline_s / self.control_period_s))
         self.coulomb, self.viscous = settings.friction(self.team.N)
         self.compensates = settings.compensates
-        self.sensors: Array = np.zeros(sensor_state_size(self.team.N))
+        self.sensors: Array = np.zeros(layer_state_size(self.team.N, self.window))
+        if settings.mode == "observed" and any(
+            sl.stop - sl.start != 6 for sl in self.team.arm_slices
+        ):
+            raise ConfigError(
+                "controller.allocation",
+                "observed",
+                "a team of 6-DoF arms (the fault estimator works on the rigid chain, theory §11)",
+            )
 
     # -- the wrapped controller's interface --------------------------------------------
     @property
@@ -514,6 +635,7 @@ class AllocatedController(Controller):
         head = [float(self.mode_code), st.detect_nm, st.recover_nm_per_s]
         head += [float(self.calib_steps), st.n_sigma, st.track_s]
         head += [st.friction_smoothing_rad_s if self.compensates else 0.0]
+        head += [float(self.window), st.isolation_margin, float(self.baseline_steps)]
         return head, self.capacity, self.sensors
 
     def compiled_friction(self) -> tuple[Array, Array]:
@@ -533,7 +655,7 @@ class AllocatedController(Controller):
     def reset_allocation(self) -> None:
         self.capacity = self.limits.copy()
         self.sent_prev = None
-        self.sensors = np.zeros(sensor_state_size(self.team.N))
+        self.sensors = np.zeros(layer_state_size(self.team.N, self.window))
 
     @property
     def mode_code(self) -> int:
@@ -551,7 +673,23 @@ class AllocatedController(Controller):
             friction_compensation(tau_c, s.dq, self.coulomb, self.viscous,
                                   st.friction_smoothing_rad_s)  # fmt: skip
         mode = self.mode_code
-        if mode == 2:
+        N = self.team.N
+        fault = np.zeros(N)
+        tau_in = tau_c.copy()  # what the allocation starts from (tau_c: logged as commanded)
+        if mode == 3:
+            st = self.settings
+            A, Mt, bt = rigid_chain_terms(self.team.arm_offsets, q.M, q.b_L, q.G, q.J, q.dJ,
+                                          q.B, q.b_R, q.r, s.v_L, s.dq)  # fmt: skip
+            sent = np.zeros(N) if self.sent_prev is None else self.sent_prev
+            k, cancel = observe_capacity(
+                self.capacity, self.limits, self.sensors[sensor_state_size(N) :], self.window,
+                A, Mt, bt, s.v_L, sent, q.M, st.detect_nm, st.recover_nm_per_s,
+                self.control_period_s, self.calib_steps, st.n_sigma, st.isolation_margin,
+                self.baseline_steps, fault,
+            )  # fmt: skip
+            if cancel:  # accommodation: the added torque cancelled, within the joint's limit
+                tau_in[k] = accommodate(tau_in[k], fault[k], self.limits[k])
+        elif mode == 2:
             if s.tau_sensed is None:
                 raise ConfigError(
                     "controller.allocation",
@@ -563,18 +701,19 @@ class AllocatedController(Controller):
                 update_capacity(
                     self.capacity, self.limits, self.sent_prev, s.tau_sensed,
                     st.detect_nm, st.recover_nm_per_s, self.control_period_s, mode,
-                    self.sensors, self.calib_steps, st.n_sigma, st.track_s,
+                    self.sensors[: sensor_state_size(N)], self.calib_steps, st.n_sigma,
+                    st.track_s,
                 )  # fmt: skip
         elif mode == 1:
             self.capacity[:] = self.limits
         h_int = cmd.h_c - q.G_pinv @ (q.G @ cmd.h_c)  # P_G h_c
-        if mode != 0 and breaks_bounds(tau_c, self.capacity):
+        if mode != 0 and breaks_bounds(tau_in, self.capacity):
             D = internal_torque_map(q.J, self.team.arm_offsets, q.r)
-            res = solve_allocation(tau_c, D, -self.capacity, self.capacity, self.limits)
+            res = solve_allocation(tau_in, D, -self.capacity, self.capacity, self.limits)
             h_int = h_int + internal_wrench_basis(q.r) @ res.z
             tau, status, slack = res.tau, res.status, res.slack_nm
         else:
-            tau, status, slack = tau_c, STATUS_NONE, 0.0
+            tau, status, slack = tau_in, STATUS_NONE, 0.0
         if status == STATUS_LEAST_VIOLATION:  # no wind-up (module docstring)
             de_I = np.zeros_like(de_I)
             du = np.zeros_like(du)
@@ -582,6 +721,6 @@ class AllocatedController(Controller):
         cmd.tau = tau
         cmd.u_c = np.concatenate([cmd.h_c, tau])
         cmd.allocation = AllocationStep(
-            tau_c, -self.capacity.copy(), self.capacity.copy(), status, slack, h_int
+            tau_c, -self.capacity.copy(), self.capacity.copy(), status, slack, h_int, fault
         )
         return cmd, de_I, du

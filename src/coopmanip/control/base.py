@@ -175,11 +175,10 @@ class Controller(abc.ABC):
         return f"has no compiled form for {type(self).__name__}"
 
     def compiled_allocation(self) -> tuple[list[float], Array | None, Array | None]:
-        """The allocation layer's constants for the compiled loop: ([mode, detect_nm,
-        recover_nm_per_s, calibration steps, n_sigma, track_s] (coopmanip.control.allocation.
-        ACONST_HEAD values), capacity (N,) or None, sensor calibration (2N + 1,) or None). No
-        layer: mode 0."""
-        return [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], None, None
+        """The allocation layer's constants for the compiled loop: (the ACONST_HEAD values of
+        coopmanip.control.allocation, capacity (N,) or None, the layer's state or None). No
+        layer: mode 0 (a window of 1 sample: the state's layout needs one)."""
+        return [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0], None, None
 
     def compiled_friction(self) -> tuple[Array, Array]:
         """The friction compensation's (Coulomb, viscous) per joint (no layer: zeros)."""

@@ -14,11 +14,12 @@ and top-level ``realtime_factor`` and ``closed_loop_over_plant`` for the paper s
 end (compiled loop, full logging; median of ``repeats`` runs after a warm-up run), with the
 Python loop's figure beside it (``realtime_factor_python_loop``), the same scene with the
 sensed allocation (``realtime_factor_allocation``), with the rigid-chain law
-(``realtime_factor_rigid_chain``) and on ``lab`` arms and sensors (``realtime_factor_lab``,
-coopmanip.plant.realism), and the compiled loop's real-time factor per team size
-(``closed_loop_by_n``). Timing is wall-clock
-(perf_counter_ns) per call after a warm-up; machines are shared, so compare numbers from one
-run, not across runs.
+(``realtime_factor_rigid_chain``), on ``lab`` arms and sensors (``realtime_factor_lab``,
+coopmanip.plant.realism) and with the rigid-chain law and the observed allocation, the fault
+estimator without torque sensors (``realtime_factor_observed``), and the compiled loop's
+real-time factor per team size (``closed_loop_by_n``). Timing is wall-clock (perf_counter_ns)
+per call after a warm-up; machines are shared, so compare numbers from one run, not across
+runs.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from __future__ import annotations
 import os
 import platform
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -227,34 +229,32 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
     from ..sim.build import build
 
     sc = _paper(duration_s)
-    # the same with the sensed allocation layer: the QP runs at every step of the saturation
-    sc_alloc = load_scenario_copy(sc, "sensed")
-    # and the rigid-chain adaptive law (coopmanip.control.rigid_chain) in its place
-    sc_rc = _with_controller(sc, {"kind": "rigid_chain"})
-    # and on lab arms (coopmanip.plant.realism): friction, lag, delay, sensors through copies
-    sc_lab = _on_lab_arms(sc)
-    _timed_run(_paper(0.5), "compiled")  # warm-up: numba's cache, allocator, branch history
-    _timed_run(load_scenario_copy(_paper(0.5), "sensed"), "compiled")
-    _timed_run(_with_controller(_paper(0.5), {"kind": "rigid_chain"}), "compiled")
-    _timed_run(_on_lab_arms(_paper(0.5)), "compiled")
-    walls, walls_alloc, walls_rc, walls_lab, steps, diverged = [], [], [], [], 0, False
+    variants: dict[str, Callable[[Any], Any]] = {
+        "": lambda x: x,
+        # the same with the sensed allocation layer: the QP runs at every step of the saturation
+        "allocation": lambda x: load_scenario_copy(x, "sensed"),
+        # the rigid-chain adaptive law (coopmanip.control.rigid_chain) in its place
+        "rigid_chain": lambda x: _with_controller(x, {"kind": "rigid_chain"}),
+        # lab arms (coopmanip.plant.realism): friction, lag, delay, sensors through copies
+        "lab": _on_lab_arms,
+        # the rigid-chain law with the observed allocation (the fault estimator, theory §13)
+        "observed": lambda x: _with_controller(
+            x, {"kind": "rigid_chain", "allocation": "observed"}
+        ),
+    }
+    for make in variants.values():  # warm-up: numba's cache, allocator, branch history
+        _timed_run(make(_paper(0.5)), "compiled")
+    walls: dict[str, list[float]] = {k: [] for k in variants}
+    nsteps: dict[str, int] = {}
+    diverged = False
     for _ in range(max(1, repeats)):  # interleaved, so that a slow spell hits all alike
-        wall, steps, div = _timed_run(sc, "compiled")
-        walls.append(wall)
-        diverged |= div
-        wall_a, steps_a, div = _timed_run(sc_alloc, "compiled")
-        walls_alloc.append(wall_a)
-        diverged |= div
-        wall_r, steps_r, div = _timed_run(sc_rc, "compiled")
-        walls_rc.append(wall_r)
-        diverged |= div
-        wall_l, steps_l, div = _timed_run(sc_lab, "compiled")
-        walls_lab.append(wall_l)
-        diverged |= div
-    wall = float(np.median(walls))
-    wall_alloc = float(np.median(walls_alloc))
-    wall_rc = float(np.median(walls_rc))
-    wall_lab = float(np.median(walls_lab))
+        for key, make in variants.items():
+            w, n, div = _timed_run(make(sc), "compiled")
+            walls[key].append(w)
+            nsteps[key] = n
+            diverged |= div
+    med = {k: float(np.median(v)) for k, v in walls.items()}
+    wall, steps = med[""], nsteps[""]
     wall_py, steps_py, _ = _timed_run(sc, "python")
     # the floor: the same number of bare MuJoCo steps from the same start
     b2 = build(sc)
@@ -269,16 +269,12 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
         "realtime_factor": steps * sc.control_period_s / wall,
         "closed_loop_over_plant": wall / bare,
         "realtime_factor_python_loop": steps_py * sc.control_period_s / wall_py,
-        "realtime_factor_allocation": steps_a * sc.control_period_s / wall_alloc,
-        "realtime_factor_rigid_chain": steps_r * sc.control_period_s / wall_rc,
-        "realtime_factor_lab": steps_l * sc.control_period_s / wall_lab,
+        **{f"realtime_factor_{k}": nsteps[k] * sc.control_period_s / med[k] for k in variants if k},
         "closed_loop": {
             "simulated_s": steps * sc.control_period_s,
             "wall_s": wall,
-            "wall_s_runs": walls,
-            "wall_s_runs_allocation": walls_alloc,
-            "wall_s_runs_rigid_chain": walls_rc,
-            "wall_s_runs_lab": walls_lab,
+            "wall_s_runs": walls[""],
+            **{f"wall_s_runs_{k}": walls[k] for k in variants if k},
             "us_per_control_step": wall / steps * 1e6,
             "us_per_control_step_python_loop": wall_py / steps_py * 1e6,
             "us_per_bare_plant_step": bare / steps * 1e6,
@@ -304,7 +300,8 @@ def format_table(res: dict[str, Any]) -> str:
         f"(ratio {res['closed_loop_over_plant']:.1f}); with the sensed allocation layer "
         f"{res['realtime_factor_allocation']:.1f}; the rigid-chain adaptive law "
         f"{res['realtime_factor_rigid_chain']:.1f}; on lab arms (plant.realism=lab) "
-        f"{res['realtime_factor_lab']:.1f}"
+        f"{res['realtime_factor_lab']:.1f}; the rigid-chain law with the observed allocation "
+        f"{res['realtime_factor_observed']:.1f}"
     )
     by_n = ", ".join(
         f"n={r['n_arms']}: {r['realtime_factor']:.1f}" for r in res.get("closed_loop_by_n", [])

@@ -213,8 +213,31 @@ def run_one(c: Campaign, i: int, controller: str, peak: list[float]) -> dict[str
         "rms_att_rad": w.get("rms_att_error_rad"),
         "peak_pos_m": w.get("peak_pos_error_m"),
         "success": succeeded(bool(m["diverged"]), rms, c.success_rms_m),
+        # the fault detection (the allocation's sensed and observed modes; theory §13)
+        **_diagnosis(m, sum(joints[: d["arm"]]) + d["joint"]),
         "wall_time_s": m["wall_time_s"],
         "run_key": run_key(sc),
+    }
+
+
+DIAGNOSIS_COLUMNS = ("detected", "isolated_joint", "detection_delay_s", "estimate_error_nm",
+                     "false_alarm")  # fmt: skip
+
+
+def _diagnosis(m: dict[str, Any], joint_index: int) -> dict[str, Any]:
+    """The row's detection columns (coopmanip.analysis.metrics.fault_diagnosis): detected,
+    isolated_joint (team index, -1: none), detection_delay_s and estimate_error_nm (None:
+    none), false_alarm, and isolated_correctly (the isolated joint is the faulty one)."""
+    diag = m.get("fault_diagnosis") or {}
+    iso = diag.get("isolated_joint")
+    return {
+        "fault_joint_index": joint_index,
+        "detected": bool(diag.get("detected") or False),
+        "isolated_joint": -1 if iso is None else int(iso),
+        "isolated_correctly": iso is not None and int(iso) == joint_index,
+        "detection_delay_s": diag.get("detection_delay_s"),
+        "estimate_error_nm": diag.get("estimate_error_nm"),
+        "false_alarm": bool(diag.get("false_alarm") or False),
     }
 
 
@@ -416,6 +439,51 @@ def statistics(rows: list[dict[str, Any]], controllers: list[str], kinds: list[s
     return out
 
 
+def detection_statistics(
+    rows: list[dict[str, Any]], controllers: list[str], kinds: list[str]
+) -> list[dict]:
+    """summary.md's second table: per controller that detected or alarmed at all, and per
+    fault kind, the share of faults detected, of detected faults isolated to the faulty joint,
+    the median and p90 detection delay, the median estimate error (the observed mode's) and
+    the share of runs with a false alarm."""
+    out = []
+    for ctrl in controllers:
+        mine = [r for r in rows if r["controller"] == ctrl]
+        if not any(r.get("detected") or r.get("false_alarm") for r in mine):
+            continue
+        for kind in ("all", *kinds):
+            sel = [r for r in mine if kind in ("all", r["kind"])]
+            if not sel:
+                continue
+            det = [r for r in sel if r.get("detected")]
+            delay = np.array([r.get("detection_delay_s") for r in det], float)
+            err = np.array([r.get("estimate_error_nm") for r in det], float)
+            err = err[np.isfinite(err)]
+            out.append({
+                "controller": ctrl, "kind": kind, "runs": len(sel),
+                "detected": len(det) / len(sel),
+                "isolated_correctly": (sum(bool(r.get("isolated_correctly")) for r in det)
+                                       / len(det)) if det else float("nan"),
+                "median_delay_s": _quantile(delay, 50), "p90_delay_s": _quantile(delay, 90),
+                "median_estimate_error_nm": _quantile(err, 50),
+                "false_alarm": sum(bool(r.get("false_alarm")) for r in sel) / len(sel),
+            })  # fmt: skip
+    return out
+
+
+def _quantile(a: np.ndarray, p: float) -> float:
+    """The nearest-rank percentile p of a (NaN when a is empty)."""
+    return float(np.percentile(a, p, method="nearest")) if len(a) else float("nan")
+
+
+def _fmt_ms(v: float) -> str:
+    return "-" if not np.isfinite(v) else f"{v * 1e3:.3g}"
+
+
+def _fmt_share(v: float) -> str:
+    return "-" if not np.isfinite(v) else f"{v:.0%}"
+
+
 def _fmt_mm(v: float) -> str:
     return "div" if not np.isfinite(v) else f"{v * 1e3:.3g}"
 
@@ -439,6 +507,27 @@ def summarize(c: Campaign, rows: list[dict[str, Any]], out: Path) -> dict[str, P
             f"{st['ci_low']:.0%}-{st['ci_high']:.0%} | {_fmt_mm(st['median_rms_pos_m'])} | "
             f"{_fmt_mm(st['p90_rms_pos_m'])} |"
         )
+    det = detection_statistics(rows, list(c.controllers), list(c.faults.kinds))
+    if det:
+        lines += [
+            "",
+            "Fault detection (the allocation's sensed and observed modes): the share of faults "
+            "detected during their window, of those the share isolated to the faulty joint, "
+            "the delay from the onset, the observed mode's estimate error of the missing torque, "
+            "and the share of runs with a detection outside the fault's window (false alarm).",
+            "",
+            "| controller | fault | runs | detected | isolated correctly | median delay [ms] | "
+            "p90 delay [ms] | median estimate error [N m] | false alarms |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for st in det:
+            e = st["median_estimate_error_nm"]
+            lines.append(
+                f"| {st['controller']} | {st['kind']} | {st['runs']} | "
+                f"{_fmt_share(st['detected'])} | {_fmt_share(st['isolated_correctly'])} | "
+                f"{_fmt_ms(st['median_delay_s'])} | {_fmt_ms(st['p90_delay_s'])} | "
+                f"{'-' if not np.isfinite(e) else f'{e:.3g}'} | {_fmt_share(st['false_alarm'])} |"
+            )
     paths["summary.md"] = write_text_atomic(out / "summary.md", "\n".join(lines) + "\n")
     from ..analysis.figures import campaign_figures
 

@@ -9,7 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.metrics import fault_detections, window_metrics
+from ..analysis.metrics import fault_detections, fault_diagnosis, window_metrics
+from ..disturbances import JointFailure, TorqueBias, TorqueSaturation
 from ..io import write_json_atomic, write_text_atomic
 from ..runlog import RunLog
 from ..scenario.schema import Scenario, dump_scenario
@@ -49,6 +50,14 @@ def metrics_from_log(log: RunLog, sc: Scenario) -> dict[str, Any]:
         # the allocation layer's detection events (coopmanip.analysis.metrics.fault_detections)
         "fault_detections": fault_detections(log),
     }
+    # how the detection did against the run's joint fault (coopmanip.analysis.metrics)
+    starts = list(meta.get("arm_starts", [0]))
+    faults: list[tuple[str, int, float, float]] = [
+        (str(d.kind), starts[d.arm] + d.joint, d.t_start_s, d.t_end_s)
+        for d in sc.disturbances
+        if isinstance(d, TorqueSaturation | JointFailure | TorqueBias) and d.arm < len(starts)
+    ]
+    out["fault_diagnosis"] = fault_diagnosis(log, out["fault_detections"], faults)
     if out["diverged"]:
         out.update(
             diverged_at_s=meta.get("diverged_at_s"),

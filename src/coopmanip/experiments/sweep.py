@@ -96,7 +96,8 @@ def run_columns(windows: list[str]) -> list[str]:
     for w in windows:
         out += [f"rms_pos_{w}_m", f"peak_pos_{w}_m", f"rms_att_{w}_rad", f"peak_att_{w}_rad"]
         out += [f"rms_torque_{w}_nm"]
-    return out + ["fault_detections", "wall_time_s", "realtime_factor", "loop", KEY_FIELD]
+    return out + ["fault_detections", "wrong_detections", "wall_time_s", "realtime_factor",
+                  "loop", KEY_FIELD]  # fmt: skip
 
 
 def append_runs(
@@ -144,6 +145,8 @@ def run_cell(scenario: str, cell: dict[str, str], overrides: tuple[str, ...]) ->
         "loop": m.get("loop"),
         # the allocation layer's detection events (coopmanip.analysis.metrics.fault_detections)
         "fault_detections": len(m.get("fault_detections", [])),
+        # those not of the run's joint fault (coopmanip.analysis.metrics.fault_diagnosis)
+        "wrong_detections": (m.get("fault_diagnosis") or {}).get("wrong_detections"),
     }
     for w, v in m.get("windows", {}).items():
         row[f"rms_pos_{w}_m"] = v["rms_pos_error_m"]

@@ -90,6 +90,15 @@ class TargetRow(Strict):
     max_detections: int | None = Field(
         None, ge=0, description="bound on the test run's fault detections (e.g. 0: no false alarm)"
     )
+    max_wrong_detections: int | None = Field(
+        None,
+        ge=0,
+        description="bound on the test run's detections not of its joint fault (another "
+        "joint, or outside the fault's window; coopmanip.analysis.metrics.fault_diagnosis)",
+    )
+    max_peak_pos_m: float | None = Field(
+        None, gt=0, description="bound on the test variant's peak position error [m], every window"
+    )
     max_pos_m: float | None = Field(
         None, gt=0, description="bound on the test variant's RMS position error [m], every window"
     )
@@ -302,13 +311,21 @@ def score(t: Targets, rows: list[dict[str, str]], runs: list[dict[str, Any]]) ->
                     missing.append(name)
                 elif limit is not None and not x <= limit:
                     over.append(name)
-        detections = _f(a.get("fault_detections"))
-        cell["fault_detections"] = detections
-        if row.max_detections is not None:
-            if not math.isfinite(detections):
-                missing.append("fault_detections")
-            elif detections > row.max_detections:
-                over.append("fault_detections")
+            if row.max_peak_pos_m is not None:
+                peak = _f(a.get(f"peak_pos_{w}_m"))
+                if not math.isfinite(peak):
+                    missing.append(f"{w}_peak_pos")
+                elif not peak <= row.max_peak_pos_m:
+                    over.append(f"{w}_peak_pos")
+        for col, limit in (("fault_detections", row.max_detections),
+                           ("wrong_detections", row.max_wrong_detections)):  # fmt: skip
+            value = _f(a.get(col))
+            cell[col] = value
+            if limit is not None:
+                if not math.isfinite(value):
+                    missing.append(col)
+                elif value > limit:
+                    over.append(col)
         cell["ratios"] = ratios
         cell["missing"] = missing
         cell["over"] = over
@@ -330,8 +347,12 @@ def _bounds(row: TargetRow) -> str:
         parts.append(f"test RMS <= {pos} mm / {att} mrad")
     if row.floor_pos_m or row.floor_att_rad:
         parts.append(f"floor {1e3 * row.floor_pos_m:.3g} mm / {1e3 * row.floor_att_rad:.3g} mrad")
+    if row.max_peak_pos_m is not None:
+        parts.append(f"test peak <= {1e3 * row.max_peak_pos_m:.3g} mm")
     if row.max_detections is not None:
         parts.append(f"fault detections <= {row.max_detections}")
+    if row.max_wrong_detections is not None:
+        parts.append(f"detections not of the fault <= {row.max_wrong_detections}")
     return "; ".join(parts)
 
 
@@ -380,7 +401,7 @@ def summarize(t: Targets, out: Path, runs: list[dict[str, Any]] | None = None) -
             ratio_txt = "; ".join(
                 f"{w}: {rs[w + '_pos']['ratio']:.2f} / {rs[w + '_att']['ratio']:.2f}" for w in wins
             ) if row.max_ratio is not None else "-"  # fmt: skip
-            if row.max_detections is not None:
+            if row.max_detections is not None or row.max_wrong_detections is not None:
                 ratio_txt += f" (detections: {c['fault_detections']:.0f})"
             abs_txt = "; ".join(
                 f"{w}: {_mm(rs, w, 'test')}; {_mm(rs, w, 'reference')}"

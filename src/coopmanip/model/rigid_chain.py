@@ -21,9 +21,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..errors import ModelError
 from ..geometry import Array, skew
+from ..linalg import cross3, lu_solve
 from .team import TeamQuantities, TeamState
 
 
@@ -104,3 +106,61 @@ def rigid_chain(q: TeamQuantities, s: TeamState, arm_slices: list[slice]) -> Rig
     b_t = q.b_L + A @ (q.b_R + q.B @ (J_inv @ (dGv - q.dJ @ s.dq)))
     N_G = internal_wrench_basis(q.r)
     return RigidChain(A=A, M_t=0.5 * (M_t + M_t.T), b_t=b_t, N_G=N_G, D=q.J.T @ N_G, J_inv=J_inv)
+
+
+@njit(cache=True)
+def rigid_chain_terms(offs, M, b_L, G, J, dJ, B, b_R, r, v_L, dq):
+    """The compiled form of :func:`rigid_chain`'s A, M_t and b_t (held equal by
+    tests/test_fault_observer.py): offs (n+1,) arm column offsets, M (6, 6) and b_L (6,) the
+    load's inertia and bias, G (6, 6n), J and dJ (6n, N), B (N, N) (block-diagonal by arm),
+    b_R (N,), r (n, 3), v_L (6,) the load's world twist, dq (N,). Arm by arm, with
+    X_i = J_i^-1 G_i^T (the rows of A^T of arm i): A B A^T = sum X_i^T B_i X_i. Every J_i must
+    be square (6 joints); a singular one gives non-finite values (the caller's check)."""
+    n = offs.shape[0] - 1
+    N = dq.shape[0]
+    A = np.zeros((6, N))
+    Mt = M.copy()
+    bt = b_L.copy()
+    om = v_L[3:]
+    for i in range(n):
+        a0, a1 = offs[i], offs[i + 1]
+        m = a1 - a0
+        Ji = np.ascontiguousarray(J[6 * i : 6 * i + 6, a0:a1])
+        GiT = np.ascontiguousarray(G[:, 6 * i : 6 * i + 6].T)
+        X = lu_solve(Ji, GiT)  # (m, 6)
+        Bi = B[a0:a1, a0:a1]
+        # b_R + B J^-1 (dG^T v_L - dJ dq), dG_i^T v_L = [w x (w x r_i); 0]
+        rhs = np.empty(6)
+        wr = cross3(om, cross3(om, r[i]))
+        for e in range(6):
+            acc = wr[e] if e < 3 else 0.0
+            for c in range(a0, a1):
+                acc -= dJ[6 * i + e, c] * dq[c]
+            rhs[e] = acc
+        y = lu_solve(Ji, rhs.reshape((6, 1)))[:, 0]
+        arm = np.empty(m)
+        for j in range(m):
+            acc = b_R[a0 + j]
+            for c in range(m):
+                acc += Bi[j, c] * y[c]
+            arm[j] = acc
+        BX = np.zeros((m, 6))
+        for j in range(m):
+            for c in range(m):
+                bjc = Bi[j, c]
+                for e in range(6):
+                    BX[j, e] += bjc * X[c, e]
+        for a in range(6):
+            acc_b = 0.0
+            for j in range(m):
+                A[a, a0 + j] = X[j, a]
+                acc_b += X[j, a] * arm[j]
+            bt[a] += acc_b
+            for e in range(a, 6):
+                acc = 0.0
+                for j in range(m):
+                    acc += X[j, a] * BX[j, e]
+                Mt[a, e] += acc
+                if e != a:
+                    Mt[e, a] += acc
+    return A, Mt, bt

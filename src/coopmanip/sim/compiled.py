@@ -46,9 +46,12 @@ from numba import njit
 from ..control.allocation import (
     ACONST_HEAD,
     STATUS_LEAST_VIOLATION,
+    accommodate,
     breaks_bounds,
     friction_compensation,
     internal_torque_map,
+    layer_state_size,
+    observe_capacity,
     sensor_state_size,
     solve_allocation,
     update_capacity,
@@ -61,7 +64,7 @@ from ..geometry import Array
 from ..linalg import mv as matvec
 from ..linalg import symmetrize_upper
 from ..model.kinematics import grasp_kinematics, load_terms
-from ..model.rigid_chain import internal_wrench_basis
+from ..model.rigid_chain import internal_wrench_basis, rigid_chain_terms
 from ..model.team import GRAVITY_MPS2
 from ..plant.mujoco_kernels import guard_kernel, measure_kernel, sense_state, weld_rows_kernel
 from ..rotations import quat_to_matrix
@@ -101,12 +104,13 @@ from .loop import ESTIMATE_BOUND, controller_divergence, log_shapes, run_meta, s
     F_ALLOC_SLACK,
     F_HINT_CMD,
     F_TAU_SENSED,
-) = range(28)
-LOG_FIELDS = 28
+    F_FAULT_EST,
+) = range(29)
+LOG_FIELDS = 29
 LOG_ORDER = (
     "t x_L x_r dx_L dx_r e_P e_D q dq tau_cmd tau_applied dist_effect h_c h_meas u_hat "
     "weld_pos_m weld_ang_rad V p load_wrench_ext contact_force "
-    "tau_sent tau_lo tau_hi alloc_status alloc_slack h_int_cmd tau_sensed"
+    "tau_sent tau_lo tau_hi alloc_status alloc_slack h_int_cmd tau_sensed fault_estimate"
 ).split()
 NEEDS_QP = 3  # control_step's code: the command breaks a bound, the caller solves the QP
 
@@ -129,7 +133,8 @@ def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Ar
     """(aconst, astate, scratch) of the allocation layer for control_step / finish_step:
     aconst = [the ACONST_HEAD constants (Controller.compiled_allocation), limits (N), the friction
     compensation's Coulomb (N) and viscous (N) coefficients]; astate =
-    [capacity (N), last sent (N), has-last flag, the sensor state (sensor_state_size)]; scratch =
+    [capacity (N), last sent (N), has-last flag, the layer's state (layer_state_size: the sensed
+    mode's sensors, the observed mode's fault estimator)]; scratch =
     [tau_c (N), e_P (S), du (U), r (3n), D (N m)]."""
     team = controller.team
     n, N = team.n, team.N
@@ -143,7 +148,7 @@ def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Ar
             limits if cap is None else cap,
             np.zeros(N),
             [0.0],
-            np.zeros(sensor_state_size(N)) if cal is None else cal,
+            np.zeros(layer_state_size(N, int(head[7]))) if cal is None else cal,
         ]
     )
     scratch = np.zeros(N + S + U + 3 * n + N * 6 * (n - 1))
@@ -270,16 +275,17 @@ def _views(consts, ints):
 
 
 @njit(cache=True)
-def ASTATE_SIZE(N):  # noqa: N802  (a layout's size)
-    """The allocation layer's state (allocation_arrays): capacity, last sent, flag, sensors."""
-    return 2 * N + 1 + sensor_state_size(N)
+def ASTATE_SIZE(N, W):  # noqa: N802  (a layout's size)
+    """The allocation layer's state (allocation_arrays): capacity, last sent, flag, the layer's
+    state (W: the fault estimator's window, aconst[7])."""
+    return 2 * N + 1 + layer_state_size(N, W)
 
 
 @njit(cache=True)
-def _work(work, S, U, N):
+def _work(work, S, U, N, W):
     """(state, astate, scratch): views of the run's work array (allocation_arrays' layout)."""
     a = S + U
-    b = a + ASTATE_SIZE(N)
+    b = a + ASTATE_SIZE(N, W)
     return work[:a], work[a:b], work[b:]
 
 
@@ -304,7 +310,8 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     r_b, inertia_b, frame_t, offs, frame_parent, _, _ = _unpack(fp, ip)
     lfp, lip, aconst, lo = _views(consts, ints)
     N, S, U = ip[1], ip[2], ip[3]
-    state, astate, scratch = _work(work, S, U, N)
+    W = int(aconst[7])
+    state, astate, scratch = _work(work, S, U, N, W)
     code, lyap_dq = ip[4], ip[6] != 0
     q0, q1, d0, d1, la_q, la_v = ip[8], ip[9], ip[10], ip[11], ip[12], ip[13]
     mass, grav, Tc, bound = fp[0], fp[1], fp[3], fp[4]
@@ -370,17 +377,33 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     for i in range(N):  # the torque sensors: gain x delivered + additive error
         row[o + i] = table[k, 24 + N + i] * act[i] + table[k, 18 + i]
     sensed = row[o : o + N]
+    o = lo[F_FAULT_EST]
+    for i in range(N):
+        row[o + i] = 0.0
     mode = int(aconst[0])
     if mode == 0:  # no layer: the bounds are the limits, written into the log once (CompiledLoop)
         finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, consts, ints, rules, work, ring, log)
         return 0, 0.0
     limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
     cap = astate[:N]
+    ns = sensor_state_size(N)
     if mode == 2 and astate[2 * N] > 0:
         update_capacity(
             cap, limits, astate[N : 2 * N], sensed, aconst[1], aconst[2], Tc, 2,
-            astate[2 * N + 1 :], aconst[3], aconst[4], aconst[5],
+            astate[2 * N + 1 : 2 * N + 1 + ns], aconst[3], aconst[4], aconst[5],
         )  # fmt: skip
+    elif mode == 3:  # the fault estimator on the load's motion (coopmanip.control.fault_observer)
+        M = np.zeros((6, 6))
+        for i in range(3):
+            M[i, i] = mass
+        M[3:, 3:] = I_w
+        A, Mt, bt = rigid_chain_terms(offs, M, b_L, G, J, dJ, B, b_R, r, v_L, dq)
+        kf, cancel = observe_capacity(
+            cap, limits, astate[2 * N + 1 + ns :], W, A, Mt, bt, v_L, astate[N : 2 * N], M,
+            aconst[1], aconst[2], Tc, aconst[3], aconst[4], aconst[8], aconst[9], row[o : o + N],
+        )  # fmt: skip
+        if cancel:  # accommodation (coopmanip.control.allocation.accommodate)
+            tau[kf] = accommodate(tau[kf], row[o + kf], limits[kf])  # (tau_cmd logged: without)
     elif mode == 1:
         cap[:] = limits
     for i in range(N):
@@ -409,8 +432,9 @@ def finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, wo
     wind-up)."""
     N, S, U, integrates = ints[1], ints[2], ints[3], ints[5] != 0
     Tc = consts[3]
-    state, astate, _ = _work(work, S, U, N)
     lo = _views(consts, ints)[3]
+    W = int(_views(consts, ints)[2][7])
+    state, astate, _ = _work(work, S, U, N, W)
     row = log[k]
     _put(row, lo, F_TAU_SENT, tau)  # (logged and kept before the rules change tau in place)
     astate[N : 2 * N] = tau
@@ -537,7 +561,7 @@ class CompiledLoop:
         self.work = np.concatenate([state, astate, scratch]).astype(float)
         N = team.N
         # views of work (what control_step and finish_step advance in place), in _work's layout
-        self.state, self.astate, self.scratch = _work.py_func(self.work, S, U, N)
+        self.state, self.astate, self.scratch = _work.py_func(self.work, S, U, N, int(aconst[7]))
         q0, q1, d0, d1 = (int(v) for v in self.mv.index[:4])
         mv, pv = self.mv, self.pv
         realism = plant.realism

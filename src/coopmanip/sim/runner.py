@@ -127,6 +127,7 @@ def run_closed_loop(
                 data["alloc_status"][k] = 0
                 data["alloc_slack"][k] = 0.0
                 data["h_int_cmd"][k] = cmd.h_c - q.G_pinv @ (q.G @ cmd.h_c)
+                data["fault_estimate"][k] = 0.0
             else:
                 data["tau_cmd"][k] = al.tau_c
                 data["tau_lo"][k] = al.lo
@@ -134,6 +135,7 @@ def run_closed_loop(
                 data["alloc_status"][k] = al.status
                 data["alloc_slack"][k] = al.slack_nm
                 data["h_int_cmd"][k] = al.h_int_cmd
+                data["fault_estimate"][k] = al.fault_estimate
             data["tau_sent"][k] = cmd.tau
             if s.tau_sensed is not None:
                 data["tau_sensed"][k] = s.tau_sensed

@@ -2,7 +2,9 @@
 # sinusoid, 10 s at 1 kHz): any joint of any arm saturates (level 0-100 % of its undisturbed
 # peak demand), fails free, or gets a torque bias (0-100 % of the demand, either sign), from a
 # random onset in [2, 6] s for 0.5-3 s. Every controller kind, with and without the sensed
-# allocation where it matters. Success: the load stays within 1 mm RMS from the onset on.
+# allocation where it matters, and the rigid-chain law with the observed allocation (no torque
+# sensors: the fault estimator on the load's motion, theory §13). Success: the load stays within
+# 1 mm RMS from the onset on.
 name: paper-faults
 description: random single-joint faults on the paper's scene, every controller kind
 scenario: paper-nominal
@@ -15,6 +17,7 @@ controllers:
   rigid-chain: ["controller={kind: rigid_chain}"]
   traditional+sensed: ["controller={kind: traditional, allocation: sensed}"]
   rigid-chain+sensed: ["controller={kind: rigid_chain, allocation: sensed}"]
+  rigid-chain+observed: ["controller={kind: rigid_chain, allocation: observed}"]
 faults:
   kinds: [torque_saturation, joint_failure, torque_bias]
   onset_s: [2.0, 6.0]

@@ -1,0 +1,336 @@
+"""Joint faults without joint torque sensors: detect, isolate and estimate them from the load's
+measured motion (theory §13). The allocation layer's ``observed`` mode
+(coopmanip.control.allocation) bounds the isolated joint by the torque this estimator says it
+delivers, as the ``sensed`` mode bounds a joint by its sensor, and cancels a torque it adds.
+
+**The residual.** On the rigid chain (theory (11a)) M_t dv_L + b_t = A tau + w with w the
+load-space disturbance; a fault of joint k (it delivers tau_k + f_k instead of tau_k) gives
+w = a_k f_k, a_k the k-th column of A. Over each control period [t_{j-1}, t_j] the torque sent
+at t_{j-1} acted, so from the measurements alone (the load's twist, the joint state, the
+torque sent; no plant parameter, no disturbance)
+
+    rho_j = M_t (v_L(t_j) - v_L(t_{j-1})) / T_c + b_t - A tau_sent          (A, M_t, b_t at t_{j-1})
+
+is the disturbance averaged over the period: a momentum residual (summed over samples the
+twist's noise telescopes: the noise of a window's sum does not grow with its length). It reacts
+within one period; the rigid-chain law's composite estimate w^ follows w through its filter
+(measured offline on the paper scene: 2-4 ms later), and not every controller has one: this
+residual needs only the model. Wrenches are compared in the metric |w|^2 = |f|^2 + |m|^2 / l^2,
+l the load's radius of gyration (a force and a moment that accelerate the load alike count
+alike). The **baseline** (time constant ``baseline_steps`` periods) is the slow mean of the
+samples that have left the window, held while a joint is isolated: the model's slowly varying
+error (on lab arms, a few N m at a joint's scale, from the link masses and friction), taken
+out of every new sample.
+
+**The bank.** Per sample j the estimator keeps c_kj = a_k . (rho_j - baseline), g_kj = |a_k|^2
+and e_j = |rho_j - baseline|^2 (weighted), in a ring of the last W samples. For each joint k
+and each onset m = 1..W samples ago (a change-point test: the fault is constant since its
+onset),
+
+    f^_k(m) = C_k / G_k,  E_k(m) = C_k^2 / G_k  (the energy hypothesis k explains),
+    C_k = sum of c_kj, G_k = sum of g_kj over the last m samples,  E_0(m) = sum of e_j.
+
+(held to the readable least squares, :func:`hypothesis_fit`, by tests/test_fault_observer.py).
+The statistic z_k(m) = C_k / sqrt(G_k) has, for white noise, the same variance for every k;
+over the calibration (the allocation's ``calibration_s``, the team healthy) the estimator
+learns s_m^2, the mean of z_k(m)^2 over the joints, for each m (the twist's differentiated
+noise weighs on short windows more). The onset is the m at which the best hypothesis exceeds
+n_sigma^2 s_m^2 the most. A joint fault is **detected** there when
+  * E_best > n_sigma^2 s_m^2 (for Gaussian noise a false alarm per test and joint has
+    probability 2 Phi(-n_sigma)),
+  * |f^_best| > detect_nm (a floor in N m),
+  * it is **isolated**: the second-best hypothesis leaves at least ``margin`` times the
+    unexplained energy of the best, E_0 - E_2nd >= margin (E_0 - E_best) (an external wrench or
+    a payload error is not tied to one column of A: no joint explains it much better than the
+    next; measured, this is the test that refuses them, tests/test_fault_observer.py),
+  * and it is a shortfall: the joint delivers less than it was sent, |tau_k + f^_k| <
+    |tau_k| (what a dead, saturated or braked joint does, and a bias against the command).
+
+**After isolation** the estimator is a virtual torque sensor of joint k: the torque it
+delivered, d^_k = sum_j (c_kj + g_kj tau_kj) / sum_j g_kj over the samples since the onset
+(at most W: the residual with joint k's own command left out, projected on a_k), and its
+threshold detect_nm + n_sigma s_m / sqrt(G_k). The allocation bounds joint k by |d^_k| while
+it delivers short of what it is sent and lets the bound grow back otherwise; when the bound is
+back at the limit the hypothesis is released and the bank tests again.
+
+**A fault that adds torque** (a bias) looks like a shortfall when it opposes the command; the
+bound then moves the joint's command, and the joint's delivered torque follows it (slope
+>= FOLLOWS of delivered on sent, over the samples before the isolation and from SETTLE periods
+after it, while they are still in the ring), where a dead or saturated joint's does not.
+Such a fault is **accommodated**: its bound is lifted and f^ (the window's mean of delivered -
+sent) is cancelled from the joint's command, within its limit; it is released when |f^| falls
+within the threshold.
+
+Not covered (stated): a bias along the command (not a shortfall: the law's own estimate takes
+it), wrist force/torque sensors (a ``fused`` mode), a second fault while one is isolated (the
+others are not tested then), redundant arms (A needs square J_i).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# ruff: noqa: N803, N806  (the paper's upper-case matrix names)
+
+HEAD = 11  # the state's scalars (observer_views); a zero state is a fresh one
+FOLLOWS = 0.5  # slope of delivered on sent above which an isolated fault adds a torque
+SETTLE = 3  # periods after the bound's jump left out of that slope (the grasp's compliance:
+#             measured on MuJoCo's welds, the residual of the 2-3 periods after a jump of the
+#             command does not yet show the new torque)
+
+
+@njit(cache=True)
+def observer_state_size(N, W):
+    """Size of the estimator's state for N joints and a window of W samples."""
+    return HEAD + 6 * N + 36 + 6 + 6 + 6 + W + W * (3 * N + 7)
+
+
+@njit(cache=True)
+def observer_views(obs, N, W):
+    """(head (HEAD,), A (6, N), M_t (6, 6), b_t (6,), v_L (6,) of the previous step, the
+    baseline (6,), the statistic's noise sums (W,: per onset m, the sum over the calibration's
+    samples of the joints' mean z_k(m)^2), ring (W, 3N + 7) of [c (N), g (N), sent (N), e, the
+    weighted residual (6)] per sample): views of the state. head = [has previous, samples in
+    the ring, next slot, calibration steps seen, (unused), isolated joint + 1 (0: none),
+    samples since the onset, calibration samples in the noise sums, detection count, the
+    isolated fault adds torque (1) or bounds it (0), samples from the onset to the
+    isolation]."""
+    o = HEAD
+    A = obs[o : o + 6 * N].reshape((6, N))
+    o += 6 * N
+    Mt = obs[o : o + 36].reshape((6, 6))
+    o += 36
+    bt = obs[o : o + 6]
+    o += 6
+    v = obs[o : o + 6]
+    o += 6
+    base = obs[o : o + 6]
+    o += 6
+    zs = obs[o : o + W]
+    o += W
+    ring = obs[o : o + W * (3 * N + 7)].reshape((W, 3 * N + 7))
+    return obs[:HEAD], A, Mt, bt, v, base, zs, ring
+
+
+@njit(cache=True)
+def load_weights(M):
+    """The metric's weights (6,): 1 on forces, 1 / l on moments, l = sqrt(tr(I) / (3 m)) the
+    load's radius of gyration (M = [m I, I_w] the load's inertia)."""
+    m = M[0, 0]
+    ell = math.sqrt((M[3, 3] + M[4, 4] + M[5, 5]) / (3.0 * m))
+    w = np.ones(6)
+    for k in range(3, 6):
+        w[k] = 1.0 / ell
+    return w
+
+
+@njit(cache=True)
+def _window_sums(ring, head, N, W, m):
+    """C (N), G (N), E_0 and D (N: sum of c + g tau) over the newest m samples of the ring."""
+    C = np.zeros(N)
+    G = np.zeros(N)
+    D = np.zeros(N)
+    E0 = 0.0
+    slot = int(head[2])
+    for i in range(m):
+        row = ring[(slot - 1 - i) % W]
+        for k in range(N):
+            C[k] += row[k]
+            G[k] += row[N + k]
+            D[k] += row[k] + row[N + k] * row[2 * N + k]
+        E0 += row[3 * N]
+    return C, G, E0, D
+
+
+@njit(cache=True)
+def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, weights, Tc, calib_steps, settle,
+                   n_sigma, detect, margin, baseline_steps):  # fmt: skip
+    """Advance the estimator's state ``obs`` (observer_state_size(N, W)) by one control step
+    (module docstring): A, M_t, b_t (rigid_chain_terms) and the measured twist v_L at this
+    step, sent_prev (N,) the torque sent at the previous step. Returns (joint, delivered,
+    threshold, fault): the isolated joint (-1: none), the torque it delivered d^, the threshold
+    of its shortfall test [N m], the fault's estimate f^ over the last period (d^ - sent for a
+    fault that bounds the joint, the window's mean of delivered - sent for one that adds a
+    torque) and whether it adds a torque (accommodated: cancelled from the command)."""
+    N = A.shape[1]
+    head, Ap, Mp, bp, vp, base, zs, ring = observer_views(obs, N, W)
+    none = (-1, 0.0, 0.0, 0.0, False)
+    if head[0] > 0.0:  # the residual of the period that just ended
+        dv = np.empty(6)
+        for e in range(6):
+            dv[e] = (v_L[e] - vp[e]) / Tc
+        rho = np.empty(6)
+        for a in range(6):
+            acc = bp[a]
+            for e in range(6):
+                acc += Mp[a, e] * dv[e]
+            for k in range(N):
+                acc -= Ap[a, k] * sent_prev[k]
+            rho[a] = weights[a] * acc
+        row = ring[int(head[2])]
+        if baseline_steps > 0 and head[1] >= W and head[5] == 0.0:
+            # the sample leaving the window joins the baseline (the model's slowly varying
+            # error); while a joint is isolated the baseline holds
+            beta = 1.0 / baseline_steps
+            for a in range(6):
+                base[a] += beta * (row[3 * N + 1 + a] - base[a])
+        for a in range(6):
+            row[3 * N + 1 + a] = rho[a]
+            rho[a] -= base[a]
+        ee = 0.0
+        for a in range(6):
+            ee += rho[a] * rho[a]
+        for k in range(N):
+            c, g = 0.0, 0.0
+            for a in range(6):
+                ak = weights[a] * Ap[a, k]
+                c += ak * rho[a]
+                g += ak * ak
+            row[k], row[N + k], row[2 * N + k] = c, g, sent_prev[k]
+        row[3 * N] = ee
+        head[2] = (head[2] + 1.0) % W
+        head[1] = min(head[1] + 1.0, float(W))
+        if head[5] > 0.0:
+            head[6] += 1.0
+    Ap[:, :] = A
+    Mp[:, :] = Mt
+    bp[:] = bt
+    vp[:] = v_L
+    head[0] = 1.0
+    count = int(head[1])
+    if count == 0:
+        return none
+    if head[3] < calib_steps:  # learning the statistic's noise (the team healthy)
+        head[3] += 1.0
+        if head[3] > settle and count == W:
+            for m in range(1, W + 1):  # per onset m: the mean of z_k(m)^2 over the joints
+                C, G, _, _ = _window_sums(ring, head, N, W, m)
+                acc = 0.0
+                for k in range(N):
+                    acc += C[k] * C[k] / max(G[k], 1e-300)
+                zs[m - 1] += acc / N
+            head[7] += 1.0
+        return none
+    seen = max(head[7], 1.0)
+    k_iso = int(head[5]) - 1
+    if k_iso >= 0:  # the virtual sensor of the isolated joint
+        m = int(min(head[6], float(count)))
+        m = max(m, 1)
+        C, G, _, D = _window_sums(ring, head, N, W, m)
+        g = max(G[k_iso], 1e-300)
+        d_hat = D[k_iso] / g
+        thr = detect + n_sigma * math.sqrt(zs[m - 1] / seen / g)
+        f_mean = C[k_iso] / g
+        post = int(head[6] - head[10])  # samples since the isolation
+        if (
+            head[9] == 0.0
+            and head[6] <= count  # the decision is made while the onset's samples are in the ring
+            and abs(f_mean) > thr
+            and _follows_command(ring, head, N, W, m, post, k_iso, thr)
+        ):
+            head[9] = 1.0  # what it delivers follows what it is sent: it adds a torque
+        if head[9] > 0.0:
+            return k_iso, d_hat, thr, f_mean, True
+        return k_iso, d_hat, thr, d_hat - sent_prev[k_iso], False
+    # the bank: the onset m whose best hypothesis exceeds its noise threshold the most
+    best_x, best_m, best_k = -math.inf, 1, 0
+    for m in range(1, count + 1):
+        C, G, E0, _ = _window_sums(ring, head, N, W, m)
+        bar = n_sigma * n_sigma * zs[m - 1] / seen
+        for k in range(N):
+            x = C[k] * C[k] / max(G[k], 1e-300) - bar
+            if x > best_x:
+                best_x, best_m, best_k = x, m, k
+    C, G, E0, D = _window_sums(ring, head, N, W, best_m)
+    best_E = C[best_k] * C[best_k] / max(G[best_k], 1e-300)
+    second = 0.0
+    for k in range(N):
+        if k != best_k:
+            second = max(second, C[k] * C[k] / max(G[k], 1e-300))
+    g = max(G[best_k], 1e-300)
+    f_hat = C[best_k] / g
+    tau_k = sent_prev[best_k]
+    if (
+        best_x > 0.0
+        and abs(f_hat) > detect
+        and E0 - second >= margin * (E0 - best_E)
+        and abs(tau_k + f_hat) < abs(tau_k)
+    ):
+        head[5] = float(best_k + 1)
+        head[6] = float(best_m)
+        head[10] = float(best_m)
+        head[8] += 1.0
+        head[9] = 0.0
+        d_hat = D[best_k] / g
+        thr = detect + n_sigma * math.sqrt(zs[best_m - 1] / seen / g)
+        return best_k, d_hat, thr, d_hat - tau_k, False
+    return none
+
+
+@njit(cache=True)
+def _follows_command(ring, head, N, W, m, post, k, thr):
+    """Whether joint k's delivered torque follows what it was sent over the newest m samples
+    since the onset (a bias: the slope of delivered on sent, weighted by g, at least FOLLOWS),
+    once the sent torque has spread over more than 2 thr (the allocation moves it when it
+    bounds the joint; before that the question has no answer). ``post`` samples were taken
+    since the isolation (the newest first); the samples before it and those from SETTLE
+    periods after it on count, at least two of the latter."""
+    slot = int(head[2])
+    if post - SETTLE < 2:
+        return False
+    sw, ss, sd = 0.0, 0.0, 0.0
+    lo, hi = math.inf, -math.inf
+    for i in range(m):
+        if post - SETTLE <= i < post:
+            continue
+        row = ring[(slot - 1 - i) % W]
+        g, sent = row[N + k], row[2 * N + k]
+        sw += g
+        ss += g * sent
+        sd += row[k] + g * sent  # g x delivered
+        lo, hi = min(lo, sent), max(hi, sent)
+    if hi - lo <= 2.0 * thr or sw <= 0.0:
+        return False
+    s_bar, d_bar = ss / sw, sd / sw
+    sxx, sxy = 0.0, 0.0
+    for i in range(m):
+        if post - SETTLE <= i < post:
+            continue
+        row = ring[(slot - 1 - i) % W]
+        g, sent = row[N + k], row[2 * N + k]
+        delivered = (row[k] + g * sent) / max(g, 1e-300)
+        sxx += g * (sent - s_bar) ** 2
+        sxy += g * (sent - s_bar) * (delivered - d_bar)
+    return sxx > 0.0 and sxy / sxx >= FOLLOWS
+
+
+@njit(cache=True)
+def release(obs):
+    """Drop the isolated joint's hypothesis (its bound is back at the limit)."""
+    obs[5] = 0.0
+    obs[6] = 0.0
+    obs[9] = 0.0
+    obs[10] = 0.0
+
+
+def hypothesis_fit(
+    rho: np.ndarray, A: np.ndarray, weights: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The readable form of one hypothesis test (held to observe_faults by a test): for
+    residual samples rho (m, 6) and the columns A (m, 6, N) at those samples, each joint's
+    least-squares fault f^_k = argmin_f sum_j |rho_j - a_kj f|^2_W and the energy it explains,
+    E_k = sum_j |rho_j|^2_W - min_f (...). Returns (f^ (N,), E (N,))."""
+    r = rho * weights
+    a = A * weights[None, :, None]
+    N = A.shape[2]
+    f, E = np.zeros(N), np.zeros(N)
+    e0 = float(np.sum(r * r))
+    for k in range(N):
+        x = a[:, :, k].reshape(-1, 1)
+        sol, *_ = np.linalg.lstsq(x, r.reshape(-1), rcond=None)
+        f[k] = sol[0]
+        E[k] = e0 - float(np.sum((r.reshape(-1) - x[:, 0] * sol[0]) ** 2))
+    return f, E

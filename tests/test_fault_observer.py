@@ -1,0 +1,189 @@
+"""The fault estimator without torque sensors (coopmanip.control.fault_observer, theory §13): its
+compiled rigid-chain terms against the readable ones, its hypothesis bank against the readable
+least squares, and on plants: a dead joint isolated to the right joint and estimated, a load
+wrench and a payload error not attributed to any joint."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coopmanip.control.fault_observer import (
+    _window_sums,
+    hypothesis_fit,
+    observe_faults,
+    observer_state_size,
+    observer_views,
+)
+from coopmanip.experiments.job import run_scenario
+from coopmanip.model.rigid_chain import rigid_chain, rigid_chain_terms
+from coopmanip.scenario.schema import load_scenario
+
+from .conftest import random_state
+
+OBSERVED = "controller={kind: rigid_chain, allocation: observed, allocation_calibration_s: 0}"
+
+
+def test_the_compiled_rigid_chain_terms_equal_the_readable_ones(any_team):
+    """rigid_chain_terms (the loops' form) gives (11a)'s A, M_t and b_t of rigid_chain to 1e-10
+    at random states of every 6-DoF team."""
+    rng = np.random.default_rng(140)
+    tm = any_team.model
+    for _ in range(5):
+        s = random_state(any_team, rng)
+        q = tm.update(s)
+        rc = rigid_chain(q, s, tm.arm_slices)
+        A, Mt, bt = rigid_chain_terms(tm.arm_offsets, q.M, q.b_L, q.G, q.J, q.dJ, q.B, q.b_R,
+                                      q.r, s.v_L, s.dq)  # fmt: skip
+        for got, want in ((A, rc.A), (Mt, rc.M_t), (bt, rc.b_t)):
+            assert np.abs(got - want).max() <= 1e-10 * max(1.0, np.abs(want).max())
+
+
+def test_the_bank_equals_the_readable_least_squares():
+    """Fed residual samples rho_j (M_t = I, b_t = rho_j, no torque sent, a still load), the
+    bank's window sums give every hypothesis's f^_k and explained energy E_k of the readable
+    least squares (hypothesis_fit) over the newest m samples, for every m, to 1e-10."""
+    rng = np.random.default_rng(141)
+    N, W = 12, 7
+    w = np.array([1.0, 1.0, 1.0, 8.0, 8.0, 8.0])
+    obs = np.zeros(observer_state_size(N, W))
+    rhos, As = [], []
+    v = np.zeros(6)
+    for _ in range(W + 4):  # the ring wraps
+        A = rng.normal(size=(6, N))
+        rho = rng.normal(size=6)
+        # this step stores A, M_t = I, b_t = rho; the next step's residual is rho through A
+        observe_faults(obs, W, A, np.eye(6), rho, v, np.zeros(N), w, 1e-3, 10**9, 0, 6.0,
+                       0.0, 3.0, 0)  # fmt: skip
+        rhos.append(rho)
+        As.append(A)
+    head, *_, ring = observer_views(obs, N, W)
+    # samples 0..len-2 entered the ring (each on the step after it was stored)
+    R, AA = np.array(rhos[:-1]), np.array(As[:-1])
+    for m in range(1, W + 1):
+        C, G, E0, _ = _window_sums(ring, head, N, W, m)
+        f_ref, E_ref = hypothesis_fit(R[-m:], AA[-m:], w)
+        np.testing.assert_allclose(C / G, f_ref, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(C * C / G, E_ref, rtol=1e-10, atol=1e-12)
+        assert abs(E0 - float(np.sum((R[-m:] * w) ** 2))) <= 1e-10 * E0
+
+
+def _run(scenario, sets):
+    sc = load_scenario(scenario, sets)
+    log, metrics = run_scenario(sc, None, figure=False)
+    assert not log.meta["diverged"]
+    return log, metrics
+
+
+def test_a_dead_joint_on_the_rigid_chain_plant_is_isolated_and_estimated():
+    """The plant the residual is exact for ((11a), the rigid-chain plant; the Python loop):
+    joint 3 of arm 1 dead from 0.3 s. Detected 1 ms after the onset (the first period that
+    shows it), isolated to that joint and no other, the missing torque of that period estimated
+    within 2 %, and afterwards the joint's delivered torque (what the bound holds it to) within
+    2 % of the torque it had before the fault."""
+    log, m = _run(
+        "paper",
+        [
+            "plant={kind: rigid_chain}",
+            "duration_s=0.45",
+            "windows={}",
+            OBSERVED,
+            "disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 2, t_start_s: 0.3, "
+            "t_end_s: 0.45}]",
+        ],
+    )
+    det = m["fault_detections"]
+    assert [d["joint"] for d in det] == [2]
+    t = log["t"]
+    k = int(np.searchsorted(t, det[0]["t_s"] - 1e-9))
+    assert det[0]["t_s"] <= 0.3 + 0.0011
+    # the fault of the last period: what the joint delivered less what it was sent
+    f = log["tau_applied"][k - 1, 2] - log["tau_sent"][k - 1, 2]
+    removed = abs(f)
+    assert removed > 1.0
+    assert abs(log["fault_estimate"][k, 2] - f) <= 0.02 * removed
+    assert np.abs(log["fault_estimate"][:, [0, 1, *range(3, 12)]]).max() == 0.0
+    # the bound the estimator holds the joint to: its delivered torque, zero for a dead joint
+    late = slice(k + 20, len(t))
+    assert np.abs(log["tau_hi"][late, 2]).max() <= 0.02 * removed + 0.05
+
+
+@pytest.mark.parametrize(
+    "dist",
+    [
+        "[{kind: load_wrench, wrench_w: [5, 0, -10, 0, 0.5, 0], t_start_s: 1.0, t_end_s: 1.8}]",
+        "[{kind: payload_mismatch, mass_scale: 1.5}]",
+        "[{kind: payload_mismatch, mass_scale: 0.5}]",
+    ],
+    ids=["load-wrench", "payload+50%", "payload-50%"],
+)
+def test_a_load_wrench_or_a_payload_error_is_not_a_joint_fault(dist):
+    """MuJoCo, the paper's team, 2 s: a load-space disturbance that no single joint explains
+    (the rank-one fit and the isolation margin refuse it) raises no detection."""
+    log, m = _run("paper", ["duration_s=2.0", "windows={}", OBSERVED, f"disturbances={dist}"])
+    assert m["fault_detections"] == []
+    assert np.abs(log["fault_estimate"]).max() == 0.0
+
+
+@pytest.mark.parametrize("bias_nm", [2.0, -2.0])
+def test_a_bias_against_the_command_is_found_estimated_and_cancelled(bias_nm):
+    """The rigid-chain plant, a 2 N m bias on joint 3 of arm 1 from 0.3 s. Along the command
+    (the joint delivers more than it is sent) it is not a shortfall: not reported at all (the
+    law's own estimate takes it). Against it: detected 1 ms after the onset on that joint only,
+    first bounded as a shortfall, then found to follow its command (SETTLE + 2 periods later),
+    f^ within 2 % of the bias, and accommodated: from 10 ms on the torque sent is the command
+    less the bias (within 2 %), the bound back at its limit."""
+    log, m = _run(
+        "paper",
+        [
+            "plant={kind: rigid_chain}",
+            "duration_s=0.35",
+            "windows={}",
+            OBSERVED,
+            f"disturbances=[{{kind: torque_bias, arm: 0, joint: 2, bias_nm: {bias_nm}, "
+            "t_start_s: 0.3, t_end_s: 0.35}]",
+        ],
+    )
+    t = log["t"]
+    k0 = int(np.searchsorted(t, 0.3 - 1e-9))
+    det = m["fault_detections"]
+    if bias_nm * log["tau_sent"][k0, 2] > 0:
+        assert det == [] and np.abs(log["fault_estimate"]).max() == 0.0
+        return
+    assert [d["joint"] for d in det] == [2]
+    k = int(np.searchsorted(t, det[0]["t_s"] - 1e-9))
+    assert det[0]["t_s"] <= 0.3 + 0.0011
+    assert abs(log["fault_estimate"][k, 2] - bias_nm) <= 0.02 * abs(bias_nm)
+    late = slice(k + 10, len(t))
+    cancel = log["tau_sent"][late, 2] - log["tau_cmd"][late, 2]
+    assert np.abs(cancel + bias_nm).max() <= 0.02 * abs(bias_nm)
+    limit = float(log.meta["torque_limits"][2])
+    assert np.abs(log["tau_hi"][late, 2] - limit).max() == 0.0
+    assert np.abs(log["fault_estimate"][late, 2] - bias_nm).max() <= 0.02 * abs(bias_nm)
+    assert np.abs(np.delete(log["fault_estimate"], 2, axis=1)).max() == 0.0
+
+
+def test_the_diagnosis_scores_detections_against_the_fault():
+    """fault_diagnosis: detected, the isolated joint and the delay from the first detection in
+    the fault's window, the estimate error against the previous step's fault (the sign of each
+    kind's logged effect), false alarms outside the window (or any, without a fault)."""
+    from coopmanip.analysis.metrics import fault_diagnosis
+    from coopmanip.runlog import RunLog
+
+    t = np.arange(10) * 0.1
+    eff = np.zeros((10, 3))
+    eff[4:8, 1] = 2.0  # the torque a saturation removed: f = -2
+    fe = np.zeros((10, 3))
+    fe[5:8, 1] = -1.9  # the estimate, one step behind
+    log = RunLog({"t": t, "dist_effect": eff, "fault_estimate": fe}, {})
+    det = [{"t_s": 0.5, "joint": 1}, {"t_s": 0.95, "joint": 2}]
+    d = fault_diagnosis(log, det, [("torque_saturation", 1, 0.4, 0.8)])
+    assert d["detected"] and d["isolated_joint"] == 1
+    assert d["detection_delay_s"] == pytest.approx(0.1)
+    assert d["estimate_error_nm"] == pytest.approx(0.1)
+    assert d["false_alarm"] and d["wrong_detections"] == 1
+    d = fault_diagnosis(log, det[:1], [("torque_bias", 1, 0.4, 0.8)])  # a bias: f = +effect
+    assert d["estimate_error_nm"] == pytest.approx(3.9) and not d["false_alarm"]
+    assert fault_diagnosis(log, [], [])["false_alarm"] is False
+    assert fault_diagnosis(log, det, [])["wrong_detections"] == 2
+    assert fault_diagnosis(log, det, [("joint_failure", 0, 0, 1)] * 2)["detected"] is None
