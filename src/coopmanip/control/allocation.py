@@ -123,12 +123,13 @@ class WithAllocation(Strict):
         description="observed mode: the fault estimator's window [s] (onsets within it are tested)",
     )
     allocation_baseline_s: float = Field(
-        0.05,
+        0.0,
         ge=0,
         le=10.0,
         allow_inf_nan=False,
         description="observed mode: time constant [s] of the residual's baseline (the model's "
-        "slowly varying error, learned from the samples leaving the window; 0: none)",
+        "slowly varying error, learned from the samples leaving the window; 0: none). It also "
+        "learns a fault that goes undetected, whose end is then seen as one",
     )
     allocation_isolation_margin: float = Field(
         3.0,
@@ -209,7 +210,7 @@ class AllocationSettings:
     track_s: float = 5.0
     window_s: float = 0.01
     isolation_margin: float = 3.0
-    baseline_s: float = 0.05
+    baseline_s: float = 0.0
     friction_coulomb_nm: tuple[float, ...] = (0.0,)
     friction_viscous_nms: tuple[float, ...] = (0.0,)
     friction_smoothing_rad_s: float = 0.05

@@ -17,10 +17,14 @@ within one period; the rigid-chain law's composite estimate w^ follows w through
 (measured offline on the paper scene: 2-4 ms later), and not every controller has one: this
 residual needs only the model. Wrenches are compared in the metric |w|^2 = |f|^2 + |m|^2 / l^2,
 l the load's radius of gyration (a force and a moment that accelerate the load alike count
-alike). The **baseline** (time constant ``baseline_steps`` periods) is the slow mean of the
-samples that have left the window, held while a joint is isolated: the model's slowly varying
-error (on lab arms, a few N m at a joint's scale, from the link masses and friction), taken
-out of every new sample.
+alike). The optional **baseline** (time constant ``baseline_steps`` periods; off by default)
+is the slow mean of the samples that have left the window, held while a joint is isolated:
+the model's slowly varying error (on lab arms, a few N m at a joint's scale, from the link
+masses and friction), taken out of every new sample. It cannot tell that error from a fault
+that goes undetected (a bias along the command): it learns that too, and the fault's end is
+then seen as a shortfall of the same size (measured on exact arms: a 3 N m bias along the
+command for 2 s, its end detected and accommodated as a -3 N m fault). Off, the lab arms'
+model error raises the learned noise instead (fewer detections, no false alarm measured).
 
 **The bank.** Per sample j the estimator keeps c_kj = a_k . (rho_j - baseline), g_kj = |a_k|^2
 and e_j = |rho_j - baseline|^2 (weighted), in a ring of the last W samples. For each joint k
@@ -54,12 +58,15 @@ it delivers short of what it is sent and lets the bound grow back otherwise; whe
 back at the limit the hypothesis is released and the bank tests again.
 
 **A fault that adds torque** (a bias) looks like a shortfall when it opposes the command; the
-bound then moves the joint's command, and the joint's delivered torque follows it (slope
->= FOLLOWS of delivered on sent, over the samples before the isolation and from SETTLE periods
-after it, while they are still in the ring), where a dead or saturated joint's does not.
-Such a fault is **accommodated**: its bound is lifted and f^ (the window's mean of delivered -
-sent) is cancelled from the joint's command, within its limit; it is released when |f^| falls
-within the threshold.
+bound then moves the joint's command by the fault's size, and the fault stays (at least KEEPS
+of its size, over the samples from SETTLE periods after the isolation on, within the first W),
+where a dead or saturated joint's shrinks as its command comes down to what it delivers. Such a
+fault is
+**accommodated**: its bound is lifted and f^ (the window's mean of delivered - sent) is
+cancelled from the joint's command, within its limit. While it is accommodated, a joint whose
+delivered torque does not follow its command (a slope of delivered on sent below BOUNDED: a
+dead joint mistaken for a bias would be sent ever more) is bounded again. It is released when
+|f^| falls within the threshold.
 
 Not covered (stated): a bias along the command (not a shortfall: the law's own estimate takes
 it), wrist force/torque sensors (a ``fused`` mode), a second fault while one is isolated (the
@@ -75,8 +82,10 @@ from numba import njit
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
-HEAD = 11  # the state's scalars (observer_views); a zero state is a fresh one
-FOLLOWS = 0.5  # slope of delivered on sent above which an isolated fault adds a torque
+HEAD = 12  # the state's scalars (observer_views); a zero state is a fresh one
+KEEPS = 0.7  # an added torque keeps at least this share of its size when the command moves
+BOUNDED = 0.5  # slope of delivered on sent below which a fault bounds the joint
+FOLLOW_SAMPLES = 4  # samples either test needs (after SETTLE)
 SETTLE = 3  # periods after the bound's jump left out of that slope (the grasp's compliance:
 #             measured on MuJoCo's welds, the residual of the 2-3 periods after a jump of the
 #             command does not yet show the new torque)
@@ -94,10 +103,11 @@ def observer_views(obs, N, W):
     baseline (6,), the statistic's noise sums (W,: per onset m, the sum over the calibration's
     samples of the joints' mean z_k(m)^2), ring (W, 3N + 7) of [c (N), g (N), sent (N), e, the
     weighted residual (6)] per sample): views of the state. head = [has previous, samples in
-    the ring, next slot, calibration steps seen, (unused), isolated joint + 1 (0: none),
+    the ring, next slot, calibration steps seen, samples since the onset when the
+    accommodation began, isolated joint + 1 (0: none),
     samples since the onset, calibration samples in the noise sums, detection count, the
     isolated fault adds torque (1) or bounds it (0), samples from the onset to the
-    isolation]."""
+    isolation, f^ at the isolation]."""
     o = HEAD
     A = obs[o : o + 6 * N].reshape((6, N))
     o += 6 * N
@@ -224,14 +234,13 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, weights, Tc, calib_steps, 
         d_hat = D[k_iso] / g
         thr = detect + n_sigma * math.sqrt(zs[m - 1] / seen / g)
         f_mean = C[k_iso] / g
-        post = int(head[6] - head[10])  # samples since the isolation
-        if (
-            head[9] == 0.0
-            and head[6] <= count  # the decision is made while the onset's samples are in the ring
-            and abs(f_mean) > thr
-            and _follows_command(ring, head, N, W, m, post, k_iso, thr)
-        ):
-            head[9] = 1.0  # what it delivers follows what it is sent: it adds a torque
+        if head[9] == 0.0:
+            post = int(head[6] - head[10])  # samples since the isolation
+            if post <= W and _keeps_offset(ring, head, N, W, post, k_iso, head[11]):
+                head[9] = 1.0  # its fault stayed while its command moved: it adds a torque
+                head[4] = head[6]
+        elif _follows_command(ring, head, N, W, int(head[6] - head[4]), k_iso, abs(f_mean)) == -1:
+            head[9] = 0.0  # accommodated, it still does not deliver what it is sent: a bound
         if head[9] > 0.0:
             return k_iso, d_hat, thr, f_mean, True
         return k_iso, d_hat, thr, d_hat - sent_prev[k_iso], False
@@ -264,6 +273,7 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, weights, Tc, calib_steps, 
         head[10] = float(best_m)
         head[8] += 1.0
         head[9] = 0.0
+        head[11] = f_hat
         d_hat = D[best_k] / g
         thr = detect + n_sigma * math.sqrt(zs[best_m - 1] / seen / g)
         return best_k, d_hat, thr, d_hat - tau_k, False
@@ -271,40 +281,71 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, weights, Tc, calib_steps, 
 
 
 @njit(cache=True)
-def _follows_command(ring, head, N, W, m, post, k, thr):
-    """Whether joint k's delivered torque follows what it was sent over the newest m samples
-    since the onset (a bias: the slope of delivered on sent, weighted by g, at least FOLLOWS),
-    once the sent torque has spread over more than 2 thr (the allocation moves it when it
-    bounds the joint; before that the question has no answer). ``post`` samples were taken
-    since the isolation (the newest first); the samples before it and those from SETTLE
-    periods after it on count, at least two of the latter."""
+def _keeps_offset(ring, head, N, W, post, k, f0):
+    """Whether joint k's fault is a torque added to its command: the bound set at the
+    isolation moved the command by at least half the fault found then (f0), and the fault over
+    the newest ``post`` samples less the first SETTLE (at least FOLLOW_SAMPLES) kept the sign
+    and at least KEEPS of the size of f0. A dead or saturated joint's fault shrinks as its
+    command comes down to what it delivers (and on MuJoCo's soft welds, the residual of a
+    dead joint decays with the grasp's stored torque, with the bound following it: a slope of
+    delivered on sent cannot tell the two apart, the offset can)."""
     slot = int(head[2])
-    if post - SETTLE < 2:
+    m = min(post - SETTLE, int(head[1]))
+    if m < FOLLOW_SAMPLES or f0 == 0.0:
         return False
+    c_sum, g_sum = 0.0, 0.0
+    lo, hi = math.inf, -math.inf
+    for i in range(min(post, int(head[1]))):
+        row = ring[(slot - 1 - i) % W]
+        sent = row[2 * N + k]
+        lo, hi = min(lo, sent), max(hi, sent)
+        if i < m:
+            c_sum += row[k]
+            g_sum += row[N + k]
+    if g_sum <= 0.0 or hi - lo < 0.5 * abs(f0):
+        return False
+    f = c_sum / g_sum
+    return f * f0 > 0.0 and abs(f) >= KEEPS * abs(f0)
+
+
+@njit(cache=True)
+def _follows_command(ring, head, N, W, post, k, spread):
+    """Whether an accommodated joint k's delivered torque follows what it is sent: -1 when the
+    slope of delivered on sent (weighted by g) is below BOUNDED (a bound: a dead or saturated
+    joint delivers what it can, whatever it is sent; accommodating it would send it ever more),
+    1 otherwise, 0 when the question has no answer (the sent torque has not spread over more
+    than ``spread``, the size of the accommodated fault: an accommodated bias is sent a smooth
+    command, a dead joint mistaken for one is sent its own command again each period). Over the
+    newest ``post`` samples (those since the accommodation began) less the first 2 SETTLE of
+    them (the grasp's compliance: after the accommodation's jump of the command the residual
+    takes longer to show the torque the joint delivers), at most the ring's; at least
+    FOLLOW_SAMPLES."""
+    slot = int(head[2])
+    m = min(post - 2 * SETTLE, int(head[1]))
+    if m < FOLLOW_SAMPLES:
+        return 0
     sw, ss, sd = 0.0, 0.0, 0.0
     lo, hi = math.inf, -math.inf
     for i in range(m):
-        if post - SETTLE <= i < post:
-            continue
         row = ring[(slot - 1 - i) % W]
         g, sent = row[N + k], row[2 * N + k]
         sw += g
         ss += g * sent
         sd += row[k] + g * sent  # g x delivered
         lo, hi = min(lo, sent), max(hi, sent)
-    if hi - lo <= 2.0 * thr or sw <= 0.0:
-        return False
+    if hi - lo <= spread or sw <= 0.0:
+        return 0
     s_bar, d_bar = ss / sw, sd / sw
     sxx, sxy = 0.0, 0.0
     for i in range(m):
-        if post - SETTLE <= i < post:
-            continue
         row = ring[(slot - 1 - i) % W]
         g, sent = row[N + k], row[2 * N + k]
         delivered = (row[k] + g * sent) / max(g, 1e-300)
         sxx += g * (sent - s_bar) ** 2
         sxy += g * (sent - s_bar) * (delivered - d_bar)
-    return sxx > 0.0 and sxy / sxx >= FOLLOWS
+    if sxx <= 0.0:
+        return 0
+    return -1 if sxy / sxx < BOUNDED else 1
 
 
 @njit(cache=True)
@@ -314,6 +355,8 @@ def release(obs):
     obs[6] = 0.0
     obs[9] = 0.0
     obs[10] = 0.0
+    obs[4] = 0.0
+    obs[11] = 0.0
 
 
 def hypothesis_fit(

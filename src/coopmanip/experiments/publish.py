@@ -181,6 +181,49 @@ def campaign_pair(docs: Path, names: str, link: str = "docs/") -> str:
     return "\n".join(lines)
 
 
+def campaign_detection(docs: Path, name: str, link: str = "docs/") -> str:
+    """The campaign's fault detection per detecting controller and fault kind (the share
+    detected, of those isolated to the faulty joint, the median / p90 delay, the median
+    estimate error, the share of runs with a false alarm), from its results.parquet
+    (coopmanip.experiments.campaign.detection_statistics)."""
+    import pyarrow.parquet as pq
+
+    from .campaign import detection_statistics
+
+    path = docs / "campaigns" / name / "results.parquet"
+    _saved(path, f"campaign-detection:{name}")
+    rows = pq.read_table(path).to_pylist()
+    if "detected" not in rows[0]:
+        raise ConfigError(
+            "published block", f"campaign-detection:{name}", "a campaign saved with detections"
+        )
+    ctrls = list(dict.fromkeys(r["controller"] for r in rows))
+    kinds = list(dict.fromkeys(r["kind"] for r in rows))
+    lines = [
+        f"[docs/campaigns/{name}]({link}campaigns/{name}/summary.md), "
+        f"{len(rows) // len(ctrls)} draws:",
+        "",
+        "| controller | fault | detected | isolated correctly | delay median / p90 [ms] | "
+        "estimate error, median [N m] | false alarms |",
+        "|---|---|---|---|---|---|---|",
+    ]
+
+    def share(v: float) -> str:
+        return "-" if v != v else f"{v:.0%}"
+
+    def ms(v: float) -> str:
+        return "-" if v != v else _g(1e3 * v)
+
+    for st in detection_statistics(rows, ctrls, kinds):
+        e = st["median_estimate_error_nm"]
+        lines.append(
+            f"| {st['controller']} | {st['kind']} | {share(st['detected'])} | "
+            f"{share(st['isolated_correctly'])} | {ms(st['median_delay_s'])} / "
+            f"{ms(st['p90_delay_s'])} | {'-' if e != e else _g(e)} | {share(st['false_alarm'])} |"
+        )
+    return "\n".join(lines)
+
+
 # -- the comparison --------------------------------------------------------------------------
 
 
@@ -347,6 +390,7 @@ RENDERERS: dict[str, Callable[[Path, str, str], str]] = {
     "targets-cut": targets_cut,
     "campaign": campaign_table,
     "campaign-pair": campaign_pair,
+    "campaign-detection": campaign_detection,
     "comparison": lambda docs, _, __: comparison_facts(docs),
     "sweep-saturation": saturation_sweep,
     "realism": lambda docs, arg, link: realism_table(docs, arg or "comparison-lab", link),
