@@ -216,12 +216,16 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, weights, Tc, calib_steps, 
     if head[3] < calib_steps:  # learning the statistic's noise (the team healthy)
         head[3] += 1.0
         if head[3] > settle and count == W:
-            for m in range(1, W + 1):  # per onset m: the mean of z_k(m)^2 over the joints
-                C, G, _, _ = _window_sums(ring, head, N, W, m)
+            C, G = np.zeros(N), np.zeros(N)
+            slot = int(head[2])
+            for i in range(W):  # per onset m = i + 1: the mean of z_k(m)^2 over the joints
+                row = ring[(slot - 1 - i) % W]
                 acc = 0.0
                 for k in range(N):
+                    C[k] += row[k]
+                    G[k] += row[N + k]
                     acc += C[k] * C[k] / max(G[k], 1e-300)
-                zs[m - 1] += acc / N
+                zs[i] += acc / N
             head[7] += 1.0
         return none
     seen = max(head[7], 1.0)
@@ -246,13 +250,17 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, weights, Tc, calib_steps, 
         return k_iso, d_hat, thr, d_hat - sent_prev[k_iso], False
     # the bank: the onset m whose best hypothesis exceeds its noise threshold the most
     best_x, best_m, best_k = -math.inf, 1, 0
-    for m in range(1, count + 1):
-        C, G, E0, _ = _window_sums(ring, head, N, W, m)
-        bar = n_sigma * n_sigma * zs[m - 1] / seen
+    C, G = np.zeros(N), np.zeros(N)
+    slot = int(head[2])
+    for i in range(count):  # the sums over the newest m = i + 1 samples, grown one at a time
+        row = ring[(slot - 1 - i) % W]
+        bar = n_sigma * n_sigma * zs[i] / seen
         for k in range(N):
+            C[k] += row[k]
+            G[k] += row[N + k]
             x = C[k] * C[k] / max(G[k], 1e-300) - bar
             if x > best_x:
-                best_x, best_m, best_k = x, m, k
+                best_x, best_m, best_k = x, i + 1, k
     C, G, E0, D = _window_sums(ring, head, N, W, best_m)
     best_E = C[best_k] * C[best_k] / max(G[best_k], 1e-300)
     second = 0.0

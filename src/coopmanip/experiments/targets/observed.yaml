@@ -7,8 +7,8 @@
 # nor under a load wrench or a payload error of +-50 % (the paper's collision is its own row:
 # it is not met, one detection on the struck arm, said in docs/faults-without-sensors.md); on
 # lab arms (three draws), no detection undisturbed or under those disturbances.
-# The estimator's constants (window 10 ms, isolation margin 3, baseline 50 ms, the settle and
-# slope of the bias test) were worked out on the paper scene's dead joint 3 of arm 1 and on lab
+# The estimator's constants (window 10 ms, isolation margin 3, the baseline off, the settle and
+# offset of the bias test) were worked out on the paper scene's dead joint 3 of arm 1 and on lab
 # seed 0 of the same scene, so this file is a selection set; observed-heldout chose nothing.
 # Regenerate: coopmanip targets observed --out docs/targets/observed
 name: the observed allocation (no torque sensors) with the rigid-chain law
