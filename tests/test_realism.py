@@ -51,15 +51,18 @@ def test_bad_realism_settings_name_the_field(setting, what):
         load_scenario("paper", [setting])
 
 
-def test_a_fault_inside_the_sensors_calibration_is_refused():
+@pytest.mark.parametrize("mode", ["sensed", "observed"])
+def test_a_fault_inside_the_sensors_calibration_is_refused(mode):
+    """Both modes that learn their measurements first (the torque sensors; the fault
+    estimator's noise) refuse a joint fault inside that time, by field."""
     fault = "disturbances.0.t_start_s=0.2"
     with pytest.raises(ConfigError, match="allocation_calibration_s"):
         load_scenario(
-            "paper", [fault, "controller.kind=rigid_chain", "controller.allocation=sensed"]
+            "paper", [fault, "controller.kind=rigid_chain", f"controller.allocation={mode}"]
         )
     load_scenario(  # (with the calibration off, or shorter than the onset, it runs)
         "paper",
-        [fault, "controller.kind=rigid_chain", "controller.allocation=sensed",
+        [fault, "controller.kind=rigid_chain", f"controller.allocation={mode}",
          "controller.allocation_calibration_s=0.1"],
     )  # fmt: skip
 

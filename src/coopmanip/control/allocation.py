@@ -103,8 +103,9 @@ class WithAllocation(Strict):
         0.5,
         ge=0,
         allow_inf_nan=False,
-        description="time [s] at the start over which the torque sensors' offsets and noise are "
-        "learned before a fault is tested (0: trust the sensors as they read)",
+        description="time [s] at the start over which the torque sensors' offsets and noise "
+        "(sensed) or the fault estimator's noise (observed) are learned before a fault is "
+        "tested; a joint fault inside it is refused (0: trust the measurements as they are)",
     )
     allocation_n_sigma: float = Field(
         6.0, ge=0, allow_inf_nan=False, description="fault threshold in learned noise stds"

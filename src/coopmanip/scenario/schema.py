@@ -189,15 +189,16 @@ class Scenario(Strict):
                 "as given, so a redistributed torque accelerates the arms)"
             )
         calibration = getattr(self.controller, "allocation_calibration_s", 0.0)
-        if allocation == "sensed" and calibration > 0:
+        if allocation in ("sensed", "observed") and calibration > 0:
+            learns = {"sensed": "its torque sensors", "observed": "its fault estimator's noise"}
             for i, d in enumerate(self.disturbances):
                 if hasattr(d, "joint") and getattr(d, "t_start_s", 0.0) < calibration:
                     raise ValueError(
-                        f"disturbances.{i}.t_start_s = {d.t_start_s}: the sensed allocation "
-                        f"learns its torque sensors over the first {calibration} s and tests "
-                        "no fault then; start the fault after it, or set "
-                        "controller.allocation_calibration_s below it (0: trust the sensors "
-                        "as they read)"
+                        f"disturbances.{i}.t_start_s = {d.t_start_s}: the {allocation} "
+                        f"allocation learns {learns[allocation]} over the first {calibration} "
+                        "s and tests no fault then; start the fault after it, or set "
+                        "controller.allocation_calibration_s below it (0: trust the "
+                        "measurements as they are)"
                     )
         joints = [joint_count_of_entry(a) for a in self.team.arms]
         square = self.controller.kind == "rigid_chain" or allocation != "none"
