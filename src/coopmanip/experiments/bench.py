@@ -237,9 +237,15 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
         "rigid_chain": lambda x: _with_controller(x, {"kind": "rigid_chain"}),
         # lab arms (coopmanip.plant.realism): friction, lag, delay, sensors through copies
         "lab": _on_lab_arms,
-        # the rigid-chain law with the observed allocation (the fault estimator, theory §13)
+        # the rigid-chain law with the observed allocation (the fault estimator, theory §13);
+        # its calibration (0.5 s) ends before the saturation (short runs move it earlier)
         "observed": lambda x: _with_controller(
-            x, {"kind": "rigid_chain", "allocation": "observed"}
+            x,
+            {
+                "kind": "rigid_chain",
+                "allocation": "observed",
+                "allocation_calibration_s": min(0.5, x.disturbances[0].t_start_s),
+            },
         ),
     }
     for make in variants.values():  # warm-up: numba's cache, allocator, branch history
