@@ -52,6 +52,8 @@ class _Windowed(Strict):
 
 
 class _OnJoint(_Windowed):
+    """A disturbance of one joint of one arm (its ``index(team)`` is the team's joint index)."""
+
     arm: int = Field(ge=0, strict=True, description="0-based arm index")
     joint: int = Field(ge=0, strict=True, description="0-based joint index within the arm")
 
@@ -330,6 +332,11 @@ class ObstacleSpec:
     t_start_s: float
     t_end_s: float
     ramp_s: float = 0.05
+
+
+#: every disturbance that names an arm and a joint (the kinds a fault diagnosis can score are
+#: coopmanip.analysis.metrics.FAULT_SIGN's)
+OnJoint = _OnJoint
 
 
 class Collision(_OnJoint):

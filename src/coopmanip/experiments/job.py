@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.metrics import fault_detections, fault_diagnosis, window_metrics
-from ..disturbances import JointFailure, TorqueBias, TorqueSaturation
+from ..analysis.metrics import FAULT_SIGN, fault_detections, fault_diagnosis, window_metrics
+from ..disturbances import OnJoint
 from ..io import write_json_atomic, write_text_atomic
 from ..runlog import RunLog
 from ..scenario.schema import Scenario, dump_scenario
@@ -55,7 +55,7 @@ def metrics_from_log(log: RunLog, sc: Scenario) -> dict[str, Any]:
     faults: list[tuple[str, int, float, float]] = [
         (str(d.kind), starts[d.arm] + d.joint, d.t_start_s, d.t_end_s)
         for d in sc.disturbances
-        if isinstance(d, TorqueSaturation | JointFailure | TorqueBias) and d.arm < len(starts)
+        if isinstance(d, OnJoint) and d.kind in FAULT_SIGN and d.arm < len(starts)
     ]
     out["fault_diagnosis"] = fault_diagnosis(log, out["fault_detections"], faults)
     if out["diverged"]:
