@@ -328,6 +328,25 @@ EQUAL_RUNS = {
             "t_end_s: 0.45}]",
         ],
     ),
+    "rigid-chain-fused-dead-joint": (
+        "paper",
+        [
+            "controller={kind: rigid_chain, allocation: fused, allocation_calibration_s: 0.1}",
+            "plant.wrist_force_torque=true",
+            DIST + "[{kind: joint_failure, arm: 0, joint: 2, mode: free, t_start_s: 0.25, "
+            "t_end_s: 0.45}]",
+        ],
+    ),
+    "rigid-chain-fused-lab-bias": (  # (lab: every sensor's noise, the wrist wrenches' too)
+        "paper",
+        [
+            "controller={kind: rigid_chain, allocation: fused, allocation_calibration_s: 0.1}",
+            "plant.wrist_force_torque=true",
+            "plant.realism=lab",
+            DIST + "[{kind: torque_bias, arm: 0, joint: 2, bias_nm: -6.0, t_start_s: 0.25, "
+            "t_end_s: 0.45}]",
+        ],
+    ),
     "decentralized-limits-allocation": (
         "mixed",
         ["controller.kind=decentralized", "controller.allocation=limits", DIST + "[]"],
@@ -434,6 +453,11 @@ def test_compiled_loop_equals_python_loop(run):
         fe = b["fault_estimate"]
         assert np.abs(fe[:, 2]).max() > 1.0
         assert np.abs(np.delete(fe, 2, axis=1)).max() == 0.0
+    if "fused" in run:  # the faulty joint found (its bound or its estimate), and only it
+        fe = b["fault_estimate"]
+        assert np.abs(fe[:, 2]).max() > 1.0
+        if "lab" not in run:
+            assert np.abs(np.delete(fe, 2, axis=1)).max() == 0.0
     if "accommodated" in run:  # the bias found to add torque and cancelled from the command
         cancel = b["tau_sent"][:, 2] - b["tau_cmd"][:, 2]
         assert np.abs(cancel - 3.0).min() < 0.1
@@ -555,12 +579,13 @@ def test_every_controller_kind_and_allocation_mode_runs_alike_in_both_loops(kind
     """Generated from the registries (a new kind or mode is in the table the day it is added):
     the paper's saturation moved to [0.2, 0.45) s, 0.5 s, both loops log the same run."""
     over = [f"controller={{kind: {kind}, allocation: {allocation}, allocation_calibration_s: 0}}",
-            "disturbances.0.t_start_s=0.2", "disturbances.0.t_end_s=0.45"]  # fmt: skip
+            "disturbances.0.t_start_s=0.2", "disturbances.0.t_end_s=0.45",
+            "plant.wrist_force_torque=true"]  # fmt: skip  (the fused mode reads them)
     out = _both("paper", over, 0.5)
     (a, ia), (b, ib) = out["python"], out["compiled"]
     assert not a.meta["diverged"] and not b.meta["diverged"]
-    if allocation == "sensed":
-        # the sensed layer decides by a threshold (a shortfall above 0.02 N m tightens the
+    if allocation in ("sensed", "fused"):
+        # the sensed layer (the fused mode's on its virtual sensors) decides by a threshold (a shortfall above 0.02 N m tightens the
         # bound; a bound grows back by 0.01 N m a step): when the two loops' sensed torques,
         # equal to rounding, straddle it, the bound steps once differently (seen: traditional,
         # step 223 of 500, by 0.03 N m, the load then 0.7 um apart). Equal up to that step;

@@ -73,11 +73,12 @@ from ..model.rigid_chain import internal_wrench_basis, rigid_chain_terms
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .base import CompiledLaw, Controller, ControllerInternal
 from .fault_observer import load_weights, observe_faults, observer_state_size, release
+from .joint_residual import advance_joint_residual, joint_residual_state_size
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
-ALLOCATION_MODES = ("none", "limits", "sensed", "observed")
-MODE_CODES = {"none": 0, "limits": 1, "sensed": 2, "observed": 3}
+ALLOCATION_MODES = ("none", "limits", "sensed", "observed", "fused")
+MODE_CODES = {"none": 0, "limits": 1, "sensed": 2, "observed": 3, "fused": 4}
 STATUS_NONE, STATUS_CORRECTED, STATUS_LEAST_VIOLATION = 0, 1, 2
 LEAST_VIOLATION_REG = 1e-6  # weight of |D z|^2_W beside |s|^2_W when infeasible
 _DAQP_OPTIMAL = (1, 2)  # DAQP's exit flags for an optimal (2: soft-optimal) solution
@@ -86,12 +87,14 @@ _DAQP_OPTIMAL = (1, 2)  # DAQP's exit flags for an optimal (2: soft-optimal) sol
 class WithAllocation(Strict):
     """The allocation layer's keys, common to every controller kind's configuration."""
 
-    allocation: Literal["none", "limits", "sensed", "observed"] = Field(
+    allocation: Literal["none", "limits", "sensed", "observed", "fused"] = Field(
         "none",
         description="torque allocation after the controller (coopmanip.control.allocation): "
         "none; limits (the actuator limits as bounds); sensed (bounds from the joint torque "
         "sensors); observed (bounds from the fault estimator on the load's motion, no torque "
-        "sensors: coopmanip.control.fault_observer)",
+        "sensors: coopmanip.control.fault_observer); fused (observed, and a per-joint "
+        "residual from wrist force/torque sensors: coopmanip.control.joint_residual; needs "
+        "plant.wrist_force_torque)",
     )
     allocation_detect_nm: float = Field(
         0.02, ge=0, description="shortfall [N m] that marks a joint as unable to deliver"
@@ -139,6 +142,14 @@ class WithAllocation(Strict):
         description="observed mode: the second-best joint hypothesis must leave this many times "
         "the unexplained energy of the best",
     )
+    allocation_observer_gain_per_s: float = Field(
+        200.0,
+        gt=0,
+        le=1e4,
+        allow_inf_nan=False,
+        description="fused mode: gain K [1/s] of the per-joint momentum residual (its low-pass: "
+        "delay 1/K against the differentiated rate noise)",
+    )
 
     friction_coulomb_nm: float | list[float] = Field(
         0.0,
@@ -163,6 +174,7 @@ class WithAllocation(Strict):
             self.allocation_window_s,
             self.allocation_isolation_margin,
             self.allocation_baseline_s,
+            self.allocation_observer_gain_per_s,
             _per_joint(self.friction_coulomb_nm),
             _per_joint(self.friction_viscous_nms),
             self.friction_smoothing_rad_s,
@@ -197,7 +209,9 @@ class AllocationSettings:
         calibration_s / n_sigma / track_s: the sensors' calibration (module docstring);
             observed: calibration_s and n_sigma are the fault estimator's noise calibration.
         window_s / isolation_margin / baseline_s: the observed mode's fault estimator
-            (coopmanip.control.fault_observer).
+            (coopmanip.control.fault_observer); also the fused mode's.
+        observer_gain_per_s: the fused mode's per-joint momentum residual's gain K [1/s]
+            (coopmanip.control.joint_residual).
         friction_coulomb_nm / friction_viscous_nms / friction_smoothing_rad_s: the friction
             compensation added to the controller's command before the allocation, c tanh(dq /
             eps) + v dq per joint at the measured rates (one value: every joint).
@@ -212,6 +226,7 @@ class AllocationSettings:
     window_s: float = 0.01
     isolation_margin: float = 3.0
     baseline_s: float = 0.0
+    observer_gain_per_s: float = 200.0
     friction_coulomb_nm: tuple[float, ...] = (0.0,)
     friction_viscous_nms: tuple[float, ...] = (0.0,)
     friction_smoothing_rad_s: float = 0.05
@@ -261,6 +276,12 @@ class AllocationSettings:
             raise ConfigError(
                 "controller.allocation_baseline_s", self.baseline_s, "0 <= value <= 10 [s]"
             )
+        if not (np.isfinite(self.observer_gain_per_s) and 0 < self.observer_gain_per_s <= 1e4):
+            raise ConfigError(
+                "controller.allocation_observer_gain_per_s",
+                self.observer_gain_per_s,
+                "0 < gain <= 1e4 [1/s]",
+            )
         if not (np.isfinite(self.isolation_margin) and self.isolation_margin >= 1):
             raise ConfigError(
                 "controller.allocation_isolation_margin",
@@ -298,10 +319,11 @@ def internal_torque_map(J, offs, r):
     return D
 
 
-ACONST_HEAD = 10  # the layer's constants before the limits: mode, detect, recover, calibration
+ACONST_HEAD = 11  # the layer's constants before the limits: mode, detect, recover, calibration
 #                 steps, n_sigma, track_s, friction smoothing (0: no compensation), the fault
-#                 estimator's window [steps], isolation margin and baseline [steps]
-#                 (Controller.compiled_allocation); after the limits: Coulomb (N), viscous (N)
+#                 estimator's window [steps], isolation margin and baseline [steps], the joint
+#                 residual's gain (Controller.compiled_allocation); after the limits: Coulomb
+#                 (N), viscous (N)
 
 # The actuators' responses the layer chooses among (module docstring): a delay of whole control
 # periods and a first-order lag, every pair of these; index 0 is the ideal actuator.
@@ -327,8 +349,19 @@ def window_steps(settings: AllocationSettings, control_period_s: float) -> int:
 @njit(cache=True)
 def layer_state_size(N, W):
     """The layer's state after capacity, last sent and its flag: the sensed mode's sensor state
-    and the observed mode's fault estimator (coopmanip.control.fault_observer)."""
-    return sensor_state_size(N) + observer_state_size(N, W)
+    (the fused mode's, on its virtual sensors), the observed mode's fault estimator
+    (coopmanip.control.fault_observer), and the fused mode's: the estimator's own capacities
+    (N) and the joint residual (coopmanip.control.joint_residual, sized for 6n = N: the fused
+    mode needs 6-DoF arms)."""
+    return sensor_state_size(N) + observer_state_size(N, W) + N + joint_residual_state_size(N, N)
+
+
+@njit(cache=True)
+def layer_views(state, N, W):
+    """(sensor state, fault estimator state, fused state): views of the layer's state."""
+    a = sensor_state_size(N)
+    b = a + observer_state_size(N, W)
+    return state[:a], state[a:b], state[b:]
 
 
 @njit(cache=True)
@@ -377,6 +410,50 @@ def observe_capacity(capacity, limits, obs, W, A, Mt, bt, v_L, sent_prev, M, det
         if capacity[k] >= limits[k]:
             release(obs)
     return k, False
+
+
+@njit(cache=True)
+def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b_R, J, dq, h,
+                  detect, rate, dt, calib_steps, n_sigma, track_s, margin, baseline_steps, gain,
+                  fault):  # fmt: skip
+    """The fused mode's step: both estimators on one step's measurements, the tighter bound.
+
+    The joint residual (coopmanip.control.joint_residual, from the wrist wrenches h (6n,) and
+    B, b_R, J, dq) gives each joint's delivered torque, which the sensed mode's test
+    (:func:`update_capacity`: calibration of its offset and noise, the candidate actuator
+    responses, the threshold) reads as a torque sensor; the load-space estimator
+    (:func:`observe_capacity`) runs beside it with its own capacities. The bound of each joint
+    is the smaller of the two. A torque the estimator finds added (a bias) is cancelled from
+    the command and leaves that joint at its limit. fault (N,) gets f^: the estimator's for the
+    joint it isolated (its window's least squares is exact for a step from the onset on; the
+    residual follows through its low-pass, 1/K later), the residual's (what the joint delivered
+    less what it was expected to) for every other bounded joint, 0 elsewhere. Returns (the
+    joint to accommodate or -1, whether to), as observe_capacity."""
+    N = capacity.shape[0]
+    sens, obs, fused = layer_views(state, N, W)
+    cap_o = fused[:N]
+    jr = fused[N:]
+    if jr[jr.shape[0] - 1] == 0.0:  # first step: the estimator's capacities start at the limits
+        cap_o[:] = limits
+    delivered = np.zeros(N)
+    ok = advance_joint_residual(jr, B, b_R, J, dq, h, sent_prev, dt, gain, delivered)
+    k, cancel = observe_capacity(cap_o, limits, obs, W, A, Mt, bt, v_L, sent_prev, M, detect,
+                                 rate, dt, calib_steps, n_sigma, margin, baseline_steps,
+                                 fault)  # fmt: skip
+    if not ok:
+        capacity[:] = limits
+        return k, cancel
+    best = update_capacity(capacity, limits, sent_prev, delivered, detect, rate, dt, 2, sens,
+                           calib_steps, n_sigma, track_s)  # fmt: skip
+    off, _, count, _, pred, _, _ = _sensor_views(sens, N)
+    calibrated = count[0] >= calib_steps
+    for j in range(N):
+        capacity[j] = min(capacity[j], cap_o[j])
+        if calibrated and capacity[j] < limits[j] and j != k:
+            fault[j] = delivered[j] - off[j] - pred[best, j]
+    if cancel:
+        capacity[k] = limits[k]
+    return k, cancel
 
 
 @njit(cache=True)
@@ -544,7 +621,8 @@ class AllocationStep:
     tau_c (N,): the controller's command; lo, hi (N,): the bounds in force; status, slack_nm
     as AllocationResult; h_int_cmd (6n,): the commanded internal wrench P_G h_c + N_G z;
     fault_estimate (N,): the observed mode's estimate f^ of the isolated joint's fault over the
-    last period (it delivered what was sent + f^), zeros elsewhere and in the other modes."""
+    last period (it delivered what was sent + f^), the fused mode's of every bounded or
+    accommodated joint; zeros elsewhere and in the other modes."""
 
     tau_c: Array
     lo: Array
@@ -591,12 +669,12 @@ class AllocatedController(Controller):
         self.coulomb, self.viscous = settings.friction(self.team.N)
         self.compensates = settings.compensates
         self.sensors: Array = np.zeros(layer_state_size(self.team.N, self.window))
-        if settings.mode == "observed" and any(
+        if settings.mode in ("observed", "fused") and any(
             sl.stop - sl.start != 6 for sl in self.team.arm_slices
         ):
             raise ConfigError(
                 "controller.allocation",
-                "observed",
+                settings.mode,
                 "a team of 6-DoF arms (the fault estimator works on the rigid chain, theory §11)",
             )
 
@@ -638,6 +716,7 @@ class AllocatedController(Controller):
         head += [float(self.calib_steps), st.n_sigma, st.track_s]
         head += [st.friction_smoothing_rad_s if self.compensates else 0.0]
         head += [float(self.window), st.isolation_margin, float(self.baseline_steps)]
+        head += [st.observer_gain_per_s]
         return head, self.capacity, self.sensors
 
     def compiled_friction(self) -> tuple[Array, Array]:
@@ -678,17 +757,32 @@ class AllocatedController(Controller):
         N = self.team.N
         fault = np.zeros(N)
         tau_in = tau_c.copy()  # what the allocation starts from (tau_c: logged as commanded)
-        if mode == 3:
+        if mode in (3, 4):
             st = self.settings
             A, Mt, bt = rigid_chain_terms(self.team.arm_offsets, q.M, q.b_L, q.G, q.J, q.dJ,
                                           q.B, q.b_R, q.r, s.v_L, s.dq)  # fmt: skip
             sent = np.zeros(N) if self.sent_prev is None else self.sent_prev
-            k, cancel = observe_capacity(
-                self.capacity, self.limits, self.sensors[sensor_state_size(N) :], self.window,
-                A, Mt, bt, s.v_L, sent, q.M, st.detect_nm, st.recover_nm_per_s,
-                self.control_period_s, self.calib_steps, st.n_sigma, st.isolation_margin,
-                self.baseline_steps, fault,
-            )  # fmt: skip
+            if mode == 3:
+                k, cancel = observe_capacity(
+                    self.capacity, self.limits, layer_views(self.sensors, N, self.window)[1],
+                    self.window, A, Mt, bt, s.v_L, sent, q.M, st.detect_nm,
+                    st.recover_nm_per_s, self.control_period_s, self.calib_steps, st.n_sigma,
+                    st.isolation_margin, self.baseline_steps, fault,
+                )  # fmt: skip
+            else:
+                if s.h_sensed is None:
+                    raise ConfigError(
+                        "controller.allocation",
+                        "fused",
+                        "needs wrist force/torque sensors (plant.wrist_force_torque: true)",
+                    )
+                k, cancel = fuse_capacity(
+                    self.capacity, self.limits, self.sensors, self.window, A, Mt, bt, s.v_L,
+                    sent, q.M, q.B, q.b_R, q.J, s.dq, s.h_sensed, st.detect_nm,
+                    st.recover_nm_per_s, self.control_period_s, self.calib_steps, st.n_sigma,
+                    st.track_s, st.isolation_margin, self.baseline_steps,
+                    st.observer_gain_per_s, fault,
+                )  # fmt: skip
             if cancel:  # accommodation: the added torque cancelled, within the joint's limit
                 tau_in[k] = accommodate(tau_in[k], fault[k], self.limits[k])
         elif mode == 2:

@@ -96,6 +96,9 @@ class TeamState:
         v_L: load twist [dp_L/dt; omega_L], world [m/s, rad/s], (6,).
         tau_sensed: the joint torques the joint torque sensors measured over the last control
             period [N m], (N,), or None for a plant without them.
+        h_sensed: the wrenches the wrist force/torque sensors measured over the last control
+            period, [f_i; m_i about grasp point i] applied by arm i to the load, world,
+            stacked (6n,), or None for a plant without them.
     """
 
     q: Array
@@ -104,6 +107,7 @@ class TeamState:
     eta_L: Array
     v_L: Array
     tau_sensed: Array | None = None
+    h_sensed: Array | None = None
 
     def copy(self) -> TeamState:
         return TeamState(
@@ -113,6 +117,7 @@ class TeamState:
             self.eta_L.copy(),
             self.v_L.copy(),
             None if self.tau_sensed is None else self.tau_sensed.copy(),
+            None if self.h_sensed is None else self.h_sensed.copy(),
         )
 
     @property

@@ -67,6 +67,9 @@ class MujocoSettings(Strict):
             (coopmanip.plant.realism; None takes the profile's value). The joint torque
             sensors report tau_sensed = (1 + scale error) delivered torque + offset + drift t
             + torque_bias_nm + white Gaussian noise (torque_sensor_seed).
+        wrist_force_torque: wrist force/torque sensors: the controller's measurement carries
+            the wrench each weld transmits (grasp_wrenches) plus white Gaussian noise
+            (wrench_noise_n / wrench_noise_nm, wrench_sensor_seed).
     """
 
     kind: Literal["mujoco"] = "mujoco"
@@ -121,6 +124,15 @@ class MujocoSettings(Strict):
     twist_noise_rad_s: float | None = _realism("measured load twist: angular noise std [rad/s]")
     twist_sensor_seed: int = Field(1, ge=0, description="seed of the twist's noise")
     rate_sensor_seed: int = Field(2, ge=0, description="seed of the joint rates' noise")
+    wrist_force_torque: bool = Field(
+        False,
+        description="a 6-axis force/torque sensor at each arm's wrist (the grasp): the "
+        "controller measures the wrench each arm applies to the load (the allocation's fused "
+        "mode needs it)",
+    )
+    wrench_noise_n: float | None = _realism("wrist force/torque sensors: force noise std [N]")
+    wrench_noise_nm: float | None = _realism("wrist force/torque sensors: moment noise std [N m]")
+    wrench_sensor_seed: int = Field(4, ge=0, description="seed of the wrist wrenches' noise")
 
     def realism_values(self) -> Realism:
         """The resolved realism: the profile, with every field set here on top."""
@@ -214,6 +226,11 @@ class MujocoPlant:
         noisy = r.twist_noise_m_s > 0 or r.twist_noise_rad_s > 0
         self._twist_scale = (
             np.repeat([r.twist_noise_m_s, r.twist_noise_rad_s], 3) if noisy else None
+        )
+        # the wrist sensors' noise std per row of h (6n,), or None without noise
+        noisy = r.wrench_noise_n > 0 or r.wrench_noise_nm > 0
+        self._wrench_scale = (
+            np.tile(np.repeat([r.wrench_noise_n, r.wrench_noise_nm], 3), team.n) if noisy else None
         )
         self._q0 = np.asarray(q0, float).copy()
         self.lockable = sorted(set(int(k) for k in lockable_joints))
@@ -454,6 +471,7 @@ class MujocoPlant:
         self._sensor_rng = np.random.default_rng(self.settings.torque_sensor_seed)
         self._twist_rng = np.random.default_rng(self.settings.twist_sensor_seed)
         self._rate_rng = np.random.default_rng(self.settings.rate_sensor_seed)
+        self._wrench_rng = np.random.default_rng(self.settings.wrench_sensor_seed)
         self._pending: list[Array] = []  # the commands on their way (loop_delay_periods)
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[self.qadr] = self._q0
@@ -536,7 +554,14 @@ class MujocoPlant:
         r = self.realism
         if r.joint_sensors:
             q, dq = sense_joints(q, dq, r.encoder_resolution_rad, self._rate_noise(1)[0])
-        return TeamState(q=q, dq=dq, p_L=p, eta_L=eta, v_L=v, tau_sensed=self.sense_torque())
+        h = None
+        if self.settings.wrist_force_torque:
+            h = self.grasp_wrenches().copy()
+            if self._wrench_scale is not None:
+                h += self._wrench_scale * self._wrench_rng.standard_normal(h.shape[0])
+        return TeamState(
+            q=q, dq=dq, p_L=p, eta_L=eta, v_L=v, tau_sensed=self.sense_torque(), h_sensed=h
+        )
 
     def _rate_noise(self, steps: int) -> Array:
         """The joint rates' noise of the next ``steps`` measurements, (steps, N)."""
@@ -565,20 +590,25 @@ class MujocoPlant:
 
     def sensor_noise_table(self, steps: int, control_period_s: float) -> Array:
         """The sensors' errors for the next ``steps`` calls of :meth:`measure`, one per
-        control period, (steps, 3N + 6): the torque sensors' additive error (offset, drift,
-        bias, noise), the twist's noise, the torque sensors' gain, the joint rates' noise; the
-        same draws, in the same order (the compiled loop reads them from this table)."""
-        N = self.team.N
+        control period, (steps, 3N + 6 + 6n): the torque sensors' additive error (offset,
+        drift, bias, noise), the twist's noise, the torque sensors' gain, the joint rates'
+        noise, the wrist wrenches' noise (zero without the sensors); the same draws, in the same
+        order (the compiled loop reads them from this table)."""
+        N, n = self.team.N, self.team.n
         nsub = int(round(control_period_s / self.timestep_s))
         # the times measure() sees: MuJoCo's clock after k periods of nsub steps
         times = self.data.time + np.arange(steps) * (nsub * self.timestep_s)
         gain, add = self._torque_sensor_errors(times, steps)
-        out = np.zeros((steps, 3 * N + 6))
+        out = np.zeros((steps, 3 * N + 6 + 6 * n))
         out[:, :N] = add
         if self._twist_scale is not None:
             out[:, N : N + 6] = self._twist_scale * self._twist_rng.standard_normal((steps, 6))
         out[:, N + 6 : 2 * N + 6] = gain
-        out[:, 2 * N + 6 :] = self._rate_noise(steps)
+        out[:, 2 * N + 6 : 3 * N + 6] = self._rate_noise(steps)
+        if self.settings.wrist_force_torque and self._wrench_scale is not None:
+            out[:, 3 * N + 6 :] = self._wrench_scale * self._wrench_rng.standard_normal(
+                (steps, 6 * n)
+            )
         return out
 
     def delay_command(self, ctrl: Array) -> None:

@@ -32,11 +32,14 @@ torque-sensor drift             +-0.01 N m  §12: "drifting slowly"; a ramp draw
 torque-sensor scale error       +-2 %       §12: a few %
 load twist noise (std)          1e-3 m/s,   the joint-rate noise through a grasp Jacobian of
                                 3e-3 rad/s  ~0.5 m reach
+wrist F/T noise (std)           0.1 N,      the resolution of a small 6-axis wrist sensor
+                                3e-3 N m    (ATI Mini45 class: 1/8 N, 1/376 N m), read only
+                                            with ``plant.wrist_force_torque``
 ==============================  ==========  ====================================================
 
 Per-joint and per-body draws (masses, inertias, centres of mass, the sensors' offsets, drifts
 and scale errors) come from one generator seeded by ``plant.model_error_seed``: a seed is one
-set of arms. Noise (torque sensors, joint rates, twist) has its own seeds, as before.
+set of arms. Noise (torque sensors, joint rates, twist, wrist wrenches) has its own seeds.
 """
 
 from __future__ import annotations
@@ -71,6 +74,8 @@ class Realism:
         torque_drift_nm_per_s: bound of each torque sensor's drift rate [N m/s].
         torque_scale_error: bound of each torque sensor's scale error (fraction).
         twist_noise_m_s / twist_noise_rad_s: std of the measured load twist's noise.
+        wrench_noise_n / wrench_noise_nm: std of the wrist force/torque sensors' noise (force,
+            moment rows).
     """
 
     mass_error: float = 0.0
@@ -89,6 +94,8 @@ class Realism:
     torque_scale_error: float = 0.0
     twist_noise_m_s: float = 0.0
     twist_noise_rad_s: float = 0.0
+    wrench_noise_n: float = 0.0
+    wrench_noise_nm: float = 0.0
 
     @property
     def model_error(self) -> bool:
@@ -120,6 +127,8 @@ LAB = Realism(
     torque_scale_error=0.02,
     twist_noise_m_s=1e-3,
     twist_noise_rad_s=3e-3,
+    wrench_noise_n=0.1,
+    wrench_noise_nm=3e-3,
 )
 
 PROFILES: dict[str, Realism] = {

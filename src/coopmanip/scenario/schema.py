@@ -188,9 +188,18 @@ class Scenario(Strict):
                 "wrenches move nothing only on a closed chain; the ideal plant applies h and tau "
                 "as given, so a redistributed torque accelerates the arms)"
             )
+        if allocation == "fused" and not getattr(self.plant, "wrist_force_torque", False):
+            raise ValueError(
+                "controller.allocation = fused: needs wrist force/torque sensors on the MuJoCo "
+                "plant (set plant.wrist_force_torque: true), or use observed"
+            )
         calibration = getattr(self.controller, "allocation_calibration_s", 0.0)
-        if allocation in ("sensed", "observed") and calibration > 0:
-            learns = {"sensed": "its torque sensors", "observed": "its fault estimator's noise"}
+        if allocation in ("sensed", "observed", "fused") and calibration > 0:
+            learns = {
+                "sensed": "its torque sensors",
+                "observed": "its fault estimator's noise",
+                "fused": "its fault estimators' noise",
+            }
             for i, d in enumerate(self.disturbances):
                 if hasattr(d, "joint") and getattr(d, "t_start_s", 0.0) < calibration:
                     raise ValueError(

@@ -49,8 +49,10 @@ from ..control.allocation import (
     accommodate,
     breaks_bounds,
     friction_compensation,
+    fuse_capacity,
     internal_torque_map,
     layer_state_size,
+    layer_views,
     observe_capacity,
     sensor_state_size,
     solve_allocation,
@@ -123,6 +125,10 @@ def unsupported(plant: Any, controller: Controller, disturbances: Sequence[Any])
         return f"needs the MuJoCo plant (got {type(plant).__name__})"
     if controller.compiled_law() is None:
         return controller.no_compiled_form()
+    settings = getattr(controller, "settings", None)
+    if getattr(settings, "mode", None) == "fused" and not plant.settings.wrist_force_torque:
+        # (the Python loop then refuses it with the field to set)
+        return "the fused allocation needs wrist force/torque sensors"
     for d in disturbances:
         if not (hasattr(d, "torque_rule") or getattr(d, "kind", None) in PLANT_ONLY):
             return f"does not know the disturbance {getattr(d, 'kind', type(d).__name__)!r}"
@@ -134,8 +140,8 @@ def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Ar
     aconst = [the ACONST_HEAD constants (Controller.compiled_allocation), limits (N), the friction
     compensation's Coulomb (N) and viscous (N) coefficients]; astate =
     [capacity (N), last sent (N), has-last flag, the layer's state (layer_state_size: the sensed
-    mode's sensors, the observed mode's fault estimator)]; scratch =
-    [tau_c (N), e_P (S), du (U), r (3n), D (N m)]."""
+    mode's sensors, the observed mode's fault estimator, the fused mode's joint residual)];
+    scratch = [tau_c (N), e_P (S), du (U), r (3n), D (N m)]."""
     team = controller.team
     n, N = team.n, team.N
     limits = team.torque_limits
@@ -168,9 +174,9 @@ def _put(row, lo, f, v):
 #   consts = [fp (the loop's: team model, plant), the law's CompiledLaw.fp, the allocation
 #             layer's aconst]; ints = [ip (the loop's), the law's CompiledLaw.ip, lo (the log's
 #             column offsets)]; work = [e_I, u^ (the controller's state), astate, scratch];
-#   table (K, 24 + 3N) = [x_r, dx_r, ddx_r, the torque sensors' additive error, the
-#             measured twist's noise, the torque sensors' gain, the joint rates' noise] per
-#             step (MujocoPlant.sensor_noise_table).
+#   table (K, 24 + 3N + 6n) = [x_r, dx_r, ddx_r, the torque sensors' additive error, the
+#             measured twist's noise, the torque sensors' gain, the joint rates' noise, the
+#             wrist wrenches' noise] per step (MujocoPlant.sensor_noise_table).
 # fp / ip are prefixes of consts / ints, in _unpack's order (pack_parameters, held by a
 # round-trip test); the controller's parameters stay its own (packed by its layout, read back
 # by its kernel through _views), the loop only places them.
@@ -296,8 +302,9 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     the allocation layer's bounds, disturbances, ctrl, Euler update and the pre-step part of
     log row k (module docstring, step 2).
 
-    table (K, 24 + 3N): [x_r, dx_r, ddx_r, the torque sensors' additive error, the twist's
-    noise, the torque sensors' gain, the joint rates' noise] per step; qpos,
+    table (K, 24 + 3N + 6n): [x_r, dx_r, ddx_r, the torque sensors' additive error, the
+    twist's noise, the torque sensors' gain, the joint rates' noise, the wrist wrenches' noise]
+    per step; qpos,
     qvel, ctrl, act (actuator_force): MuJoCo's; Jw, dJw, Mw, nle, oMi, support: Pinocchio's
     (PinocchioViews); consts, ints: pack_run (the loop's constants, the controller's
     CompiledLaw parameters, whose code is ints[4], the allocation layer's constants, the log's
@@ -392,16 +399,32 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
             cap, limits, astate[N : 2 * N], sensed, aconst[1], aconst[2], Tc, 2,
             astate[2 * N + 1 : 2 * N + 1 + ns], aconst[3], aconst[4], aconst[5],
         )  # fmt: skip
-    elif mode == 3:  # the fault estimator on the load's motion (coopmanip.control.fault_observer)
+    elif mode == 3 or mode == 4:  # the fault estimator on the load's motion (fault_observer)
         M = np.zeros((6, 6))
         for i in range(3):
             M[i, i] = mass
         M[3:, 3:] = I_w
         A, Mt, bt = rigid_chain_terms(offs, M, b_L, G, J, dJ, B, b_R, r, v_L, dq)
-        kf, cancel = observe_capacity(
-            cap, limits, astate[2 * N + 1 + ns :], W, A, Mt, bt, v_L, astate[N : 2 * N], M,
-            aconst[1], aconst[2], Tc, aconst[3], aconst[4], aconst[8], aconst[9], row[o : o + N],
-        )  # fmt: skip
+        layer = astate[2 * N + 1 :]
+        if mode == 3:
+            kf, cancel = observe_capacity(
+                cap, limits, layer_views(layer, N, W)[1], W, A, Mt, bt, v_L, astate[N : 2 * N],
+                M, aconst[1], aconst[2], Tc, aconst[3], aconst[4], aconst[8], aconst[9],
+                row[o : o + N],
+            )  # fmt: skip
+        else:  # and the joint residual from the wrist sensors (coopmanip.control.joint_residual)
+            m6 = J.shape[0]
+            h = np.zeros(m6)
+            if k > 0:  # the wrench measured over the last period: its log row, with the noise
+                hm = lo[F_HMEAS]
+                c0 = 24 + 3 * N
+                for i in range(m6):
+                    h[i] = log[k - 1, hm + i] + table[k, c0 + i]
+            kf, cancel = fuse_capacity(
+                cap, limits, layer, W, A, Mt, bt, v_L, astate[N : 2 * N], M, B, b_R, J, dq, h,
+                aconst[1], aconst[2], Tc, aconst[3], aconst[4], aconst[5], aconst[8],
+                aconst[9], aconst[10], row[o : o + N],
+            )  # fmt: skip
         if cancel:  # accommodation (coopmanip.control.allocation.accommodate)
             tau[kf] = accommodate(tau[kf], row[o + kf], limits[kf])  # (tau_cmd logged: without)
     elif mode == 1:
