@@ -178,7 +178,7 @@ class Controller(abc.ABC):
         """The allocation layer's constants for the compiled loop: (the ACONST_HEAD values of
         coopmanip.control.allocation, capacity (N,) or None, the layer's state or None). No
         layer: mode 0 (a window of 1 sample: the state's layout needs one)."""
-        return [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0], None, None
+        return [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0], None, None
 
     def compiled_friction(self) -> tuple[Array, Array]:
         """The friction compensation's (Coulomb, viscous) per joint (no layer: zeros)."""
