@@ -578,19 +578,22 @@ def _registry_product():
 def test_every_controller_kind_and_allocation_mode_runs_alike_in_both_loops(kind, allocation):
     """Generated from the registries (a new kind or mode is in the table the day it is added):
     the paper's saturation moved to [0.2, 0.45) s, 0.5 s, both loops log the same run."""
-    over = [f"controller={{kind: {kind}, allocation: {allocation}, allocation_calibration_s: 0}}",
-            "disturbances.0.t_start_s=0.2", "disturbances.0.t_end_s=0.45",
-            "plant.wrist_force_torque=true"]  # fmt: skip  (the fused mode reads them)
+    over = [
+        f"controller={{kind: {kind}, allocation: {allocation}, allocation_calibration_s: 0}}",
+        "disturbances.0.t_start_s=0.2",
+        "disturbances.0.t_end_s=0.45",
+        "plant.wrist_force_torque=true",
+    ]  # fmt: skip  (the fused mode reads them)
     out = _both("paper", over, 0.5)
     (a, ia), (b, ib) = out["python"], out["compiled"]
     assert not a.meta["diverged"] and not b.meta["diverged"]
     if allocation in ("sensed", "fused"):
-        # the sensed layer (the fused mode's on its virtual sensors) decides by a threshold (a shortfall above 0.02 N m tightens the
-        # bound; a bound grows back by 0.01 N m a step): when the two loops' sensed torques,
-        # equal to rounding, straddle it, the bound steps once differently (seen: traditional,
-        # step 223 of 500, by 0.03 N m, the load then 0.7 um apart). Equal up to that step;
-        # that one step of one bound is all that differs in the decision; the load stays within
-        # 10 um
+        # the sensed layer (the fused mode's, on its virtual sensors) decides by a threshold (a
+        # shortfall above 0.02 N m tightens the bound; a bound grows back by 0.01 N m a step): when
+        # the two loops' sensed torques, equal to rounding, straddle it, the bound steps once
+        # differently (seen: traditional, step 223 of 500, by 0.03 N m, the load then 0.7 um apart).
+        # Equal up to that step; that one step of one bound is all that differs in the decision; the
+        # load stays within 10 um
         d = np.abs(a["tau_hi"] - b["tau_hi"]).max(axis=1)
         k = int(np.argmax(d > 1e-9)) if (d > 1e-9).any() else len(d)
         assert k == len(d) or d[k] <= 0.02 + 0.01 + 1e-9

@@ -72,7 +72,13 @@ from ..geometry import Array
 from ..model.rigid_chain import internal_wrench_basis, rigid_chain_terms
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .base import CompiledLaw, Controller, ControllerInternal
-from .fault_observer import load_weights, observe_faults, observer_state_size, release
+from .fault_observer import (
+    load_weights,
+    observe_faults,
+    observer_state_size,
+    release,
+    samples_since_onset,
+)
 from .joint_residual import advance_joint_residual, joint_residual_state_size
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
@@ -350,10 +356,8 @@ def window_steps(settings: AllocationSettings, control_period_s: float) -> int:
 def layer_state_size(N, W):
     """The layer's state after capacity, last sent and its flag: the sensed mode's sensor state
     (the fused mode's, on its virtual sensors), the observed mode's fault estimator
-    (coopmanip.control.fault_observer), and the fused mode's: the estimator's own capacities
-    (N) and the joint residual (coopmanip.control.joint_residual, sized for 6n = N: the fused
-    mode needs 6-DoF arms)."""
-    return sensor_state_size(N) + observer_state_size(N, W) + N + joint_residual_state_size(N, N)
+    (coopmanip.control.fault_observer), and the fused mode's (fused_state_size)."""
+    return sensor_state_size(N) + observer_state_size(N, W) + fused_state_size(N)
 
 
 @njit(cache=True)
@@ -412,46 +416,86 @@ def observe_capacity(capacity, limits, obs, W, A, Mt, bt, v_L, sent_prev, M, det
     return k, False
 
 
+RESIDUAL_TRACK_S = 0.2  # fused mode: the time constant of the residual test's offset tracking
+#   (the sensed mode's track_s follows a torque sensor's drift, 5 s; the residual's offset is the
+#   model's error at the joint, which changes with the configuration: measured on lab arms, the
+#   paper's path, 0.65-1.6 N m on wrist joints within seconds, which 5 s let grow into false
+#   alarms and 0.2 s follows; a fault is a step, outside the band, and teaches nothing)
+CONFIRM = 3  # fused mode: periods a joint's residual must show a shortfall (the estimator not
+#             isolating it) before its bound is used (the estimator's own, on the load's motion,
+#             comes first: measured, a bound from the residual one period after the onset moves
+#             the team's torques before the estimator's window has seen the fault alone)
+
+
+@njit(cache=True)
+def fused_state_size(N):
+    """The fused mode's own state: the estimator's capacities (N), the residual test's
+    capacities (N), each joint's count of short periods (N; CONFIRM + 1: confirmed), the joint
+    residual (coopmanip.control.joint_residual, sized for 6n = N: 6-DoF arms)."""
+    return 3 * N + joint_residual_state_size(N, N)
+
+
 @njit(cache=True)
 def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b_R, J, dq, h,
-                  detect, rate, dt, calib_steps, n_sigma, track_s, margin, baseline_steps, gain,
+                  detect, rate, dt, calib_steps, n_sigma, margin, baseline_steps, gain,
                   fault):  # fmt: skip
-    """The fused mode's step: both estimators on one step's measurements, the tighter bound.
+    """The fused mode's step: both estimators on one step's measurements.
 
     The joint residual (coopmanip.control.joint_residual, from the wrist wrenches h (6n,) and
     B, b_R, J, dq) gives each joint's delivered torque, which the sensed mode's test
     (:func:`update_capacity`: calibration of its offset and noise, the candidate actuator
-    responses, the threshold) reads as a torque sensor; the load-space estimator
-    (:func:`observe_capacity`) runs beside it with its own capacities. The bound of each joint
-    is the smaller of the two. A torque the estimator finds added (a bias) is cancelled from
-    the command and leaves that joint at its limit. fault (N,) gets f^: the estimator's for the
-    joint it isolated (its window's least squares is exact for a step from the onset on; the
-    residual follows through its low-pass, 1/K later), the residual's (what the joint delivered
-    less what it was expected to) for every other bounded joint, 0 elsewhere. Returns (the
-    joint to accommodate or -1, whether to), as observe_capacity."""
+    responses, the threshold; its offset tracked with RESIDUAL_TRACK_S) reads as a torque
+    sensor, with its own capacities; the load-space estimator (:func:`observe_capacity`)
+    runs beside it with its own. The estimator decides first: the joint it isolates takes its bound, or its accommodation (a torque the
+    joint adds cancelled from the command, the joint at its limit). A joint the residual's test
+    finds short CONFIRM periods running, the estimator not isolating it, is confirmed: its
+    bound is then the smaller of the two until the residual's is back at the limit (what the
+    estimator cannot isolate: two hypotheses alike, a fault with no effect on the load).
+    fault (N,) gets f^: for the isolated joint the estimator's while the residual's filter
+    settles (its window's least squares is exact for a step from the onset on; the residual
+    follows through a low-pass, 5/K to 1 %), then the residual's (what the joint delivered
+    less what it was expected to: per joint, not through the load); the residual's for every
+    confirmed joint; 0 elsewhere. Returns (the joint to accommodate or -1, whether to), as
+    observe_capacity."""
     N = capacity.shape[0]
     sens, obs, fused = layer_views(state, N, W)
     cap_o = fused[:N]
-    jr = fused[N:]
-    if jr[jr.shape[0] - 1] == 0.0:  # first step: the estimator's capacities start at the limits
+    cap_s = fused[N : 2 * N]
+    hold = fused[2 * N : 3 * N]
+    jr = fused[3 * N :]
+    if jr[jr.shape[0] - 1] == 0.0:  # first step: both tests' capacities start at the limits
         cap_o[:] = limits
+        cap_s[:] = limits
     delivered = np.zeros(N)
     ok = advance_joint_residual(jr, B, b_R, J, dq, h, sent_prev, dt, gain, delivered)
     k, cancel = observe_capacity(cap_o, limits, obs, W, A, Mt, bt, v_L, sent_prev, M, detect,
                                  rate, dt, calib_steps, n_sigma, margin, baseline_steps,
                                  fault)  # fmt: skip
+    capacity[:] = cap_o
     if not ok:
-        capacity[:] = limits
         return k, cancel
-    best = update_capacity(capacity, limits, sent_prev, delivered, detect, rate, dt, 2, sens,
-                           calib_steps, n_sigma, track_s)  # fmt: skip
+    before = cap_s.copy()
+    best = update_capacity(cap_s, limits, sent_prev, delivered, detect, rate, dt, 2, sens,
+                           calib_steps, n_sigma, RESIDUAL_TRACK_S)  # fmt: skip
     off, _, count, _, pred, _, _ = _sensor_views(sens, N)
     calibrated = count[0] >= calib_steps
+    settled = 5.0 / (gain * dt)  # periods for the residual's filter to settle within 1 %
     for j in range(N):
-        capacity[j] = min(capacity[j], cap_o[j])
-        if calibrated and capacity[j] < limits[j] and j != k:
-            fault[j] = delivered[j] - off[j] - pred[best, j]
-    if cancel:
+        short = cap_s[j] < min(limits[j], before[j] + rate * dt) - 1e-12
+        if cap_s[j] >= limits[j]:
+            hold[j] = 0.0
+        elif hold[j] <= CONFIRM:
+            hold[j] = hold[j] + 1.0 if short else 0.0
+        r_j = delivered[j] - off[j] - pred[best, j]
+        if j == k:
+            if calibrated and samples_since_onset(obs, N, W) >= settled:
+                fault[j] = r_j
+            continue
+        if hold[j] > CONFIRM - 0.5 and calibrated:
+            hold[j] = CONFIRM + 1.0
+            capacity[j] = min(cap_o[j], cap_s[j])
+            fault[j] = r_j
+    if k >= 0 and cancel:
         capacity[k] = limits[k]
     return k, cancel
 
@@ -780,8 +824,7 @@ class AllocatedController(Controller):
                     self.capacity, self.limits, self.sensors, self.window, A, Mt, bt, s.v_L,
                     sent, q.M, q.B, q.b_R, q.J, s.dq, s.h_sensed, st.detect_nm,
                     st.recover_nm_per_s, self.control_period_s, self.calib_steps, st.n_sigma,
-                    st.track_s, st.isolation_margin, self.baseline_steps,
-                    st.observer_gain_per_s, fault,
+                    st.isolation_margin, self.baseline_steps, st.observer_gain_per_s, fault,
                 )  # fmt: skip
             if cancel:  # accommodation: the added torque cancelled, within the joint's limit
                 tau_in[k] = accommodate(tau_in[k], fault[k], self.limits[k])

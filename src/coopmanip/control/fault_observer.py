@@ -126,6 +126,13 @@ def observer_views(obs, N, W):
 
 
 @njit(cache=True)
+def samples_since_onset(obs, N, W):
+    """Samples since the isolated fault's onset (0 when none is isolated)."""
+    head = observer_views(obs, N, W)[0]
+    return head[6] if head[5] > 0 else 0.0
+
+
+@njit(cache=True)
 def load_weights(M):
     """The metric's weights (6,): 1 on forces, 1 / l on moments, l = sqrt(tr(I) / (3 m)) the
     load's radius of gyration (M = [m I, I_w] the load's inertia)."""

@@ -422,8 +422,8 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
                     h[i] = log[k - 1, hm + i] + table[k, c0 + i]
             kf, cancel = fuse_capacity(
                 cap, limits, layer, W, A, Mt, bt, v_L, astate[N : 2 * N], M, B, b_R, J, dq, h,
-                aconst[1], aconst[2], Tc, aconst[3], aconst[4], aconst[5], aconst[8],
-                aconst[9], aconst[10], row[o : o + N],
+                aconst[1], aconst[2], Tc, aconst[3], aconst[4], aconst[8], aconst[9],
+                aconst[10], row[o : o + N],
             )  # fmt: skip
         if cancel:  # accommodation (coopmanip.control.allocation.accommodate)
             tau[kf] = accommodate(tau[kf], row[o + kf], limits[kf])  # (tau_cmd logged: without)
