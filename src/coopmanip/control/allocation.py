@@ -441,21 +441,21 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
                   fault):  # fmt: skip
     """The fused mode's step: both estimators on one step's measurements.
 
-    The joint residual (coopmanip.control.joint_residual, from the wrist wrenches h (6n,) and
-    B, b_R, J, dq) gives each joint's delivered torque, which the sensed mode's test
+    The joint residual (coopmanip.control.joint_residual, from the wrist wrenches h (6n,) and B,
+    b_R, J, dq) gives each joint's delivered torque, which the sensed mode's test
     (:func:`update_capacity`: calibration of its offset and noise, the candidate actuator
     responses, the threshold; its offset tracked with RESIDUAL_TRACK_S) reads as a torque
-    sensor, with its own capacities; the load-space estimator (:func:`observe_capacity`)
-    runs beside it with its own. The estimator decides first: the joint it isolates takes its bound, or its accommodation (a torque the
-    joint adds cancelled from the command, the joint at its limit). A joint the residual's test
-    finds short CONFIRM periods running, the estimator not isolating it, is confirmed: its
-    bound is then the smaller of the two until the residual's is back at the limit (what the
-    estimator cannot isolate: two hypotheses alike, a fault with no effect on the load).
-    fault (N,) gets f^: for the isolated joint the estimator's while the residual's filter
-    settles (its window's least squares is exact for a step from the onset on; the residual
-    follows through a low-pass, 5/K to 1 %), then the residual's (what the joint delivered
-    less what it was expected to: per joint, not through the load); the residual's for every
-    confirmed joint; 0 elsewhere. Returns (the joint to accommodate or -1, whether to), as
+    sensor, with its own capacities; the load-space estimator (:func:`observe_capacity`) runs
+    beside it with its own. The estimator decides first: the joint it isolates takes its bound,
+    or its accommodation (a torque the joint adds cancelled from the command, the joint at its
+    limit). A joint the residual's test finds short CONFIRM periods running, the estimator not
+    isolating it, is confirmed: its bound is then the smaller of the two until the residual's is
+    back at the limit (what the estimator cannot isolate: two hypotheses alike, a fault with no
+    effect on the load). fault (N,) gets f^: for the isolated joint the estimator's while the
+    residual's filter settles (its window's least squares is exact for a step from the onset on;
+    the residual follows through a low-pass, 5/K to 1 %), then the residual's (what the joint
+    delivered less what it was expected to: per joint, not through the load); the residual's for
+    every confirmed joint; 0 elsewhere. Returns (the joint to accommodate or -1, whether to), as
     observe_capacity."""
     N = capacity.shape[0]
     sens, obs, fused = layer_views(state, N, W)
