@@ -16,7 +16,8 @@ Python loop's figure beside it (``realtime_factor_python_loop``), the same scene
 sensed allocation (``realtime_factor_allocation``), with the rigid-chain law
 (``realtime_factor_rigid_chain``), on ``lab`` arms and sensors (``realtime_factor_lab``,
 coopmanip.plant.realism) and with the rigid-chain law and the observed allocation, the fault
-estimator without torque sensors (``realtime_factor_observed``), and the compiled loop's
+estimator without torque sensors (``realtime_factor_observed``) and the fused allocation
+(``realtime_factor_fused``), and the compiled loop's
 real-time factor per team size (``closed_loop_by_n``). Timing is wall-clock (perf_counter_ns)
 per call after a warm-up; machines are shared, so compare numbers from one run, not across
 runs.
@@ -179,12 +180,13 @@ def _paper(duration_s: float) -> Any:
     )
 
 
-def _with_controller(sc: Any, controller: dict[str, Any]) -> Any:
-    """sc with another controller block (validated)."""
+def _with_controller(sc: Any, controller: dict[str, Any], **plant: Any) -> Any:
+    """sc with another controller block and plant fields set (validated)."""
     from ..scenario.schema import parse_scenario
 
     data = sc.model_dump(mode="json")
     data["controller"] = controller
+    data["plant"].update(plant)
     return parse_scenario(data, "bench")
 
 
@@ -247,6 +249,16 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
                 "allocation_calibration_s": min(0.5, x.disturbances[0].t_start_s),
             },
         ),
+        # and the fused allocation (the same, and the joint residual on wrist sensors)
+        "fused": lambda x: _with_controller(
+            x,
+            {
+                "kind": "rigid_chain",
+                "allocation": "fused",
+                "allocation_calibration_s": min(0.5, x.disturbances[0].t_start_s),
+            },
+            wrist_force_torque=True,
+        ),
     }
     for make in variants.values():  # warm-up: numba's cache, allocator, branch history
         _timed_run(make(_paper(0.5)), "compiled")
@@ -307,7 +319,8 @@ def format_table(res: dict[str, Any]) -> str:
         f"{res['realtime_factor_allocation']:.1f}; the rigid-chain adaptive law "
         f"{res['realtime_factor_rigid_chain']:.1f}; on lab arms (plant.realism=lab) "
         f"{res['realtime_factor_lab']:.1f}; the rigid-chain law with the observed allocation "
-        f"{res['realtime_factor_observed']:.1f}"
+        f"{res['realtime_factor_observed']:.1f}, with the fused one "
+        f"{res['realtime_factor_fused']:.1f}"
     )
     by_n = ", ".join(
         f"n={r['n_arms']}: {r['realtime_factor']:.1f}" for r in res.get("closed_loop_by_n", [])

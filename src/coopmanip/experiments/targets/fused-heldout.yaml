@@ -1,0 +1,113 @@
+# The fused allocation on scenes no constant of the residual or of the estimator was chosen on:
+# the observed-heldout file's rows with the wrist sensors on (the other built-in teams, other
+# onsets, durations and saturation levels), and dead joints on lab arms (other draws than the
+# selection's seeds 0 and 1, every joint of the paper team but the one worked on: at most 1 mm
+# RMS over [4, 7) s, the campaign's success bound). Every detection must be of the faulty joint.
+# Regenerate: coopmanip targets fused-heldout --out docs/targets/fused-heldout
+name: the fused allocation on held-out scenes
+description: >-
+  Dead and saturated joints found with wrist force/torque sensors on teams, onsets, levels
+  and lab arms that no constant of the residual or the estimator was chosen on.
+role: held-out
+test: ["controller={kind: rigid_chain, allocation: fused}", "plant.wrist_force_torque=true"]
+reference: ["controller={kind: rigid_chain, allocation: fused}", "plant.wrist_force_torque=true"]
+rows:
+  - label: "trio: each of the first five joints of every arm dead for 2 s"
+    scenes:
+      - {scenario: trio, label: "arm 1 joint 1", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 1 joint 2", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 1, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 1 joint 3", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 2, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 1 joint 4", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 1 joint 5", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 4, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 2 joint 1", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 2 joint 2", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 1, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 2 joint 3", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 2, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 2 joint 4", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 2 joint 5", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 4, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 3 joint 1", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 2, joint: 0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 3 joint 2", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 2, joint: 1, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 3 joint 3", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 2, joint: 2, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 3 joint 4", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 2, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: trio, label: "arm 3 joint 5", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 2, joint: 4, t_start_s: 4.0, t_end_s: 6.0}]"]}
+    windows: [during]
+    max_pos_m: 4.0e-4
+    max_att_rad: 2.0e-3
+    max_wrong_detections: 0
+  - label: "quad: each of the first five joints of every arm dead for 2 s"
+    scenes:
+      - {scenario: quad, label: "arm 1 joint 1", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 1 joint 2", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 1, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 1 joint 3", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 2, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 1 joint 4", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 1 joint 5", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 4, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 2 joint 1", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 2 joint 2", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 1, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 2 joint 3", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 2, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 2 joint 4", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 2 joint 5", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 4, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 3 joint 1", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 2, joint: 0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 3 joint 2", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 2, joint: 1, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 3 joint 3", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 2, joint: 2, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 3 joint 4", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 2, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 3 joint 5", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 2, joint: 4, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 4 joint 1", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 3, joint: 0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 4 joint 2", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 3, joint: 1, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 4 joint 3", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 3, joint: 2, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 4 joint 4", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 3, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "arm 4 joint 5", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 3, joint: 4, t_start_s: 4.0, t_end_s: 6.0}]"]}
+    windows: [during]
+    max_pos_m: 4.0e-4
+    max_att_rad: 2.0e-3
+    max_wrong_detections: 0
+  - label: "mixed: each of the first five joints of every arm dead for 2 s"
+    scenes:
+      - {scenario: mixed, label: "arm 1 joint 1", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: mixed, label: "arm 1 joint 2", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 1, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: mixed, label: "arm 1 joint 3", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 2, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: mixed, label: "arm 1 joint 4", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: mixed, label: "arm 1 joint 5", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 4, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: mixed, label: "arm 2 joint 1", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: mixed, label: "arm 2 joint 2", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 1, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: mixed, label: "arm 2 joint 3", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 2, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: mixed, label: "arm 2 joint 4", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: mixed, label: "arm 2 joint 5", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 4, t_start_s: 4.0, t_end_s: 6.0}]"]}
+    windows: [during]
+    max_pos_m: 4.0e-4
+    max_att_rad: 2.0e-3
+    max_wrong_detections: 0
+  - label: "paper team, other onsets and durations (scored over the whole run)"
+    scenes:
+      - {scenario: paper-nominal, label: "arm 1 joint 2, 2.5-3.5 s", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 1, t_start_s: 2.5, t_end_s: 3.5}]"]}
+      - {scenario: paper-nominal, label: "arm 2 joint 3, 5.2-6.0 s", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 2, t_start_s: 5.2, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 1 joint 5, 6.3-8.0 s", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 4, t_start_s: 6.3, t_end_s: 8.0}]"]}
+      - {scenario: paper-nominal, label: "arm 2 joint 1, 3.1-3.6 s", set: ["disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 0, t_start_s: 3.1, t_end_s: 3.6}]"]}
+    windows: [all]
+    max_pos_m: 3.0e-4
+    max_att_rad: 1.5e-3
+    max_wrong_detections: 0
+  - label: "paper team, saturations at other levels"
+    scenes:
+      - {scenario: paper-nominal, label: "arm 1 joint 2 at 6.0 N m", set: ["disturbances=[{kind: torque_saturation, arm: 0, joint: 1, limit_nm: 6.0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 2 joint 2 at 3.0 N m", set: ["disturbances=[{kind: torque_saturation, arm: 1, joint: 1, limit_nm: 3.0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 1 joint 3 at 1.5 N m", set: ["disturbances=[{kind: torque_saturation, arm: 0, joint: 2, limit_nm: 1.5, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 2 joint 5 at 0.5 N m", set: ["disturbances=[{kind: torque_saturation, arm: 1, joint: 4, limit_nm: 0.5, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 1 joint 5 at 1.0 N m", set: ["disturbances=[{kind: torque_saturation, arm: 0, joint: 4, limit_nm: 1.0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 2 joint 3 at 6.0 N m", set: ["disturbances=[{kind: torque_saturation, arm: 1, joint: 2, limit_nm: 6.0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+    windows: [during]
+    max_pos_m: 3.0e-4
+    max_att_rad: 1.5e-3
+    max_wrong_detections: 0
+  - label: "lab arms: the paper team's first five joints dead for 2 s (joint 3 of arm 1 left out)"
+    scenes:
+      - {scenario: paper-nominal, label: "arm 1 joint 1, lab seed 2", set: ["plant.realism=lab", "plant.model_error_seed=2", "disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 1 joint 2, lab seed 2", set: ["plant.realism=lab", "plant.model_error_seed=2", "disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 1, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 1 joint 4, lab seed 2", set: ["plant.realism=lab", "plant.model_error_seed=2", "disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 1 joint 5, lab seed 2", set: ["plant.realism=lab", "plant.model_error_seed=2", "disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 4, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 2 joint 1, lab seed 2", set: ["plant.realism=lab", "plant.model_error_seed=2", "disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 0, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 2 joint 2, lab seed 2", set: ["plant.realism=lab", "plant.model_error_seed=2", "disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 1, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 2 joint 3, lab seed 2", set: ["plant.realism=lab", "plant.model_error_seed=2", "disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 2, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 2 joint 4, lab seed 2", set: ["plant.realism=lab", "plant.model_error_seed=2", "disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: paper-nominal, label: "arm 2 joint 5, lab seed 2", set: ["plant.realism=lab", "plant.model_error_seed=2", "disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 4, t_start_s: 4.0, t_end_s: 6.0}]"]}
+    windows: [during]
+    max_pos_m: 1.0e-3
+    max_wrong_detections: 0
