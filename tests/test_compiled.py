@@ -337,6 +337,24 @@ EQUAL_RUNS = {
             "t_end_s: 0.45}]",
         ],
     ),
+    "rigid-chain-fused-bias-plus": (  # (one sign adds to the command, the other opposes it)
+        "paper",
+        [
+            "controller={kind: rigid_chain, allocation: fused, allocation_calibration_s: 0.1}",
+            "plant.wrist_force_torque=true",
+            DIST + "[{kind: torque_bias, arm: 0, joint: 2, bias_nm: 4.0, t_start_s: 0.25, "
+            "t_end_s: 0.45}]",
+        ],
+    ),
+    "rigid-chain-fused-bias-minus": (
+        "paper",
+        [
+            "controller={kind: rigid_chain, allocation: fused, allocation_calibration_s: 0.1}",
+            "plant.wrist_force_torque=true",
+            DIST + "[{kind: torque_bias, arm: 0, joint: 2, bias_nm: -4.0, t_start_s: 0.25, "
+            "t_end_s: 0.45}]",
+        ],
+    ),
     "rigid-chain-fused-lab-bias": (  # (lab: every sensor's noise, the wrist wrenches' too)
         "paper",
         [
@@ -458,6 +476,9 @@ def test_compiled_loop_equals_python_loop(run):
         assert np.abs(fe[:, 2]).max() > 1.0
         if "lab" not in run:
             assert np.abs(np.delete(fe, 2, axis=1)).max() == 0.0
+        if "bias" in run and "lab" not in run:  # cancelled from the command
+            cancel = b["tau_sent"][:, 2] - b["tau_cmd"][:, 2]
+            assert np.abs(np.abs(cancel) - 4.0).min() < 0.01
     if "accommodated" in run:  # the bias found to add torque and cancelled from the command
         cancel = b["tau_sent"][:, 2] - b["tau_cmd"][:, 2]
         assert np.abs(cancel - 3.0).min() < 0.1

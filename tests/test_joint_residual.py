@@ -24,6 +24,7 @@ from coopmanip.sim.build import build
 
 FUSED = "controller={kind: rigid_chain, allocation: fused, allocation_calibration_s: 0.1}"
 SENSORS = "plant.wrist_force_torque=true"
+LAB = ["controller={kind: rigid_chain, allocation: fused}", SENSORS, "plant.realism=lab"]
 
 
 def test_the_fast_residual_equals_the_readable_one_through_its_filter():
@@ -117,12 +118,13 @@ def test_a_dead_joint_is_bounded_by_what_it_delivers():
 
 
 @pytest.mark.parametrize("bias_nm", [4.0, -4.0])
-def test_a_bias_is_cancelled_from_the_command(bias_nm):
-    """MuJoCo, fused: a 4 N m bias on joint 3 of arm 1 from 0.3 s. Against the command it is
-    found on that joint only, by the load-space estimator, and cancelled; once the residual's
-    filter has settled (25 periods) the torque sent is the command less the bias within 1 %
-    (the joint delivers its command), the bound at its limit (along the command: no
-    detection, as observed)."""
+def test_a_bias_either_way_is_cancelled_from_the_command(bias_nm):
+    """MuJoCo, fused: a 4 N m bias on joint 3 of arm 1 from 0.3 s, either sign (one opposes the
+    command there, the other adds to it). Found on that joint only within 4 ms (against the
+    command by the load-space estimator; along it by the residual, which sees the joint deliver
+    more than expected: the observed mode does not test that) and cancelled; once the
+    residual's filter has settled (25 periods) the torque sent is the command less the bias
+    within 1 % (the joint delivers its command), the bound at its limit."""
     log, m = _run(
         [FUSED, SENSORS, "duration_s=0.4", "windows={}",
          f"disturbances=[{{kind: torque_bias, arm: 0, joint: 2, bias_nm: {bias_nm}, "
@@ -131,15 +133,16 @@ def test_a_bias_is_cancelled_from_the_command(bias_nm):
     t = log["t"]
     k0 = int(np.searchsorted(t, 0.3 - 1e-9))
     det = m["fault_detections"]
-    if bias_nm * log["tau_sent"][k0, 2] > 0:
-        assert det == []
-        return
     assert [d["joint"] for d in det] == [2]
+    assert det[0]["t_s"] <= 0.3 + 0.0041
     late = slice(k0 + 30, len(t))
     cancel = log["tau_sent"][late, 2] - log["tau_cmd"][late, 2]
     assert np.abs(cancel + bias_nm).max() <= 0.01 * abs(bias_nm)
+    delivered = log["tau_applied"][late, 2]
+    assert np.abs(delivered - log["tau_cmd"][late, 2]).max() <= 0.01 * abs(bias_nm)
     limit = float(log.meta["torque_limits"][2])
     assert np.abs(log["tau_hi"][late, 2] - limit).max() == 0.0
+    assert np.abs(np.delete(log["fault_estimate"], 2, axis=1)).max() == 0.0
 
 
 @pytest.mark.parametrize(
@@ -158,6 +161,32 @@ def test_a_load_space_disturbance_is_no_joint_fault(dist):
     log, m = _run([FUSED, SENSORS, "duration_s=2.0", "windows={}", f"disturbances={dist}"])
     assert m["fault_detections"] == []
     assert np.abs(log["fault_estimate"]).max() == 0.0
+
+
+def test_on_lab_arms_a_dead_joint_is_found_by_the_residual():
+    """Lab arms (model errors, friction, lag, delay, noisy sensors), fused: joint 3 of arm 1
+    dead from 0.8 s. One detection, of that joint, within 10 ms, and the load within 0.5 mm RMS
+    over the fault (the load-space estimator alone, the observed mode, finds nothing there:
+    7 mm, measured)."""
+    log, m = _run(
+        [*LAB, "duration_s=1.2",
+         "windows={during: {t0: 0.8, t1: 1.2}}",
+         "disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 2, t_start_s: 0.8, "
+         "t_end_s: 1.2}]"],
+    )  # fmt: skip
+    det = m["fault_detections"]
+    assert [d["joint"] for d in det] == [2]
+    assert det[0]["t_s"] <= 0.8 + 0.010
+    assert m["windows"]["during"]["rms_pos_error_m"] <= 5e-4
+
+
+def test_on_lab_arms_the_residual_raises_no_false_alarm():
+    """Lab arms, fused (its default calibration, 0.5 s), undisturbed, 2 s: no detection (the
+    residual carries the model's error at each joint, which moves with the configuration: its
+    offset is tracked in 0.2 s; with the sensed mode's 5 s, wrist joints fired at 1.4 s,
+    measured)."""
+    log, m = _run([*LAB, "duration_s=2.0", "windows={}", "disturbances=[]"])
+    assert m["fault_detections"] == []
 
 
 def test_the_fused_mode_needs_the_wrist_sensors():

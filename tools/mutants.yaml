@@ -271,3 +271,39 @@
   edits:
     - {file: sim/compiled.py, old: "tau[kf] = accommodate(tau[kf], row[o + kf], limits[kf])", new: "pass"}
   tests: ["tests/test_compiled.py::test_compiled_loop_equals_python_loop"]
+- id: residual-wrench-sign
+  kind: sign flip
+  why: the joint residual's J^T h flipped in its fast form (the wrist wrench taken as the load's on the arm)
+  edits:
+    - {file: control/joint_residual.py, old: "raw += JTp[i, j] * h[j]", new: "raw -= JTp[i, j] * h[j]"}
+  tests: ["tests/test_joint_residual.py::test_the_fast_residual_equals_the_readable_one_through_its_filter"]
+- id: residual-readable-wrench-sign
+  kind: sign flip
+  why: the readable residual's J^T h flipped (the form the plant test holds to the plant's fault)
+  edits:
+    - {file: control/joint_residual.py, old: "return B @ (np.asarray(dq) - dq_prev) / dt + b + J.T @ h - sent", new: "return B @ (np.asarray(dq) - dq_prev) / dt + b - J.T @ h - sent"}
+  tests: ["tests/test_joint_residual.py::test_the_residual_is_the_plants_fault"]
+- id: fused-confirm-now
+  kind: changed constant
+  why: the fused mode bounds a joint the first period its residual is short (before the estimator's window has seen the fault alone)
+  edits:
+    - {file: control/allocation.py, old: "CONFIRM = 3  #", new: "CONFIRM = 0  #"}
+  tests: ["tests/test_joint_residual.py::test_a_bias_either_way_is_cancelled_from_the_command"]
+- id: fused-no-excess
+  kind: dropped term
+  why: the fused mode's test of a joint delivering more than expected (a bias along the command) removed
+  edits:
+    - {file: control/allocation.py, old: "        more = calibrated and hold[j] == 0.0", new: "        more = False and hold[j] == 0.0"}
+  tests: ["tests/test_joint_residual.py::test_a_bias_either_way_is_cancelled_from_the_command"]
+- id: fused-residual-track
+  kind: changed default
+  why: the residual's offset tracked as slowly as a torque sensor's drift (5 s)
+  edits:
+    - {file: control/allocation.py, old: "RESIDUAL_TRACK_S = 0.2  #", new: "RESIDUAL_TRACK_S = 5.0  #"}
+  tests: ["tests/test_joint_residual.py::test_on_lab_arms_the_residual_raises_no_false_alarm"]
+- id: fused-no-confirm
+  kind: dropped rule
+  why: the fused mode never uses the residual's own bound (the estimator alone, as observed)
+  edits:
+    - {file: control/allocation.py, old: "            capacity[j] = min(cap_o[j], cap_s[j])\n            fault[j] = r_j", new: "            capacity[j] = cap_o[j]\n            fault[j] = r_j"}
+  tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_dead_joint_is_found_by_the_residual"]

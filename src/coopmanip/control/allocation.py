@@ -430,9 +430,11 @@ CONFIRM = 3  # fused mode: periods a joint's residual must show a shortfall (the
 @njit(cache=True)
 def fused_state_size(N):
     """The fused mode's own state: the estimator's capacities (N), the residual test's
-    capacities (N), each joint's count of short periods (N; CONFIRM + 1: confirmed), the joint
-    residual (coopmanip.control.joint_residual, sized for 6n = N: 6-DoF arms)."""
-    return 3 * N + joint_residual_state_size(N, N)
+    capacities (N), each joint's count of short periods (N; CONFIRM + 1: confirmed) and of
+    periods delivering more than expected (N), the joint the residual accommodates + 1 (0:
+    none), the joint residual (coopmanip.control.joint_residual, sized for 6n = N: 6-DoF
+    arms)."""
+    return 4 * N + 1 + joint_residual_state_size(N, N)
 
 
 @njit(cache=True)
@@ -448,21 +450,29 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
     sensor, with its own capacities; the load-space estimator (:func:`observe_capacity`) runs
     beside it with its own. The estimator decides first: the joint it isolates takes its bound,
     or its accommodation (a torque the joint adds cancelled from the command, the joint at its
-    limit). A joint the residual's test finds short CONFIRM periods running, the estimator not
-    isolating it, is confirmed: its bound is then the smaller of the two until the residual's is
-    back at the limit (what the estimator cannot isolate: two hypotheses alike, a fault with no
-    effect on the load). fault (N,) gets f^: for the isolated joint the estimator's while the
-    residual's filter settles (its window's least squares is exact for a step from the onset on;
-    the residual follows through a low-pass, 5/K to 1 %), then the residual's (what the joint
+    limit; a joint both have found, not accommodated, takes the tighter bound). A joint the
+    residual's test finds short CONFIRM periods running, the estimator not isolating it, is
+    confirmed: its bound is then the smaller of the two until the residual's is back at the
+    limit (what the estimator cannot isolate: two hypotheses alike, a fault with no effect on
+    the load). fault (N,) gets f^: for the isolated joint the estimator's while the residual's
+    filter settles (its window's least squares is exact for a step from the onset on; the
+    residual follows through a low-pass, 5/K to 1 %), then the residual's (what the joint
     delivered less what it was expected to: per joint, not through the load); the residual's for
-    every confirmed joint; 0 elsewhere. Returns (the joint to accommodate or -1, whether to), as
-    observe_capacity."""
+    every confirmed joint; 0 elsewhere. A joint that delivers more than expected (beyond the
+    test's threshold, CONFIRM periods running: what no dead or saturated joint does, a torque
+    added along its command, which the estimator does not test; the same sign as expected, on a
+    joint not held short: a residual lagging a bound's jump shows the other sign) is
+    accommodated by the residual (r^ cancelled from its command) until r^ is back inside the
+    threshold, unless the estimator isolates a joint. Returns (the joint to accommodate or -1,
+    whether to), as observe_capacity."""
     N = capacity.shape[0]
     sens, obs, fused = layer_views(state, N, W)
     cap_o = fused[:N]
     cap_s = fused[N : 2 * N]
     hold = fused[2 * N : 3 * N]
-    jr = fused[3 * N :]
+    excess = fused[3 * N : 4 * N]
+    acc = fused[4 * N : 4 * N + 1]
+    jr = fused[4 * N + 1 :]
     if jr[jr.shape[0] - 1] == 0.0:  # first step: both tests' capacities start at the limits
         cap_o[:] = limits
         cap_s[:] = limits
@@ -477,9 +487,10 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
     before = cap_s.copy()
     best = update_capacity(cap_s, limits, sent_prev, delivered, detect, rate, dt, 2, sens,
                            calib_steps, n_sigma, RESIDUAL_TRACK_S)  # fmt: skip
-    off, _, count, _, pred, _, _ = _sensor_views(sens, N)
+    off, sig, count, _, pred, _, _ = _sensor_views(sens, N)
     calibrated = count[0] >= calib_steps
     settled = 5.0 / (gain * dt)  # periods for the residual's filter to settle within 1 %
+    mine = -1  # the joint the residual accommodates (a torque added: more than expected)
     for j in range(N):
         short = cap_s[j] < min(limits[j], before[j] + rate * dt) - 1e-12
         if cap_s[j] >= limits[j]:
@@ -487,9 +498,31 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
         elif hold[j] <= CONFIRM:
             hold[j] = hold[j] + 1.0 if short else 0.0
         r_j = delivered[j] - off[j] - pred[best, j]
+        thr = detect + n_sigma * sig[j]
         if j == k:
             if calibrated and samples_since_onset(obs, N, W) >= settled:
                 fault[j] = r_j
+            if hold[j] > CONFIRM and not cancel:  # both found it: the tighter bound
+                capacity[j] = min(cap_o[j], cap_s[j])
+            continue
+        if acc[0] == j + 1:  # accommodated: until the added torque is back inside the band
+            if abs(r_j) <= thr:
+                acc[0] = 0.0
+                excess[j] = 0.0
+            else:
+                mine = j
+                fault[j] = r_j
+            continue
+        # more than expected (a dead or saturated joint never delivers that: a torque added)
+        # (along its command: a residual lagging a bound's jump shows delivered^ of the other
+        # sign, measured on a dead joint; and not on a joint the residual holds short)
+        e = pred[best, j]
+        more = calibrated and hold[j] == 0.0 and (e + r_j) * e > 0 and abs(e + r_j) > abs(e) + thr
+        excess[j] = excess[j] + 1.0 if more else 0.0
+        if excess[j] >= CONFIRM and acc[0] == 0.0 and k < 0:
+            acc[0] = j + 1.0
+            mine = j
+            fault[j] = r_j
             continue
         if hold[j] > CONFIRM - 0.5 and calibrated:
             hold[j] = CONFIRM + 1.0
@@ -497,6 +530,10 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
             fault[j] = r_j
     if k >= 0 and cancel:
         capacity[k] = limits[k]
+        return k, cancel
+    if mine >= 0:
+        capacity[mine] = limits[mine]
+        return mine, True
     return k, cancel
 
 
