@@ -29,7 +29,8 @@ LAB = ["controller={kind: rigid_chain, allocation: fused}", SENSORS, "plant.real
 
 def test_the_fast_residual_equals_the_readable_one_through_its_filter():
     """Three steps of random terms: the kernel's filtered residual is the readable sample
-    through r^ <- r^ + a (r - r^), a = 1 - exp(-K T_c), to 1e-12, and delivered = sent + r^;
+    through r^ <- r^ + a (r - r^), a = 1 - exp(-K T_c), to 1e-12, and delivered = sent + r^
+    (the unfiltered sample too);
     the first step only keeps its terms (no period yet)."""
     rng = np.random.default_rng(7)
     N, m, dt, gain = 12, 12, 1e-3, 300.0
@@ -42,14 +43,16 @@ def test_the_fast_residual_equals_the_readable_one_through_its_filter():
         B = X @ X.T + N * np.eye(N)
         b, dq, sent = rng.standard_normal(N), rng.standard_normal(N), rng.standard_normal(N)
         J, h = rng.standard_normal((m, N)), rng.standard_normal(m)
-        out = np.full(N, np.nan)
-        ok = advance_joint_residual(st, B, b, J, dq, h, sent, dt, gain, out)
+        out, raw = np.full(N, np.nan), np.full(N, np.nan)
+        ok = advance_joint_residual(st, B, b, J, dq, h, sent, dt, gain, out, raw)
         assert ok == (step > 0)
         if prev is None:
             assert np.isnan(out).all()
         else:
             Bp, bp, Jp, dqp = prev
-            r_ref += a * (joint_residual_sample(Bp, bp, Jp, dqp, dq, h, sent, dt) - r_ref)
+            sample = joint_residual_sample(Bp, bp, Jp, dqp, dq, h, sent, dt)
+            assert np.abs(raw - sample).max() <= 1e-12 * max(1.0, np.abs(sample).max())
+            r_ref += a * (sample - r_ref)
             assert np.abs(out - (sent + r_ref)).max() <= 1e-12 * max(1.0, np.abs(r_ref).max())
         prev = (B, b, J, dq)
 
@@ -143,6 +146,27 @@ def test_a_bias_either_way_is_cancelled_from_the_command(bias_nm):
     limit = float(log.meta["torque_limits"][2])
     assert np.abs(log["tau_hi"][late, 2] - limit).max() == 0.0
     assert np.abs(np.delete(log["fault_estimate"], 2, axis=1)).max() == 0.0
+
+
+def test_a_bias_larger_than_the_command_is_cancelled_too():
+    """MuJoCo, fused: a -20 N m bias on joint 3 of arm 1 (commanded about +8 N m there) from
+    0.3 s: the joint delivers the other sign than it is sent. The load-space estimator holds
+    it to a bound (a bias it does not tell from a shortfall: measured, the bound then settles
+    where the joint delivers the opposite of what it is sent); the residual sees the other
+    sign for 25 periods (5/K) and cancels the bias: from 60 ms on the joint delivers its
+    command within 2 % of the bias."""
+    log, m = _run(
+        [FUSED, SENSORS, "duration_s=0.45", "windows={}",
+         "disturbances=[{kind: torque_bias, arm: 0, joint: 2, bias_nm: -20.0, t_start_s: 0.3, "
+         "t_end_s: 0.45}]"],
+    )  # fmt: skip
+    t = log["t"]
+    k0 = int(np.searchsorted(t, 0.3 - 1e-9))
+    assert log["tau_cmd"][k0, 2] > 5.0  # (the scene this test is about)
+    assert {d["joint"] for d in m["fault_detections"]} == {2}
+    late = slice(k0 + 60, len(t))
+    delivered = log["tau_applied"][late, 2]
+    assert np.abs(delivered - log["tau_cmd"][late, 2]).max() <= 0.02 * 20.0
 
 
 @pytest.mark.parametrize(

@@ -275,7 +275,7 @@
   kind: sign flip
   why: the joint residual's J^T h flipped in its fast form (the wrist wrench taken as the load's on the arm)
   edits:
-    - {file: control/joint_residual.py, old: "raw += JTp[i, j] * h[j]", new: "raw -= JTp[i, j] * h[j]"}
+    - {file: control/joint_residual.py, old: "acc += JTp[i, j] * h[j]", new: "acc -= JTp[i, j] * h[j]"}
   tests: ["tests/test_joint_residual.py::test_the_fast_residual_equals_the_readable_one_through_its_filter"]
 - id: residual-readable-wrench-sign
   kind: sign flip
@@ -307,3 +307,9 @@
   edits:
     - {file: control/allocation.py, old: "            capacity[j] = min(cap_o[j], cap_s[j])\n            fault[j] = r_j", new: "            capacity[j] = cap_o[j]\n            fault[j] = r_j"}
   tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_dead_joint_is_found_by_the_residual"]
+- id: fused-no-flipped
+  kind: dropped term
+  why: the fused mode's test of a joint delivering the other sign than its command (a bias larger than the command) removed
+  edits:
+    - {file: control/allocation.py, old: "flipped = d_raw * e < 0 and abs(d_raw) > thr", new: "flipped = False"}
+  tests: ["tests/test_joint_residual.py::test_a_bias_larger_than_the_command_is_cancelled_too"]

@@ -458,13 +458,13 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
     filter settles (its window's least squares is exact for a step from the onset on; the
     residual follows through a low-pass, 5/K to 1 %), then the residual's (what the joint
     delivered less what it was expected to: per joint, not through the load); the residual's for
-    every confirmed joint; 0 elsewhere. A joint that delivers more than expected (beyond the
-    test's threshold, CONFIRM periods running: what no dead or saturated joint does, a torque
-    added along its command, which the estimator does not test; the same sign as expected, on a
-    joint not held short: a residual lagging a bound's jump shows the other sign) is
-    accommodated by the residual (r^ cancelled from its command) until r^ is back inside the
-    threshold, unless the estimator isolates a joint. Returns (the joint to accommodate or -1,
-    whether to), as observe_capacity."""
+    every confirmed joint; 0 elsewhere. A joint that delivers more than expected along its
+    command (beyond the test's threshold, CONFIRM periods running, not held short: a torque
+    added, which the estimator does not test) or the other sign than its command (the unfiltered
+    residual, 5/K periods running: a bias larger than the command, which the estimator holds to
+    a bound the joint delivers the opposite of) is accommodated by the residual (r^ cancelled
+    from its command) until r^ is back inside the threshold. Returns (the joint to accommodate
+    or -1, whether to), as observe_capacity."""
     N = capacity.shape[0]
     sens, obs, fused = layer_views(state, N, W)
     cap_o = fused[:N]
@@ -477,7 +477,8 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
         cap_o[:] = limits
         cap_s[:] = limits
     delivered = np.zeros(N)
-    ok = advance_joint_residual(jr, B, b_R, J, dq, h, sent_prev, dt, gain, delivered)
+    raw = np.zeros(N)
+    ok = advance_joint_residual(jr, B, b_R, J, dq, h, sent_prev, dt, gain, delivered, raw)
     k, cancel = observe_capacity(cap_o, limits, obs, W, A, Mt, bt, v_L, sent_prev, M, detect,
                                  rate, dt, calib_steps, n_sigma, margin, baseline_steps,
                                  fault)  # fmt: skip
@@ -499,12 +500,6 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
             hold[j] = hold[j] + 1.0 if short else 0.0
         r_j = delivered[j] - off[j] - pred[best, j]
         thr = detect + n_sigma * sig[j]
-        if j == k:
-            if calibrated and samples_since_onset(obs, N, W) >= settled:
-                fault[j] = r_j
-            if hold[j] > CONFIRM and not cancel:  # both found it: the tighter bound
-                capacity[j] = min(cap_o[j], cap_s[j])
-            continue
         if acc[0] == j + 1:  # accommodated: until the added torque is back inside the band
             if abs(r_j) <= thr:
                 acc[0] = 0.0
@@ -513,22 +508,35 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
                 mine = j
                 fault[j] = r_j
             continue
-        # more than expected (a dead or saturated joint never delivers that: a torque added)
-        # (along its command: a residual lagging a bound's jump shows delivered^ of the other
-        # sign, measured on a dead joint; and not on a joint the residual holds short)
+        # a torque added (what no dead or saturated joint delivers): more than expected along
+        # the command, on a joint the residual does not hold short, CONFIRM periods running;
+        # or the other sign than the command, settled periods running, in the unfiltered
+        # residual (the filtered one lags a bound's jump and shows the other sign for a few
+        # 1/K, measured on a dead joint; a bias larger than the command shows it for as long
+        # as it lasts, and the estimator holds such a joint to a bound it delivers the
+        # opposite of, measured)
         e = pred[best, j]
-        more = calibrated and hold[j] == 0.0 and (e + r_j) * e > 0 and abs(e + r_j) > abs(e) + thr
-        excess[j] = excess[j] + 1.0 if more else 0.0
-        if excess[j] >= CONFIRM and acc[0] == 0.0 and k < 0:
+        along = hold[j] == 0.0 and (e + r_j) * e > 0 and abs(e + r_j) > abs(e) + thr
+        d_raw = sent_prev[j] + raw[j] - off[j]
+        flipped = d_raw * e < 0 and abs(d_raw) > thr
+        excess[j] = excess[j] + 1.0 if calibrated and (along or flipped) else 0.0
+        if acc[0] == 0.0 and (excess[j] >= settled if flipped else excess[j] >= CONFIRM) \
+                and (k < 0 or (k == j and not cancel)):  # fmt: skip
             acc[0] = j + 1.0
             mine = j
             fault[j] = r_j
+            continue
+        if j == k:
+            if calibrated and samples_since_onset(obs, N, W) >= settled:
+                fault[j] = r_j
+            if hold[j] > CONFIRM and not cancel:  # both found it: the tighter bound
+                capacity[j] = min(cap_o[j], cap_s[j])
             continue
         if hold[j] > CONFIRM - 0.5 and calibrated:
             hold[j] = CONFIRM + 1.0
             capacity[j] = min(cap_o[j], cap_s[j])
             fault[j] = r_j
-    if k >= 0 and cancel:
+    if k >= 0 and cancel and mine < 0:
         capacity[k] = limits[k]
         return k, cancel
     if mine >= 0:

@@ -54,12 +54,13 @@ def joint_residual_views(st, N, m):
 
 
 @njit(cache=True)
-def advance_joint_residual(st, B, b, J, dq, h, sent_prev, dt, gain, delivered):
+def advance_joint_residual(st, B, b, J, dq, h, sent_prev, dt, gain, delivered, raw):
     """One control step: with this step's measured dq (N,) and wrist wrenches h (m,), the
     residual of the last period from the previous step's terms, filtered; delivered (N,) gets
-    sent_prev + r^ (the torque each joint delivered over the period). Then this step's B (N, N),
+    sent_prev + r^ (the torque each joint delivered over the period), raw (N,) the period's
+    residual r_j unfiltered. Then this step's B (N, N),
     b (N,), J (m, N) are kept for the next. Returns False on the first step (no period yet:
-    delivered is left alone)."""
+    delivered and raw are left alone)."""
     N = dq.shape[0]
     m = J.shape[0]
     Bp, JTp, c, r, ready = joint_residual_views(st, N, m)
@@ -67,12 +68,13 @@ def advance_joint_residual(st, B, b, J, dq, h, sent_prev, dt, gain, delivered):
     if ok:
         a = 1.0 - math.exp(-gain * dt)
         for i in range(N):
-            raw = c[i] - sent_prev[i]
+            acc = c[i] - sent_prev[i]
             for j in range(N):
-                raw += Bp[i, j] * dq[j] / dt
+                acc += Bp[i, j] * dq[j] / dt
             for j in range(m):
-                raw += JTp[i, j] * h[j]
-            r[i] += a * (raw - r[i])
+                acc += JTp[i, j] * h[j]
+            raw[i] = acc
+            r[i] += a * (acc - r[i])
             delivered[i] = sent_prev[i] + r[i]
     for i in range(N):
         acc = b[i]
