@@ -123,9 +123,10 @@ def test_a_dead_joint_is_bounded_by_what_it_delivers():
 @pytest.mark.parametrize("bias_nm", [4.0, -4.0])
 def test_a_bias_either_way_is_cancelled_from_the_command(bias_nm):
     """MuJoCo, fused: a 4 N m bias on joint 3 of arm 1 from 0.3 s, either sign (one opposes the
-    command there, the other adds to it). Found on that joint only within 4 ms (against the
-    command by the load-space estimator; along it by the residual, which sees the joint deliver
-    more than expected: the observed mode does not test that) and cancelled; once the
+    command there, the other adds to it). Found on that joint only (against the command by the
+    load-space estimator within 4 ms; along it by the residual, which sees the joint deliver
+    more than expected for 5/K = 25 periods: the observed mode does not test that) and
+    cancelled; once the
     residual's filter has settled (25 periods) the torque sent is the command less the bias
     within 1 % (the joint delivers its command), the bound at its limit."""
     log, m = _run(
@@ -137,8 +138,9 @@ def test_a_bias_either_way_is_cancelled_from_the_command(bias_nm):
     k0 = int(np.searchsorted(t, 0.3 - 1e-9))
     det = m["fault_detections"]
     assert [d["joint"] for d in det] == [2]
-    assert det[0]["t_s"] <= 0.3 + 0.0041
-    late = slice(k0 + 30, len(t))
+    along = bias_nm * log["tau_cmd"][k0, 2] > 0
+    assert det[0]["t_s"] <= 0.3 + (0.0261 if along else 0.0041)
+    late = slice(k0 + (55 if along else 30), len(t))
     cancel = log["tau_sent"][late, 2] - log["tau_cmd"][late, 2]
     assert np.abs(cancel + bias_nm).max() <= 0.01 * abs(bias_nm)
     delivered = log["tau_applied"][late, 2]

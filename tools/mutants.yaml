@@ -293,7 +293,7 @@
   kind: dropped term
   why: the fused mode's test of a joint delivering more than expected (a bias along the command) removed
   edits:
-    - {file: control/allocation.py, old: "        more = calibrated and hold[j] == 0.0", new: "        more = False and hold[j] == 0.0"}
+    - {file: control/allocation.py, old: "along = hold[j] == 0.0 and d_raw * e > 0", new: "along = False and d_raw * e > 0"}
   tests: ["tests/test_joint_residual.py::test_a_bias_either_way_is_cancelled_from_the_command"]
 - id: fused-residual-track
   kind: changed default

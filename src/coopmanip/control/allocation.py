@@ -459,12 +459,12 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
     residual follows through a low-pass, 5/K to 1 %), then the residual's (what the joint
     delivered less what it was expected to: per joint, not through the load); the residual's for
     every confirmed joint; 0 elsewhere. A joint that delivers more than expected along its
-    command (beyond the test's threshold, CONFIRM periods running, not held short: a torque
-    added, which the estimator does not test) or the other sign than its command (the unfiltered
-    residual, 5/K periods running: a bias larger than the command, which the estimator holds to
-    a bound the joint delivers the opposite of) is accommodated by the residual (r^ cancelled
-    from its command) until r^ is back inside the threshold. Returns (the joint to accommodate
-    or -1, whether to), as observe_capacity."""
+    command (beyond the test's threshold, not held short: a torque added, which the estimator
+    does not test) or the other sign than its command (a bias larger than the command, which the
+    estimator holds to a bound the joint delivers the opposite of), in the unfiltered residual
+    5/K periods running, is accommodated by the residual (r^ cancelled from its command) until
+    r^ is back inside the threshold. Returns (the joint to accommodate or -1, whether to), as
+    observe_capacity."""
     N = capacity.shape[0]
     sens, obs, fused = layer_views(state, N, W)
     cap_o = fused[:N]
@@ -508,20 +508,19 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
                 mine = j
                 fault[j] = r_j
             continue
-        # a torque added (what no dead or saturated joint delivers): more than expected along
-        # the command, on a joint the residual does not hold short, CONFIRM periods running;
-        # or the other sign than the command, settled periods running, in the unfiltered
-        # residual (the filtered one lags a bound's jump and shows the other sign for a few
-        # 1/K, measured on a dead joint; a bias larger than the command shows it for as long
-        # as it lasts, and the estimator holds such a joint to a bound it delivers the
-        # opposite of, measured)
+        # a torque added (what no dead or saturated joint delivers), in the unfiltered residual,
+        # settled periods running: more than expected along the command, on a joint the
+        # residual does not hold short (a shorter run took a lab arm's friction at a rate's
+        # reversal for one, measured), or the other sign than the command (the filtered
+        # residual lags a bound's jump and shows the other sign for a few 1/K, measured on a
+        # dead joint; a bias larger than the command shows it for as long as it lasts, and the
+        # estimator holds such a joint to a bound it delivers the opposite of, measured)
         e = pred[best, j]
-        along = hold[j] == 0.0 and (e + r_j) * e > 0 and abs(e + r_j) > abs(e) + thr
         d_raw = sent_prev[j] + raw[j] - off[j]
+        along = hold[j] == 0.0 and d_raw * e > 0 and abs(d_raw) > abs(e) + thr
         flipped = d_raw * e < 0 and abs(d_raw) > thr
         excess[j] = excess[j] + 1.0 if calibrated and (along or flipped) else 0.0
-        if acc[0] == 0.0 and (excess[j] >= settled if flipped else excess[j] >= CONFIRM) \
-                and (k < 0 or (k == j and not cancel)):  # fmt: skip
+        if acc[0] == 0.0 and excess[j] >= settled and (k < 0 or (k == j and not cancel)):
             acc[0] = j + 1.0
             mine = j
             fault[j] = r_j
