@@ -95,17 +95,20 @@ def _run(sets):
     return log, metrics
 
 
+def _fused_fault(fault):
+    """The paper's team on exact arms, fused, 0.45 s, the fault (a flow mapping without its
+    window) from 0.3 s to the end."""
+    window = "t_start_s: 0.3, t_end_s: 0.45}"
+    return _run([FUSED, SENSORS, "duration_s=0.45", "windows={}",
+                 f"disturbances=[{fault[:-1]}, {window}]"])  # fmt: skip
+
+
 def test_a_dead_joint_is_bounded_by_what_it_delivers():
     """MuJoCo, fused: joint 3 of arm 1 dead from 0.3 s. Detected within 4 ms (the estimator's
     window sees the grasp's compliance first; the residual's test would confirm it by then), on
-    that joint only; afterwards its bound is what it delivers (zero, to 0.05 N m)
-    and the per-joint estimate, once its filter has settled (5 / K), is the missing torque
-    within 2 %."""
-    log, m = _run(
-        [FUSED, SENSORS, "duration_s=0.45", "windows={}",
-         "disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 2, t_start_s: 0.3, "
-         "t_end_s: 0.45}]"],
-    )  # fmt: skip
+    that joint only; its bound then follows what it delivers (zero) down: within 5 % of the
+    torque it lost from 25 ms on, within 0.05 N m at the end."""
+    log, m = _fused_fault("{kind: joint_failure, mode: free, arm: 0, joint: 2}")
     det = m["fault_detections"]
     assert [d["joint"] for d in det] == [2]
     assert det[0]["t_s"] <= 0.3 + 0.0041  # (within CONFIRM + 1 periods)
@@ -157,11 +160,7 @@ def test_a_bias_larger_than_the_command_is_cancelled_too():
     where the joint delivers the opposite of what it is sent); the residual sees the other
     sign for 25 periods (5/K) and cancels the bias: from 60 ms on the joint delivers its
     command within 2 % of the bias."""
-    log, m = _run(
-        [FUSED, SENSORS, "duration_s=0.45", "windows={}",
-         "disturbances=[{kind: torque_bias, arm: 0, joint: 2, bias_nm: -20.0, t_start_s: 0.3, "
-         "t_end_s: 0.45}]"],
-    )  # fmt: skip
+    log, m = _fused_fault("{kind: torque_bias, arm: 0, joint: 2, bias_nm: -20.0}")
     t = log["t"]
     k0 = int(np.searchsorted(t, 0.3 - 1e-9))
     assert log["tau_cmd"][k0, 2] > 5.0  # (the scene this test is about)
