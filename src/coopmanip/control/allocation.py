@@ -884,7 +884,7 @@ class AllocatedController(Controller):
                 update_capacity(
                     self.capacity, self.limits, self.sent_prev, s.tau_sensed,
                     st.detect_nm, st.recover_nm_per_s, self.control_period_s, mode,
-                    self.sensors[: sensor_state_size(N)], self.calib_steps, st.n_sigma,
+                    layer_views(self.sensors, N, self.window)[0], self.calib_steps, st.n_sigma,
                     st.track_s,
                 )  # fmt: skip
         elif mode == 1:

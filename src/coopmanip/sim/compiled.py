@@ -54,7 +54,6 @@ from ..control.allocation import (
     layer_state_size,
     layer_views,
     observe_capacity,
-    sensor_state_size,
     solve_allocation,
     update_capacity,
 )
@@ -393,11 +392,11 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
         return 0, 0.0
     limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
     cap = astate[:N]
-    ns = sensor_state_size(N)
+    layer = astate[2 * N + 1 :]  # the modes' states (coopmanip.control.allocation.layer_views)
     if mode == 2 and astate[2 * N] > 0:
         update_capacity(
             cap, limits, astate[N : 2 * N], sensed, aconst[1], aconst[2], Tc, 2,
-            astate[2 * N + 1 : 2 * N + 1 + ns], aconst[3], aconst[4], aconst[5],
+            layer_views(layer, N, W)[0], aconst[3], aconst[4], aconst[5],
         )  # fmt: skip
     elif mode == 3 or mode == 4:  # the fault estimator on the load's motion (fault_observer)
         M = np.zeros((6, 6))
@@ -405,7 +404,6 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
             M[i, i] = mass
         M[3:, 3:] = I_w
         A, Mt, bt = rigid_chain_terms(offs, M, b_L, G, J, dJ, B, b_R, r, v_L, dq)
-        layer = astate[2 * N + 1 :]
         if mode == 3:
             kf, cancel = observe_capacity(
                 cap, limits, layer_views(layer, N, W)[1], W, A, Mt, bt, v_L, astate[N : 2 * N],
