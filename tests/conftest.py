@@ -21,6 +21,7 @@ class Team:
         self.model = TeamModel(spec)
         self.ik = solve_initial_configuration(self.model)
         self.q0 = self.ik.q
+        self.model.q_nominal = self.q0.copy()  # as the builder sets it
 
 
 @pytest.fixture(scope="session")
@@ -39,8 +40,21 @@ def mixed():
     return Team(ring_team([builtin_arm("ur5"), builtin_arm("jaco2")], paper_load()))
 
 
+@pytest.fixture(scope="session")
+def panda():
+    """Two 7-DoF Pandas (redundant arms) across the paper's load."""
+    p = builtin_arm("panda")
+    return Team(ring_team([p, p], paper_load(), base_radius_m=0.65, load_height_m=0.6))
+
+
 @pytest.fixture(scope="session", params=["paper", "trio", "mixed"])
 def any_team(request):
+    return request.getfixturevalue(request.param)
+
+
+@pytest.fixture(scope="session", params=["paper", "trio", "mixed", "panda"])
+def any_arms(request):
+    """Every 6-DoF team of any_team and a redundant one (two 7-DoF Pandas)."""
     return request.getfixturevalue(request.param)
 
 

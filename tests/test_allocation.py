@@ -36,7 +36,7 @@ def quad():
     return Team(ring_team([j, j, j, j], paper_load()))
 
 
-@pytest.fixture(scope="module", params=["paper", "trio", "mixed", "quad"])
+@pytest.fixture(scope="module", params=["paper", "trio", "mixed", "quad", "panda"])
 def every_team(request):
     return request.getfixturevalue(request.param)
 
@@ -89,13 +89,13 @@ def test_rigid_chain_terms_match_their_definitions(paper):
         assert np.abs(lhs - q.G @ h).max() < 1e-9 * max(1.0, np.abs(lhs).max())
 
 
-def test_redundant_arms_are_refused(paper):
+def test_arms_of_fewer_than_six_joints_are_refused(paper):
     from coopmanip.errors import ModelError
-    from coopmanip.model.rigid_chain import square_jacobian_blocks
+    from coopmanip.model.rigid_chain import grasp_jacobian_blocks
 
     s = paper.model.update(random_state(paper, np.random.default_rng(1)))
-    with pytest.raises(ModelError, match="square grasp Jacobians"):
-        square_jacobian_blocks(s, [slice(0, 7), slice(7, 12)])
+    with pytest.raises(ModelError, match="at least 6 are needed"):
+        grasp_jacobian_blocks(s, [slice(0, 5), slice(5, 12)])
 
 
 def test_mujoco_follows_the_rigid_chain_dynamics(paper):

@@ -81,18 +81,18 @@ def test_grasp_kinematics_equals_pinocchio(any_team):
         assert np.abs(q.b_R - pin.nonLinearEffects(model, data, s.q, s.dq)).max() < 1e-13
 
 
-def test_traditional_kernel_equals_the_python_baseline(any_team):
+def test_traditional_kernel_equals_the_python_baseline(any_arms):
     from coopmanip.control.baselines import TraditionalController
     from coopmanip.control.fast import traditional_kernel
     from coopmanip.control.reference import Sinusoid as Sin
 
     rng = np.random.default_rng(53)
-    tm = any_team.model
-    ref = Sin.create(np.r_[any_team.spec.load_position0_m, 0, 0, 0], 0.05, 5.0, 0.4, 1.0)
+    tm = any_arms.model
+    ref = Sin.create(np.r_[any_arms.spec.load_position0_m, 0, 0, 0], 0.05, 5.0, 0.4, 1.0)
     c = TraditionalController(tm, ref)
     g = c.gains
     for _ in range(8):
-        s = random_state(any_team, rng)
+        s = random_state(any_arms, rng)
         q = tm.update(s)
         e_I = rng.normal(size=6) * 0.02
         t = rng.uniform(0, 10)
@@ -100,8 +100,8 @@ def test_traditional_kernel_equals_the_python_baseline(any_team):
         x_r, dx_r, ddx_r = ref(t)
         u, e_P, e_D, z1, z2 = traditional_kernel(
             tm.arm_offsets, tm.mass_kg, q.T, q.dT, q.deta, q.I_w, q.b_L, q.G, q.G_pinv, q.J,
-            q.dJ, q.B, q.b_R, q.r, s.p_L, s.eta_L, s.v_L, s.dq, x_r, dx_r, ddx_r, e_I,
-            c.K_I, c.K_P, c.K_D, g.G4, g.G5,
+            q.dJ, q.B, q.b_R, q.r, s.p_L, s.eta_L, s.v_L, s.q, s.dq, tm.q_nominal, x_r, dx_r,
+            ddx_r, e_I, c.K_I, c.K_P, c.K_D, g.G4, g.G5,
         )  # fmt: skip
         assert np.abs(u - cmd.u_c).max() < 1e-9 * max(1.0, np.abs(cmd.u_c).max())
         np.testing.assert_allclose(e_P, cmd.terms.e_P, atol=1e-14)
@@ -110,18 +110,18 @@ def test_traditional_kernel_equals_the_python_baseline(any_team):
         np.testing.assert_array_equal(de_I, cmd.terms.e_P)
 
 
-def test_decentralized_kernel_equals_the_python_baseline(any_team):
+def test_decentralized_kernel_equals_the_python_baseline(any_arms):
     from coopmanip.control.decentralized import DecentralizedAdaptiveController
     from coopmanip.control.fast import decentralized_kernel
     from coopmanip.model.team import GRAVITY_MPS2
 
     rng = np.random.default_rng(54)
-    tm = any_team.model
-    ref = Sinusoid.create(np.r_[any_team.spec.load_position0_m, 0, 0, 0], 0.05, 5.0, 0.4, 1.0)
+    tm = any_arms.model
+    ref = Sinusoid.create(np.r_[any_arms.spec.load_position0_m, 0, 0, 0], 0.05, 5.0, 0.4, 1.0)
     c = DecentralizedAdaptiveController(tm, ref)
     g = c.gains
     for trial in range(8):
-        s = random_state(any_team, rng)
+        s = random_state(any_arms, rng)
         q = tm.update(s)
         a_hat = rng.normal(size=7 * tm.n)
         if trial == 0:
@@ -132,7 +132,7 @@ def test_decentralized_kernel_equals_the_python_baseline(any_team):
         x_r, dx_r, ddx_r = ref(t)
         u, du, e_P, e_D, z1, z2 = decentralized_kernel(
             tm.arm_offsets, q.R_L, q.J, q.dJ, q.B, q.b_R, q.r, s.p_L, s.eta_L, s.v_L, q.deta,
-            s.dq, x_r, dx_r, ddx_r, a_hat, g.lam_p, g.lam_R, np.asarray(g.K_D),
+            s.q, s.dq, tm.q_nominal, x_r, dx_r, ddx_r, a_hat, g.lam_p, g.lam_R, np.asarray(g.K_D),
             np.asarray(g.Gamma), GRAVITY_MPS2,
         )  # fmt: skip
         assert np.abs(u - cmd.u_c).max() < 1e-9 * max(1.0, np.abs(cmd.u_c).max())
@@ -201,8 +201,9 @@ def test_packed_constants_round_trip(paper, case):
     plant = MujocoPlant(tm, paper.q0)
     pv, mv_ = tm.compiled_views(), plant.compiled_views()
     fp, ip = compiled.pack_parameters(c, mv_, pv, 0.002, plant.realism)
-    r_b, I_b, frame_t, offs, parent, eq, sites = compiled._unpack(fp, ip)
+    r_b, I_b, frame_t, q_nom, offs, parent, eq, sites = compiled._unpack(fp, ip)
     np.testing.assert_array_equal(r_b, tm.r_b)
+    np.testing.assert_array_equal(q_nom, tm.q_nominal)
     np.testing.assert_array_equal(I_b, tm.inertia_b)
     np.testing.assert_array_equal(frame_t, pv.frame_t)
     np.testing.assert_array_equal(offs, tm.arm_offsets)

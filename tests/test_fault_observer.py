@@ -24,13 +24,13 @@ from .conftest import random_state
 OBSERVED = "controller={kind: rigid_chain, allocation: observed, allocation_calibration_s: 0}"
 
 
-def test_the_compiled_rigid_chain_terms_equal_the_readable_ones(any_team):
+def test_the_compiled_rigid_chain_terms_equal_the_readable_ones(any_arms):
     """rigid_chain_terms (the loops' form) gives (11a)'s A, M_t and b_t of rigid_chain to 1e-10
-    at random states of every 6-DoF team."""
+    at random states of every 6-DoF team, and (13a)'s on a team of redundant arms."""
     rng = np.random.default_rng(140)
-    tm = any_team.model
+    tm = any_arms.model
     for _ in range(5):
-        s = random_state(any_team, rng)
+        s = random_state(any_arms, rng)
         q = tm.update(s)
         rc = rigid_chain(q, s, tm.arm_slices)
         A, Mt, bt = rigid_chain_terms(tm.arm_offsets, q.M, q.b_L, q.G, q.J, q.dJ, q.B, q.b_R,

@@ -53,19 +53,19 @@ def test_the_rigid_chain_plant_moves_as_mujoco():
     "options",
     [{}, {"adaptive": False}, {"squeeze": "random"}, {"integral": False}, {"prediction_rate": 0}],
 )
-def test_the_command_has_the_load_effect_asked_for(any_team, options):
+def test_the_command_has_the_load_effect_asked_for(any_arms, options):
     """A tau_c = M_t dv_c + b_t - w^ (theory §11) at random states, and the squeeze adds exactly
     N_G z_sq to the grasp wrenches; fast and readable forms equal."""
     rng = np.random.default_rng(80)
-    tm = any_team.model
+    tm = any_arms.model
     if options.get("squeeze") == "random":
         options = {"squeeze": list(rng.normal(scale=5.0, size=6 * (tm.n - 1)))}
     cfg = RigidChainControllerConfig(**options)
-    fast = cfg.build(tm, _reference(any_team))
-    slow = cfg.build(tm, _reference(any_team))
+    fast = cfg.build(tm, _reference(any_arms))
+    slow = cfg.build(tm, _reference(any_arms))
     slow.implementation = "reference"
     for _ in range(6):
-        s = random_state(any_team, rng, spread=0.15)
+        s = random_state(any_arms, rng, spread=0.15)
         q = tm.update(s)
         rc = rigid_chain(q, s, tm.arm_slices)
         internal = ControllerInternal(

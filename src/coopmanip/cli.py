@@ -122,6 +122,7 @@ def run(
                 f"{name:>8}: RMS pos {m['rms_pos_error_m'] * 1e3:.3f} mm, "
                 f"RMS att {m['rms_att_error_rad'] * 1e3:.3f} mrad"
             )
+    typer.echo(_margin_line(sc))
     typer.echo(
         f"log: {out_dir / 'log.npz'}\nmetrics: {out_dir / 'metrics.json'}\n"
         f"figure: {out_dir / 'run.png'}"
@@ -521,6 +522,23 @@ def demo(out: str = typer.Option("out/demo", "--out", help="output folder")) -> 
     )
 
 
+def _margin_line(sc: Any) -> str:
+    """The initial configuration's joint-limit margin, at the start and along the reference
+    path (the IK's, coopmanip.model.ik.path_limit_margin)."""
+    from .sim.build import build_team
+
+    team, ik = build_team(sc)  # (cached)
+    line = f"joint-limit margin: {ik.limit_margin_rad:.3f} rad at the start"
+    if ik.path_margin_rad is not None and ik.path_margin_joint is not None:
+        arm = next(i for i, sl in enumerate(team.arm_slices) if sl.stop > ik.path_margin_joint)
+        j = ik.path_margin_joint - team.arm_slices[arm].start
+        line += (
+            f", {ik.path_margin_rad:.3f} rad along the reference path (arm {arm} joint {j}, "
+            f"t = {ik.path_margin_time_s:.2f} s)"
+        )
+    return line
+
+
 def _teams_reachable(scs: list) -> None:  # type: ignore[type-arg]
     """Solve the initial grasp of every distinct team once (the IK is cached per process), so
     that an unreachable placement is refused as bad input before any work starts."""
@@ -528,7 +546,8 @@ def _teams_reachable(scs: list) -> None:  # type: ignore[type-arg]
 
     seen = set()
     for sc in scs:
-        key = sc.team.model_dump_json() + sc.load.model_dump_json()
+        key = sc.team.model_dump_json() + sc.load.model_dump_json() + sc.reference.model_dump_json()
+        key += repr(sc.duration_s)
         if key not in seen:
             seen.add(key)
             build_team(sc)

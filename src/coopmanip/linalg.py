@@ -191,3 +191,19 @@ def lu_solve(A, B):
                 acc -= M[c, k] * X[k, j]
             X[c, j] = acc / M[c, c]
     return X
+
+
+@njit(cache=True)
+def consistent_inverse(Ji, Bi):
+    """(Jbar, Lambda): the dynamically consistent inverse Jbar = B^-1 J^T Lambda (m, 6) of a
+    full-row-rank J (6, m), m >= 6, and the operational-space inertia Lambda = (J B^-1 J^T)^-1
+    (6, 6), B (m, m) symmetric positive definite (Khatib 1987; theory §14). J Jbar = I; with a
+    square J, Jbar = J^-1 and Lambda = J^-T B J^-1."""
+    m = Ji.shape[1]
+    BiJt = np.empty((m, 6))  # B^-1 J^T, column by column
+    L = cholesky(Bi)
+    for c in range(6):
+        BiJt[:, c] = cholesky_solve(L, np.ascontiguousarray(Ji[c, :]))
+    S = mm(np.ascontiguousarray(Ji), BiJt)  # J B^-1 J^T
+    Lam = spd_inverse(0.5 * (S + S.T))
+    return mm(BiJt, Lam), Lam

@@ -69,6 +69,7 @@ from pydantic import Field
 from ..config import Strict
 from ..errors import ConfigError
 from ..geometry import Array
+from ..linalg import consistent_inverse, mm
 from ..model.rigid_chain import internal_wrench_basis, rigid_chain_terms
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .base import CompiledLaw, Controller, ControllerInternal
@@ -87,6 +88,12 @@ ALLOCATION_MODES = ("none", "limits", "sensed", "observed", "fused")
 MODE_CODES = {"none": 0, "limits": 1, "sensed": 2, "observed": 3, "fused": 4}
 STATUS_NONE, STATUS_CORRECTED, STATUS_LEAST_VIOLATION = 0, 1, 2
 LEAST_VIOLATION_REG = 1e-6  # weight of |D z|^2_W beside |s|^2_W when infeasible
+# A redundant arm's null-space torque costs (1 + NULL_SPACE_COST) x the weighted joint-torque
+# change it makes, an internal wrench 1 x: null-space torques drive the arm's self-motion, which
+# the posture task then pulls back, so they are the last resort. Measured on the panda scene
+# (two Pandas, a joint of arm 1 dead for 2 s): internal wrenches alone keep the load within
+# 0.02 mm; null-space torques at the internal wrenches' cost (0) moved it 4.2 mm.
+NULL_SPACE_COST = 100.0
 _DAQP_OPTIMAL = (1, 2)  # DAQP's exit flags for an optimal (2: soft-optimal) solution
 
 
@@ -294,6 +301,60 @@ class AllocationSettings:
                 self.isolation_margin,
                 "a finite ratio >= 1",
             )
+
+
+@njit(cache=True)
+def allocation_columns(offs):
+    """How many freedoms the allocation QP has for arms with column offsets offs (n+1,):
+    6(n-1) internal wrenches and, per redundant arm, n_i - 6 null-space torques."""
+    n = offs.shape[0] - 1
+    k = 6 * (n - 1)
+    for i in range(n):
+        k += max(offs[i + 1] - offs[i] - 6, 0)
+    return k
+
+
+@njit(cache=True)
+def allocation_map(J, B, offs, r):
+    """D = [J^T N_G, Z], (N, allocation_columns(offs)): the joint torques of the internal
+    wrenches (internal_torque_map) and, for each redundant arm i, an orthonormal basis Z_i
+    (n_i, n_i - 6) of its null-space torques, the range of N_i^T = I - J_i^T Jbar_i^T (theory
+    §14; Jbar_i^T Z_i = 0, so A Z = 0: the load and the grasp wrenches do not see them, the
+    arm's self-motion does, and the posture task of coopmanip.control.rigid_grasp pulls it
+    back). Both kinds of column cost the same in the QP: the joint-torque change they make,
+    weighted by 1 / limit^2. With 6-DoF arms, D = internal_torque_map(J, offs, r)."""
+    n = r.shape[0]
+    N = J.shape[1]
+    Dint = internal_torque_map(J, offs, r)
+    k = allocation_columns(offs)
+    if k == Dint.shape[1]:
+        return Dint
+    D = np.zeros((N, k))
+    D[:, : Dint.shape[1]] = Dint
+    c = Dint.shape[1]
+    for i in range(n):
+        a0, a1 = offs[i], offs[i + 1]
+        m = a1 - a0
+        if m <= 6:
+            continue
+        Ji = J[6 * i : 6 * i + 6, a0:a1]
+        Jbar, _ = consistent_inverse(Ji, B[a0:a1, a0:a1])
+        NT = np.eye(m) - mm(np.ascontiguousarray(Ji.T), np.ascontiguousarray(Jbar.T))
+        got = 0
+        while got < m - 6:  # Gram-Schmidt on N^T's columns, the largest remaining first
+            best, bj = -1.0, 0
+            for j in range(m):
+                v = NT[:, j]
+                nv = np.sqrt(np.sum(v * v))
+                if nv > best:
+                    best, bj = nv, j
+            v = NT[:, bj] / best
+            D[a0:a1, c + got] = v
+            for j in range(m):  # remove v from every column
+                NT[:, j] -= v * np.dot(v, NT[:, j])
+            got += 1
+        c += m - 6
+    return D
 
 
 @njit(cache=True)
@@ -674,14 +735,19 @@ class AllocationResult:
 
 
 def solve_allocation(
-    tau_c: Array, D: Array, lo: Array, hi: Array, limits: Array
+    tau_c: Array, D: Array, lo: Array, hi: Array, limits: Array, internal: int | None = None
 ) -> AllocationResult:
     """The allocation QP of the module docstring for the command tau_c (N,), D (N, m), bounds
-    lo, hi (N,), limits (N,) (the weights W = diag(1/limit^2)). Never raises on infeasibility."""
+    lo, hi (N,), limits (N,) (the weights W = diag(1/limit^2)). Never raises on infeasibility.
+    internal: how many of D's columns are internal wrenches (allocation_map: the rest are
+    null-space torques, which cost NULL_SPACE_COST more); None: all of them."""
     N, m = D.shape
     w = 1.0 / np.maximum(np.asarray(limits, float), 1e-9) ** 2
     WD = D * w[:, None]
     H = D.T @ WD + 1e-12 * np.eye(m)
+    if internal is not None and internal < m:
+        extra = NULL_SPACE_COST * np.diag(H)[internal:]
+        H[internal:, internal:] += np.diag(extra)
     upper, lower = hi - tau_c, lo - tau_c
     z, _, flag, _ = daqp.solve(H, np.zeros(m), np.ascontiguousarray(D), upper, lower)
     if flag in _DAQP_OPTIMAL:
@@ -891,9 +957,11 @@ class AllocatedController(Controller):
             self.capacity[:] = self.limits
         h_int = cmd.h_c - q.G_pinv @ (q.G @ cmd.h_c)  # P_G h_c
         if mode != 0 and breaks_bounds(tau_in, self.capacity):
-            D = internal_torque_map(q.J, self.team.arm_offsets, q.r)
-            res = solve_allocation(tau_in, D, -self.capacity, self.capacity, self.limits)
-            h_int = h_int + internal_wrench_basis(q.r) @ res.z
+            D = allocation_map(q.J, q.B, self.team.arm_offsets, q.r)
+            res = solve_allocation(
+                tau_in, D, -self.capacity, self.capacity, self.limits, 6 * (self.team.n - 1)
+            )
+            h_int = h_int + internal_wrench_basis(q.r) @ res.z[: 6 * (self.team.n - 1)]
             tau, status, slack = res.tau, res.status, res.slack_nm
         else:
             tau, status, slack = tau_in, STATUS_NONE, 0.0

@@ -20,8 +20,20 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..linalg import cholesky, cholesky_solve, cross3, mm, mtv, mtv_add, mv, mv_into, spd_solve
+from ..linalg import (
+    cholesky,
+    cholesky_solve,
+    consistent_inverse,
+    cross3,
+    mm,
+    mtv,
+    mtv_add,
+    mv,
+    mv_into,
+    spd_solve,
+)
 from ..rotations import rotation_log3, rpy_matrices, rpy_rate_matrix_dot, wrap
+from .gains import POSTURE_KD_PER_S, POSTURE_KP_PER_S2
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
@@ -272,11 +284,13 @@ def case_b_kernel(
 
 
 @njit(cache=True)
-def _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, dq, dv, h, u):
-    """Open-loop allocation for a rigid grasp (coopmanip.control.baselines.rigid_grasp_torques)
+def _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, q, dq, q_nom, dv, h, u):
+    """Open-loop allocation for a rigid grasp (coopmanip.control.rigid_grasp.rigid_grasp_torques)
     into u[6n:]: J_i ddgamma_i = G_i^T dv_L + [omega x (omega x r_i); 0] - dJ_i dgamma_i solved
-    in the least-squares / minimum-norm sense (numpy's lstsq for a full-rank J_i), then
-    tau_i = B_i ddgamma_i + b_R,i + J_i^T h_i."""
+    in the least-squares / minimum-norm sense (numpy's lstsq for a full-rank J_i) for an arm of
+    at most 6 joints; for a redundant arm by the dynamically consistent inverse plus the
+    posture task in its null space (rigid_grasp's module docstring; q_nom (N,) the posture);
+    then tau_i = B_i ddgamma_i + b_R,i + J_i^T h_i."""
     n = offs.shape[0] - 1
     for i in range(n):
         a0, a1 = offs[i], offs[i + 1]
@@ -286,7 +300,18 @@ def _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, dq, dv, h, u):
         rhs[:3] += cross3(dv[3:], ri) + cross3(omega, cross3(omega, ri))
         rhs -= mv(dJ[6 * i : 6 * i + 6, a0:a1], dq[a0:a1])
         m = a1 - a0
-        if m >= 6:  # minimum norm: J^T (J J^T)^-1 rhs
+        if m > 6:  # redundant: Jbar rhs + (I - Jbar J) ddq_0, the posture task's acceleration
+            Bi = B[a0:a1, a0:a1]
+            Jbar, _ = consistent_inverse(Ji, Bi)
+            ddq = mv(Jbar, rhs)
+            d0 = np.empty(m)
+            for j in range(m):
+                d0[j] = (
+                    POSTURE_KP_PER_S2 * (q_nom[a0 + j] - q[a0 + j]) - POSTURE_KD_PER_S * dq[a0 + j]
+                )
+            Jd0 = mv(np.ascontiguousarray(Ji), d0)
+            ddq += d0 - mv(Jbar, Jd0)
+        elif m == 6:  # minimum norm: J^T (J J^T)^-1 rhs
             JJt = np.empty((6, 6))
             for a in range(6):
                 for b in range(6):
@@ -312,8 +337,8 @@ def _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, dq, dv, h, u):
 
 @njit(cache=True)
 def decentralized_kernel(
-    offs, R, J, dJ, B, b_R, r, p_L, eta, v_L, deta, dq, xr, dxr, ddxr, u_hat, lam_p, lam_R,
-    K_D, Gamma, grav,
+    offs, R, J, dJ, B, b_R, r, p_L, eta, v_L, deta, q, dq, q_nom, xr, dxr, ddxr, u_hat, lam_p,
+    lam_R, K_D, Gamma, grav,
 ):  # fmt: skip
     """The decentralized adaptive baseline (coopmanip.control.decentralized), one step: the
     agents' wrenches F_i = Y a^_i - K_D s at the CoM, h_i = G_i^-1 F_i, the rigid-grasp
@@ -356,7 +381,7 @@ def decentralized_kernel(
             h[6 * i + k] = F[k]
             h[6 * i + 3 + k] = m_[k]
     u[: 6 * n] = h
-    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, dq, dv_r, h, u)
+    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, q, dq, q_nom, dv_r, h, u)
     g = mtv(Y, sl)
     du = np.empty(7 * n)
     for i in range(n):
@@ -372,8 +397,8 @@ def decentralized_kernel(
 
 @njit(cache=True)
 def traditional_kernel(
-    offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq, xr, dxr,
-    ddxr, e_I, K_I, K_P, K_D, G4, G5,
+    offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, q, dq, q_nom, xr,
+    dxr, ddxr, e_I, K_I, K_P, K_D, G4, G5,
 ):  # fmt: skip
     """The traditional baseline (coopmanip.control.baselines), one step: load-pose PID,
     dv_L = TT ddx_cmd + dTT dx_L, h = G^+ (M dv_L + b_L), and per arm the rigid-grasp
@@ -387,7 +412,7 @@ def traditional_kernel(
     h = mv(Gp, load_wrench(mass, I_w, b_L, dv))
     u = np.empty(6 * n + N)
     u[: 6 * n] = h
-    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], dq, dv, h, u)
+    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], q, dq, q_nom, dv, h, u)
     z1, z2 = backstepping_errors(G4, G5, e_I, e_P, e_D)
     return u, e_P, e_D, z1, z2
 

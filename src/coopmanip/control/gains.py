@@ -19,6 +19,12 @@ import numpy as np
 from ..errors import ConfigError
 from ..geometry import Array
 
+# The null-space posture task of redundant arms (coopmanip.control.rigid_grasp): the
+# acceleration d0 = K_p (q_nom - q) - K_d dq projected into each arm's dynamically consistent null
+# space, critically damped at 5 rad/s (a 0.2 s time constant, slow beside the load loop).
+POSTURE_KP_PER_S2 = 25.0
+POSTURE_KD_PER_S = 10.0
+
 TABLE_I_A: dict[str, dict[str, float]] = {
     "G1": {"load_pos": 0.5, "phi": 1.5, "theta": 0.5, "psi": 0.6, "ee_xy": 0.4, "ee_z": 0.6},
     "G2": {"load_pos": 30.0, "phi": 120.0, "theta": 42.0, "psi": 160.0, "ee_xy": 9.0, "ee_z": 18.0},

@@ -41,17 +41,18 @@ def ifield(ip, j):
 
 @njit(cache=True)
 def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ,
-             B, b_R, r, p, p_L, eta, v_L, q, dq, xr, dxr, ddxr, e_I, u_hat):  # fmt: skip
+             B, b_R, r, p, p_L, eta, v_L, q, dq, q_nom, xr, dxr, ddxr, e_I, u_hat):  # fmt: skip
     """One evaluation of the law with code ``code`` and parameters (fp, ip), at the model
     quantities of one state (names of coopmanip.model.team.TeamQuantities) and the reference
-    row (xr, dxr, ddxr). e_I (S,), u_hat (U,): the internal state (read only).
+    row (xr, dxr, ddxr). q_nom (N,): the posture of redundant arms (TeamModel.q_nominal).
+    e_I (S,), u_hat (U,): the internal state (read only).
 
     Returns (u_c, du^/dt, e_P, e_D, z1, z2, u^ used): u_c = [h_c; tau] (6n+N,); the u^ used
     is u_hat itself (a view: read it before the Euler update) or zeros."""
     if code == LAW_DECENTRALIZED:
         lam = ffield(fp, ip, 0)
         u, du, e_P, e_D, z1, z2 = decentralized_kernel(
-            offs, R, J, dJ, B, b_R, r, p_L, eta, v_L, deta, dq, xr, dxr, ddxr, u_hat,
+            offs, R, J, dJ, B, b_R, r, p_L, eta, v_L, deta, q, dq, q_nom, xr, dxr, ddxr, u_hat,
             lam[0], lam[1], ffield(fp, ip, 1), ffield(fp, ip, 2), grav,
         )  # fmt: skip
         return u, du, e_P, e_D, z1, z2, u_hat
@@ -65,13 +66,13 @@ def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, 
             ffield(fp, ip, 7).reshape((ffield(fp, ip, 5).shape[0] - 6,
                                        ffield(fp, ip, 5).shape[0] - 6)), adaptive,
             ffield(fp, ip, 8), ffield(fp, ip, 9)[0], ffield(fp, ip, 10)[0], ffield(fp, ip, 11),
-            q, ffield(fp, ip, 12), ffield(fp, ip, 13), ffield(fp, ip, 14)[0],
+            q, q_nom, ffield(fp, ip, 12), ffield(fp, ip, 13), ffield(fp, ip, 14)[0],
         )  # fmt: skip
         return u, du, e_P, e_D, z1, z2, uh
     if code == LAW_TRADITIONAL:
         u, e_P, e_D, z1, z2 = traditional_kernel(
-            offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, dq,
-            xr, dxr, ddxr, e_I, ffield(fp, ip, 0), ffield(fp, ip, 1), ffield(fp, ip, 2),
+            offs, mass, T, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta, v_L, q, dq,
+            q_nom, xr, dxr, ddxr, e_I, ffield(fp, ip, 0), ffield(fp, ip, 1), ffield(fp, ip, 2),
             ffield(fp, ip, 3), ffield(fp, ip, 4),
         )  # fmt: skip
         return u, np.zeros(u_hat.shape[0]), e_P, e_D, z1, z2, np.zeros(u_hat.shape[0])

@@ -102,7 +102,7 @@ from pydantic import Field, model_validator
 
 from ..geometry import Array, wrap_angle
 from ..linalg import cross3, lu_solve, mtv, mv
-from ..model.rigid_chain import internal_wrench_basis, rigid_chain
+from ..model.rigid_chain import grasp_inverse_times, internal_wrench_basis, rigid_chain
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .allocation import WithAllocation
 from .base import CompiledLaw, Controller, ControllerInternal
@@ -459,7 +459,7 @@ class RigidChainController(Controller):
                 self.G2, self.gamma_w, self.sigma_w, self.gamma_tau, self.adaptive,
                 self.squeeze, self.estimate_bound or 0.0, self.dead_zone,
                 np.array([self.prediction_rate, self.observer_bandwidth]), s.q,
-                self.team.q_lower, self.team.q_upper, self.limit_margin,
+                self.team.q_nominal, self.team.q_lower, self.team.q_upper, self.limit_margin,
             )  # fmt: skip
         else:
             u, du, e_P, e_D, z1, z2 = self._readable(q, s, x_r, dx_r, ddx_r, internal.e_I, w_hat)
@@ -549,7 +549,7 @@ class RigidChainController(Controller):
 def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta,
                        v_L, dq, xr, dxr, ddxr, e_I, w_hat, K_I, K_P, K_D, G1, G2, gamma_w,
                        sigma_w, gamma_tau, adaptive, squeeze, bound, dead_zone,
-                       prediction, q, q_lower, q_upper, limit_margin):  # fmt: skip
+                       prediction, q, q_nom, q_lower, q_upper, limit_margin):  # fmt: skip
     """The rigid-chain law, one step (module docstring), block by block per arm: returns
     u_c = [h; tau] (6n+N,), du^/dt, e_P, e_D, z1, z2 (6,); prediction = [k_o, omega] of the
     composite term; no estimate update while a joint of q is within limit_margin of q_lower or
@@ -575,7 +575,7 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
             h[3 + k] -= m1[k] + e[3 + k]
     u = np.empty(6 * n + N)
     u[: 6 * n] = h
-    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], dq, dv, h, u)
+    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], q, dq, q_nom, dv, h, u)
     if U > 6:  # tau -= tau_d^ (A (tau - tau_d^) = ... - A tau_d^)
         for k in range(N):
             u[6 * n + k] -= w_hat[6 + k]
@@ -600,7 +600,7 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
         GiT[0, 4], GiT[0, 5] = ri[2], -ri[1]
         GiT[1, 3], GiT[1, 5] = -ri[2], ri[0]
         GiT[2, 3], GiT[2, 4] = ri[1], -ri[0]
-        X = lu_solve(np.ascontiguousarray(J[6 * i : 6 * i + 6, a0:a1]), GiT)
+        X = grasp_inverse_times(J[6 * i : 6 * i + 6, a0:a1], B[a0:a1, a0:a1], GiT)
         m = a1 - a0  # Mt += X^T B_i X (loops: BLAS calls cost more at 6 x 6)
         BX = np.zeros((m, 6))
         for j in range(m):

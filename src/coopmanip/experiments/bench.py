@@ -17,7 +17,8 @@ sensed allocation (``realtime_factor_allocation``), with the rigid-chain law
 (``realtime_factor_rigid_chain``), on ``lab`` arms and sensors (``realtime_factor_lab``,
 coopmanip.plant.realism) and with the rigid-chain law and the observed allocation, the fault
 estimator without torque sensors (``realtime_factor_observed``) and the fused allocation
-(``realtime_factor_fused``), and the compiled loop's
+(``realtime_factor_fused``), the panda scene (two 7-DoF arms, the rigid-chain law and the
+sensed allocation: ``realtime_factor_panda``), and the compiled loop's
 real-time factor per team size (``closed_loop_by_n``). Timing is wall-clock (perf_counter_ns)
 per call after a warm-up; machines are shared, so compare numbers from one run, not across
 runs.
@@ -166,11 +167,11 @@ def run_benchmarks(
     }
 
 
-def _paper(duration_s: float) -> Any:
+def _paper(duration_s: float, scene: str = "paper") -> Any:
     from ..scenario.schema import load_scenario
 
     return load_scenario(
-        "paper",
+        scene,
         [
             f"duration_s={duration_s}",
             "windows={}",
@@ -259,6 +260,10 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
             },
             wrist_force_torque=True,
         ),
+        # two 7-DoF Pandas (the panda scene: the rigid-chain law, the sensed allocation, its
+        # saturation over the same times), redundancy's cost: (13a), the posture task and
+        # the null-space torques in the QP
+        "panda": lambda x: _paper(x.duration_s, "panda"),
     }
     for make in variants.values():  # warm-up: numba's cache, allocator, branch history
         _timed_run(make(_paper(0.5)), "compiled")
@@ -320,7 +325,8 @@ def format_table(res: dict[str, Any]) -> str:
         f"{res['realtime_factor_rigid_chain']:.1f}; on lab arms (plant.realism=lab) "
         f"{res['realtime_factor_lab']:.1f}; the rigid-chain law with the observed allocation "
         f"{res['realtime_factor_observed']:.1f}, with the fused one "
-        f"{res['realtime_factor_fused']:.1f}"
+        f"{res['realtime_factor_fused']:.1f}; two 7-DoF Pandas (the panda scene) "
+        f"{res['realtime_factor_panda']:.1f}"
     )
     by_n = ", ".join(
         f"n={r['n_arms']}: {r['realtime_factor']:.1f}" for r in res.get("closed_loop_by_n", [])

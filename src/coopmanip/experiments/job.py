@@ -138,6 +138,10 @@ def run_scenario(
         wall_time_s=wall,
         realtime_factor=(len(log["t"]) * sc.control_period_s) / wall,
         sigma_min_initial=b.ik.sigma_min.tolist(),
+        joint_limit_margin_initial_rad=b.ik.limit_margin_rad,
+        joint_limit_margin_path_rad=b.ik.path_margin_rad,
+        joint_limit_margin_path_joint=b.ik.path_margin_joint,
+        joint_limit_margin_path_time_s=b.ik.path_margin_time_s,
         torque_limits=b.team.torque_limits.tolist(),
         **_plant_realism(b.plant),
     )

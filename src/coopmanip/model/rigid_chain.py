@@ -1,4 +1,4 @@
-"""The team as the closed chain it really is (theory §11): rigid grasps, only tau acts.
+"""The team as the closed chain it really is (theory §11, §14): rigid grasps, only tau acts.
 
 For n arms with square, nonsingular grasp Jacobians J_i (6-DoF arms away from singularities),
 eliminating the grasp wrenches h and the joint accelerations from (2a), (2b) and the rigid-grasp
@@ -14,6 +14,17 @@ Internal wrenches: N_G (6n, 6(n-1)) is a basis of ker G; tau -> tau + J^T N_G z 
 A J^T N_G z = G N_G z = 0, so neither the load nor any joint moves differently: only the
 internal (squeezing) wrench P_G h changes. This is the freedom the allocation layer
 (:mod:`coopmanip.control.allocation`) uses to relieve a joint that cannot deliver its torque.
+
+Redundant arms (n_i > 6, theory §14, Khatib's augmented object): with Lambda_i =
+(J_i B_i^-1 J_i^T)^-1 and the dynamically consistent inverse Jbar_i = B_i^-1 J_i^T Lambda_i,
+
+    A_i = G_i Jbar_i^T,  M_t = M + sum_i G_i Lambda_i G_i^T,
+    b_t = b_L + sum_i G_i [Lambda_i (dG_i^T v_L - dJ_i dgamma_i) + Jbar_i^T b_R,i]     (14a)
+
+which is (11a) with J_i^-1 replaced by Jbar_i (with a square J_i, Jbar_i = J_i^-1): both
+forms below compute it so. Null-space torques tau_i -> tau_i + N_i^T tau_0, N_i^T = I -
+J_i^T Jbar_i^T, leave A tau unchanged too (A N^T = 0): the arm's self-motion, which a posture
+task owns (coopmanip.control.rigid_grasp).
 """
 
 from __future__ import annotations
@@ -25,7 +36,7 @@ from numba import njit
 
 from ..errors import ModelError
 from ..geometry import Array, skew
-from ..linalg import cross3, lu_solve
+from ..linalg import consistent_inverse, cross3, lu_solve, mm
 from .team import TeamQuantities, TeamState
 
 
@@ -55,7 +66,8 @@ class RigidChain:
     Attributes:
         A (6, N): G J^-T. M_t (6, 6): M + A B A^T. b_t (6,): the bias of (11a).
         N_G (6n, 6(n-1)): basis of ker G. D (N, 6(n-1)): J^T N_G, the joint torques of the
-            internal wrenches (A D = 0). J_inv (N, 6n): J^-1 (block-diagonal).
+            internal wrenches (A D = 0). J_inv (N, 6n): J^-1 (block-diagonal), for a redundant
+            arm its block Jbar_i (theory (14a)).
     """
 
     A: Array
@@ -73,22 +85,27 @@ class RigidChain:
         return np.asarray(np.linalg.solve(self.M_t, rhs), dtype=np.float64)
 
 
-def square_jacobian_blocks(q: TeamQuantities, arm_slices: list[slice]) -> None:
-    """Raise ModelError unless every arm's grasp Jacobian J_i is square (6 joints): the
-    rigid-chain form (11a) eliminates the joint accelerations through J_i^-1."""
+def grasp_jacobian_blocks(q: TeamQuantities, arm_slices: list[slice]) -> None:
+    """Raise ModelError unless every arm has at least 6 joints: the rigid-chain form (11a) /
+    (14a) eliminates the joint accelerations through J_i^-1 or the dynamically consistent
+    inverse, which needs J_i of full row rank 6."""
     for i, sl in enumerate(arm_slices):
-        if sl.stop - sl.start != 6:
+        if sl.stop - sl.start < 6:
             raise ModelError(
-                f"the rigid-chain quantities need square grasp Jacobians: arm {i} has "
-                f"{sl.stop - sl.start} joints (6 are needed); redundant arms are not supported"
+                f"the rigid-chain quantities need grasp Jacobians of full row rank: arm {i} "
+                f"has {sl.stop - sl.start} joints (at least 6 are needed)"
             )
 
 
 def rigid_chain(q: TeamQuantities, s: TeamState, arm_slices: list[slice]) -> RigidChain:
-    """A, M_t, b_t, N_G, J^T N_G at the state s whose model quantities are q (theory (11a)).
+    """A, M_t, b_t, N_G, J^T N_G at the state s whose model quantities are q (theory (11a);
+    (14a) for redundant arms: J_inv then holds each arm's dynamically consistent inverse
+    Jbar_i = B_i^-1 J_i^T Lambda_i, with which A = G Jbar^T, M_t = M + A B A^T =
+    M + sum_i G_i Lambda_i G_i^T and b_t = b_L + A (b_R + B Jbar (dG^T v_L - dJ dgamma)) are
+    (14a)'s, written as (11a) is).
 
-    Raises ModelError for an arm that is not 6-DoF or a J_i that is singular."""
-    square_jacobian_blocks(q, arm_slices)
+    Raises ModelError for an arm of fewer than 6 joints or a J_i that is singular."""
+    grasp_jacobian_blocks(q, arm_slices)
     n, N = q.n, q.N
     J_inv = np.zeros((N, 6 * n))
     for i, sl in enumerate(arm_slices):
@@ -96,7 +113,12 @@ def rigid_chain(q: TeamQuantities, s: TeamState, arm_slices: list[slice]) -> Rig
         cond = np.linalg.cond(Ji)
         if not np.isfinite(cond) or cond > 1e8:
             raise ModelError(f"arm {i}'s grasp Jacobian is singular (condition number {cond:.3g})")
-        J_inv[sl, 6 * i : 6 * i + 6] = np.linalg.inv(Ji)
+        if sl.stop - sl.start == 6:
+            J_inv[sl, 6 * i : 6 * i + 6] = np.linalg.inv(Ji)
+        else:
+            Bi = q.B[sl, sl]
+            BiJt = np.linalg.solve(Bi, Ji.T)
+            J_inv[sl, 6 * i : 6 * i + 6] = BiJt @ np.linalg.inv(Ji @ BiJt)
     A = q.G @ J_inv.T
     M_t = q.M + A @ q.B @ A.T
     omega = s.v_L[3:]
@@ -106,6 +128,17 @@ def rigid_chain(q: TeamQuantities, s: TeamState, arm_slices: list[slice]) -> Rig
     b_t = q.b_L + A @ (q.b_R + q.B @ (J_inv @ (dGv - q.dJ @ s.dq)))
     N_G = internal_wrench_basis(q.r)
     return RigidChain(A=A, M_t=0.5 * (M_t + M_t.T), b_t=b_t, N_G=N_G, D=q.J.T @ N_G, J_inv=J_inv)
+
+
+@njit(cache=True)
+def grasp_inverse_times(Ji, Bi, X):
+    """J_i^-1 X for a square J_i (6, 6) (Gaussian elimination, as always), Jbar_i X for a
+    redundant arm's J_i (6, m > 6), Jbar_i the dynamically consistent inverse with the arm's
+    inertia Bi (m, m) (theory (14a)); X (6, k)."""
+    if Ji.shape[1] == 6:
+        return lu_solve(np.ascontiguousarray(Ji), X)
+    Jbar, _ = consistent_inverse(Ji, Bi)
+    return mm(Jbar, np.ascontiguousarray(X))
 
 
 @njit(cache=True)
@@ -125,10 +158,10 @@ def rigid_chain_terms(offs, M, b_L, G, J, dJ, B, b_R, r, v_L, dq):
     for i in range(n):
         a0, a1 = offs[i], offs[i + 1]
         m = a1 - a0
-        Ji = np.ascontiguousarray(J[6 * i : 6 * i + 6, a0:a1])
+        Ji = J[6 * i : 6 * i + 6, a0:a1]
         GiT = np.ascontiguousarray(G[:, 6 * i : 6 * i + 6].T)
-        X = lu_solve(Ji, GiT)  # (m, 6)
         Bi = B[a0:a1, a0:a1]
+        X = grasp_inverse_times(Ji, Bi, GiT)  # (m, 6)
         # b_R + B J^-1 (dG^T v_L - dJ dq), dG_i^T v_L = [w x (w x r_i); 0]
         rhs = np.empty(6)
         wr = cross3(om, cross3(om, r[i]))
@@ -137,7 +170,7 @@ def rigid_chain_terms(offs, M, b_L, G, J, dJ, B, b_R, r, v_L, dq):
             for c in range(a0, a1):
                 acc -= dJ[6 * i + e, c] * dq[c]
             rhs[e] = acc
-        y = lu_solve(Ji, rhs.reshape((6, 1)))[:, 0]
+        y = grasp_inverse_times(Ji, Bi, rhs.reshape((6, 1)))[:, 0]
         arm = np.empty(m)
         for j in range(m):
             acc = b_R[a0 + j]

@@ -58,6 +58,8 @@ def ring_team(
 
 
 def _default_up_axis(desc: ArmDescription) -> tuple[float, float, float]:
+    if desc.up_axis is not None:
+        return desc.up_axis
     a = np.asarray(desc.approach_axis)
     # any grasp-frame axis orthogonal to the approach axis
     cand = np.eye(3)[int(np.argmin(np.abs(a)))]

@@ -251,6 +251,10 @@ class TeamModel:
         grasp_frame_ids: Pinocchio frame index of each arm's grasp frame, (n,).
         effort_limit (N,), q_lower (N,), q_upper (N,): from the URDFs.
         torque_limits (N,): effort_limit with 0 (none given) as +inf, read-only.
+        q_nominal (N,): the posture a redundant arm's null-space task holds
+            (coopmanip.control.rigid_grasp): each arm's nominal configuration (or the middle of
+            its joint range) until the team is placed; the builder then sets the initial
+            configuration the inverse kinematics found (coopmanip.sim.build.build_team).
     """
 
     def __init__(self, spec: TeamSpec) -> None:
@@ -283,6 +287,18 @@ class TeamModel:
         self.inertia_b = np.ascontiguousarray(load.inertia_b_kgm2, dtype=float)
         self.r_b = np.ascontiguousarray([g.r_b_m for g in spec.grasps], dtype=float)  # (n, 3)
         self.arm_offsets = np.array([sl.start for sl in self.arm_slices] + [self.N], np.int64)
+        self.q_nominal = self.nominal_configuration()
+
+    def nominal_configuration(self) -> Array:
+        """Each arm's nominal configuration (its description's nominal_q, else the middle of
+        its joint range), stacked (N,)."""
+        parts = []
+        for i, mount in enumerate(self.spec.arms):
+            sl = self.arm_slices[i]
+            nq = mount.description.nominal_q
+            mid = 0.5 * (self.q_lower[sl] + self.q_upper[sl])
+            parts.append(np.asarray(nq, float) if nq is not None else mid)
+        return np.concatenate(parts)
 
     # -- single quantities -------------------------------------------------------------
     def grasp_poses(self, q: Array) -> list[pin.SE3]:

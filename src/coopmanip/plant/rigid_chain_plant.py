@@ -22,7 +22,7 @@ from pydantic import Field
 
 from ..config import Strict
 from ..geometry import Array, rpy_rate_matrix
-from ..model.rigid_chain import RigidChain, rigid_chain, square_jacobian_blocks
+from ..model.rigid_chain import RigidChain, grasp_jacobian_blocks, rigid_chain
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .base import PlantInput, rk4_steps
 
@@ -45,6 +45,14 @@ class RigidChainConfig(Strict):
         if "load_mass_kg" in requirements:
             raise ConfigError(
                 "plant.kind", "rigid_chain", "a payload mismatch needs the MuJoCo plant"
+            )
+        dofs = [sl.stop - sl.start for sl in team.arm_slices]
+        if any(d != 6 for d in dofs):
+            raise ConfigError(
+                "plant.kind",
+                "rigid_chain",
+                f"arms of 6 joints (its state holds no self-motion; the team's arms have "
+                f"{dofs}): use the MuJoCo plant (plant.kind: mujoco) for redundant arms",
             )
         return RigidChainPlant(team, q0, self.timestep_s)
 
@@ -86,7 +94,7 @@ class RigidChainPlant:
         p, eta, v, q = y[:3], y[3:6], y[6:12], y[12 : 12 + N]
         s = TeamState(q.copy(), np.zeros(N), p.copy(), eta.copy(), v.copy())
         q0 = tm.update(s)  # J at q (dq does not enter J)
-        square_jacobian_blocks(q0, tm.arm_slices)
+        grasp_jacobian_blocks(q0, tm.arm_slices)
         grasp_twists = q0.G.T @ v
         dq = np.empty(N)
         for i, sl in enumerate(tm.arm_slices):

@@ -63,7 +63,8 @@ class ArmEntry(Strict):
 def joint_count_of_entry(e: ArmEntry) -> int:
     """How many joints the arm of a team entry has (from its URDF, no model built)."""
     path = builtin_arm(e.arm).urdf_path if e.arm is not None else Path(str(e.urdf))
-    return movable_joint_count(str(path))
+    grasp = builtin_arm(e.arm).grasp_frame if e.arm is not None else e.grasp_frame
+    return movable_joint_count(str(path), grasp)
 
 
 class TeamConfig(Strict):
@@ -210,15 +211,23 @@ class Scenario(Strict):
                         "measurements as they are)"
                     )
         joints = [joint_count_of_entry(a) for a in self.team.arms]
-        square = self.controller.kind == "rigid_chain" or allocation != "none"
-        if square and any(nj != 6 for nj in joints):
-            what = "controller.kind = rigid_chain" if self.controller.kind == "rigid_chain" else (
-                f"controller.allocation = {allocation}"
-            )  # fmt: skip
+        if self.controller.kind == "rigid_chain" and any(nj < 6 for nj in joints):
             raise ValueError(
-                f"{what}: arms of 6 joints (the rigid-chain quantities invert each arm's 6 x 6 "
-                f"grasp Jacobian; the team's arms have {joints}); redundant arms are not "
-                "supported by it yet"
+                f"controller.kind = rigid_chain: arms of at least 6 joints (the rigid-chain "
+                f"quantities need each arm's grasp Jacobian of full row rank; the team's arms "
+                f"have {joints})"
+            )
+        if allocation in ("observed", "fused") and any(nj != 6 for nj in joints):
+            raise ValueError(
+                f"controller.allocation = {allocation}: arms of 6 joints (the fault estimator "
+                f"works on the square rigid chain; the team's arms have {joints}); use sensed "
+                "or limits with redundant arms"
+            )
+        if allocation != "none" and any(nj < 6 for nj in joints):
+            raise ValueError(
+                f"controller.allocation = {allocation}: arms of at least 6 joints (the "
+                f"internal wrenches need grasp Jacobians of full row rank; the team's arms "
+                f"have {joints})"
             )
         for name, w in self.windows.items():
             if not (w.t0 < w.t1 <= self.duration_s + 1e-12):

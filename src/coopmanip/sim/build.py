@@ -7,12 +7,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from ..control.base import Controller
 from ..control.reference import MinimumJerk, Sinusoid
 from ..control.registry import build_controller
 from ..disturbances import plant_requirements
 from ..errors import ConfigError, IKError
+from ..geometry import Array, rpy_to_matrix
 from ..model.arms import ArmDescription, builtin_arm, custom_arm
 from ..model.ik import IKResult, solve_initial_configuration
 from ..model.load import LoadSpec
@@ -36,9 +38,7 @@ def arm_description(e: ArmEntry, i: int) -> ArmDescription:
     if e.arm is not None:
         d = builtin_arm(e.arm)
         if e.capsule_radius_m is not None:
-            d = ArmDescription(
-                d.name, d.urdf_path, d.grasp_frame, d.approach_axis, e.capsule_radius_m, d.nominal_q
-            )
+            d = dataclasses.replace(d, capsule_radius_m=e.capsule_radius_m)
         return d
     assert e.urdf is not None and e.grasp_frame is not None  # ensured by the schema
     return custom_arm(
@@ -63,20 +63,41 @@ def build_team(sc: Scenario) -> tuple[TeamModel, IKResult]:
     )
     team = TeamModel(spec)
     key = sc.team.model_dump_json() + sc.load.model_dump_json()
+    key += sc.reference.model_dump_json() + repr(sc.duration_s)
     ik = _IK_CACHE.get(key)
     if ik is None:
+        ref = reference_of(sc, team)
+        times = np.linspace(0.0, sc.duration_s, int(round(sc.duration_s / PATH_STEP_S)) + 1)
+        path = [(float(t), _load_pose(ref(float(t))[0])) for t in times]
         try:
-            ik = solve_initial_configuration(team)
+            ik = solve_initial_configuration(team, path=path)
         except IKError as exc:
             raise ConfigError(
                 "team.base_radius_m / team.load_height_m",
                 (sc.team.base_radius_m, sc.team.load_height_m),
-                f"a placement the arms can reach: {exc}",
+                f"a placement the arms can reach along the reference path: {exc}",
             ) from None
         if len(_IK_CACHE) >= 32:
             _IK_CACHE.pop(next(iter(_IK_CACHE)))
         _IK_CACHE[key] = ik
+    team.q_nominal = ik.q.copy()  # the posture of a redundant arm's null-space task
     return team, dataclasses.replace(ik, q=ik.q.copy(), sigma_min=ik.sigma_min.copy())
+
+
+PATH_STEP_S = 0.05  # the reference path's sampling for the IK's joint-limit margin
+
+
+def _load_pose(x: Array) -> pin.SE3:
+    return pin.SE3(rpy_to_matrix(x[3:6]), np.asarray(x[:3], float).copy())
+
+
+def reference_of(sc: Scenario, team: TeamModel) -> Any:
+    """The scenario's reference, starting at the team's initial load pose."""
+    x0 = np.concatenate([team.spec.load_position0_m, team.spec.load_rpy0_rad])
+    r = sc.reference
+    if r.kind == "sinusoid":
+        return Sinusoid.create(x0, r.amplitude, r.period_s, r.phase_rad, r.blend_s)
+    return MinimumJerk.create(x0, x0 + np.asarray(r.displacement), r.t0_s, r.duration_s)
 
 
 # IK is deterministic and a sweep builds the same team for every run: solve it once per
@@ -88,11 +109,7 @@ def build(sc: Scenario, team_ik: tuple[TeamModel, IKResult] | None = None) -> Bu
     """Everything one run needs; fails (ConfigError, IKError) before any simulation."""
     team, ik = team_ik or build_team(sc)
     x0 = np.concatenate([team.spec.load_position0_m, team.spec.load_rpy0_rad])
-    r = sc.reference
-    if r.kind == "sinusoid":
-        ref: Any = Sinusoid.create(x0, r.amplitude, r.period_s, r.phase_rad, r.blend_s)
-    else:
-        ref = MinimumJerk.create(x0, x0 + np.asarray(r.displacement), r.t0_s, r.duration_s)
+    ref = reference_of(sc, team)
     ctrl = build_controller(sc.controller, team, ref, sc.control_period_s)
     # the state every plant starts from (at rest at the IK solution): what a controller may
     # fix from it is fixed now (Controller.start), before any loop packs its constants

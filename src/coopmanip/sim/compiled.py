@@ -47,10 +47,11 @@ from ..control.allocation import (
     ACONST_HEAD,
     STATUS_LEAST_VIOLATION,
     accommodate,
+    allocation_columns,
+    allocation_map,
     breaks_bounds,
     friction_compensation,
     fuse_capacity,
-    internal_torque_map,
     layer_state_size,
     layer_views,
     observe_capacity,
@@ -156,7 +157,7 @@ def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Ar
             np.zeros(layer_state_size(N, int(head[7]))) if cal is None else cal,
         ]
     )
-    scratch = np.zeros(N + S + U + 3 * n + N * 6 * (n - 1))
+    scratch = np.zeros(N + S + U + 3 * n + N * allocation_columns(team.arm_offsets))
     return aconst, astate, scratch
 
 
@@ -180,15 +181,17 @@ def _put(row, lo, f, v):
 # round-trip test); the controller's parameters stay its own (packed by its layout, read back
 # by its kernel through _views), the loop only places them.
 FP_SCALARS = 12  # mass, g, loop delay [periods], T_c, bound, max joint speed, max excursion,
-#                  p0 (3), encoder resolution, joint sensors on (1) / off (0)
+#                  p0 (3), encoder resolution, joint sensors on (1) / off (0); then r_b (3n),
+#                  inertia_b (9), frame_t (3n), q_nominal (N)
 IP_SCALARS = 18  # n N S U law integrates lyap_dq law_fp_size q0 q1 d0 d1 la_q la_v nv eq bad
 #                  law_ip_size
 
 
 @njit(cache=True)
-def loop_sizes(n):
-    """(floats, ints) of the loop's own packed constants for n arms (_unpack's layout)."""
-    return FP_SCALARS + 6 * n + 9, IP_SCALARS + 4 * n + 1
+def loop_sizes(n, N):
+    """(floats, ints) of the loop's own packed constants for n arms, N joints (_unpack's
+    layout)."""
+    return FP_SCALARS + 6 * n + 9 + N, IP_SCALARS + 4 * n + 1
 
 
 def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float, realism: Any) -> tuple:
@@ -216,9 +219,10 @@ def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float, realism
             tm.r_b.ravel(),
             tm.inertia_b.ravel(),
             pv.frame_t.ravel(),
+            tm.q_nominal,
         ]
     ).astype(float)
-    nf, ni = loop_sizes(n)
+    nf, ni = loop_sizes(n, N)
     if fp.size != nf:
         raise ValueError(f"packed floats: {fp.size} values, _unpack reads {nf}")
     ip = np.concatenate(
@@ -248,12 +252,14 @@ def _unpack(fp, ip):
     inertia_b = fp[o : o + 9].reshape((3, 3))
     o += 9
     frame_t = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    q_nom = fp[o : o + ip[1]]
     j = IP_SCALARS
     offs = ip[j : j + n + 1]
     frame_parent = ip[j + n + 1 : j + 2 * n + 1]
     eq_ids = ip[j + 2 * n + 1 : j + 3 * n + 1]
     load_sites = ip[j + 3 * n + 1 : j + 4 * n + 1]
-    return r_b, inertia_b, frame_t, offs, frame_parent, eq_ids, load_sites
+    return r_b, inertia_b, frame_t, q_nom, offs, frame_parent, eq_ids, load_sites
 
 
 def pack_run(fp: Array, ip: Any, law: CompiledLaw, aconst: Array, lo: Any) -> tuple:
@@ -268,7 +274,7 @@ def pack_run(fp: Array, ip: Any, law: CompiledLaw, aconst: Array, lo: Any) -> tu
 def _views(consts, ints):
     """(law fp, law ip, aconst, lo): views of the run's packed arrays (pack_run)."""
     n, N = ints[0], ints[1]
-    f0, i0 = loop_sizes(n)
+    f0, i0 = loop_sizes(n, N)
     f1 = f0 + ints[7]
     i1 = i0 + ints[17]
     return (
@@ -313,7 +319,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     NEEDS_QP: the command breaks a bound; scratch then holds tau_c, D and the rest, and the
     caller solves the allocation QP and calls finish_step."""
     fp, ip = consts, ints  # (their prefixes are the loop's fp, ip)
-    r_b, inertia_b, frame_t, offs, frame_parent, _, _ = _unpack(fp, ip)
+    r_b, inertia_b, frame_t, q_nom, offs, frame_parent, _, _ = _unpack(fp, ip)
     lfp, lip, aconst, lo = _views(consts, ints)
     N, S, U = ip[1], ip[2], ip[3]
     W = int(aconst[7])
@@ -334,7 +340,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     xr, dxr, ddxr = table[k, 0:6], table[k, 6:12], table[k, 12:18]  # (read-only views)
     u, du, e_P, e_D, z1, z2, uh = law_step(
         code, lfp, lip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ,
-        B, b_R, r, p, p_L, eta, v_L, q, dq, xr, dxr, ddxr, e_I, u_hat,
+        B, b_R, r, p, p_L, eta, v_L, q, dq, q_nom, xr, dxr, ddxr, e_I, u_hat,
     )  # fmt: skip
     eI = e_I
     peak = np.max(np.abs(u))
@@ -437,7 +443,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
         o = N + S + U
         scratch[o : o + r.size] = r.ravel()
         o += r.size
-        scratch[o:] = internal_torque_map(J, offs, r).ravel()
+        scratch[o:] = allocation_map(J, B, offs, r).ravel()
         return NEEDS_QP, 0.0
     finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, consts, ints, rules, work, ring, log)
     return 0, 0.0
@@ -492,7 +498,7 @@ def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, 
     MujocoPlant.divergence; rows_ok False when the constraint rows are not the welds' (the
     caller then logs through the plant)."""
     fp, ip = consts, ints  # (their prefixes are the loop's fp, ip)
-    _, _, _, _, _, eq_ids, load_sites = _unpack(fp, ip)
+    _, _, _, _, _, _, eq_ids, load_sites = _unpack(fp, ip)
     lo = _views(consts, ints)[3]
     N = ip[1]
     d0, d1, la_q, la_v, nv, eq_type, badqacc = (
@@ -606,6 +612,7 @@ class CompiledLoop:
         o = N + S + U
         self._r_slice = slice(o, o + 3 * n)
         self._D_slice = slice(o + 3 * n, None)
+        self._columns = allocation_columns(self.team.arm_offsets)
         self._hint = slice(int(self.lo[F_HINT_CMD]), int(self.lo[F_HINT_CMD]) + 6 * n)
         self.limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
         if aconst[0] == 0:  # no allocation layer: the bounds in force are the limits
@@ -618,11 +625,11 @@ class CompiledLoop:
         N, n = self.team.N, self.team.n
         sc = self.scratch
         tau_c = sc[:N].copy()
-        D = sc[self._D_slice].reshape(N, 6 * (n - 1))
+        D = sc[self._D_slice].reshape(N, self._columns)
         cap = self.astate[:N]
-        res = solve_allocation(tau_c, D, -cap, cap, self.limits)
+        res = solve_allocation(tau_c, D, -cap, cap, self.limits, 6 * (n - 1))
         r = sc[self._r_slice].reshape(n, 3)
-        self.log[k, self._hint] += internal_wrench_basis(r) @ res.z
+        self.log[k, self._hint] += internal_wrench_basis(r) @ res.z[: 6 * (n - 1)]
         S, U = self.S, self.state.size - self.S
         e_P, du = sc[N : N + S].copy(), sc[N + S : N + S + U].copy()
         finish_step(k, t, res.tau, res.status, res.slack_nm, e_P, du, *self.finish_args)
