@@ -42,6 +42,7 @@ nav:
       - Campaigns and tuning: campaigns-and-tuning.md
       - Arms that differ from their model: realism.md
       - Faults without torque sensors: faults-without-sensors.md
+      - Redundant arms: redundant-arms.md
   - Speed: speed.md
   - Design notes: design.md
   - Results:

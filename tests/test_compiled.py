@@ -569,6 +569,7 @@ def test_bench_writes_the_promised_keys(monkeypatch):
     assert res["realtime_factor_lab"] > 0
     assert res["realtime_factor_observed"] > 0
     assert res["realtime_factor_fused"] > 0
+    assert res["realtime_factor_panda"] > 0
     assert [r["n_arms"] for r in res["closed_loop_by_n"]] == [2, 3, 4]
     assert res["closed_loop"]["simulated_s"] == pytest.approx(0.2)
     assert "cpu" in res["machine"] and "mujoco" in res["versions"]

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from coopmanip.control.allocation import allocation_columns, allocation_map, solve_allocation
-from coopmanip.control.rigid_grasp import consistent_inverse, rigid_grasp_torques
+from coopmanip.control.rigid_grasp import rigid_grasp_torques
 from coopmanip.errors import ConfigError
 from coopmanip.linalg import consistent_inverse as consistent_inverse_fast
 from coopmanip.model.arms import builtin_arm, custom_arm, movable_joint_count, prepared_urdf
-from coopmanip.model.rigid_chain import rigid_chain
+from coopmanip.model.rigid_chain import consistent_inverse, rigid_chain
 from coopmanip.model.scenes import paper_load, ring_team
 from coopmanip.plant.base import PlantInput
 from coopmanip.plant.mujoco_plant import MujocoPlant
@@ -331,3 +331,73 @@ def test_every_controller_kind_runs_on_the_redundant_scenes(scene):
         log = run_closed_loop(b.plant, b.controller, 1.0, sc.control_period_s, [])
         err = np.linalg.norm(log["x_L"][:, :3] - log["x_r"][:, :3], axis=1)
         assert np.isfinite(err).all() and err.max() < FIRST_SECOND_PEAK_M[kind], (kind, err.max())
+
+
+# -- the rigid-chain law's proof on a redundant team -------------------------------------------
+@pytest.mark.parametrize("k_o", [0, 50])
+def test_the_rigid_chain_laws_proof_holds_on_a_redundant_team(k_o):
+    """The rigid-chain plant of two Pandas (the unreduced dynamics with the self-motion,
+    theory §14) and the proof's law under a constant load wrench, in continuous time (RK4,
+    4 ms, as tests/test_rigid_chain.py on the paper team): V_t falls at every step (k_o = 0;
+    with the composite term V_c, up to its dM_t/dt term), dV_t/dt is its derivation, the
+    estimate converges. Measured: V rise / V(0) -3.3e-6 and 2.3e-9, V(4 s) / V(0) 1.5e-3 and
+    1.7e-7, dV_t/dt against its derivation 1.6e-4 and 3.6e-5 of its peak, |w^ - w| / |w|
+    2.3 % and 0.012 %."""
+    from coopmanip.scenario.schema import load_scenario
+    from coopmanip.sim.build import build
+    from coopmanip.sim.continuous import simulate_rigid_chain_continuous
+
+    sc = load_scenario(
+        "panda",
+        ["plant={kind: rigid_chain}", "disturbances=[]",
+         "controller={kind: rigid_chain, dead_zone: 0.0, gamma_w: [3000, 3000, 3000, 100, 100, "
+         f"100], integral: true, prediction_rate: {k_o}}}"],
+    )  # fmt: skip
+    b = build(sc)
+    assert b.plant.redundant and b.plant.y.size == 12 + 2 * b.team.N
+    w = np.array([5.0, 0.0, -10.0, 0.0, 0.0, 1.0])
+    log = simulate_rigid_chain_continuous(b.controller, b.plant, 4.0, 0.004, w)
+    V, dV = log.V_c, np.diff(log.V_c)
+    bounds = {0: (0.0, 5e-3, 5e-4, 0.05), 50: (1e-8, 1e-6, 1e-4, 1e-3)}[k_o]
+    assert dV.max() <= bounds[0] * V[0]
+    assert V[-1] < bounds[1] * V[0]
+    num = np.gradient(log.V, log.t)
+    assert np.abs(num[25:-5] - log.dV_pred[25:-5]).max() < bounds[2] * np.abs(log.dV_pred).max()
+    assert np.abs(log.w_hat[-1] - w).max() < bounds[3] * np.abs(w).max()
+
+
+def test_the_redundant_rigid_chain_plant_keeps_its_constraints():
+    """Stepped at 1 ms under the rigid-chain law for 1 s of the panda scene, the redundant
+    rigid-chain plant keeps J dgamma = G^T v_L and the grasp poses to its integrator's accuracy
+    while the self-motion is free to move, and its load follows MuJoCo's."""
+    from coopmanip.scenario.schema import load_scenario
+    from coopmanip.sim.build import build
+    from coopmanip.sim.runner import run_closed_loop
+
+    sc = load_scenario("panda", ["plant={kind: rigid_chain}", "disturbances=[]",
+                                 "controller={kind: rigid_chain}"])  # fmt: skip
+    b = build(sc)
+    log = run_closed_loop(b.plant, b.controller, 1.0, sc.control_period_s, [])
+    assert b.plant.rate_error() < 1e-9 and b.plant.grasp_error() < 1e-9
+    err = np.linalg.norm(log["x_L"][:, :3] - log["x_r"][:, :3], axis=1)
+    assert err.max() < 1e-5  # the law is exact on the plant it is derived on
+    assert np.abs(log["dq"]).max() > 0.05  # the arms moved
+
+
+def test_a_dead_panda_joint_is_relieved_by_internal_wrenches_first():
+    """The panda-jaco2 scene, the Panda's joint 2 (its shoulder) dead over [4, 6) s, the
+    rigid-chain law with the sensed allocation: within 0.2 mm / 1 mrad RMS over [4, 7) s
+    (measured 0.010 mm / 0.037 mrad). The null-space torques' cost is what keeps it there: at
+    101 x the internal wrenches' cost the QP took them and the self-motion they drove moved the
+    load 1.18 mm."""
+    from coopmanip.experiments.job import run_scenario
+    from coopmanip.scenario.schema import load_scenario
+
+    sc = load_scenario(
+        "panda-jaco2",
+        ["disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 1, t_start_s: 4.0, "
+         "t_end_s: 6.0}]"],
+    )  # fmt: skip
+    _, metrics = run_scenario(sc, None, figure=False)
+    w = metrics["windows"]["during"]
+    assert w["rms_pos_error_m"] < 2e-4 and w["rms_att_error_rad"] < 1e-3, w

@@ -54,6 +54,8 @@ def _shrunk_windows(name):
                 f"disturbances.{i}.t_start_s={d.t_start_s * scale}",
                 f"disturbances.{i}.t_end_s={d.t_end_s * scale}",
             ]
+    if getattr(full.controller, "allocation", "none") != "none":  # (a fault in the calibration)
+        out.append("controller.allocation_calibration_s=0")
     return out
 
 

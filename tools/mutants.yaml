@@ -313,3 +313,48 @@
   edits:
     - {file: control/allocation.py, old: "flipped = d_raw * e < 0 and abs(d_raw) > thr", new: "flipped = False"}
   tests: ["tests/test_joint_residual.py::test_a_bias_larger_than_the_command_is_cancelled_too"]
+- id: posture-dropped
+  kind: dropped term
+  why: the null-space posture task of redundant arms turned off (gains 0)
+  edits:
+    - {file: control/gains.py, old: "POSTURE_KP_PER_S2 = 25.0", new: "POSTURE_KP_PER_S2 = 0.0"}
+    - {file: control/gains.py, old: "POSTURE_KD_PER_S = 10.0", new: "POSTURE_KD_PER_S = 0.0"}
+  tests: ["tests/test_redundant.py::test_the_posture_task_is_a_null_space_torque"]
+- id: posture-not-projected
+  kind: dropped term
+  why: the posture task's acceleration not projected into the null space (it then moves the load), both forms
+  edits:
+    - {file: control/rigid_grasp.py, old: "ddq = np.asarray(Jbar @ rhs + d0 - Jbar @ (Ji @ d0), dtype=np.float64)", new: "ddq = np.asarray(Jbar @ rhs + d0, dtype=np.float64)"}
+    - {file: control/fast.py, old: "            ddq += d0 - mv(Jbar, Jd0)", new: "            ddq += d0"}
+  tests: ["tests/test_redundant.py::test_the_posture_task_is_a_null_space_torque", "tests/test_redundant.py::test_the_posture_task_holds_the_self_motion"]
+- id: augmented-min-norm
+  kind: swapped operator
+  why: the minimum-norm pseudo-inverse in place of the dynamically consistent inverse (B dropped) in (14a), both forms
+  edits:
+    - {file: model/rigid_chain.py, old: "    BiJt = np.linalg.solve(Bi, Ji.T)", new: "    BiJt = Ji.T.copy()"}
+    - {file: linalg.py, old: "    L = cholesky(Bi)\n", new: "    L = cholesky(np.eye(m))\n"}
+  tests: ["tests/test_redundant.py::test_the_augmented_object_on_redundant_arms"]
+- id: null-space-cost-zero
+  kind: changed default
+  why: null-space torques at the internal wrenches' cost in the allocation QP
+  edits:
+    - {file: control/allocation.py, old: "NULL_SPACE_COST = 1000.0", new: "NULL_SPACE_COST = 0.0"}
+  tests: ["tests/test_redundant.py::test_a_dead_panda_joint_is_relieved_by_internal_wrenches_first"]
+- id: null-space-basis-wrong
+  kind: dropped term
+  why: the allocation's null-space columns taken from the identity instead of N^T (they then move the load)
+  edits:
+    - {file: control/allocation.py, old: "        NT = np.eye(m) - mm(np.ascontiguousarray(Ji.T), np.ascontiguousarray(Jbar.T))", new: "        NT = np.eye(m) + 0.0 * mm(np.ascontiguousarray(Ji.T), np.ascontiguousarray(Jbar.T))"}
+  tests: ["tests/test_redundant.py::test_the_allocation_map_spans_both_freedoms"]
+- id: redundant-plant-wrench-sign
+  kind: sign flip
+  why: the redundant rigid-chain plant's grasp wrench with the acceleration term's sign flipped
+  edits:
+    - {file: plant/rigid_chain_plant.py, old: "            h = Jbar.T @ free - Lam @ a", new: "            h = Jbar.T @ free + Lam @ a"}
+  tests: ["tests/test_redundant.py::test_the_redundant_rigid_chain_plant_keeps_its_constraints"]
+- id: locked-joint-counted
+  kind: dropped rule
+  why: gripper joints off the grasp chain left movable (the Panda's fingers then stop the build)
+  edits:
+    - {file: model/arms.py, old: "        if joint.get(\"type\") in _MOVABLE and joint.get(\"name\") not in chain:\n            _lock(joint)", new: "        if False:\n            _lock(joint)"}
+  tests: ["tests/test_redundant.py::test_builtin_arms_have_the_joints_of_their_grasp_chain"]

@@ -90,10 +90,12 @@ STATUS_NONE, STATUS_CORRECTED, STATUS_LEAST_VIOLATION = 0, 1, 2
 LEAST_VIOLATION_REG = 1e-6  # weight of |D z|^2_W beside |s|^2_W when infeasible
 # A redundant arm's null-space torque costs (1 + NULL_SPACE_COST) x the weighted joint-torque
 # change it makes, an internal wrench 1 x: null-space torques drive the arm's self-motion, which
-# the posture task then pulls back, so they are the last resort. Measured on the panda scene
-# (two Pandas, a joint of arm 1 dead for 2 s): internal wrenches alone keep the load within
-# 0.02 mm; null-space torques at the internal wrenches' cost (0) moved it 4.2 mm.
-NULL_SPACE_COST = 100.0
+# the posture task then pulls back, and a fast self-motion moves the load through what one
+# control period does not resolve, so they are the last resort. Measured with a dead joint 2 of
+# arm 1 over [4, 6) s: on the panda scene, at cost 0 the load moved 4.1 mm RMS over [4, 7) s,
+# at 100 0.009 mm; on the panda-jaco2 scene (the Panda's shoulder) at 100 1.18 mm, at 1000 and
+# at 1e6 0.010 mm.
+NULL_SPACE_COST = 1000.0
 _DAQP_OPTIMAL = (1, 2)  # DAQP's exit flags for an optimal (2: soft-optimal) solution
 
 

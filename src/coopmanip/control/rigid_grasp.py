@@ -21,17 +21,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry import Array
+from ..model.rigid_chain import consistent_inverse
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .gains import POSTURE_KD_PER_S, POSTURE_KP_PER_S2
-
-
-def consistent_inverse(Ji: Array, Bi: Array) -> tuple[Array, Array]:
-    """(Jbar, Lambda) of arm i (module docstring; readable form of
-    coopmanip.linalg.consistent_inverse)."""
-    BiJt = np.linalg.solve(Bi, Ji.T)
-    Lam = np.linalg.inv(Ji @ BiJt)
-    Lam = 0.5 * (Lam + Lam.T)
-    return BiJt @ Lam, Lam
 
 
 def rigid_grasp_torques(

@@ -263,7 +263,14 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
         # two 7-DoF Pandas (the panda scene: the rigid-chain law, the sensed allocation, its
         # saturation over the same times), redundancy's cost: (13a), the posture task and
         # the null-space torques in the QP
-        "panda": lambda x: _paper(x.duration_s, "panda"),
+        "panda": lambda x: _with_controller(
+            _paper(x.duration_s, "panda"),
+            {
+                "kind": "rigid_chain",
+                "allocation": "sensed",
+                "allocation_calibration_s": min(0.5, x.disturbances[0].t_start_s),
+            },
+        ),
     }
     for make in variants.values():  # warm-up: numba's cache, allocator, branch history
         _timed_run(make(_paper(0.5)), "compiled")

@@ -36,7 +36,8 @@ from numba import njit
 
 from ..errors import ModelError
 from ..geometry import Array, skew
-from ..linalg import consistent_inverse, cross3, lu_solve, mm
+from ..linalg import consistent_inverse as consistent_inverse_kernel
+from ..linalg import cross3, lu_solve, mm
 from .team import TeamQuantities, TeamState
 
 
@@ -85,6 +86,17 @@ class RigidChain:
         return np.asarray(np.linalg.solve(self.M_t, rhs), dtype=np.float64)
 
 
+def consistent_inverse(Ji: Array, Bi: Array) -> tuple[Array, Array]:
+    """(Jbar, Lambda) of an arm with J_i (6, m) of full row rank and inertia B_i (m, m): the
+    dynamically consistent inverse Jbar = B^-1 J^T Lambda and the operational-space inertia
+    Lambda = (J B^-1 J^T)^-1 (module docstring; the readable form of
+    coopmanip.linalg.consistent_inverse, held equal by tests/test_redundant.py)."""
+    BiJt = np.linalg.solve(Bi, Ji.T)
+    Lam = np.linalg.inv(Ji @ BiJt)
+    Lam = 0.5 * (Lam + Lam.T)
+    return BiJt @ Lam, Lam
+
+
 def grasp_jacobian_blocks(q: TeamQuantities, arm_slices: list[slice]) -> None:
     """Raise ModelError unless every arm has at least 6 joints: the rigid-chain form (11a) /
     (14a) eliminates the joint accelerations through J_i^-1 or the dynamically consistent
@@ -116,9 +128,7 @@ def rigid_chain(q: TeamQuantities, s: TeamState, arm_slices: list[slice]) -> Rig
         if sl.stop - sl.start == 6:
             J_inv[sl, 6 * i : 6 * i + 6] = np.linalg.inv(Ji)
         else:
-            Bi = q.B[sl, sl]
-            BiJt = np.linalg.solve(Bi, Ji.T)
-            J_inv[sl, 6 * i : 6 * i + 6] = BiJt @ np.linalg.inv(Ji @ BiJt)
+            J_inv[sl, 6 * i : 6 * i + 6] = consistent_inverse(Ji, q.B[sl, sl])[0]
     A = q.G @ J_inv.T
     M_t = q.M + A @ q.B @ A.T
     omega = s.v_L[3:]
@@ -137,7 +147,7 @@ def grasp_inverse_times(Ji, Bi, X):
     inertia Bi (m, m) (theory (14a)); X (6, k)."""
     if Ji.shape[1] == 6:
         return lu_solve(np.ascontiguousarray(Ji), X)
-    Jbar, _ = consistent_inverse(Ji, Bi)
+    Jbar, _ = consistent_inverse_kernel(Ji, Bi)
     return mm(Jbar, np.ascontiguousarray(X))
 
 

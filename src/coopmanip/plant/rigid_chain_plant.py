@@ -7,7 +7,14 @@ plant is for the paper's).
 
 The state y = [p_L (3), eta (3), v_L (6), gamma (N)] is integrated by RK4 with the input held
 over each step; the joint rates are not states (the rigid grasps fix them), and the grasp
-constraint holds to the integrator's accuracy (:meth:`RigidChainPlant.grasp_error`). Only joint
+constraint holds to the integrator's accuracy (:meth:`RigidChainPlant.grasp_error`).
+
+Redundant arms (n_i > 6, theory §14): the grasps fix only J_i dgamma_i = G_i^T v_L, the rest
+is the arms' self-motion, so the state holds every joint rate, y = [p_L, eta, v_L, gamma,
+dgamma (N)], with dv_L from (14a) and each arm's ddgamma_i = B_i^-1 (tau_i - b_R,i -
+J_i^T h_i), h_i = Jbar_i^T (tau_i - b_R,i) - Lambda_i (G_i^T dv_L + dG_i^T v_L - dJ_i
+dgamma_i): the unreduced dynamics, which keep J dgamma = G^T v_L in continuous time (RK4
+keeps it to its accuracy: :meth:`RigidChainPlant.rate_error`). Only joint
 torques act (clipped at the URDF effort limits, as MuJoCo's motors are) and an external load
 wrench; joint-torque disturbances reach it through the torques, as on every plant. Its joint
 torque sensors are exact (tau_sensed: the torque applied).
@@ -46,14 +53,6 @@ class RigidChainConfig(Strict):
             raise ConfigError(
                 "plant.kind", "rigid_chain", "a payload mismatch needs the MuJoCo plant"
             )
-        dofs = [sl.stop - sl.start for sl in team.arm_slices]
-        if any(d != 6 for d in dofs):
-            raise ConfigError(
-                "plant.kind",
-                "rigid_chain",
-                f"arms of 6 joints (its state holds no self-motion; the team's arms have "
-                f"{dofs}): use the MuJoCo plant (plant.kind: mujoco) for redundant arms",
-            )
         return RigidChainPlant(team, q0, self.timestep_s)
 
 
@@ -71,6 +70,7 @@ class RigidChainPlant:
         self.timestep_s = float(timestep_s)
         self._q0 = np.asarray(q0, float).copy()
         self.limits = team.torque_limits
+        self.redundant = any(sl.stop - sl.start > 6 for sl in team.arm_slices)
         self.reset()
 
     def reset(self) -> None:
@@ -81,6 +81,7 @@ class RigidChainPlant:
                 np.asarray(t.spec.load_rpy0_rad, float),
                 np.zeros(6),
                 self._q0,
+                np.zeros(t.N if self.redundant else 0),
             ]
         )
         self.time_s = 0.0
@@ -88,10 +89,14 @@ class RigidChainPlant:
 
     # -- the chain's kinematics and dynamics ---------------------------------------------
     def state(self, y: Array) -> tuple[TeamState, TeamQuantities, RigidChain]:
-        """The TeamState at y (joint rates from the load twist) with its model quantities and
-        rigid-chain terms."""
+        """The TeamState at y (joint rates from the load twist, or the state's own with
+        redundant arms) with its model quantities and rigid-chain terms."""
         tm, N = self.team, self.team.N
         p, eta, v, q = y[:3], y[3:6], y[6:12], y[12 : 12 + N]
+        if self.redundant:
+            s = TeamState(q.copy(), y[12 + N : 12 + 2 * N].copy(), p.copy(), eta.copy(), v.copy())
+            qq = tm.update(s)
+            return s, qq, rigid_chain(qq, s, tm.arm_slices)
         s = TeamState(q.copy(), np.zeros(N), p.copy(), eta.copy(), v.copy())
         q0 = tm.update(s)  # J at q (dq does not enter J)
         grasp_jacobian_blocks(q0, tm.arm_slices)
@@ -109,7 +114,28 @@ class RigidChainPlant:
         tau = np.clip(u.tau, -self.limits, self.limits)
         dv = rc.load_acceleration(tau, u.load_wrench_w)
         deta = np.linalg.solve(rpy_rate_matrix(s.eta_L), s.v_L[3:])
-        return np.concatenate([s.v_L[:3], deta, dv, s.dq])
+        if not self.redundant:
+            return np.concatenate([s.v_L[:3], deta, dv, s.dq])
+        omega = s.v_L[3:]
+        ddq = np.empty(self.team.N)
+        for i, sl in enumerate(self.team.arm_slices):
+            Ji, Bi = q.J[6 * i : 6 * i + 6, sl], q.B[sl, sl]
+            Jbar = rc.J_inv[sl, 6 * i : 6 * i + 6]  # Jbar_i (J_i^-1 for a 6-DoF arm)
+            Lam = Jbar.T @ Bi @ Jbar
+            a = q.G[:, 6 * i : 6 * i + 6].T @ dv
+            a[:3] += np.cross(omega, np.cross(omega, q.r[i]))
+            a -= q.dJ[6 * i : 6 * i + 6, sl] @ s.dq[sl]
+            free = tau[sl] - q.b_R[sl]
+            h = Jbar.T @ free - Lam @ a
+            ddq[sl] = np.linalg.solve(Bi, free - Ji.T @ h)
+        return np.concatenate([s.v_L[:3], deta, dv, s.dq, ddq])
+
+    def rate_error(self) -> float:
+        """Largest |J_i dgamma_i - G_i^T v_L| [m/s, rad/s]: the velocity constraint the
+        integration of a redundant team keeps only to its accuracy (0 for 6-DoF arms, whose
+        rates are computed from it)."""
+        s, q, _ = self.state(self.y)
+        return float(np.abs(q.J @ s.dq - q.G.T @ s.v_L).max())
 
     # -- the Plant protocol -------------------------------------------------------------
     def measure(self) -> TeamState:
