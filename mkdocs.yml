@@ -59,5 +59,8 @@ nav:
       - "Campaign: paper-faults": campaigns/paper-faults/summary.md
       - "Campaign: rigid-chain tuned": campaigns/rigid-chain-tuned/summary.md
       - "Campaign: paper-faults on lab arms": campaigns/paper-faults-lab/summary.md
+      - "Targets: redundant arms": targets/redundant/summary.md
+      - "Targets: redundant arms, held out": targets/redundant-heldout/summary.md
+      - "Campaign: panda-faults": campaigns/panda-faults/summary.md
   - API reference: api.md
   - Changelog: changelog.md

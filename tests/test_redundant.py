@@ -401,3 +401,23 @@ def test_a_dead_panda_joint_is_relieved_by_internal_wrenches_first():
     _, metrics = run_scenario(sc, None, figure=False)
     w = metrics["windows"]["during"]
     assert w["rms_pos_error_m"] < 2e-4 and w["rms_att_error_rad"] < 1e-3, w
+
+
+def test_compare_and_the_campaign_accept_the_redundant_scenes():
+    """Every controller of compare's grid and of the panda-faults campaign resolves on the
+    redundant scenes (validated, not run): their overrides are written against the default
+    controller, which the scenes' own controller block must not break."""
+    from coopmanip.experiments.campaign import check, load_campaign
+    from coopmanip.experiments.compare import CONTROLLERS, DISTURBANCES, cell_scenario
+
+    for team in ("panda", "panda-jaco2", "xarm7"):
+        for controller in CONTROLLERS:
+            for disturbance in ("none", "joint-free"):
+                assert disturbance in DISTURBANCES
+                cell = {"team": team, "controller": controller, "disturbance": disturbance,
+                        "seed": 0}  # fmt: skip
+                sc = cell_scenario(cell)
+                assert sc.team.arms[0].arm in ("panda", "xarm7")
+    c = load_campaign("panda-faults")
+    assert c.scenario == "panda" and "rigid-chain+sensed" in c.controllers
+    check(c)  # every controller resolved on the scene (ConfigError otherwise)

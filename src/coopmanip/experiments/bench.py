@@ -168,15 +168,22 @@ def run_benchmarks(
 
 
 def _paper(duration_s: float, scene: str = "paper") -> Any:
+    """The scene (the paper's, or another with one fault over [4, 6) s) shortened to
+    duration_s, its fault moved into it; a sensed allocation calibrates before it."""
     from ..scenario.schema import load_scenario
 
+    start = min(4.0, duration_s / 2)
+    calibration = (
+        [] if scene == "paper" else [f"controller.allocation_calibration_s={min(0.5, start)}"]
+    )
     return load_scenario(
         scene,
         [
             f"duration_s={duration_s}",
             "windows={}",
             f"disturbances.0.t_end_s={min(6.0, duration_s)}",
-            f"disturbances.0.t_start_s={min(4.0, duration_s / 2)}",
+            f"disturbances.0.t_start_s={start}",
+            *calibration,
         ],
     )
 
@@ -263,14 +270,7 @@ def closed_loop_paper(duration_s: float = 10.0, repeats: int = 3) -> dict[str, A
         # two 7-DoF Pandas (the panda scene: the rigid-chain law, the sensed allocation, its
         # saturation over the same times), redundancy's cost: (13a), the posture task and
         # the null-space torques in the QP
-        "panda": lambda x: _with_controller(
-            _paper(x.duration_s, "panda"),
-            {
-                "kind": "rigid_chain",
-                "allocation": "sensed",
-                "allocation_calibration_s": min(0.5, x.disturbances[0].t_start_s),
-            },
-        ),
+        "panda": lambda x: _paper(x.duration_s, "panda"),
     }
     for make in variants.values():  # warm-up: numba's cache, allocator, branch history
         _timed_run(make(_paper(0.5)), "compiled")

@@ -90,7 +90,18 @@ DISTURBANCES: dict[str, list[str]] = {
     ),
 }
 
-TEAMS = {"paper": "paper-nominal", "trio": "trio", "quad": "quad", "mixed": "mixed"}
+TEAMS = {
+    "paper": "paper-nominal",
+    "trio": "trio",
+    "quad": "quad",
+    "mixed": "mixed",
+    "panda": "panda",  # 7-DoF arms (theory §14): not in the default set
+    "panda-jaco2": "panda-jaco2",
+    "xarm7": "xarm7",
+}
+# the teams whose scene has a controller of its own: reset to the default before a cell's
+# (the controllers' overrides are written against the default controller, case A)
+TEAM_BASE = {name: ["controller={}"] for name in ("panda", "panda-jaco2", "xarm7")}
 
 FIELDS = [
     "team",
@@ -155,6 +166,7 @@ def cell_scenario(cell: dict[str, Any], overrides: tuple[str, ...] = ()) -> Any:
     return load_scenario(
         TEAMS[cell["team"]],
         [
+            *TEAM_BASE.get(cell["team"], []),
             WINDOWS,
             *CONTROLLERS[cell["controller"]],
             *DISTURBANCES[cell["disturbance"]],

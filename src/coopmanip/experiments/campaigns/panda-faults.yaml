@@ -9,7 +9,7 @@ name: panda-faults
 description: random single-joint faults on the panda scene (two 7-DoF Pandas)
 scenario: panda
 controllers:
-  A-base: ["controller.case=a", "controller.adaptive=false"]
+  A-base: ["controller={case: a, adaptive: false}"]
   traditional: ["controller={kind: traditional}"]
   rigid-chain: ["controller={kind: rigid_chain}"]
   traditional+sensed: ["controller={kind: traditional, allocation: sensed}"]
