@@ -542,12 +542,11 @@ def _margin_line(sc: Any) -> str:
 def _teams_reachable(scs: list) -> None:  # type: ignore[type-arg]
     """Solve the initial grasp of every distinct team once (the IK is cached per process), so
     that an unreachable placement is refused as bad input before any work starts."""
-    from .sim.build import build_team
+    from .sim.build import build_team, ik_key
 
     seen = set()
     for sc in scs:
-        key = sc.team.model_dump_json() + sc.load.model_dump_json() + sc.reference.model_dump_json()
-        key += repr(sc.duration_s)
+        key = ik_key(sc)
         if key not in seen:
             seen.add(key)
             build_team(sc)

@@ -323,8 +323,9 @@ def allocation_map(J, B, offs, r):
     (n_i, n_i - 6) of its null-space torques, the range of N_i^T = I - J_i^T Jbar_i^T (theory
     §14; Jbar_i^T Z_i = 0, so A Z = 0: the load and the grasp wrenches do not see them, the
     arm's self-motion does, and the posture task of coopmanip.control.rigid_grasp pulls it
-    back). Both kinds of column cost the same in the QP: the joint-torque change they make,
-    weighted by 1 / limit^2. With 6-DoF arms, D = internal_torque_map(J, offs, r)."""
+    back). In the QP each column costs the joint-torque change it makes, weighted by
+    1 / limit^2, and a null-space column NULL_SPACE_COST times more (solve_allocation's
+    ``internal``). With 6-DoF arms, D = internal_torque_map(J, offs, r)."""
     n = r.shape[0]
     N = J.shape[1]
     Dint = internal_torque_map(J, offs, r)

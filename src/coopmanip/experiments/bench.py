@@ -169,13 +169,11 @@ def run_benchmarks(
 
 def _paper(duration_s: float, scene: str = "paper") -> Any:
     """The scene (the paper's, or another with one fault over [4, 6) s) shortened to
-    duration_s, its fault moved into it; a sensed allocation calibrates before it."""
+    duration_s, its fault moved into it; an allocation layer calibrates before it (the field
+    every controller has: no effect without a layer, the default 0.5 s for 10-s runs)."""
     from ..scenario.schema import load_scenario
 
     start = min(4.0, duration_s / 2)
-    calibration = (
-        [] if scene == "paper" else [f"controller.allocation_calibration_s={min(0.5, start)}"]
-    )
     return load_scenario(
         scene,
         [
@@ -183,7 +181,7 @@ def _paper(duration_s: float, scene: str = "paper") -> Any:
             "windows={}",
             f"disturbances.0.t_end_s={min(6.0, duration_s)}",
             f"disturbances.0.t_start_s={start}",
-            *calibration,
+            f"controller.allocation_calibration_s={min(0.5, start)}",
         ],
     )
 

@@ -62,8 +62,7 @@ def build_team(sc: Scenario) -> tuple[TeamModel, IKResult]:
         first_angle_rad=sc.team.first_angle_rad,
     )
     team = TeamModel(spec)
-    key = sc.team.model_dump_json() + sc.load.model_dump_json()
-    key += sc.reference.model_dump_json() + repr(sc.duration_s)
+    key = ik_key(sc)
     ik = _IK_CACHE.get(key)
     if ik is None:
         ref = reference_of(sc, team)
@@ -85,6 +84,17 @@ def build_team(sc: Scenario) -> tuple[TeamModel, IKResult]:
 
 
 PATH_STEP_S = 0.05  # the reference path's sampling for the IK's joint-limit margin
+
+
+def ik_key(sc: Scenario) -> str:
+    """What the initial configuration depends on: the team, the load, and the reference path
+    it must keep joint-limit margin along (its kind, parameters and duration)."""
+    return (
+        sc.team.model_dump_json()
+        + sc.load.model_dump_json()
+        + sc.reference.model_dump_json()
+        + repr(sc.duration_s)
+    )
 
 
 def _load_pose(x: Array) -> pin.SE3:
