@@ -8,9 +8,11 @@ import pytest
 import qpsolvers
 
 from coopmanip.control.allocation import (
+    NULL_SPACE_COST,
     STATUS_CORRECTED,
     STATUS_LEAST_VIOLATION,
     AllocationSettings,
+    allocation_hessian,
     internal_torque_map,
     sensor_state_size,
     solve_allocation,
@@ -19,7 +21,7 @@ from coopmanip.control.allocation import (
 from coopmanip.errors import ConfigError
 from coopmanip.experiments.job import run_scenario
 from coopmanip.model.arms import builtin_arm
-from coopmanip.model.rigid_chain import internal_wrench_basis, rigid_chain
+from coopmanip.model.rigid_chain import add_internal_wrench, internal_wrench_basis, rigid_chain
 from coopmanip.model.scenes import paper_load, ring_team
 from coopmanip.plant.base import PlantInput
 from coopmanip.plant.mujoco_plant import MujocoPlant
@@ -134,6 +136,37 @@ def _random_problem(rng, N=12, m=6, scale=20.0, cap=15.0):
     tau_c = rng.normal(scale=scale, size=N)
     limits = np.full(N, 40.0)
     return tau_c, D, -np.full(N, cap), np.full(N, cap), limits
+
+
+def test_the_compiled_internal_wrench_is_n_g_z(every_team):
+    """add_internal_wrench (the compiled loop's allocation step) adds N_G z to what it is
+    given, without forming N_G: equal to internal_wrench_basis(r) @ z at random states."""
+    rng = np.random.default_rng(71)
+    tm = every_team.model
+    for _ in range(6):
+        q = tm.update(random_state(every_team, rng))
+        z = rng.normal(scale=5.0, size=6 * (tm.n - 1) + 3)  # (null-space entries ignored)
+        h0 = rng.normal(size=6 * tm.n)
+        out = h0.copy()
+        add_internal_wrench(q.r, z, out)
+        want = h0 + internal_wrench_basis(q.r) @ z[: 6 * (tm.n - 1)]
+        np.testing.assert_allclose(out, want, rtol=0, atol=1e-12 * np.abs(want).max())
+
+
+def test_the_allocation_cost_is_its_definition():
+    """allocation_hessian against D^T W D + 1e-12 I, W = diag(1/limit^2), with the diagonal
+    of the columns from ``internal`` on (null-space torques) NULL_SPACE_COST times more."""
+    rng = np.random.default_rng(72)
+    for internal in (12, 9, 6):
+        _, D, _, _, limits = _random_problem(rng, m=12)
+        limits = rng.uniform(5.0, 80.0, size=limits.size)
+        m = D.shape[1]
+        H = np.empty((m, m))
+        allocation_hessian(np.ascontiguousarray(D), limits, internal, H)
+        want = D.T @ (D / limits[:, None] ** 2) + 1e-12 * np.eye(m)
+        d = np.arange(internal, m)
+        want[d, d] *= 1.0 + NULL_SPACE_COST
+        np.testing.assert_allclose(H, want, rtol=1e-13, atol=1e-13 * np.abs(want).max())
 
 
 def test_allocation_qp_matches_a_second_solver():

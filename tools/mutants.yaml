@@ -119,7 +119,7 @@
   kind: dropped term
   why: the allocation QP's correction D z not applied
   edits:
-    - {file: control/allocation.py, old: "return AllocationResult(tau_c + D @ z, np.asarray(z, float), STATUS_CORRECTED, 0.0)", new: "return AllocationResult(tau_c, np.asarray(z, float), STATUS_CORRECTED, 0.0)"}
+    - {file: control/allocation.py, old: "return AllocationResult(tau_c + mv(D, z), z, STATUS_CORRECTED, 0.0)", new: "return AllocationResult(tau_c, z, STATUS_CORRECTED, 0.0)"}
   tests: ["tests/test_allocation.py::test_allocation_qp_matches_a_second_solver"]
 - id: allocation-capacity-ignores-sensor
   kind: dropped term
@@ -358,3 +358,15 @@
   edits:
     - {file: model/arms.py, old: "        if joint.get(\"type\") in _MOVABLE and joint.get(\"name\") not in chain:\n            _lock(joint)", new: "        if False:\n            _lock(joint)"}
   tests: ["tests/test_redundant.py::test_builtin_arms_have_the_joints_of_their_grasp_chain"]
+- id: compiled-allocation-correction-dropped
+  kind: dropped term
+  why: the compiled loop's allocation step sends tau_c without the QP's correction D z
+  edits:
+    - {file: sim/compiled.py, old: "    tau = scratch[:N] + matvec(D, z)\n", new: "    tau = scratch[:N] + 0.0 * matvec(D, z)\n"}
+  tests: ["tests/test_compiled.py::test_compiled_loop_equals_python_loop[rigid-chain-matched-joint-bias-two-stage-sensed]"]
+- id: compiled-internal-wrench-moment-dropped
+  kind: dropped term
+  why: the logged internal wrench N_G z without the moment of arm j's force about arm 1's grasp
+  edits:
+    - {file: model/rigid_chain.py, old: "            out[3 + a] -= m[a] + dxf[a]\n", new: "            out[3 + a] -= m[a]\n"}
+  tests: ["tests/test_allocation.py::test_the_compiled_internal_wrench_is_n_g_z"]

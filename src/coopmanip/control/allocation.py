@@ -69,7 +69,7 @@ from pydantic import Field
 from ..config import Strict
 from ..errors import ConfigError
 from ..geometry import Array
-from ..linalg import consistent_inverse, mm
+from ..linalg import consistent_inverse, mm, mv
 from ..model.rigid_chain import internal_wrench_basis, rigid_chain_terms
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .base import CompiledLaw, Controller, ControllerInternal
@@ -96,7 +96,7 @@ LEAST_VIOLATION_REG = 1e-6  # weight of |D z|^2_W beside |s|^2_W when infeasible
 # at 100 0.009 mm; on the panda-jaco2 scene (the Panda's shoulder) at 100 1.18 mm, at 1000 and
 # at 1e6 0.010 mm.
 NULL_SPACE_COST = 1000.0
-_DAQP_OPTIMAL = (1, 2)  # DAQP's exit flags for an optimal (2: soft-optimal) solution
+DAQP_OPTIMAL = (1, 2)  # DAQP's exit flags for an optimal (2: soft-optimal) solution
 
 
 class WithAllocation(Strict):
@@ -724,6 +724,29 @@ def breaks_bounds(tau, capacity):
     return False
 
 
+@njit(cache=True)
+def allocation_hessian(D, limits, internal, H):
+    """The allocation QP's cost, written into H (m, m): D^T W D + 1e-12 I with W =
+    diag(1 / max(limit, 1e-9)^2), and the diagonal of each column from ``internal`` on (the
+    null-space torques of allocation_map) NULL_SPACE_COST times more on top. One form, used
+    by solve_allocation and by the compiled loop's allocation step."""
+    N, m = D.shape
+    w = np.empty(N)
+    for i in range(N):
+        li = max(limits[i], 1e-9)
+        w[i] = 1.0 / (li * li)
+    for a in range(m):
+        for b in range(a, m):
+            acc = 0.0
+            for i in range(N):
+                acc += D[i, a] * w[i] * D[i, b]
+            H[a, b] = acc
+            H[b, a] = acc
+        H[a, a] += 1e-12
+    for a in range(internal, m):
+        H[a, a] += NULL_SPACE_COST * H[a, a]
+
+
 @dataclass(frozen=True)
 class AllocationResult:
     """One allocation. tau (N,): what is sent; z (6(n-1),): the internal-wrench coordinates
@@ -746,16 +769,16 @@ def solve_allocation(
     null-space torques, which cost NULL_SPACE_COST more); None: all of them."""
     N, m = D.shape
     w = 1.0 / np.maximum(np.asarray(limits, float), 1e-9) ** 2
-    WD = D * w[:, None]
-    H = D.T @ WD + 1e-12 * np.eye(m)
-    if internal is not None and internal < m:
-        extra = NULL_SPACE_COST * np.diag(H)[internal:]
-        H[internal:, internal:] += np.diag(extra)
+    D = np.ascontiguousarray(D, dtype=float)
+    H = np.empty((m, m))
+    allocation_hessian(D, np.asarray(limits, float), m if internal is None else internal, H)
     upper, lower = hi - tau_c, lo - tau_c
-    z, _, flag, _ = daqp.solve(H, np.zeros(m), np.ascontiguousarray(D), upper, lower)
-    if flag in _DAQP_OPTIMAL:
+    z, _, flag, _ = daqp.solve(H, np.zeros(m), D, upper, lower)
+    if flag in DAQP_OPTIMAL:
         # feasible: inside the bounds to DAQP's primal tolerance (~1e-15 N m here)
-        return AllocationResult(tau_c + D @ z, np.asarray(z, float), STATUS_CORRECTED, 0.0)
+        # (D z by linalg.mv, as the compiled loop's allocation step: both round alike)
+        z = np.asarray(z, float)
+        return AllocationResult(tau_c + mv(D, z), z, STATUS_CORRECTED, 0.0)
     # infeasible: least violation, variables [z; s]
     Hf = np.zeros((m + N, m + N))
     Hf[:m, :m] = LEAST_VIOLATION_REG * H
@@ -763,10 +786,10 @@ def solve_allocation(
     Hf[m:, m:] += 1e-12 * np.eye(N)
     Af = np.hstack([D, -np.eye(N)])
     x, _, flag2, _ = daqp.solve(Hf, np.zeros(m + N), Af, upper, lower)
-    if flag2 not in _DAQP_OPTIMAL:  # cannot happen for this always-feasible QP; be safe
+    if flag2 not in DAQP_OPTIMAL:  # cannot happen for this always-feasible QP; be safe
         x = np.zeros(m + N)
     z = np.asarray(x[:m], float)
-    tau = tau_c + D @ z
+    tau = tau_c + mv(D, z)
     slack = float(max(0.0, np.max(tau - hi), np.max(lo - tau)))
     return AllocationResult(tau, z, STATUS_LEAST_VIOLATION, slack)
 

@@ -60,6 +60,25 @@ def internal_wrench_basis(r: Array) -> Array:
     return out
 
 
+@njit(cache=True)
+def add_internal_wrench(r, z, out):
+    """out (6n,) += N_G z (internal_wrench_basis(r) @ z, z (6(n-1),)) without forming N_G:
+    block j-1 of z, e = (f, m), adds e to h_j and -G_1^-1 G_j e = -(f, m + (r_j - r_1) x f)
+    to h_1. The compiled loop's form (the allocation step logs the internal wrench it adds)."""
+    n = r.shape[0]
+    for j in range(1, n):
+        c = 6 * (j - 1)
+        d = r[j] - r[0]
+        f = z[c : c + 3]
+        m = z[c + 3 : c + 6]
+        dxf = cross3(d, f)
+        for a in range(3):
+            out[6 * j + a] += f[a]
+            out[6 * j + 3 + a] += m[a]
+            out[a] -= f[a]
+            out[3 + a] -= m[a] + dxf[a]
+
+
 @dataclass(frozen=True)
 class RigidChain:
     """The rigid-chain quantities at one state (theory §11); shapes for n arms, N joints.

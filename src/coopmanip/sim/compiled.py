@@ -40,14 +40,18 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import daqp
 import numpy as np
 from numba import njit
 
 from ..control.allocation import (
     ACONST_HEAD,
+    DAQP_OPTIMAL,
+    STATUS_CORRECTED,
     STATUS_LEAST_VIOLATION,
     accommodate,
     allocation_columns,
+    allocation_hessian,
     allocation_map,
     breaks_bounds,
     friction_compensation,
@@ -66,7 +70,7 @@ from ..geometry import Array
 from ..linalg import mv as matvec
 from ..linalg import symmetrize_upper
 from ..model.kinematics import grasp_kinematics, load_terms
-from ..model.rigid_chain import internal_wrench_basis, rigid_chain_terms
+from ..model.rigid_chain import add_internal_wrench, rigid_chain_terms
 from ..model.team import GRAVITY_MPS2
 from ..plant.mujoco_kernels import guard_kernel, measure_kernel, sense_state, weld_rows_kernel
 from ..rotations import quat_to_matrix
@@ -490,6 +494,45 @@ def finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, wo
 
 
 @njit(cache=True)
+def allocation_problem(work, consts, ints, H, upper, lower):
+    """The allocation QP of a step whose control_step returned NEEDS_QP, from its scratch
+    (tau_c, D): the cost H (allocation_hessian: 6(n-1) internal wrenches, then null-space
+    torques) and the bounds on D z, upper = cap - tau_c, lower = -cap - tau_c, written in
+    place; the same problem as solve_allocation's."""
+    n, N, S, U = ints[0], ints[1], ints[2], ints[3]
+    aconst = _views(consts, ints)[2]
+    _, astate, scratch = _work(work, S, U, N, int(aconst[7]))
+    m = H.shape[0]
+    o = N + S + U + 3 * n
+    D = scratch[o : o + N * m].reshape((N, m))
+    allocation_hessian(D, aconst[ACONST_HEAD : ACONST_HEAD + N], 6 * (n - 1), H)
+    for i in range(N):
+        upper[i] = astate[i] - scratch[i]
+        lower[i] = -astate[i] - scratch[i]
+
+
+@njit(cache=True)
+def finish_allocation(k, t, z, status, slack, ctrl, consts, ints, rules, work, ring, log):
+    """The rest of a NEEDS_QP step once the QP gave z: tau = tau_c + D z, the internal
+    wrench N_G z added to the log's h_int_cmd, then finish_step (status, slack as
+    coopmanip.control.allocation.AllocationResult)."""
+    n, N, S, U = ints[0], ints[1], ints[2], ints[3]
+    aconst = _views(consts, ints)[2]
+    lo = _views(consts, ints)[3]
+    _, _, scratch = _work(work, S, U, N, int(aconst[7]))
+    m = z.shape[0]
+    o = N + S + U
+    r = scratch[o : o + 3 * n].reshape((n, 3))
+    D = scratch[o + 3 * n : o + 3 * n + N * m].reshape((N, m))
+    tau = scratch[:N] + matvec(D, z)
+    h = lo[F_HINT_CMD]
+    add_internal_wrench(r, z, log[k, h : h + 6 * n])
+    e_P = scratch[N : N + S].copy()
+    du = scratch[N + S : N + S + U].copy()
+    finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, work, ring, log)
+
+
+@njit(cache=True)
 def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, efc_pos,
                efc_type, efc_id, site_xpos, consts, ints, log, table, qpos_m, qvel_m):  # fmt: skip
     """The plant's guard, the measured joint state of step k + 1 (qpos_m, qvel_m, through the
@@ -610,10 +653,11 @@ class CompiledLoop:
                             self.log)  # fmt: skip
         n = team.n
         o = N + S + U
-        self._r_slice = slice(o, o + 3 * n)
         self._D_slice = slice(o + 3 * n, None)
-        self._columns = allocation_columns(self.team.arm_offsets)
-        self._hint = slice(int(self.lo[F_HINT_CMD]), int(self.lo[F_HINT_CMD]) + 6 * n)
+        m = allocation_columns(self.team.arm_offsets)
+        self._D = self.scratch[self._D_slice].reshape(N, m)  # (a view: control_step fills it)
+        self._H, self._f = np.zeros((m, m)), np.zeros(m)
+        self._upper, self._lower = np.zeros(N), np.zeros(N)
         self.limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
         if aconst[0] == 0:  # no allocation layer: the bounds in force are the limits
             a, b = int(self.lo[F_TAU_LO]), int(self.lo[F_TAU_HI])
@@ -621,18 +665,19 @@ class CompiledLoop:
             self.log[:, b : b + N] = self.limits
 
     def _allocate(self, k: int, t: float) -> None:
-        """The allocation QP of step k (control_step returned NEEDS_QP), then finish_step."""
-        N, n = self.team.N, self.team.n
-        sc = self.scratch
-        tau_c = sc[:N].copy()
-        D = sc[self._D_slice].reshape(N, self._columns)
-        cap = self.astate[:N]
-        res = solve_allocation(tau_c, D, -cap, cap, self.limits, 6 * (n - 1))
-        r = sc[self._r_slice].reshape(n, 3)
-        self.log[k, self._hint] += internal_wrench_basis(r) @ res.z[: 6 * (n - 1)]
-        S, U = self.S, self.state.size - self.S
-        e_P, du = sc[N : N + S].copy(), sc[N + S : N + S + U].copy()
-        finish_step(k, t, res.tau, res.status, res.slack_nm, e_P, du, *self.finish_args)
+        """The allocation QP of step k (control_step returned NEEDS_QP): its terms and the
+        step's end compiled, DAQP between; an infeasible step goes through solve_allocation's
+        least violation (the same problem, readable)."""
+        allocation_problem(self.work, self.consts, self.ints, self._H, self._upper, self._lower)
+        z, _, flag, _ = daqp.solve(self._H, self._f, self._D, self._upper, self._lower)
+        status, slack = STATUS_CORRECTED, 0.0
+        if flag not in DAQP_OPTIMAL:
+            N, n = self.team.N, self.team.n
+            tau_c = self.scratch[:N]
+            cap = self.astate[:N]
+            res = solve_allocation(tau_c, self._D, -cap, cap, self.limits, 6 * (n - 1))
+            z, status, slack = res.z, res.status, res.slack_nm
+        finish_allocation(k, t, np.asarray(z, float), status, slack, *self.finish_args)
 
     def sense(self, k: int) -> None:
         """The measured joint state of step k (only when the sensors are not exact; in a run,
