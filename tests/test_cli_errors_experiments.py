@@ -221,3 +221,17 @@ def test_a_redundant_arm_under_a_fault_estimator_is_refused_by_name(tmp_path):
         res = cli("run", "paper", "--out", tmp_path / "o", "--set", arms, "--set", ctrl,
                   "--set", "plant.wrist_force_torque=true")  # fmt: skip
         _refused(res, 2, "controller.allocation", "6 joints", "[7, 6]")
+
+
+@pytest.mark.parametrize(
+    "args,needles",
+    [
+        (["--start", "5", "--end", "3"], ["window", "(5.0, 3.0)", "start < end"]),
+        (["--start", "4", "--end", "12"], ["window", "<= 10 s"]),
+        (["--set", "disturbances=[]"], ["--start / --end", "a window"]),
+        (["--set", "load.mass_kg=-1"], ["load.mass_kg"]),
+    ],
+)  # fmt: skip
+def test_feasibility_refuses_a_bad_window_by_name(tmp_path, args, needles):
+    _refused(cli("feasibility", "paper", "--out", tmp_path / "o", *args), 2, *needles)
+    assert not (tmp_path / "o").exists()

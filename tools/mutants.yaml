@@ -370,3 +370,15 @@
   edits:
     - {file: model/rigid_chain.py, old: "            out[3 + a] -= m[a] + dxf[a]\n", new: "            out[3 + a] -= m[a]\n"}
   tests: ["tests/test_allocation.py::test_the_compiled_internal_wrench_is_n_g_z"]
+- id: feasibility-dynamics-dropped
+  kind: dropped term
+  why: the LP's required wrench without the load's acceleration (M_t dv_r), the bias alone
+  edits:
+    - {file: analysis/feasibility.py, old: "    return rc.A, rc.M_t @ dv + rc.b_t\n", new: "    return rc.A, 0.0 * dv + rc.b_t\n"}
+  tests: ["tests/test_feasibility.py::test_the_required_wrench_is_what_the_plant_delivers"]
+- id: feasibility-dead-joint-free
+  kind: dropped rule
+  why: the LP lets the dead joint deliver torque (every fault then looks survivable)
+  edits:
+    - {file: analysis/feasibility.py, old: "        bounds[dead] = (0.0, 0.0)\n", new: "        bounds[dead] = (None, None)\n"}
+  tests: ["tests/test_feasibility.py::test_the_lp_verdict_is_the_allocation_qps"]

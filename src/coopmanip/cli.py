@@ -394,6 +394,45 @@ def targets(
 
 
 @app.command()
+def feasibility(
+    scenario: str = typer.Argument(
+        ..., help="built-in name (see `coopmanip scenarios`) or a YAML path"
+    ),
+    start: float | None = typer.Option(
+        None, "--start", help="the fault window's start [s] (default: the first disturbance's)"
+    ),
+    end: float | None = typer.Option(
+        None, "--end", help="the fault window's end [s] (default: the first disturbance's)"
+    ),
+    set_: list[str] = typer.Option([], "--set", help="override a field: key.sub=value"),
+    out: str | None = typer.Option(None, "--out", help="folder for feasibility.json"),
+) -> None:
+    """Which joint faults the physics allows along the path: for each joint dead over the
+    window, the least load factor (max |tau_j| / limit_j) of any torque that keeps the load on
+    its reference (an LP per sample, coopmanip.analysis.feasibility); <= 1: allowed."""
+    from .analysis.feasibility import fault_feasibility, fault_window, feasibility_table
+    from .io import write_text_atomic
+    from .scenario.schema import load_scenario
+
+    sc = load_scenario(scenario, list(set_))
+    _teams_reachable([sc])
+    t0, t1 = fault_window(sc, start, end)
+    rows = fault_feasibility(sc, t0, t1)
+    typer.echo(f"{sc.name}: each joint dead over [{t0:g}, {t1:g}) s")
+    typer.echo(feasibility_table(rows))
+    bad = [r for r in rows if r.joint is not None and not r.allowed]
+    typer.echo(
+        f"{len(rows) - 1 - len(bad)} of {len(rows) - 1} joints allowed"
+        + (f"; not: {', '.join(f'{r.arm}/{r.arm_joint}' for r in bad)}" if bad else "")
+    )
+    if out is not None:
+        path = ensure_output_dir(out) / "feasibility.json"
+        doc = {"scenario": sc.name, "window_s": [t0, t1], "rows": [r.as_dict() for r in rows]}
+        write_text_atomic(path, json.dumps(doc, indent=1) + "\n")
+        typer.echo(f"feasibility: {path}")
+
+
+@app.command()
 def report(
     folder: Path = typer.Argument(
         ..., help="a run, reproduction, comparison, campaign or targets folder"

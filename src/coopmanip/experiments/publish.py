@@ -383,7 +383,33 @@ def mutant_count(docs: Path) -> str:
     return str(len(load_yaml(path.read_text())))
 
 
+def feasibility_summary(docs: Path, names: str, link: str = "docs/") -> str:
+    """Per saved LP (docs/feasibility/NAME/feasibility.json, coopmanip feasibility): the
+    window, the healthy team's peak load factor, the hardest dead joint's, and how many
+    joints the physics allows to die."""
+    lines = [
+        "| scene | window [s] | healthy s* | hardest dead joint (arm / joint): s* | allowed |",
+        "|---|---|---|---|---|",
+    ]
+    for name in (n.strip() for n in names.split(",")):
+        path = _saved(docs / "feasibility" / name / "feasibility.json", f"feasibility:{name}")
+        doc = json.loads(path.read_text())
+        rows = doc["rows"]
+        healthy = next(r for r in rows if r["joint"] is None)
+        dead = [r for r in rows if r["joint"] is not None]
+        worst = max(dead, key=lambda r: r["peak_load_factor"])
+        t0, t1 = doc["window_s"]
+        lines.append(
+            f"| [{doc['scenario']}]({link}feasibility/{name}/feasibility.json) | "
+            f"[{t0:g}, {t1:g}) | {healthy['peak_load_factor']:.2f} | {worst['arm']} / "
+            f"{worst['arm_joint']}: {worst['peak_load_factor']:.2f} | "
+            f"{sum(r['allowed'] for r in dead)} of {len(dead)} |"
+        )
+    return "\n".join(lines)
+
+
 RENDERERS: dict[str, Callable[[Path, str, str], str]] = {
+    "feasibility": feasibility_summary,
     "mutants": lambda docs, _, __: mutant_count(docs),
     "targets": targets_table,
     "targets-held": targets_held,

@@ -16,7 +16,7 @@ refused (IKError naming the joint and the time).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,22 +99,19 @@ def _solve_from(team: TeamModel, q0: Array, max_iter: int) -> tuple[Array, int]:
     return conf.q.copy(), it
 
 
-def path_limit_margin(
+def follow_path(
     team: TeamModel, q0: Array, path: Sequence[tuple[float, pin.SE3]], newton_steps: int = 4
-) -> tuple[float, int, float]:
-    """(margin [rad], joint, time [s]): the smallest distance of any joint to its limit while
-    the grasps follow the load along ``path`` ((t, world pose of the load) pairs, in time
-    order) from the configuration q0 (at the path's first pose).
+) -> Iterator[tuple[float, Array]]:
+    """(t, q) at each pose of ``path`` ((t, world pose of the load) pairs, in time order):
+    the configuration whose grasps follow the load from q0 (at the path's first pose).
 
     Each pose's grasp targets are reached by Newton steps from the previous configuration
     (dq_i = J_i^+ e_i + (I - J_i^+ J_i)(q0_i - q_i), e_i the grasp frame's pose error in its
     own frame): the null-space term holds a redundant arm near its start posture, as the
-    controllers' posture task does. Joint limits are not enforced, so a negative margin says
-    how far the path leaves the range."""
+    controllers' posture task does. Joint limits are not enforced."""
     model, data = team.model, team.model.createData()
     q = np.asarray(q0, float).copy()
     grasps = [pin.SE3(np.asarray(g.R_load_grasp), np.asarray(g.r_b_m)) for g in team.spec.grasps]
-    best = (np.inf, -1, 0.0)
     for t, load_pose in path:
         targets = [load_pose * g for g in grasps]
         for _ in range(newton_steps):
@@ -127,6 +124,17 @@ def path_limit_margin(
                 Jp = np.linalg.pinv(Ji)
                 dq[sl] = Jp @ err + (np.eye(sl.stop - sl.start) - Jp @ Ji) @ (q0[sl] - q[sl])
             q = q + dq
+        yield float(t), q.copy()
+
+
+def path_limit_margin(
+    team: TeamModel, q0: Array, path: Sequence[tuple[float, pin.SE3]], newton_steps: int = 4
+) -> tuple[float, int, float]:
+    """(margin [rad], joint, time [s]): the smallest distance of any joint to its limit while
+    the grasps follow the load along ``path`` from q0 (follow_path). A negative margin says
+    how far the path leaves the range."""
+    best = (np.inf, -1, 0.0)
+    for t, q in follow_path(team, q0, path, newton_steps):
         gaps = np.minimum(q - team.q_lower, team.q_upper - q)
         j = int(np.argmin(gaps))
         if gaps[j] < best[0]:

@@ -67,7 +67,7 @@ def build_team(sc: Scenario) -> tuple[TeamModel, IKResult]:
     if ik is None:
         ref = reference_of(sc, team)
         times = np.linspace(0.0, sc.duration_s, int(round(sc.duration_s / PATH_STEP_S)) + 1)
-        path = [(float(t), _load_pose(ref(float(t))[0])) for t in times]
+        path = [(float(t), load_pose(ref(float(t))[0])) for t in times]
         try:
             ik = solve_initial_configuration(team, path=path)
         except IKError as exc:
@@ -97,7 +97,7 @@ def ik_key(sc: Scenario) -> str:
     )
 
 
-def _load_pose(x: Array) -> pin.SE3:
+def load_pose(x: Array) -> pin.SE3:
     return pin.SE3(rpy_to_matrix(x[3:6]), np.asarray(x[:3], float).copy())
 
 
