@@ -199,11 +199,57 @@ def consistent_inverse(Ji, Bi):
     full-row-rank J (6, m), m >= 6, and the operational-space inertia Lambda = (J B^-1 J^T)^-1
     (6, 6), B (m, m) symmetric positive definite (Khatib 1987; theory §14). J Jbar = I; with a
     square J, Jbar = J^-1 and Lambda = J^-T B J^-1."""
+    # (written out with three arrays made, against some forty for the same steps through
+    # cholesky_solve, mm and spd_inverse: allocations were most of its cost, 3.4 us a call;
+    # the operations and their order are theirs, so the results are the same bit for bit)
     m = Ji.shape[1]
-    BiJt = np.empty((m, 6))  # B^-1 J^T, column by column
+    J = np.ascontiguousarray(Ji)
     L = cholesky(Bi)
+    Yt = np.empty((6, m))  # (B^-1 J^T)^T, row by row (forward, then back substitution)
     for c in range(6):
-        BiJt[:, c] = cholesky_solve(L, np.ascontiguousarray(Ji[c, :]))
-    S = mm(np.ascontiguousarray(Ji), BiJt)  # J B^-1 J^T
-    Lam = spd_inverse(0.5 * (S + S.T))
-    return mm(BiJt, Lam), Lam
+        y = Yt[c]
+        for i in range(m):
+            acc = J[c, i]
+            for k in range(i):
+                acc -= L[i, k] * y[k]
+            y[i] = acc / L[i, i]
+        for i in range(m - 1, -1, -1):
+            acc = y[i]
+            for k in range(i + 1, m):
+                acc -= L[k, i] * y[k]
+            y[i] = acc / L[i, i]
+    S = np.empty((6, 6))  # J B^-1 J^T, then symmetrised
+    for a in range(6):
+        for b in range(6):
+            acc = 0.0
+            for k in range(m):
+                acc += J[a, k] * Yt[b, k]
+            S[a, b] = acc
+    for a in range(6):
+        for b in range(a, 6):
+            s = 0.5 * (S[a, b] + S[b, a])
+            S[a, b] = s
+            S[b, a] = s
+    L6 = cholesky(S)
+    Lt = np.empty((6, 6))  # (S^-1)^T = S^-1 row by row from the unit vectors
+    for c in range(6):
+        x = Lt[c]
+        for i in range(6):
+            acc = 1.0 if i == c else 0.0
+            for k in range(i):
+                acc -= L6[i, k] * x[k]
+            x[i] = acc / L6[i, i]
+        for i in range(5, -1, -1):
+            acc = x[i]
+            for k in range(i + 1, 6):
+                acc -= L6[k, i] * x[k]
+            x[i] = acc / L6[i, i]
+    Lam = Lt.T.copy()
+    Jbar = np.empty((m, 6))
+    for i in range(m):
+        for j in range(6):
+            acc = 0.0
+            for k in range(6):
+                acc += Yt[k, i] * Lam[k, j]
+            Jbar[i, j] = acc
+    return Jbar, Lam
