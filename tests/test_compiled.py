@@ -233,6 +233,32 @@ def test_packed_constants_round_trip(paper, case):
         layout.pack(**got, extra=1.0)
 
 
+def test_a_law_code_without_a_kernel_is_refused_by_name(paper):
+    """A controller whose compiled form names a law law_step does not have is an error naming
+    the controller and its code, never another law: pack_parameters refuses it, and law_step
+    itself answers such a code with a non-finite command (which the loop stops on)."""
+    from coopmanip.control.base import CompiledLaw
+    from coopmanip.control.laws import law_step
+
+    tm = paper.model
+    ref = Sinusoid.create(np.r_[paper.spec.load_position0_m, 0, 0, 0], 0.05, 5.0)
+    c = AdaptiveController(tm, "a", ref)
+    law = c.compiled_law()
+    c.compiled_law = lambda: CompiledLaw(99, law.fp, law.ip)
+    plant = MujocoPlant(tm, paper.q0)
+    with pytest.raises(ConfigError, match=r"compiled law code 99.*0 case A"):
+        run_closed_loop(plant, c, 0.01, 0.001, [], loop="compiled")
+    q = tm.update(random_state(paper, np.random.default_rng(5)))
+    z6 = np.zeros(6)
+    out = law_step(
+        99, law.fp, law.ip, tm.arm_offsets, tm.mass_kg, 9.81, tm.r_b, q.R_L, q.T, np.eye(3),
+        np.zeros((3, 3)), z6[:3], q.I_w, q.b_L, q.G, q.G_pinv, q.J, q.dJ, q.B, q.b_R, q.r,
+        q.p, z6[:3].copy(), z6[:3].copy(), z6, np.zeros(tm.N), np.zeros(tm.N), tm.q_nominal,
+        z6, z6, z6, np.zeros(c.integral_size), np.zeros(c.estimate_size),
+    )  # fmt: skip
+    assert out[0].shape == (6 * tm.n + tm.N,) and np.isnan(out[0]).all()
+
+
 def test_reference_table_equals_calls():
     sin = Sinusoid.create(np.r_[0.1, 0.2, 0.3, 0, 0, 0], [0.05] * 3 + [0.1] * 3, 5.0, 0.3, 1.0)
     mj = MinimumJerk.create(np.zeros(6), np.ones(6) * 0.1, 0.2, 1.0)

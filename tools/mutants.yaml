@@ -382,3 +382,15 @@
   edits:
     - {file: analysis/feasibility.py, old: "        bounds[dead] = (0.0, 0.0)\n", new: "        bounds[dead] = (None, None)\n"}
   tests: ["tests/test_feasibility.py::test_the_lp_verdict_is_the_allocation_qps"]
+- id: unknown-law-code-accepted
+  kind: dropped rule
+  why: a compiled law code law_step has no branch for is packed and run (it then ends as a non-finite command, not an error naming the controller)
+  edits:
+    - {file: sim/compiled.py, old: "    if law.code not in LAW_CODES:\n", new: "    if False:\n"}
+  tests: ["tests/test_compiled.py::test_a_law_code_without_a_kernel_is_refused_by_name"]
+- id: unknown-law-code-runs-case-a
+  kind: dropped rule
+  why: law_step's last branch runs case A for any code it does not know (the old fall-through)
+  edits:
+    - {file: control/laws.py, old: "    if code != LAW_CASE_A:  # no such law", new: "    if False:  # no such law"}
+  tests: ["tests/test_compiled.py::test_a_law_code_without_a_kernel_is_refused_by_name"]

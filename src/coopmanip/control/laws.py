@@ -21,7 +21,13 @@ from .fast import (
     grasp_point_reference_kernel,
     traditional_kernel,
 )
-from .layouts import LAW_CASE_B, LAW_DECENTRALIZED, LAW_RIGID_CHAIN, LAW_TRADITIONAL
+from .layouts import (
+    LAW_CASE_A,
+    LAW_CASE_B,
+    LAW_DECENTRALIZED,
+    LAW_RIGID_CHAIN,
+    LAW_TRADITIONAL,
+)
 from .rigid_chain import rigid_chain_kernel
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
@@ -48,7 +54,8 @@ def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, 
     e_I (S,), u_hat (U,): the internal state (read only).
 
     Returns (u_c, du^/dt, e_P, e_D, z1, z2, u^ used): u_c = [h_c; tau] (6n+N,); the u^ used
-    is u_hat itself (a view: read it before the Euler update) or zeros."""
+    is u_hat itself (a view: read it before the Euler update) or zeros. A code of no law
+    (coopmanip.control.layouts.LAW_CODES) gives a non-finite u_c."""
     if code == LAW_DECENTRALIZED:
         lam = ffield(fp, ip, 0)
         u, du, e_P, e_D, z1, z2 = decentralized_kernel(
@@ -86,7 +93,11 @@ def law_step(code, fp, ip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, 
             ffield(fp, ip, 7), adaptive, ifield(ip, 1) != 0,
         )  # fmt: skip
         return u, du, e_P, e_D, z1, z2, uh
-    # LAW_CASE_A
+    if code != LAW_CASE_A:  # no such law (pack_parameters refuses it first): a non-finite
+        # command, which the compiled loop stops on as a divergence, never another law
+        nan = np.full(6 * (offs.shape[0] - 1) + dq.shape[0], np.nan)
+        z = np.zeros(6)
+        return nan, np.zeros(u_hat.shape[0]), z, z, z, z, np.zeros(u_hat.shape[0])
     adaptive = ifield(ip, 0) != 0
     uh = u_hat if adaptive else np.zeros(u_hat.shape[0])
     pr, dpr, ddpr = grasp_point_reference_kernel(xr, dxr, ddxr, r_b)

@@ -9,6 +9,14 @@ from .base import PackedLayout
 # ruff: noqa: N802  (RIGID_CHAIN_LAYOUT_N: a layout)
 
 LAW_CASE_A, LAW_CASE_B, LAW_TRADITIONAL, LAW_DECENTRALIZED, LAW_RIGID_CHAIN = 0, 1, 2, 3, 4
+# the codes coopmanip.control.laws.law_step has a branch for (any other is refused by name)
+LAW_CODES = {
+    LAW_CASE_A: "case A",
+    LAW_CASE_B: "case B",
+    LAW_TRADITIONAL: "traditional",
+    LAW_DECENTRALIZED: "decentralized",
+    LAW_RIGID_CHAIN: "rigid-chain",
+}
 
 
 def case_a_layout(S: int, U: int) -> PackedLayout:

@@ -64,8 +64,9 @@ from ..control.allocation import (
 )
 from ..control.base import CompiledLaw, Controller
 from ..control.laws import law_step
+from ..control.layouts import LAW_CODES
 from ..disturbances import LoadWrench
-from ..errors import DivergenceError
+from ..errors import ConfigError, DivergenceError
 from ..geometry import Array
 from ..linalg import mv as matvec
 from ..linalg import symmetrize_upper
@@ -206,6 +207,13 @@ def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float, realism
     law = controller.compiled_law()
     if law is None:
         raise ValueError(f"the controller {controller.no_compiled_form()}")
+    if law.code not in LAW_CODES:
+        raise ConfigError(
+            "controller",
+            f"{controller.name} (compiled law code {law.code})",
+            "a compiled law of law_step: "
+            + ", ".join(f"{c} {name}" for c, name in LAW_CODES.items()),
+        )
     S, U = controller.integral_size, controller.estimate_size
     fp = np.concatenate(
         [
