@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from coopmanip.control.allocation import _sensor_views
+from coopmanip.control.allocation import _sensor_views, compiled_layer
 from coopmanip.errors import ConfigError
 from coopmanip.experiments.job import run_scenario
 from coopmanip.plant.realism import LAB, PROFILES, REALISM_FIELDS, draw_model_error, resolve
@@ -118,7 +118,7 @@ def test_the_plant_carries_the_drawn_errors_and_the_controller_never_sees_them()
     assert [float(Y.mass) for Y in a.team.model.inertias] == [
         float(Y.mass) for Y in b.team.model.inertias
     ]
-    np.testing.assert_array_equal(a.compiled_allocation()[0], b.compiled_allocation()[0])
+    np.testing.assert_array_equal(compiled_layer(a)[0], compiled_layer(b)[0])
 
 
 def test_the_motor_lags_its_command_by_the_first_order_filter():

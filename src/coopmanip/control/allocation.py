@@ -392,8 +392,8 @@ def internal_torque_map(J, offs, r):
 ACONST_HEAD = 11  # the layer's constants before the limits: mode, detect, recover, calibration
 #                 steps, n_sigma, track_s, friction smoothing (0: no compensation), the fault
 #                 estimator's window [steps], isolation margin and baseline [steps], the joint
-#                 residual's gain (Controller.compiled_allocation); after the limits: Coulomb
-#                 (N), viscous (N)
+#                 residual's gain (AllocatedController.compiled_allocation); after the
+#                 limits: Coulomb (N), viscous (N)
 
 # The actuators' responses the layer chooses among (module docstring): a delay of whole control
 # periods and a first-order lag, every pair of these; index 0 is the ideal actuator.
@@ -1001,3 +1001,33 @@ class AllocatedController(Controller):
             tau_c, -self.capacity.copy(), self.capacity.copy(), status, slack, h_int, fault
         )
         return cmd, de_I, du
+
+
+# The compiled loop's view of "no layer": mode 0 with the ACONST_HEAD layout's neutral values (a
+# window of 1 sample, which the state's layout needs).
+NO_LAYER_HEAD = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0]
+
+
+def compiled_layer(
+    controller: Controller,
+) -> tuple[list[float], Array | None, Array | None, Array, Array]:
+    """The allocation layer's part of the compiled loop for any controller: (the ACONST_HEAD
+    constants, capacity (N,) or None, the layer's state or None, the friction compensation's
+    Coulomb and viscous coefficients (N,)); an AllocatedController's own, for any other
+    controller no layer (NO_LAYER_HEAD, no compensation). The layer is this module's: a
+    controller kind knows nothing of it."""
+    if isinstance(controller, AllocatedController):
+        head, cap, state = controller.compiled_allocation()
+        coulomb, viscous = controller.compiled_friction()
+        return head, cap, state, coulomb, viscous
+    N = controller.team.N
+    return list(NO_LAYER_HEAD), None, None, np.zeros(N), np.zeros(N)
+
+
+def store_compiled_layer(
+    controller: Controller, capacity: Array, sent_prev: Array | None, state: Array
+) -> None:
+    """Hand the layer's state back at the end of a compiled run (a controller without a layer
+    keeps nothing)."""
+    if isinstance(controller, AllocatedController):
+        controller.store_compiled_allocation(capacity, sent_prev, state)

@@ -173,20 +173,3 @@ class Controller(abc.ABC):
     def no_compiled_form(self) -> str:
         """Why :meth:`compiled_law` is None (for the loop's error message)."""
         return f"has no compiled form for {type(self).__name__}"
-
-    def compiled_allocation(self) -> tuple[list[float], Array | None, Array | None]:
-        """The allocation layer's constants for the compiled loop: (the ACONST_HEAD values of
-        coopmanip.control.allocation, capacity (N,) or None, the layer's state or None). No
-        layer: mode 0 (a window of 1 sample: the state's layout needs one)."""
-        return [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0], None, None
-
-    def compiled_friction(self) -> tuple[Array, Array]:
-        """The friction compensation's (Coulomb, viscous) per joint (no layer: zeros)."""
-        return np.zeros(self.team.N), np.zeros(self.team.N)
-
-    def store_compiled_allocation(
-        self, capacity: Array, sent_prev: Array | None, calibration: Array
-    ) -> None:
-        """The compiled loop hands back the allocation layer's state at the end of a run
-        (no layer: nothing to keep)."""
-        return None

@@ -16,7 +16,11 @@ Per control step k (t_k = k T_c), the same sequence as the Python loop:
    and decentralized, each held to its Python class by a test), the controller's divergence
    check, the joint-torque disturbances (:func:`coopmanip.torque_rules.apply_torque_rules`),
    ctrl (through the loop's delay, as MujocoPlant.delay_command), forward Euler of e_I and
-   u^_d, and the pre-step part of log row k.
+   u^_d, and the pre-step part of log row k. With an allocation layer
+   (coopmanip.control.allocation) it also advances the layer's bounds; a command that breaks
+   one returns NEEDS_QP, and then :func:`allocation_problem` (compiled: the QP's cost and
+   bounds), DAQP (the one Python call of the step) and :func:`finish_allocation` (compiled:
+   tau_c + D z, the logged internal wrench, the rest of the step) follow.
 3. Python hooks only for disturbances that act on the plant itself (load wrench, obstacle,
    brake), as in the Python loop.
 4. mj_step, T_c / dt times (the guard after each).
@@ -27,8 +31,8 @@ Per control step k (t_k = k T_c), the same sequence as the Python loop:
 layout, and splitting them across files would put numba's per-file cache between callers and
 callees, the stale-kernel trap that coopmanip.codehash's keyed cache guards against.)
 
-So the loop costs MuJoCo + three Pinocchio calls + two compiled calls per step, with no Python
-objects made per step. The controller object is used for its configuration and its internal
+So the loop costs MuJoCo + three Pinocchio calls + two compiled calls per step (two more and
+DAQP on an allocation QP step), with no Python objects made per step. The controller object is used for its configuration and its internal
 state (copied back at the end), never stepped: this module is the runner's, like the Python
 loop, and the controller still never imports the simulator. tests/test_compiled.py holds every
 logged series of both loops equal on the same scenarios, and each piece (Jacobians, torque
@@ -54,12 +58,14 @@ from ..control.allocation import (
     allocation_hessian,
     allocation_map,
     breaks_bounds,
+    compiled_layer,
     friction_compensation,
     fuse_capacity,
     layer_state_size,
     layer_views,
     observe_capacity,
     solve_allocation,
+    store_compiled_layer,
     update_capacity,
 )
 from ..control.base import CompiledLaw, Controller
@@ -142,7 +148,7 @@ def unsupported(plant: Any, controller: Controller, disturbances: Sequence[Any])
 
 def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Array, Array]:
     """(aconst, astate, scratch) of the allocation layer for control_step / finish_step:
-    aconst = [the ACONST_HEAD constants (Controller.compiled_allocation), limits (N), the friction
+    aconst = [the ACONST_HEAD constants (allocation.compiled_layer), limits (N), the friction
     compensation's Coulomb (N) and viscous (N) coefficients]; astate =
     [capacity (N), last sent (N), has-last flag, the layer's state (layer_state_size: the sensed
     mode's sensors, the observed mode's fault estimator, the fused mode's joint residual)];
@@ -150,9 +156,8 @@ def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Ar
     team = controller.team
     n, N = team.n, team.N
     limits = team.torque_limits
-    head, cap, cal = controller.compiled_allocation()
+    head, cap, cal, coulomb, viscous = compiled_layer(controller)
     assert len(head) == ACONST_HEAD
-    coulomb, viscous = controller.compiled_friction()
     aconst = np.concatenate([head, limits, coulomb, viscous])
     astate = np.concatenate(
         [
@@ -824,7 +829,7 @@ def _store_allocation(controller: Controller, astate: Array) -> None:
     """Hand the layer's bound state back to the controller (as the Python loop leaves it)."""
     N = controller.team.N
     sent = astate[N : 2 * N].copy() if astate[2 * N] > 0 else None
-    controller.store_compiled_allocation(astate[:N].copy(), sent, astate[2 * N + 1 :].copy())
+    store_compiled_layer(controller, astate[:N].copy(), sent, astate[2 * N + 1 :].copy())
 
 
 def reference_table(reference: Any, K: int, Tc: float) -> Array:
