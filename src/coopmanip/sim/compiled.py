@@ -32,9 +32,10 @@ layout, and splitting them across files would put numba's per-file cache between
 callees, the stale-kernel trap that coopmanip.codehash's keyed cache guards against.)
 
 So the loop costs MuJoCo + three Pinocchio calls + two compiled calls per step (two more and
-DAQP on an allocation QP step), with no Python objects made per step. The controller object is used for its configuration and its internal
-state (copied back at the end), never stepped: this module is the runner's, like the Python
-loop, and the controller still never imports the simulator. tests/test_compiled.py holds every
+DAQP on an allocation QP step), with no Python objects made per step. The controller object is
+used for its configuration and its internal state (copied back at the end), never stepped:
+this module is the runner's, like the Python loop, and the controller still never imports the
+simulator. tests/test_compiled.py holds every
 logged series of both loops equal on the same scenarios, and each piece (Jacobians, torque
 rules) against its reference.
 """
