@@ -96,21 +96,26 @@ def cholesky(A):
 
 
 @njit(cache=True)
-def cholesky_solve(L, b):
-    """x with L L^T x = b, b (n,)."""
+def cholesky_solve_into(L, b, out):
+    """out (n,) = x with L L^T x = b, b (n,): forward, then back substitution in out."""
     n = L.shape[0]
-    y = np.empty(n)
     for i in range(n):
         acc = b[i]
         for k in range(i):
-            acc -= L[i, k] * y[k]
-        y[i] = acc / L[i, i]
-    x = np.empty(n)
+            acc -= L[i, k] * out[k]
+        out[i] = acc / L[i, i]
     for i in range(n - 1, -1, -1):
-        acc = y[i]
+        acc = out[i]
         for k in range(i + 1, n):
-            acc -= L[k, i] * x[k]
-        x[i] = acc / L[i, i]
+            acc -= L[k, i] * out[k]
+        out[i] = acc / L[i, i]
+
+
+@njit(cache=True)
+def cholesky_solve(L, b):
+    """x with L L^T x = b, b (n,)."""
+    x = np.empty(L.shape[0])
+    cholesky_solve_into(L, b, x)
     return x
 
 
@@ -199,25 +204,15 @@ def consistent_inverse(Ji, Bi):
     full-row-rank J (6, m), m >= 6, and the operational-space inertia Lambda = (J B^-1 J^T)^-1
     (6, 6), B (m, m) symmetric positive definite (Khatib 1987; theory §14). J Jbar = I; with a
     square J, Jbar = J^-1 and Lambda = J^-T B J^-1."""
-    # (written out with three arrays made, against some forty for the same steps through
+    # (written out with eight arrays made, against some forty for the same steps through
     # cholesky_solve, mm and spd_inverse: allocations were most of its cost, 3.4 us a call;
     # the operations and their order are theirs, so the results are the same bit for bit)
     m = Ji.shape[1]
     J = np.ascontiguousarray(Ji)
     L = cholesky(Bi)
-    Yt = np.empty((6, m))  # (B^-1 J^T)^T, row by row (forward, then back substitution)
+    Yt = np.empty((6, m))  # (B^-1 J^T)^T, row by row
     for c in range(6):
-        y = Yt[c]
-        for i in range(m):
-            acc = J[c, i]
-            for k in range(i):
-                acc -= L[i, k] * y[k]
-            y[i] = acc / L[i, i]
-        for i in range(m - 1, -1, -1):
-            acc = y[i]
-            for k in range(i + 1, m):
-                acc -= L[k, i] * y[k]
-            y[i] = acc / L[i, i]
+        cholesky_solve_into(L, J[c], Yt[c])
     S = np.empty((6, 6))  # J B^-1 J^T, then symmetrised
     for a in range(6):
         for b in range(6):
@@ -232,18 +227,11 @@ def consistent_inverse(Ji, Bi):
             S[b, a] = s
     L6 = cholesky(S)
     Lt = np.empty((6, 6))  # (S^-1)^T = S^-1 row by row from the unit vectors
+    e = np.zeros(6)
     for c in range(6):
-        x = Lt[c]
-        for i in range(6):
-            acc = 1.0 if i == c else 0.0
-            for k in range(i):
-                acc -= L6[i, k] * x[k]
-            x[i] = acc / L6[i, i]
-        for i in range(5, -1, -1):
-            acc = x[i]
-            for k in range(i + 1, 6):
-                acc -= L6[k, i] * x[k]
-            x[i] = acc / L6[i, i]
+        e[c] = 1.0
+        cholesky_solve_into(L6, e, Lt[c])
+        e[c] = 0.0
     Lam = Lt.T.copy()
     Jbar = np.empty((m, 6))
     for i in range(m):

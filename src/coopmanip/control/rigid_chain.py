@@ -101,8 +101,13 @@ from numba import njit
 from pydantic import Field, model_validator
 
 from ..geometry import Array, wrap_angle
-from ..linalg import cross3, lu_solve, mtv, mv
-from ..model.rigid_chain import grasp_inverse_times, internal_wrench_basis, rigid_chain
+from ..linalg import lu_solve, mtv, mv
+from ..model.rigid_chain import (
+    add_internal_wrench,
+    grasp_inverse_times,
+    internal_wrench_basis,
+    rigid_chain,
+)
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .allocation import WithAllocation
 from .base import CompiledLaw, Controller, ControllerInternal
@@ -564,15 +569,7 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
         F[k] -= w_hat[k]
     h = mv(Gp, F)
     U = gamma_w.shape[0]  # 6 (load wrench) or 6 + N (and a joint-torque bias)
-    for j in range(1, n):  # N_G squeeze: h_j += e, h_1 -= G_1^-1 G_j e
-        e = squeeze[6 * (j - 1) : 6 * j]
-        d = r[j] - r[0]
-        m1 = cross3(d, e[:3])
-        for k in range(3):
-            h[6 * j + k] += e[k]
-            h[6 * j + 3 + k] += e[3 + k]
-            h[k] -= e[k]
-            h[3 + k] -= m1[k] + e[3 + k]
+    add_internal_wrench(r, squeeze, h)  # the N_G squeeze: h += N_G e
     u = np.empty(6 * n + N)
     u[: 6 * n] = h
     _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], q, dq, q_nom, dv, h, u)
