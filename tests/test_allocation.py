@@ -230,7 +230,7 @@ def test_capacity_tightens_on_a_shortfall_and_recovers_at_its_rate():
 
     def update(sent, sensed, mode=2):
         return update_capacity(cap, limits, np.array(sent, float), np.array(sensed, float),
-                               0.02, 10.0, 1e-3, mode, sens, 0, 6.0, 5.0)  # fmt: skip
+                               0.02, 10.0, 1e-3, mode, sens, 0, 6.0, 5.0, np.zeros(2))  # fmt: skip
 
     # joint 0 was sent 8 N m and delivered 4: capacity 4; joint 1 delivered what it was sent
     update([8.0, -3.0], [4.0, -3.0])

@@ -11,6 +11,12 @@ import math
 import numpy as np
 import pytest
 
+from coopmanip.control.allocation import (
+    RESIDUAL_TRACK_S,
+    STICK_RAD_S,
+    friction_allowance,
+    struck_arms,
+)
 from coopmanip.control.joint_residual import (
     advance_joint_residual,
     joint_residual_sample,
@@ -211,6 +217,117 @@ def test_on_lab_arms_the_residual_raises_no_false_alarm():
     offset is tracked in 0.2 s; with the sensed mode's 5 s, wrist joints fired at 1.4 s,
     measured)."""
     log, m = _run([*LAB, "duration_s=2.0", "windows={}", "disturbances=[]"])
+    assert m["fault_detections"] == []
+
+
+def test_the_friction_allowance_is_twice_the_coulomb_bound_while_stuck_then_decays():
+    """friction_allowance: 2 frac limit while |dq| < STICK_RAD_S (Coulomb friction anywhere in
+    +-F), then 2 F exp(-s / RESIDUAL_TRACK_S) after s of sliding (as the offset's tracking
+    follows the step), to 1e-12; back to 2 F the period a joint sticks again; 0 with frac 0."""
+    limits = np.array([40.0, 80.0, 20.0])
+    slid, allow, dt = np.zeros(3), np.full(3, np.nan), 1e-3
+    stuck = np.array([0.0, 0.5 * STICK_RAD_S, -0.5 * STICK_RAD_S])
+    friction_allowance(slid, limits, stuck, 0.02, dt, allow)
+    np.testing.assert_allclose(allow, 2 * 0.02 * limits, rtol=1e-12)
+    moving = np.array([0.3, -2.0 * STICK_RAD_S, 0.0])
+    for _ in range(100):
+        friction_allowance(slid, limits, moving, 0.02, dt, allow)
+    decay = math.exp(-100 * dt / RESIDUAL_TRACK_S)
+    np.testing.assert_allclose(allow, 2 * 0.02 * limits * [decay, decay, 1.0], rtol=1e-12)
+    friction_allowance(slid, limits, stuck, 0.02, dt, allow)
+    np.testing.assert_allclose(allow, 2 * 0.02 * limits, rtol=1e-12)
+    friction_allowance(slid, limits, moving, 0.0, dt, allow)
+    assert np.abs(allow).max() == 0.0
+
+
+def test_an_arm_is_struck_when_two_of_its_joints_leave_their_bands_unexplained():
+    """struck_arms on two 6-DoF arms (margin 3): one joint outside its band is a joint's (not
+    struck), and so are two when one of them explains the arm's deviations (a dead joint's
+    neighbours, moved by the model's error); two that no one joint explains strike that arm
+    only (all six of its joints flagged), unless a joint of it is busy (already found); it
+    stays struck while any of its joints is outside, and is cleared when none is."""
+    thr = np.full(12, 0.5)
+    struck = np.zeros(12)
+    busy = np.zeros(12, bool)
+    dev = np.zeros(12)
+    dev[2] = 10.0
+    struck_arms(struck, dev, thr, 3.0, busy)
+    assert np.abs(struck).max() == 0.0
+    dev[4] = -0.6  # explained by joint 3: (100 + 1.44 - 1.44) / 1.44 >= 3
+    struck_arms(struck, dev, thr, 3.0, busy)
+    assert np.abs(struck).max() == 0.0
+    dev[4] = -8.0  # two alike: the second best leaves (100 + 64 - 64) / 64 < 3 x
+    struck_arms(struck, dev, thr, 3.0, busy)
+    assert struck.tolist() == [1.0] * 6 + [0.0] * 6
+    dev[4] = 0.4  # one joint outside, explaining the arm now: still struck
+    struck_arms(struck, dev, thr, 3.0, busy)
+    assert struck.tolist() == [1.0] * 6 + [0.0] * 6
+    dev[2] = 0.49
+    struck_arms(struck, dev, thr, 3.0, busy)
+    assert np.abs(struck).max() == 0.0
+    dev[7], dev[11] = 0.6, 0.6
+    busy[9] = True  # a joint of that arm already found faulty: its neighbours are its doing
+    struck_arms(struck, dev, thr, 3.0, busy)
+    assert np.abs(struck).max() == 0.0
+    busy[9] = False
+    struck_arms(struck, dev, thr, 3.0, busy)
+    assert struck.tolist() == [0.0] * 6 + [1.0] * 6
+    busy[9] = True  # (struck before: it stays)
+    struck_arms(struck, dev, thr, 3.0, busy)
+    assert struck.tolist() == [0.0] * 6 + [1.0] * 6
+
+
+TRIO_LAB = ["controller={kind: rigid_chain, allocation: fused}", SENSORS, "plant.realism=lab",
+            "duration_s=4.2", "windows={}", "disturbances=[]"]  # fmt: skip
+
+
+def _trio(sets):
+    log, metrics = run_scenario(load_scenario("trio", sets), None, figure=False)
+    assert not log.meta["diverged"]
+    return log, metrics
+
+
+def test_on_lab_arms_a_rate_reversal_is_no_fault():
+    """The trio on lab arms (seed 0), fused, to 4.2 s: arm 2's shoulder reverses near 3.8 s, its
+    Coulomb friction (1.2 N m) moving the residual by 2.5 N m. With the friction allowance no
+    detection; without it (allocation_friction_frac 0) that joint is reported (measured:
+    3.862 s) — the allowance is what removes the false alarm."""
+    _, m = _trio(TRIO_LAB)
+    assert m["fault_detections"] == []
+    _, m0 = _trio([*TRIO_LAB, "controller.allocation_friction_frac=0"])
+    assert 7 in [d["joint"] for d in m0["fault_detections"]]
+
+
+def test_on_lab_arms_a_joint_dead_while_it_sticks_is_still_found():
+    """The trio on lab arms, fused: arm 2's shoulder dies at 3.80 s, while it sticks at its rate
+    reversal (the allowance at its largest, 2 x 1.6 N m): found on that joint within 10 ms
+    (the torque it loses, ~15 N m, is far outside the allowance), no other joint reported, the
+    load within 1.2 mm RMS over the fault (measured 1.03 mm; on exact arms 0.08 mm: the
+    residual's noise on lab arms, 6 x 0.3 N m at that joint, is what its bound can follow the
+    dead joint down to; with the arm taken as struck after each bound, 12 mm, measured)."""
+    log, m = _trio(
+        [*TRIO_LAB[:-1],
+         "windows={during: {t0: 3.8, t1: 4.2}}",
+         "disturbances=[{kind: joint_failure, mode: free, arm: 1, joint: 1, t_start_s: 3.8, "
+         "t_end_s: 4.2}]"],
+    )  # fmt: skip
+    det = m["fault_detections"]
+    assert [d["joint"] for d in det] == [7]
+    assert det[0]["t_s"] <= 3.8 + 0.010
+    assert m["windows"]["during"]["rms_pos_error_m"] <= 1.2e-3
+
+
+def test_the_collision_is_no_joint_fault():
+    """The paper's collision (a box strikes arm 1 near joint 4 over [4, 4.3) s, 3.6 kN), fused:
+    the residual shows it on joints 1-3 of that arm at once (-130, -90, +29 N m), so that arm
+    is struck: nothing is detected while the box is in contact (before the rule: ten
+    detections on that arm within 0.3 s, measured)."""
+    log, m = _run(
+        ["controller={kind: rigid_chain, allocation: fused}", SENSORS, "duration_s=4.3",
+         "windows={}",
+         "disturbances=[{kind: collision, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 4.3}]"],
+    )  # fmt: skip
+    assert np.asarray(log["contact_force"]).max() > 1000.0
     assert m["fault_detections"] == []
 
 

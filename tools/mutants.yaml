@@ -313,6 +313,36 @@
   edits:
     - {file: control/allocation.py, old: "flipped = d_raw * e < 0 and abs(d_raw) > thr", new: "flipped = False"}
   tests: ["tests/test_joint_residual.py::test_a_bias_larger_than_the_command_is_cancelled_too"]
+- id: fused-no-friction-allowance
+  kind: dropped term
+  why: the fused residual's test without the friction allowance (a lab arm's Coulomb friction at a rate reversal taken for a fault)
+  edits:
+    - {file: control/allocation.py, old: "allow[j] = 2.0 * frac * limits[j]", new: "allow[j] = 0.0 * frac * limits[j]"}
+  tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_rate_reversal_is_no_fault"]
+- id: fused-allowance-no-decay
+  kind: dropped term
+  why: the friction allowance kept at 2F while the joint slides (the offset's tracking not followed)
+  edits:
+    - {file: control/allocation.py, old: "* math.exp(-slid[j] / RESIDUAL_TRACK_S)", new: "* 1.0"}
+  tests: ["tests/test_joint_residual.py::test_the_friction_allowance_is_twice_the_coulomb_bound_while_stuck_then_decays"]
+- id: fused-struck-ignored
+  kind: dropped rule
+  why: an arm whose joints leave their bands together (a collision) is never taken as struck
+  edits:
+    - {file: control/allocation.py, old: "if (out >= 2 and free and not isolated) or (out > 0 and was):", new: "if False:"}
+  tests: ["tests/test_joint_residual.py::test_the_collision_is_no_joint_fault"]
+- id: fused-struck-while-busy
+  kind: dropped rule
+  why: an arm with a bounded joint can be taken as struck (its neighbours' deviations after the bound)
+  edits:
+    - {file: control/allocation.py, old: "            if busy[j]:\n                free = False", new: "            if busy[j]:\n                free = True"}
+  tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_joint_dead_while_it_sticks_is_still_found"]
+- id: fused-struck-explained
+  kind: dropped term
+  why: two joints outside their bands strike the arm even when one of them explains it
+  edits:
+    - {file: control/allocation.py, old: "if (out >= 2 and free and not isolated)", new: "if (out >= 2 and free)"}
+  tests: ["tests/test_joint_residual.py::test_an_arm_is_struck_when_two_of_its_joints_leave_their_bands_unexplained"]
 - id: posture-dropped
   kind: dropped term
   why: the null-space posture task of redundant arms turned off (gains 0)

@@ -165,6 +165,15 @@ class WithAllocation(Strict):
         description="fused mode: gain K [1/s] of the per-joint momentum residual (its low-pass: "
         "delay 1/K against the differentiated rate noise)",
     )
+    allocation_friction_frac: float = Field(
+        0.02,
+        ge=0,
+        le=0.2,
+        allow_inf_nan=False,
+        description="fused mode: the Coulomb friction each joint may have, as a fraction of its "
+        "effort limit (harmonic-drive arms: a few % of the rated torque); the residual, which "
+        "sees the net torque, allows twice it where a joint sticks or has just reversed",
+    )
 
     friction_coulomb_nm: float | list[float] = Field(
         0.0,
@@ -190,6 +199,7 @@ class WithAllocation(Strict):
             self.allocation_isolation_margin,
             self.allocation_baseline_s,
             self.allocation_observer_gain_per_s,
+            self.allocation_friction_frac,
             _per_joint(self.friction_coulomb_nm),
             _per_joint(self.friction_viscous_nms),
             self.friction_smoothing_rad_s,
@@ -227,6 +237,8 @@ class AllocationSettings:
             (coopmanip.control.fault_observer); also the fused mode's.
         observer_gain_per_s: the fused mode's per-joint momentum residual's gain K [1/s]
             (coopmanip.control.joint_residual).
+        friction_frac: the fused mode's friction allowance: the Coulomb friction a joint may
+            have, as a fraction of its effort limit (:func:`friction_allowance`).
         friction_coulomb_nm / friction_viscous_nms / friction_smoothing_rad_s: the friction
             compensation added to the controller's command before the allocation, c tanh(dq /
             eps) + v dq per joint at the measured rates (one value: every joint).
@@ -242,6 +254,7 @@ class AllocationSettings:
     isolation_margin: float = 3.0
     baseline_s: float = 0.0
     observer_gain_per_s: float = 200.0
+    friction_frac: float = 0.02
     friction_coulomb_nm: tuple[float, ...] = (0.0,)
     friction_viscous_nms: tuple[float, ...] = (0.0,)
     friction_smoothing_rad_s: float = 0.05
@@ -296,6 +309,10 @@ class AllocationSettings:
                 "controller.allocation_observer_gain_per_s",
                 self.observer_gain_per_s,
                 "0 < gain <= 1e4 [1/s]",
+            )
+        if not (np.isfinite(self.friction_frac) and 0 <= self.friction_frac <= 0.2):
+            raise ConfigError(
+                "controller.allocation_friction_frac", self.friction_frac, "0 <= value <= 0.2"
             )
         if not (np.isfinite(self.isolation_margin) and self.isolation_margin >= 1):
             raise ConfigError(
@@ -389,11 +406,11 @@ def internal_torque_map(J, offs, r):
     return D
 
 
-ACONST_HEAD = 11  # the layer's constants before the limits: mode, detect, recover, calibration
+ACONST_HEAD = 12  # the layer's constants before the limits: mode, detect, recover, calibration
 #                 steps, n_sigma, track_s, friction smoothing (0: no compensation), the fault
 #                 estimator's window [steps], isolation margin and baseline [steps], the joint
-#                 residual's gain (AllocatedController.compiled_allocation); after the
-#                 limits: Coulomb (N), viscous (N)
+#                 residual's gain, its friction allowance (AllocatedController.
+#                 compiled_allocation); after the limits: Coulomb (N), viscous (N)
 
 # The actuators' responses the layer chooses among (module docstring): a delay of whole control
 # periods and a first-order lag, every pair of these; index 0 is the ideal actuator.
@@ -485,6 +502,92 @@ RESIDUAL_TRACK_S = 0.2  # fused mode: the time constant of the residual test's o
 #   model's error at the joint, which changes with the configuration: measured on lab arms, the
 #   paper's path, 0.65-1.6 N m on wrist joints within seconds, which 5 s let grow into false
 #   alarms and 0.2 s follows; a fault is a step, outside the band, and teaches nothing)
+STICK_RAD_S = 0.02  # fused mode: below this rate [rad/s] a joint's Coulomb friction is taken as
+#                    sticking (anywhere within +-F). Measured on lab arms (MuJoCo frictionloss,
+#                    the trio's shoulder reversing): the residual moves from -F to +F while the
+#                    rate crosses +-0.015 rad/s; the rate noise is 3e-3 rad/s (theory §12)
+
+
+@njit(cache=True)
+def friction_allowance(slid, limits, dq, frac, dt, allow):
+    """The fused mode's allowance (N,) for Coulomb friction in the residual's test, in place.
+
+    The residual sees the net torque a joint delivers, so a joint's Coulomb friction -F sign(dq)
+    is part of it; the test's tracked offset (time constant RESIDUAL_TRACK_S) holds it while the
+    joint slides one way, and when the joint sticks or reverses the residual moves by up to 2F
+    (measured on the lab arms: 2.5 N m at a Jaco2 shoulder, its F 1.2 N m, a false alarm),
+    which the offset then follows within a few RESIDUAL_TRACK_S. F is bounded by frac x the
+    effort limit; the allowance is 2F while |dq| < STICK_RAD_S and decays as the offset's
+    tracking does, 2F exp(-s / RESIDUAL_TRACK_S), s the time the joint has slid since. slid
+    (N,) keeps s. frac = 0: no allowance (the test as the sensed mode's)."""
+    for j in range(limits.shape[0]):
+        if abs(dq[j]) < STICK_RAD_S:
+            slid[j] = 0.0
+        else:
+            slid[j] += dt
+        allow[j] = 2.0 * frac * limits[j] * math.exp(-slid[j] / RESIDUAL_TRACK_S)
+
+
+STRUCK_MARGIN = 10.0  # fused mode: the second-best single joint must leave this many times the
+#                     squares the best leaves unexplained for one joint to explain an arm's
+#                     residual (struck_arms). Measured (N m^2 ratio, while two or more joints
+#                     are outside their bands): the paper's collision 1.3-3.2 over its first
+#                     6 ms; a dead shoulder on lab arms 56-640 before its bound (its neighbours
+#                     moved by the model's error); the estimator's 3 took the collision for
+#                     joint 1's fault 6 ms into it
+
+
+@njit(cache=True)
+def struck_arms(struck, dev, thr, margin, busy):
+    """Which arms an external force acts on, in place: struck (N,) 1 for each joint of an arm
+    (6 joints each) when two or more of its joints' residual deviations dev (N,) lie outside
+    their thresholds thr (N,) at once, no one joint explains them and no joint of the arm is
+    busy (N,: bounded, isolated or accommodated), until none lies outside (0 then; a
+    collision's residual comes to look more like one joint's as it goes on: the paper's
+    collision, the ratio below from 1.1 at its onset to 10 after 30 ms, as joint 1's grows).
+    A joint fault is one joint's: the residual is per joint, from the
+    measured wrist wrench, so the others stay inside but for the model's error times the
+    accelerations the fault brings; a force on the arm's links acts through J_c^T F on every
+    joint up to the contact (the paper's collision: -130, -90, +29 N m on joints 1-3 within
+    2 ms, measured), which neither test may take for one joint's fault. "Explains" is the
+    load-space estimator's isolation test on the arm's deviations in N m: the best single
+    joint leaves the others' squares unexplained, the second best ``margin`` times that or
+    more (STRUCK_MARGIN; in units of the thresholds, which differ a hundredfold between a
+    joint whose friction allowance is on and one whose is not, the collision looked like one
+    joint's, measured). Why busy: once a joint is bounded, the allocation moves
+    its torque onto its neighbours, whose deviations (the lab arms' lag and model error) then
+    outgrow the bounded joint's own (measured on lab arms, a dead Jaco2 shoulder: the arm
+    struck two periods after each bound, the bound released, the fault found again, every
+    10 ms). A force on a link whose Jacobian has one non-zero row (the first link) is a joint
+    fault to any measurement of the joints."""
+    for a in range(dev.shape[0] // 6):
+        out = 0
+        free = True
+        total = 0.0
+        best = 0.0
+        second = 0.0
+        for j in range(6 * a, 6 * a + 6):
+            e = dev[j] * dev[j]
+            total += e
+            if e > best:
+                second = best
+                best = e
+            elif e > second:
+                second = e
+            if abs(dev[j]) > thr[j]:
+                out += 1
+            if busy[j]:
+                free = False
+        isolated = total - second >= margin * (total - best)
+        was = struck[6 * a] != 0.0
+        if (out >= 2 and free and not isolated) or (out > 0 and was):
+            for j in range(6 * a, 6 * a + 6):
+                struck[j] = 1.0
+        else:
+            for j in range(6 * a, 6 * a + 6):
+                struck[j] = 0.0
+
+
 CONFIRM = 3  # fused mode: periods a joint's residual must show a shortfall (the estimator not
 #             isolating it) before its bound is used (the estimator's own, on the load's motion,
 #             comes first: measured, a bound from the residual one period after the onset moves
@@ -495,22 +598,24 @@ CONFIRM = 3  # fused mode: periods a joint's residual must show a shortfall (the
 def fused_state_size(N):
     """The fused mode's own state: the estimator's capacities (N), the residual test's
     capacities (N), each joint's count of short periods (N; CONFIRM + 1: confirmed) and of
-    periods delivering more than expected (N), the joint the residual accommodates + 1 (0:
-    none), the joint residual (coopmanip.control.joint_residual, sized for 6n = N: 6-DoF
-    arms)."""
-    return 4 * N + 1 + joint_residual_state_size(N, N)
+    periods delivering more than expected (N), the time each joint has slid since it last stuck
+    (N, friction_allowance), whether each joint's arm is struck (N, struck_arms), the joint the
+    residual accommodates + 1 (0: none), the joint residual (coopmanip.control.joint_residual,
+    sized for 6n = N: 6-DoF arms)."""
+    return 6 * N + 1 + joint_residual_state_size(N, N)
 
 
 @njit(cache=True)
 def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b_R, J, dq, h,
                   detect, rate, dt, calib_steps, n_sigma, margin, baseline_steps, gain,
-                  fault):  # fmt: skip
+                  friction_frac, fault):  # fmt: skip
     """The fused mode's step: both estimators on one step's measurements.
 
     The joint residual (coopmanip.control.joint_residual, from the wrist wrenches h (6n,) and B,
     b_R, J, dq) gives each joint's delivered torque, which the sensed mode's test
     (:func:`update_capacity`: calibration of its offset and noise, the candidate actuator
-    responses, the threshold; its offset tracked with RESIDUAL_TRACK_S) reads as a torque
+    responses, the threshold; its offset tracked with RESIDUAL_TRACK_S; the threshold widened by
+    :func:`friction_allowance` where a joint's friction may have moved) reads as a torque
     sensor, with its own capacities; the load-space estimator (:func:`observe_capacity`) runs
     beside it with its own. The estimator decides first: the joint it isolates takes its bound,
     or its accommodation (a torque the joint adds cancelled from the command, the joint at its
@@ -527,19 +632,25 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
     does not test) or the other sign than its command (a bias larger than the command, which the
     estimator holds to a bound the joint delivers the opposite of), in the unfiltered residual
     5/K periods running, is accommodated by the residual (r^ cancelled from its command) until
-    r^ is back inside the threshold. Returns (the joint to accommodate or -1, whether to), as
-    observe_capacity."""
+    r^ is back inside the threshold. An arm with two or more joints outside their bands at once
+    that no one joint explains is taken as struck (:func:`struck_arms`: an external force on
+    its links, not a joint fault) until every one of its joints is back inside: no joint of it
+    is bounded, accommodated or reported then, by either test. Returns (the joint to
+    accommodate or -1, whether to), as observe_capacity."""
     N = capacity.shape[0]
     sens, obs, fused = layer_views(state, N, W)
     cap_o = fused[:N]
     cap_s = fused[N : 2 * N]
     hold = fused[2 * N : 3 * N]
     excess = fused[3 * N : 4 * N]
-    acc = fused[4 * N : 4 * N + 1]
-    jr = fused[4 * N + 1 :]
+    slid = fused[4 * N : 5 * N]
+    struck = fused[5 * N : 6 * N]
+    acc = fused[6 * N : 6 * N + 1]
+    jr = fused[6 * N + 1 :]
     if jr[jr.shape[0] - 1] == 0.0:  # first step: both tests' capacities start at the limits
         cap_o[:] = limits
         cap_s[:] = limits
+    prev = capacity.copy()  # the bounds of the last step
     delivered = np.zeros(N)
     raw = np.zeros(N)
     ok = advance_joint_residual(jr, B, b_R, J, dq, h, sent_prev, dt, gain, delivered, raw)
@@ -550,20 +661,34 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
     if not ok:
         return k, cancel
     before = cap_s.copy()
+    allow = np.empty(N)
+    friction_allowance(slid, limits, dq, friction_frac, dt, allow)
     best = update_capacity(cap_s, limits, sent_prev, delivered, detect, rate, dt, 2, sens,
-                           calib_steps, n_sigma, RESIDUAL_TRACK_S)  # fmt: skip
+                           calib_steps, n_sigma, RESIDUAL_TRACK_S, allow)  # fmt: skip
     off, sig, count, _, pred, _, _ = _sensor_views(sens, N)
     calibrated = count[0] >= calib_steps
     settled = 5.0 / (gain * dt)  # periods for the residual's filter to settle within 1 %
+    if calibrated:
+        busy = np.zeros(N, np.bool_)
+        for j in range(N):
+            busy[j] = prev[j] < limits[j] or j == k or acc[0] == j + 1
+        struck_arms(struck, delivered - off - pred[best], detect + n_sigma * sig + allow,
+                    STRUCK_MARGIN, busy)  # fmt: skip
     mine = -1  # the joint the residual accommodates (a torque added: more than expected)
     for j in range(N):
+        if struck[j] != 0.0:  # an external force on the arm: no joint fault of it is reported
+            hold[j] = 0.0
+            excess[j] = 0.0
+            if acc[0] == j + 1:
+                acc[0] = 0.0
+            continue
         short = cap_s[j] < min(limits[j], before[j] + rate * dt) - 1e-12
         if cap_s[j] >= limits[j]:
             hold[j] = 0.0
         elif hold[j] <= CONFIRM:
             hold[j] = hold[j] + 1.0 if short else 0.0
         r_j = delivered[j] - off[j] - pred[best, j]
-        thr = detect + n_sigma * sig[j]
+        thr = detect + n_sigma * sig[j] + allow[j]
         if acc[0] == j + 1:  # accommodated: until the added torque is back inside the band
             if abs(r_j) <= thr:
                 acc[0] = 0.0
@@ -599,6 +724,12 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
             hold[j] = CONFIRM + 1.0
             capacity[j] = min(cap_o[j], cap_s[j])
             fault[j] = r_j
+    if k >= 0 and struck[k] != 0.0:  # the estimator's joint is on a struck arm: no fault
+        capacity[k] = limits[k]
+        cap_o[k] = limits[k]
+        fault[k] = 0.0
+        release(obs)
+        k, cancel = -1, False
     if k >= 0 and cancel and mine < 0:
         capacity[k] = limits[k]
         return k, cancel
@@ -648,14 +779,15 @@ def _advance_responses(hist, pred, sent_prev, dt):
 
 @njit(cache=True)
 def update_capacity(capacity, limits, sent_prev, sensed, detect, rate, dt, mode, sens,
-                    calib_steps, n_sigma, track_s):  # fmt: skip
+                    calib_steps, n_sigma, track_s, allow):  # fmt: skip
     """Advance the per-joint capacity c (N,) and the layer's sensor state ``sens``
     (sensor_state_size(N): the sensors' offsets o^ and noise s^, the candidate actuator
     responses and their errors) in place (module docstring); return the index of the response
     in use (0: the ideal actuator).
 
     mode 1 (limits): c = limits. mode 2 (sensed): sent_prev (N,) is what the layer sent during
-    the last period, sensed (N,) what the sensors measured over it."""
+    the last period, sensed (N,) what the sensors measured over it; allow (N,) widens each
+    joint's threshold (the fused mode's friction allowance; zeros for torque sensors)."""
     N = capacity.shape[0]
     if mode != 2:
         capacity[:] = limits
@@ -699,7 +831,7 @@ def update_capacity(capacity, limits, sent_prev, sensed, detect, rate, dt, mode,
         for p in range(err.shape[0]):
             if err[p] <= RESPONSE_CONSISTENT * err[best]:
                 short = min(short, abs(pred[p, k]) - delivered)
-        threshold = detect + n_sigma * sig[k]
+        threshold = detect + n_sigma * sig[k] + allow[k]
         if short > threshold:
             capacity[k] = min(delivered, limits[k])
         else:
@@ -896,7 +1028,7 @@ class AllocatedController(Controller):
         head += [float(self.calib_steps), st.n_sigma, st.track_s]
         head += [st.friction_smoothing_rad_s if self.compensates else 0.0]
         head += [float(self.window), st.isolation_margin, float(self.baseline_steps)]
-        head += [st.observer_gain_per_s]
+        head += [st.observer_gain_per_s, st.friction_frac]
         return head, self.capacity, self.sensors
 
     def compiled_friction(self) -> tuple[Array, Array]:
@@ -960,7 +1092,8 @@ class AllocatedController(Controller):
                     self.capacity, self.limits, self.sensors, self.window, A, Mt, bt, s.v_L,
                     sent, q.M, q.B, q.b_R, q.J, s.dq, s.h_sensed, st.detect_nm,
                     st.recover_nm_per_s, self.control_period_s, self.calib_steps, st.n_sigma,
-                    st.isolation_margin, self.baseline_steps, st.observer_gain_per_s, fault,
+                    st.isolation_margin, self.baseline_steps, st.observer_gain_per_s,
+                    st.friction_frac, fault,
                 )  # fmt: skip
             if cancel:  # accommodation: the added torque cancelled, within the joint's limit
                 tau_in[k] = accommodate(tau_in[k], fault[k], self.limits[k])
@@ -977,7 +1110,7 @@ class AllocatedController(Controller):
                     self.capacity, self.limits, self.sent_prev, s.tau_sensed,
                     st.detect_nm, st.recover_nm_per_s, self.control_period_s, mode,
                     layer_views(self.sensors, N, self.window)[0], self.calib_steps, st.n_sigma,
-                    st.track_s,
+                    st.track_s, np.zeros(N),
                 )  # fmt: skip
         elif mode == 1:
             self.capacity[:] = self.limits
@@ -1005,7 +1138,7 @@ class AllocatedController(Controller):
 
 # The compiled loop's view of "no layer": mode 0 with the ACONST_HEAD layout's neutral values (a
 # window of 1 sample, which the state's layout needs).
-NO_LAYER_HEAD = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0]
+NO_LAYER_HEAD = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0]
 
 
 def compiled_layer(

@@ -420,7 +420,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     if mode == 2 and astate[2 * N] > 0:
         update_capacity(
             cap, limits, astate[N : 2 * N], sensed, aconst[1], aconst[2], Tc, 2,
-            layer_views(layer, N, W)[0], aconst[3], aconst[4], aconst[5],
+            layer_views(layer, N, W)[0], aconst[3], aconst[4], aconst[5], np.zeros(N),
         )  # fmt: skip
     elif mode == 3 or mode == 4:  # the fault estimator on the load's motion (fault_observer)
         M = np.zeros((6, 6))
@@ -445,7 +445,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
             kf, cancel = fuse_capacity(
                 cap, limits, layer, W, A, Mt, bt, v_L, astate[N : 2 * N], M, B, b_R, J, dq, h,
                 aconst[1], aconst[2], Tc, aconst[3], aconst[4], aconst[8], aconst[9],
-                aconst[10], row[o : o + N],
+                aconst[10], aconst[11], row[o : o + N],
             )  # fmt: skip
         if cancel:  # accommodation (coopmanip.control.allocation.accommodate)
             tau[kf] = accommodate(tau[kf], row[o + kf], limits[kf])  # (tau_cmd logged: without)
