@@ -12,9 +12,12 @@ import numpy as np
 import pytest
 
 from coopmanip.control.allocation import (
+    FRICTION_LEARN_MARGIN,
+    FRICTION_LEARN_S,
     RESIDUAL_TRACK_S,
     STICK_RAD_S,
     friction_allowance,
+    learn_friction,
     struck_arms,
 )
 from coopmanip.control.joint_residual import (
@@ -221,23 +224,68 @@ def test_on_lab_arms_the_residual_raises_no_false_alarm():
 
 
 def test_the_friction_allowance_is_twice_the_coulomb_bound_while_stuck_then_decays():
-    """friction_allowance: 2 frac limit while |dq| < STICK_RAD_S (Coulomb friction anywhere in
-    +-F), then 2 F exp(-s / RESIDUAL_TRACK_S) after s of sliding (as the offset's tracking
-    follows the step), to 1e-12; back to 2 F the period a joint sticks again; 0 with frac 0."""
+    """friction_allowance before anything is learned: 2 frac limit while |dq| < STICK_RAD_S
+    (Coulomb friction anywhere in +-F), then 2 F exp(-s / RESIDUAL_TRACK_S) after s of sliding
+    (as the offset's tracking follows the step), to 1e-12; back to 2 F the period a joint sticks
+    again; 0 with frac 0."""
     limits = np.array([40.0, 80.0, 20.0])
-    slid, allow, dt = np.zeros(3), np.full(3, np.nan), 1e-3
+    fric, allow, dt = np.zeros(9), np.full(3, np.nan), 1e-3
+    fric[6:] = -1.0  # nothing learned
     stuck = np.array([0.0, 0.5 * STICK_RAD_S, -0.5 * STICK_RAD_S])
-    friction_allowance(slid, limits, stuck, 0.02, dt, allow)
+    friction_allowance(fric, limits, stuck, 0.02, dt, allow)
     np.testing.assert_allclose(allow, 2 * 0.02 * limits, rtol=1e-12)
     moving = np.array([0.3, -2.0 * STICK_RAD_S, 0.0])
     for _ in range(100):
-        friction_allowance(slid, limits, moving, 0.02, dt, allow)
+        friction_allowance(fric, limits, moving, 0.02, dt, allow)
     decay = math.exp(-100 * dt / RESIDUAL_TRACK_S)
     np.testing.assert_allclose(allow, 2 * 0.02 * limits * [decay, decay, 1.0], rtol=1e-12)
-    friction_allowance(slid, limits, stuck, 0.02, dt, allow)
+    friction_allowance(fric, limits, stuck, 0.02, dt, allow)
     np.testing.assert_allclose(allow, 2 * 0.02 * limits, rtol=1e-12)
-    friction_allowance(slid, limits, moving, 0.0, dt, allow)
+    friction_allowance(fric, limits, moving, 0.0, dt, allow)
     assert np.abs(allow).max() == 0.0
+
+
+def test_the_friction_allowance_learns_each_joints_friction_from_a_healthy_cycle():
+    """learn_friction over one stick's cycle (stuck, then FRICTION_LEARN_S of sliding): the
+    allowance becomes FRICTION_LEARN_MARGIN x the largest deviation seen (joint 0: 0.05 N m,
+    an exact arm's), capped by the prior (joint 1: 9 N m seen, the prior 2 x 0.02 x 80); a
+    joint that was not healthy during its cycle (joint 2) learns nothing and keeps the prior."""
+    limits = np.array([40.0, 80.0, 20.0])
+    fric, allow, dt = np.zeros(9), np.zeros(3), 1e-3
+    fric[3:6] = -1.0  # no cycle watched before the first stick
+    fric[6:] = -1.0
+    dq_stuck, dq_moving = np.zeros(3), np.full(3, 0.3)
+    friction_allowance(fric, limits, dq_moving, 0.02, dt, allow)
+    friction_allowance(fric, limits, dq_stuck, 0.02, dt, allow)  # a stick: its cycle starts
+    healthy = np.array([True, True, False])
+    learn_friction(fric, np.array([0.05, 9.0, 0.01]), healthy, dt)
+    steps = int(round(FRICTION_LEARN_S / dt)) + 1
+    for _ in range(steps):
+        friction_allowance(fric, limits, dq_moving, 0.02, dt, allow)
+        learn_friction(fric, np.array([0.01, 0.01, 0.01]), np.ones(3, bool), dt)
+    friction_allowance(fric, limits, dq_stuck, 0.02, dt, allow)
+    np.testing.assert_allclose(
+        allow, [FRICTION_LEARN_MARGIN * 0.05, 2 * 0.02 * 80.0, 2 * 0.02 * 20.0], rtol=1e-12
+    )
+
+
+def test_on_exact_arms_the_learned_allowance_keeps_a_bias_at_a_reversal_on_its_joint():
+    """The paper's team on exact arms, fused: a -3.41 N m bias on arm 1's shoulder from 3.570 s
+    (the campaign's draw 91), where that joint sticks. The allowance learned over the earlier
+    cycles is ~0 (no friction), so the residual finds the bias on its joint within 30 ms and
+    nothing else is reported; the load within 0.15 mm RMS from the onset (0.09, measured).
+    With the prior's 2 x 0.02 x 80 N m kept (nothing learned) the residual missed it and the
+    load-space estimator named joints 5, 1 and 3 instead, 0.2 mm, measured."""
+    log, m = _run(
+        ["controller={kind: rigid_chain, allocation: fused}", SENSORS, "duration_s=4.2",
+         "windows={during: {t0: 3.570, t1: 4.2}}",
+         "disturbances=[{kind: torque_bias, arm: 0, joint: 1, bias_nm: -3.4064918, "
+         "t_start_s: 3.5703947, t_end_s: 4.2}]"],
+    )  # fmt: skip
+    det = m["fault_detections"]
+    assert [d["joint"] for d in det] == [1]
+    assert det[0]["t_s"] <= 3.5703947 + 0.030
+    assert m["windows"]["during"]["rms_pos_error_m"] <= 1.5e-4
 
 
 def test_an_arm_is_struck_when_two_of_its_joints_leave_their_bands_unexplained():

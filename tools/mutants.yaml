@@ -317,14 +317,20 @@
   kind: dropped term
   why: the fused residual's test without the friction allowance (a lab arm's Coulomb friction at a rate reversal taken for a fault)
   edits:
-    - {file: control/allocation.py, old: "allow[j] = 2.0 * frac * limits[j]", new: "allow[j] = 0.0 * frac * limits[j]"}
+    - {file: control/allocation.py, old: "a = 2.0 * frac * limits[j]", new: "a = 0.0 * frac * limits[j]"}
   tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_rate_reversal_is_no_fault"]
 - id: fused-allowance-no-decay
   kind: dropped term
   why: the friction allowance kept at 2F while the joint slides (the offset's tracking not followed)
   edits:
-    - {file: control/allocation.py, old: "* math.exp(-slid[j] / RESIDUAL_TRACK_S)", new: "* 1.0"}
+    - {file: control/allocation.py, old: "allow[j] = a * math.exp(-slid[j] / RESIDUAL_TRACK_S)", new: "allow[j] = a"}
   tests: ["tests/test_joint_residual.py::test_the_friction_allowance_is_twice_the_coulomb_bound_while_stuck_then_decays"]
+- id: fused-friction-not-learned
+  kind: dropped rule
+  why: the friction allowance never learned (the prior's 2F kept on arms without friction)
+  edits:
+    - {file: control/allocation.py, old: "learned[j] = max(learned[j], FRICTION_LEARN_MARGIN * peak[j])", new: "learned[j] = -1.0"}
+  tests: ["tests/test_joint_residual.py::test_on_exact_arms_the_learned_allowance_keeps_a_bias_at_a_reversal_on_its_joint"]
 - id: fused-struck-ignored
   kind: dropped rule
   why: an arm whose joints leave their bands together (a collision) is never taken as struck

@@ -508,24 +508,66 @@ STICK_RAD_S = 0.02  # fused mode: below this rate [rad/s] a joint's Coulomb fric
 #                    rate crosses +-0.015 rad/s; the rate noise is 3e-3 rad/s (theory §12)
 
 
+FRICTION_LEARN_S = 3 * RESIDUAL_TRACK_S  # fused mode: a stick's cycle ends this long after the
+#                   joint slides again (the allowance then down to 5 %)
+FRICTION_LEARN_MARGIN = 2.0  # the learned allowance: this many times the largest deviation a
+#                   healthy joint's residual showed over a stick's cycle (a stop without a
+#                   reversal moves it by less than 2F)
+
+
 @njit(cache=True)
-def friction_allowance(slid, limits, dq, frac, dt, allow):
+def friction_allowance(fric, limits, dq, frac, dt, allow):
     """The fused mode's allowance (N,) for Coulomb friction in the residual's test, in place.
 
     The residual sees the net torque a joint delivers, so a joint's Coulomb friction -F sign(dq)
     is part of it; the test's tracked offset (time constant RESIDUAL_TRACK_S) holds it while the
     joint slides one way, and when the joint sticks or reverses the residual moves by up to 2F
     (measured on the lab arms: 2.5 N m at a Jaco2 shoulder, its F 1.2 N m, a false alarm),
-    which the offset then follows within a few RESIDUAL_TRACK_S. F is bounded by frac x the
-    effort limit; the allowance is 2F while |dq| < STICK_RAD_S and decays as the offset's
-    tracking does, 2F exp(-s / RESIDUAL_TRACK_S), s the time the joint has slid since. slid
-    (N,) keeps s. frac = 0: no allowance (the test as the sensed mode's)."""
-    for j in range(limits.shape[0]):
+    which the offset then follows within a few RESIDUAL_TRACK_S. The allowance is A while
+    |dq| < STICK_RAD_S and decays as the offset's tracking does, A exp(-s / RESIDUAL_TRACK_S),
+    s the time the joint has slid since. A = 2F with F bounded by frac x the effort limit
+    until :func:`learn_friction` has seen one stick's cycle of the joint healthy, then the
+    smaller of that and what it learned (on exact arms ~0: the prior's 2F would hide a bias of
+    a few N m at a reversal, measured). fric (3N): s, the cycle's largest deviation (-1: no
+    cycle being watched), the learned allowance (-1: none yet). frac = 0: no allowance."""
+    N = limits.shape[0]
+    slid = fric[:N]
+    peak = fric[N : 2 * N]
+    learned = fric[2 * N : 3 * N]
+    for j in range(N):
         if abs(dq[j]) < STICK_RAD_S:
+            if slid[j] > 0.0 and peak[j] < 0.0:
+                peak[j] = 0.0  # a new stick: watch its cycle
             slid[j] = 0.0
         else:
             slid[j] += dt
-        allow[j] = 2.0 * frac * limits[j] * math.exp(-slid[j] / RESIDUAL_TRACK_S)
+        a = 2.0 * frac * limits[j]
+        if learned[j] >= 0.0:
+            a = min(a, learned[j])
+        allow[j] = a * math.exp(-slid[j] / RESIDUAL_TRACK_S)
+
+
+@njit(cache=True)
+def learn_friction(fric, dev, healthy, dt):
+    """Learn each joint's friction allowance (friction_allowance's fric, in place) from its
+    residual's deviations dev (N,) over a stick's cycle (from the stick to FRICTION_LEARN_S of
+    sliding after it): FRICTION_LEARN_MARGIN x the largest |dev|, the largest over the cycles
+    seen. A cycle in which the joint is not healthy (N,: calibrated, at its limit, not held,
+    isolated or struck) teaches nothing (a fault must not teach the allowance)."""
+    N = dev.shape[0]
+    slid = fric[:N]
+    peak = fric[N : 2 * N]
+    learned = fric[2 * N : 3 * N]
+    for j in range(N):
+        if peak[j] < 0.0:
+            continue
+        if not healthy[j]:
+            peak[j] = -1.0
+        elif slid[j] < FRICTION_LEARN_S:
+            peak[j] = max(peak[j], abs(dev[j]))
+        else:
+            learned[j] = max(learned[j], FRICTION_LEARN_MARGIN * peak[j])
+            peak[j] = -1.0
 
 
 STRUCK_MARGIN = 10.0  # fused mode: the second-best single joint must leave this many times the
@@ -598,11 +640,11 @@ CONFIRM = 3  # fused mode: periods a joint's residual must show a shortfall (the
 def fused_state_size(N):
     """The fused mode's own state: the estimator's capacities (N), the residual test's
     capacities (N), each joint's count of short periods (N; CONFIRM + 1: confirmed) and of
-    periods delivering more than expected (N), the time each joint has slid since it last stuck
-    (N, friction_allowance), whether each joint's arm is struck (N, struck_arms), the joint the
+    periods delivering more than expected (N), the friction allowance's state (3N,
+    friction_allowance), whether each joint's arm is struck (N, struck_arms), the joint the
     residual accommodates + 1 (0: none), the joint residual (coopmanip.control.joint_residual,
     sized for 6n = N: 6-DoF arms)."""
-    return 6 * N + 1 + joint_residual_state_size(N, N)
+    return 8 * N + 1 + joint_residual_state_size(N, N)
 
 
 @njit(cache=True)
@@ -643,13 +685,14 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
     cap_s = fused[N : 2 * N]
     hold = fused[2 * N : 3 * N]
     excess = fused[3 * N : 4 * N]
-    slid = fused[4 * N : 5 * N]
-    struck = fused[5 * N : 6 * N]
-    acc = fused[6 * N : 6 * N + 1]
-    jr = fused[6 * N + 1 :]
+    fric = fused[4 * N : 7 * N]
+    struck = fused[7 * N : 8 * N]
+    acc = fused[8 * N : 8 * N + 1]
+    jr = fused[8 * N + 1 :]
     if jr[jr.shape[0] - 1] == 0.0:  # first step: both tests' capacities start at the limits
         cap_o[:] = limits
         cap_s[:] = limits
+        fric[2 * N : 3 * N] = -1.0  # (no friction learned yet; the start, at rest, is a stick)
     prev = capacity.copy()  # the bounds of the last step
     delivered = np.zeros(N)
     raw = np.zeros(N)
@@ -662,7 +705,7 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
         return k, cancel
     before = cap_s.copy()
     allow = np.empty(N)
-    friction_allowance(slid, limits, dq, friction_frac, dt, allow)
+    friction_allowance(fric, limits, dq, friction_frac, dt, allow)
     best = update_capacity(cap_s, limits, sent_prev, delivered, detect, rate, dt, 2, sens,
                            calib_steps, n_sigma, RESIDUAL_TRACK_S, allow)  # fmt: skip
     off, sig, count, _, pred, _, _ = _sensor_views(sens, N)
@@ -730,6 +773,12 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
         fault[k] = 0.0
         release(obs)
         k, cancel = -1, False
+    healthy = np.zeros(N, np.bool_)
+    for j in range(N):
+        healthy[j] = (calibrated and cap_s[j] >= limits[j] and capacity[j] >= limits[j]
+                      and hold[j] == 0.0 and excess[j] == 0.0 and struck[j] == 0.0 and j != k
+                      and j != mine)  # fmt: skip
+    learn_friction(fric, delivered - off - pred[best], healthy, dt)
     if k >= 0 and cancel and mine < 0:
         capacity[k] = limits[k]
         return k, cancel
