@@ -300,7 +300,7 @@
   why: the residual's offset tracked as slowly as a torque sensor's drift (5 s)
   edits:
     - {file: control/allocation.py, old: "RESIDUAL_TRACK_S = 0.2  #", new: "RESIDUAL_TRACK_S = 5.0  #"}
-  tests: ["tests/test_joint_residual.py::test_on_lab_arms_the_residual_raises_no_false_alarm"]
+  tests: ["tests/test_joint_residual.py::test_on_lab_arms_the_residual_raises_no_false_alarm", "tests/test_joint_residual.py::test_on_lab_arms_a_dead_joint_is_found_by_the_residual", "tests/test_joint_residual.py::test_on_lab_arms_a_rate_reversal_is_no_fault"]
 - id: fused-no-confirm
   kind: dropped rule
   why: the fused mode never uses the residual's own bound (the estimator alone, as observed)
