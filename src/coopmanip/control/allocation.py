@@ -711,12 +711,13 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
     off, sig, count, _, pred, _, _ = _sensor_views(sens, N)
     calibrated = count[0] >= calib_steps
     settled = 5.0 / (gain * dt)  # periods for the residual's filter to settle within 1 %
+    dev = delivered - off - pred[best]  # each joint's deviation from what it was expected to
+    band = detect + n_sigma * sig + allow  # and the test's threshold
     if calibrated:
         busy = np.zeros(N, np.bool_)
         for j in range(N):
             busy[j] = prev[j] < limits[j] or j == k or acc[0] == j + 1
-        struck_arms(struck, delivered - off - pred[best], detect + n_sigma * sig + allow,
-                    STRUCK_MARGIN, busy)  # fmt: skip
+        struck_arms(struck, dev, band, STRUCK_MARGIN, busy)
     mine = -1  # the joint the residual accommodates (a torque added: more than expected)
     for j in range(N):
         if struck[j] != 0.0:  # an external force on the arm: no joint fault of it is reported
@@ -730,8 +731,8 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
             hold[j] = 0.0
         elif hold[j] <= CONFIRM:
             hold[j] = hold[j] + 1.0 if short else 0.0
-        r_j = delivered[j] - off[j] - pred[best, j]
-        thr = detect + n_sigma * sig[j] + allow[j]
+        r_j = dev[j]
+        thr = band[j]
         if acc[0] == j + 1:  # accommodated: until the added torque is back inside the band
             if abs(r_j) <= thr:
                 acc[0] = 0.0
@@ -778,7 +779,7 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
         healthy[j] = (calibrated and cap_s[j] >= limits[j] and capacity[j] >= limits[j]
                       and hold[j] == 0.0 and excess[j] == 0.0 and struck[j] == 0.0 and j != k
                       and j != mine)  # fmt: skip
-    learn_friction(fric, delivered - off - pred[best], healthy, dt)
+    learn_friction(fric, dev, healthy, dt)
     if k >= 0 and cancel and mine < 0:
         capacity[k] = limits[k]
         return k, cancel
