@@ -258,11 +258,11 @@ def test_the_friction_allowance_learns_each_joints_friction_from_a_healthy_cycle
     friction_allowance(fric, limits, dq_moving, 0.02, dt, allow)
     friction_allowance(fric, limits, dq_stuck, 0.02, dt, allow)  # a stick: its cycle starts
     healthy = np.array([True, True, False])
-    learn_friction(fric, np.array([0.05, 9.0, 0.01]), healthy, dt)
+    learn_friction(fric, np.array([0.05, 9.0, 0.01]), healthy)
     steps = int(round(FRICTION_LEARN_S / dt)) + 1
     for _ in range(steps):
         friction_allowance(fric, limits, dq_moving, 0.02, dt, allow)
-        learn_friction(fric, np.array([0.01, 0.01, 0.01]), np.ones(3, bool), dt)
+        learn_friction(fric, np.array([0.01, 0.01, 0.01]), np.ones(3, bool))
     friction_allowance(fric, limits, dq_stuck, 0.02, dt, allow)
     np.testing.assert_allclose(
         allow, [FRICTION_LEARN_MARGIN * 0.05, 2 * 0.02 * 80.0, 2 * 0.02 * 20.0], rtol=1e-12

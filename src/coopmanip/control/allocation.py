@@ -548,7 +548,7 @@ def friction_allowance(fric, limits, dq, frac, dt, allow):
 
 
 @njit(cache=True)
-def learn_friction(fric, dev, healthy, dt):
+def learn_friction(fric, dev, healthy):
     """Learn each joint's friction allowance (friction_allowance's fric, in place) from its
     residual's deviations dev (N,) over a stick's cycle (from the stick to FRICTION_LEARN_S of
     sliding after it): FRICTION_LEARN_MARGIN x the largest |dev|, the largest over the cycles
@@ -779,7 +779,7 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
         healthy[j] = (calibrated and cap_s[j] >= limits[j] and capacity[j] >= limits[j]
                       and hold[j] == 0.0 and excess[j] == 0.0 and struck[j] == 0.0 and j != k
                       and j != mine)  # fmt: skip
-    learn_friction(fric, dev, healthy, dt)
+    learn_friction(fric, dev, healthy)
     if k >= 0 and cancel and mine < 0:
         capacity[k] = limits[k]
         return k, cancel
