@@ -190,10 +190,10 @@ def test_torque_rules_equal_the_apply_chain(paper):
 
 @pytest.mark.parametrize("case", ["a", "b"])
 def test_packed_constants_round_trip(paper, case):
-    """The loop's constants (team, plant) and the controller's own (its CompiledLaw, packed by
-    its layout) read back as they went in; a wrong field is an exception, not a silent shift."""
-    from coopmanip.control.base import LayoutError
-    from coopmanip.control.layouts import case_a_layout, case_b_layout
+    """The loop's constants (team, plant) read back as they went in; the controller's own
+    travel as its named record (CompiledLaw.params), each field what the controller holds, and
+    a field of the wrong size is an exception naming it, not a silent shift."""
+    from coopmanip.control.compiled_law import KernelError, f64
 
     tm = paper.model
     ref = Sinusoid.create(np.r_[paper.spec.load_position0_m, 0, 0, 0], 0.05, 5.0)
@@ -212,51 +212,71 @@ def test_packed_constants_round_trip(paper, case):
     np.testing.assert_array_equal(sites, mv_.load_sites)
     assert fp[3] == 0.002
     S, U = c.integral_size, 6 * 2 + tm.N
-    law = c.compiled_law()
-    assert list(ip[:8]) == [2, tm.N, S, U, case == "b", 1, case == "b", law.fp.size]
-    assert ip[17] == law.ip.size
-    assert list(ip[8:14]) == list(mv_.index)
-    layout = case_a_layout(S, U) if case == "a" else case_b_layout(tm.N, U)
-    got = layout.unpack(law.fp, law.ip)
-    np.testing.assert_array_equal(got["K_I"], c.case.K_I)
-    np.testing.assert_array_equal(got["K_D"], c.case.K_D)
-    np.testing.assert_array_equal(got["gamma"], c.gamma_d_eff)
-    np.testing.assert_array_equal(got["sigma"], c.sigma)
-    assert got["adaptive"] == 1
+    assert list(ip[:6]) == [2, tm.N, S, U, case == "b", 1]
+    assert list(ip[6:12]) == list(mv_.index)
+    got = c.compiled_law().params
+    np.testing.assert_array_equal(got.K_I, c.case.K_I)
+    np.testing.assert_array_equal(got.K_D, c.case.K_D)
+    np.testing.assert_array_equal(got.gamma, c.gamma_d_eff)
+    np.testing.assert_array_equal(got.sigma, c.sigma)
+    assert got.adaptive is True
     if case == "a":
-        assert got["k_null"][0] == 2.5
+        assert got.k_null == 2.5 and got.K_P.shape == (S,)
     else:
-        np.testing.assert_array_equal(got["G7"], c.case.gains.G7)
-    with pytest.raises(LayoutError, match="K_P"):
-        layout.pack(**{**got, "K_P": np.zeros(S + 1)})
-    with pytest.raises(LayoutError, match="unknown fields"):
-        layout.pack(**got, extra=1.0)
+        np.testing.assert_array_equal(got.G7, c.case.gains.G7)
+    with pytest.raises(KernelError, match="K_P has 13 values, the record wants 12"):
+        f64(np.zeros(13), 12, "K_P")
 
 
-def test_a_law_code_without_a_kernel_is_refused_by_name(paper):
-    """A controller whose compiled form names a law law_step does not have is an error naming
-    the controller and its code, never another law: pack_parameters refuses it, and law_step
-    itself answers such a code with a non-finite command (which the loop stops on)."""
-    from coopmanip.control.base import CompiledLaw
-    from coopmanip.control.laws import law_step
+def test_the_loop_runs_the_kernel_its_controller_hands_it(paper):
+    """The compiled loop knows no law: it runs the kernel bound to the controller's parameter
+    record. A record class belongs to one kernel (binding it to another is an error naming the
+    controller and both kernels), a kernel must be compiled, a record bound to no kernel does
+    not compile, and a controller handing a kernel of its own gets that kernel run."""
+    from typing import NamedTuple
+
+    from numba import njit
+    from numba.core.errors import TypingError
+
+    from coopmanip.control.compiled_law import CompiledLaw, KernelError, law_kernel
+    from coopmanip.control.controller import CaseAParams, case_b_law
 
     tm = paper.model
     ref = Sinusoid.create(np.r_[paper.spec.load_position0_m, 0, 0, 0], 0.05, 5.0)
     c = AdaptiveController(tm, "a", ref)
     law = c.compiled_law()
-    c.compiled_law = lambda: CompiledLaw(99, law.fp, law.ip)
-    plant = MujocoPlant(tm, paper.q0)
-    with pytest.raises(ConfigError, match=r"compiled law code 99.*0 case A"):
-        run_closed_loop(plant, c, 0.01, 0.001, [], loop="compiled")
-    q = tm.update(random_state(paper, np.random.default_rng(5)))
-    z6 = np.zeros(6)
-    out = law_step(
-        99, law.fp, law.ip, tm.arm_offsets, tm.mass_kg, 9.81, tm.r_b, q.R_L, q.T, np.eye(3),
-        np.zeros((3, 3)), z6[:3], q.I_w, q.b_L, q.G, q.G_pinv, q.J, q.dJ, q.B, q.b_R, q.r,
-        q.p, z6[:3].copy(), z6[:3].copy(), z6, np.zeros(tm.N), np.zeros(tm.N), tm.q_nominal,
-        z6, z6, z6, np.zeros(c.integral_size), np.zeros(c.estimate_size),
-    )  # fmt: skip
-    assert out[0].shape == (6 * tm.n + tm.N,) and np.isnan(out[0]).all()
+    assert isinstance(law.params, CaseAParams)
+    with pytest.raises(
+        KernelError, match=r"mine: the record CaseAParams .*case_a_law, not .*case_b_law"
+    ):
+        CompiledLaw(case_b_law, law.params, "mine")
+    with pytest.raises(KernelError, match="mine: .* is not an njit function"):
+        CompiledLaw(law.kernel.py_func, law.params, "mine")
+
+    class Unbound(NamedTuple):
+        gain: float
+
+    @njit
+    def call(P):
+        z = np.zeros(3)
+        return law_kernel(None, z, z, z, z, z, P)
+
+    with pytest.raises(TypingError, match="no compiled kernel is bound to the parameter record"):
+        call(Unbound(1.0))
+
+    class Halted(NamedTuple):
+        scale: float
+
+    @njit(cache=False)
+    def halted_law(m, xr, dxr, ddxr, e_I, u_hat, P):  # noqa: N803
+        u = np.full(6 * (m.offs.shape[0] - 1) + m.dq.shape[0], P.scale)
+        z = np.zeros(6)
+        return u, np.zeros(u_hat.shape[0]), z, z, z, z, np.zeros(u_hat.shape[0])
+
+    c.compiled_law = lambda: CompiledLaw(halted_law, Halted(np.nan), "mine")
+    log = run_closed_loop(MujocoPlant(tm, paper.q0), c, 0.01, 0.001, [], loop="compiled",
+                          stop_on_divergence=False)  # fmt: skip
+    assert log.meta["diverged"] and log.meta["loop"] == "compiled"
 
 
 def test_reference_table_equals_calls():

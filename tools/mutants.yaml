@@ -418,15 +418,21 @@
   edits:
     - {file: analysis/feasibility.py, old: "        bounds[dead] = (0.0, 0.0)\n", new: "        bounds[dead] = (None, None)\n"}
   tests: ["tests/test_feasibility.py::test_the_lp_verdict_is_the_allocation_qps"]
-- id: unknown-law-code-accepted
+- id: kernel-rebinding-accepted
   kind: dropped rule
-  why: a compiled law code law_step has no branch for is packed and run (it then ends as a non-finite command, not an error naming the controller)
+  why: a parameter record already bound to one law's kernel is silently bound to another (the loop would then run whichever kernel was bound first)
   edits:
-    - {file: sim/compiled.py, old: "    if law.code not in LAW_CODES:\n", new: "    if False:\n"}
-  tests: ["tests/test_compiled.py::test_a_law_code_without_a_kernel_is_refused_by_name"]
-- id: unknown-law-code-runs-case-a
+    - {file: control/compiled_law.py, old: "    if bound is not kernel:\n", new: "    if False:\n"}
+  tests: ["tests/test_compiled.py::test_the_loop_runs_the_kernel_its_controller_hands_it"]
+- id: unbound-record-runs-a-kernel
   kind: dropped rule
-  why: law_step's last branch runs case A for any code it does not know (the old fall-through)
+  why: a record bound to no kernel compiles to the first kernel bound (the old silent fall-through, by type instead of by code)
   edits:
-    - {file: control/laws.py, old: "    if code != LAW_CASE_A:  # no such law", new: "    if False:  # no such law"}
-  tests: ["tests/test_compiled.py::test_a_law_code_without_a_kernel_is_refused_by_name"]
+    - {file: control/compiled_law.py, old: "    kernel = _KERNELS.get(getattr(P, \"instance_class\", type(None)))\n", new: "    kernel = _KERNELS.get(getattr(P, \"instance_class\", type(None))) or next(iter(_KERNELS.values()))\n"}
+  tests: ["tests/test_compiled.py::test_the_loop_runs_the_kernel_its_controller_hands_it"]
+- id: pd-damping-sign
+  kind: sign
+  why: the joint-space PD's compiled form damps with the wrong sign (its readable form right)
+  edits:
+    - {file: control/pd/kernel.py, old: "P.kd[a + j] * (dq_r[j] - dq[a + j])", new: "P.kd[a + j] * (dq[a + j] - dq_r[j])"}
+  tests: ["tests/test_compiled_laws.py::test_every_compiled_law_equals_its_controller"]

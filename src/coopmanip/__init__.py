@@ -75,10 +75,17 @@ __version__ = "0.2.0"
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
         value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'coopmanip' has no attribute {name!r}")
+    else:  # what a controller kind's package exports (coopmanip.control.registry)
+        from .control.registry import kind_exports
+
+        if name not in kind_exports():
+            raise AttributeError(f"module 'coopmanip' has no attribute {name!r}")
+        value = kind_exports()[name]
+    globals()[name] = value
+    return value
 
 
 def __dir__() -> list[str]:
-    return sorted(__all__)
+    from .control.registry import kind_exports
+
+    return sorted({*__all__, *kind_exports()})

@@ -72,7 +72,8 @@ from ..geometry import Array
 from ..linalg import consistent_inverse, mm, mv
 from ..model.rigid_chain import internal_wrench_basis, rigid_chain_terms
 from ..model.team import TeamModel, TeamQuantities, TeamState
-from .base import CompiledLaw, Controller, ControllerInternal
+from .base import Controller, ControllerInternal
+from .compiled_law import CompiledLaw
 from .fault_observer import (
     load_weights,
     observe_faults,

@@ -5,90 +5,20 @@ A :class:`Controller` maps a measurement (:class:`~coopmanip.model.team.TeamStat
 time to a :class:`~coopmanip.control.controller.Command`, and declares what the loop needs to
 know of it: the sizes of its internal state (integral e_I and estimate u^), whether it integrates
 its error, whether its Lyapunov terms include |dgamma|^2/2, and, if it has one, its compiled
-form (:class:`CompiledLaw`: the code of its kernel in :mod:`coopmanip.control.laws` and its own
-parameters packed by a :class:`PackedLayout`). The loops, Python or compiled, use nothing else:
+form (:class:`~coopmanip.control.compiled_law.CompiledLaw`: its kernel and its own parameters
+as a named record). The loops, Python or compiled, use nothing else:
 no loop reads a controller's gains or settings.
 """
 
 from __future__ import annotations
 
 import abc
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-import numpy as np
-
-from ..errors import CoopmanipError
 from ..geometry import Array
 from ..model.team import TeamModel, TeamQuantities, TeamState
-
-
-class LayoutError(CoopmanipError, ValueError):
-    """Values that do not fit a PackedLayout (a missing, unknown or wrongly sized field)."""
-
-
-class PackedLayout:
-    """Named float fields of fixed sizes packed into one float array, plus named int scalars.
-
-    The compiled side reads field i of the floats as ``fp[ip[1 + i] : ip[2 + i]]`` and int j
-    as ``ip[2 + nf + j]`` (nf = number of float fields): :func:`coopmanip.control.laws.ffield`
-    and ``ifield``. The packed ints start with nf and the nf + 1 offsets, so the arrays describe
-    themselves; :meth:`pack` checks every name and size with exceptions.
-
-    Args:
-        floats: (name, size) of each float field, in order.
-        ints: names of the int scalars, in order.
-    """
-
-    def __init__(self, floats: Sequence[tuple[str, int]], ints: Sequence[str] = ()) -> None:
-        self.floats = tuple((str(k), int(v)) for k, v in floats)
-        self.ints = tuple(str(k) for k in ints)
-        names = [k for k, _ in self.floats] + list(self.ints)
-        if len(set(names)) != len(names):
-            raise LayoutError(f"duplicate field names in {names}")
-        sizes = [v for _, v in self.floats]
-        self.offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
-
-    def pack(self, **values: Any) -> tuple[Array, Any]:
-        """(fp, ip) from every field by name; LayoutError on a missing, unknown or wrongly sized
-        one."""
-        want = {k for k, _ in self.floats} | set(self.ints)
-        missing, extra = want - set(values), set(values) - want
-        if missing or extra:
-            raise LayoutError(f"missing fields {sorted(missing)}, unknown fields {sorted(extra)}")
-        parts = []
-        for name, size in self.floats:
-            a = np.atleast_1d(np.asarray(values[name], float)).ravel()
-            if a.size != size:
-                raise LayoutError(f"field {name!r} has {a.size} values, the layout wants {size}")
-            parts.append(a)
-        fp = np.concatenate(parts) if parts else np.zeros(0)
-        head = [len(self.floats), *self.offsets.tolist()]
-        ip = np.array(head + [int(values[k]) for k in self.ints], np.int64)
-        return fp, ip
-
-    def unpack(self, fp: Array, ip: Array) -> dict[str, Any]:
-        """The fields by name (the Python-side reading, for tests and inspection)."""
-        nf = int(ip[0])
-        if nf != len(self.floats) or fp.size != int(self.offsets[-1]):
-            raise LayoutError(f"arrays of {nf} fields / {fp.size} floats do not fit this layout")
-        out: dict[str, Any] = {}
-        for i, (name, _) in enumerate(self.floats):
-            out[name] = fp[int(ip[1 + i]) : int(ip[2 + i])]
-        for j, name in enumerate(self.ints):
-            out[name] = int(ip[2 + nf + j])
-        return out
-
-
-@dataclass(frozen=True)
-class CompiledLaw:
-    """A controller's compiled form: ``code`` selects its kernel in
-    :func:`coopmanip.control.laws.law_step`; fp, ip are its own parameters, packed."""
-
-    code: int
-    fp: Array
-    ip: Array
+from .compiled_law import CompiledLaw
 
 
 @dataclass

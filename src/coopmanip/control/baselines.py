@@ -16,20 +16,45 @@ The other baseline, the framework without the kernel projection of disturbances,
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
+from numba import njit
 
 from ..geometry import Array, wrap_angle
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .allocation import WithAllocation
-from .base import CompiledLaw, Controller, ControllerInternal
+from .base import Controller, ControllerInternal
 from .command import Command
+from .compiled_law import CompiledLaw, f64
+from .fast import traditional_kernel
 from .gains import TABLE_I_B, GainsB, backstepping_diagonals, merged_table, paper_gains_b
 from .law import LawTerms, lyapunov_terms
-from .layouts import LAW_TRADITIONAL, TRADITIONAL_LAYOUT
 from .reference import Reference
 from .rigid_grasp import rigid_grasp_torques
+
+
+class TraditionalParams(NamedTuple):
+    """The traditional controller's compiled parameters: the load PID's diagonals K_I, K_P,
+    K_D and case B's G4, G5 (6,)."""
+
+    K_I: Array
+    K_P: Array
+    K_D: Array
+    G4: Array
+    G5: Array
+
+
+@njit(cache=True)
+def traditional_law(m, xr, dxr, ddxr, e_I, u_hat, P):  # noqa: N803
+    """The traditional controller's compiled law (coopmanip.control.compiled_law's
+    signature); it has no estimate."""
+    u, e_P, e_D, z1, z2 = traditional_kernel(
+        m.offs, m.mass, m.T, m.dT, m.deta, m.I_w, m.b_L, m.G, m.Gp, m.J, m.dJ, m.B, m.b_R, m.r,
+        m.p_L, m.eta, m.v_L, m.q, m.dq, m.q_nom, xr, dxr, ddxr, e_I, P.K_I, P.K_P, P.K_D, P.G4,
+        P.G5,
+    )  # fmt: skip
+    return u, np.zeros(u_hat.shape[0]), e_P, e_D, z1, z2, np.zeros(u_hat.shape[0])
 
 
 class TraditionalConfig(WithAllocation):
@@ -70,8 +95,9 @@ class TraditionalController(Controller):
 
     def compiled_law(self) -> CompiledLaw:
         g = self.gains
-        fp, ip = TRADITIONAL_LAYOUT.pack(K_I=self.K_I, K_P=self.K_P, K_D=self.K_D, G4=g.G4, G5=g.G5)
-        return CompiledLaw(LAW_TRADITIONAL, fp, ip)
+        rec = TraditionalParams(f64(self.K_I, 6), f64(self.K_P, 6), f64(self.K_D, 6),
+                                f64(g.G4, 6), f64(g.G5, 6))  # fmt: skip
+        return CompiledLaw(traditional_law, rec, self.name)
 
     def evaluate(
         self, s: TeamState, t: float, internal: ControllerInternal, q: TeamQuantities | None = None

@@ -14,19 +14,21 @@ the controller as a continuous-time system (the Lyapunov tests on the ideal plan
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
+from numba import njit
 from pydantic import Field, model_validator
 
 from ..errors import ConfigError
 from ..geometry import Array
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .allocation import WithAllocation
-from .base import CompiledLaw, Controller, ControllerInternal
+from .base import Controller, ControllerInternal
 from .case_a import CaseA
 from .case_b import CaseB
 from .command import Command
+from .compiled_law import CompiledLaw, f64
 from .fast import case_a_kernel, case_b_kernel, grasp_point_reference_kernel
 from .gains import (
     TABLE_I_A,
@@ -38,12 +40,70 @@ from .gains import (
     paper_gains_b,
 )
 from .law import LawTerms, control_law, lyapunov_terms, update_law
-from .layouts import LAW_CASE_A, LAW_CASE_B, case_a_layout, case_b_layout
 from .reference import Reference
 from .update_map import rigid_chain_update_map
 
 GAMMA_D_READINGS = ("literal", "inverse")
 IMPLEMENTATIONS = ("fast", "reference")
+
+
+class CaseAParams(NamedTuple):
+    """Case A's compiled parameters: Gamma's and Gamma_a's diagonals (K_I, K_P, K_D), the
+    backstepping gains G1, G2 (S,), the update law's gamma, sigma (U,), the null-space damping,
+    whether the estimate adapts, the paper's feedforward, the identity disturbance map."""
+
+    K_I: Array
+    K_P: Array
+    K_D: Array
+    G1: Array
+    G2: Array
+    gamma: Array
+    sigma: Array
+    k_null: float
+    adaptive: bool
+    paper_ff: bool
+    pd_identity: bool
+
+
+class CaseBParams(NamedTuple):
+    """Case B's compiled parameters: K_I, K_P, K_D, G4, G5 (6,), G7 (N,), gamma, sigma (U,)."""
+
+    K_I: Array
+    K_P: Array
+    K_D: Array
+    G4: Array
+    G5: Array
+    G7: Array
+    gamma: Array
+    sigma: Array
+    adaptive: bool
+    pd_identity: bool
+
+
+@njit(cache=True)
+def case_a_law(m, xr, dxr, ddxr, e_I, u_hat, P):  # noqa: N803
+    """Case A's compiled law (coopmanip.control.compiled_law's signature)."""
+    uh = u_hat if P.adaptive else np.zeros(u_hat.shape[0])
+    pr, dpr, ddpr = grasp_point_reference_kernel(xr, dxr, ddxr, m.r_b)
+    u, du, e_P, e_D, z1, z2 = case_a_kernel(
+        m.offs, m.mass, m.T, m.Ti, m.dT, m.deta, m.I_w, m.b_L, m.G, m.Gp, m.J, m.dJ, m.B,
+        m.b_R, m.p, m.p_L, m.eta, m.v_L, m.dq, xr, dxr, ddxr, pr, dpr, ddpr, e_I, uh, P.K_I,
+        P.K_P, P.K_D, P.G1, P.G2, P.gamma, P.sigma, P.adaptive, P.paper_ff, P.k_null,
+        P.pd_identity,
+    )  # fmt: skip
+    return u, du, e_P, e_D, z1, z2, uh
+
+
+@njit(cache=True)
+def case_b_law(m, xr, dxr, ddxr, e_I, u_hat, P):  # noqa: N803
+    """Case B's compiled law (coopmanip.control.compiled_law's signature)."""
+    uh = u_hat if P.adaptive else np.zeros(u_hat.shape[0])
+    u, du, e_P, e_D, z1, z2 = case_b_kernel(
+        m.offs, m.mass, m.T, m.Ti, m.dT, m.deta, m.I_w, m.b_L, m.G, m.Gp, m.J, m.B, m.b_R,
+        m.p_L, m.eta, m.v_L, m.dq, xr, dxr, ddxr, e_I, uh, P.K_I, P.K_P, P.K_D, P.G4, P.G5,
+        P.G7, P.gamma, P.sigma, P.adaptive, P.pd_identity,
+    )  # fmt: skip
+    return u, du, e_P, e_D, z1, z2, uh
 
 
 class FrameworkConfig(WithAllocation):
@@ -209,19 +269,22 @@ class AdaptiveController(Controller):
             return None
         c, U = self.case, 6 * self.team.n + self.team.N
         if isinstance(c, CaseA):
-            fp, ip = case_a_layout(c.integral_size, U).pack(
-                K_I=c.K_I, K_P=c.K_P, K_D=c.K_D, G1=c.gains.G1, G2=c.gains.G2,
-                gamma=self.gamma_d_eff, sigma=self.sigma, k_null=c.null_space_damping,
-                adaptive=self.adaptive, paper_ff=c.feedforward == "paper",
-                pd_identity=self.pd_identity,
+            pa = CaseAParams(
+                K_I=f64(c.K_I, c.integral_size), K_P=f64(c.K_P, c.integral_size),
+                K_D=f64(c.K_D, c.integral_size), G1=f64(c.gains.G1, c.integral_size),
+                G2=f64(c.gains.G2, c.integral_size), gamma=f64(self.gamma_d_eff, U),
+                sigma=f64(self.sigma, U), k_null=float(c.null_space_damping),
+                adaptive=bool(self.adaptive), paper_ff=c.feedforward == "paper",
+                pd_identity=bool(self.pd_identity),
             )  # fmt: skip
-            return CompiledLaw(LAW_CASE_A, fp, ip)
-        fp, ip = case_b_layout(self.team.N, U).pack(
-            K_I=c.K_I, K_P=c.K_P, K_D=c.K_D, G4=c.gains.G4, G5=c.gains.G5, G7=c.gains.G7,
-            gamma=self.gamma_d_eff, sigma=self.sigma, adaptive=self.adaptive,
-            pd_identity=self.pd_identity,
+            return CompiledLaw(case_a_law, pa, self.name)
+        pb = CaseBParams(
+            K_I=f64(c.K_I, 6), K_P=f64(c.K_P, 6), K_D=f64(c.K_D, 6), G4=f64(c.gains.G4, 6),
+            G5=f64(c.gains.G5, 6), G7=f64(c.gains.G7, self.team.N), gamma=f64(self.gamma_d_eff, U),
+            sigma=f64(self.sigma, U), adaptive=bool(self.adaptive),
+            pd_identity=bool(self.pd_identity),
         )  # fmt: skip
-        return CompiledLaw(LAW_CASE_B, fp, ip)
+        return CompiledLaw(case_b_law, pb, self.name)
 
     def initial_internal(self) -> ControllerInternal:
         return ControllerInternal(

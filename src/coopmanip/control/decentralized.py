@@ -25,9 +25,10 @@ anywhere on the body), and de_R/dt ~ omega_r - omega in dv_r.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
+from numba import njit
 
 from ..errors import ConfigError
 from ..geometry import (
@@ -41,10 +42,11 @@ from ..geometry import (
 )
 from ..model.team import GRAVITY_MPS2, TeamModel, TeamQuantities, TeamState
 from .allocation import WithAllocation
-from .base import CompiledLaw, Controller, ControllerInternal
+from .base import Controller, ControllerInternal
 from .command import Command
+from .compiled_law import CompiledLaw, f64
+from .fast import decentralized_kernel
 from .law import LawTerms, lyapunov_terms
-from .layouts import DECENTRALIZED_LAYOUT, LAW_DECENTRALIZED
 from .reference import Reference
 from .rigid_grasp import rigid_grasp_torques
 
@@ -89,6 +91,27 @@ def regressor(R: Array, omega: Array, dv_lin: Array, omega_r: Array, domega_r: A
     return Y
 
 
+class DecentralizedParams(NamedTuple):
+    """The decentralized controller's compiled parameters (DecentralizedGains): the sliding
+    surfaces' slopes, the damping K_D (6,) and the adaptation gains Gamma (7,)."""
+
+    lam_p: float
+    lam_R: float
+    K_D: Array
+    Gamma: Array
+
+
+@njit(cache=True)
+def decentralized_law(m, xr, dxr, ddxr, e_I, u_hat, P):  # noqa: N803
+    """The decentralized controller's compiled law (coopmanip.control.compiled_law's
+    signature); u^ holds the n agents' estimates."""
+    u, du, e_P, e_D, z1, z2 = decentralized_kernel(
+        m.offs, m.R, m.J, m.dJ, m.B, m.b_R, m.r, m.p_L, m.eta, m.v_L, m.deta, m.q, m.dq,
+        m.q_nom, xr, dxr, ddxr, u_hat, P.lam_p, P.lam_R, P.K_D, P.Gamma, m.grav,
+    )  # fmt: skip
+    return u, du, e_P, e_D, z1, z2, u_hat
+
+
 class DecentralizedConfig(WithAllocation):
     """``controller.kind: decentralized``: the decentralized adaptive baseline (module
     docstring), with DecentralizedGains' defaults."""
@@ -128,8 +151,8 @@ class DecentralizedAdaptiveController(Controller):
 
     def compiled_law(self) -> CompiledLaw:
         g = self.gains
-        fp, ip = DECENTRALIZED_LAYOUT.pack(lam=[g.lam_p, g.lam_R], K_D=g.K_D, Gamma=g.Gamma)
-        return CompiledLaw(LAW_DECENTRALIZED, fp, ip)
+        rec = DecentralizedParams(float(g.lam_p), float(g.lam_R), f64(g.K_D, 6), f64(g.Gamma, 7))
+        return CompiledLaw(decentralized_law, rec, self.name)
 
     def estimates(self, internal: ControllerInternal | None = None) -> Array:
         """Each agent's estimate a^_i, (n, 7)."""

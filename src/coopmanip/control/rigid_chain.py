@@ -94,7 +94,7 @@ leaves a residual (theory §11) that the composite term mostly removes.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -110,12 +110,12 @@ from ..model.rigid_chain import (
 )
 from ..model.team import TeamModel, TeamQuantities, TeamState
 from .allocation import WithAllocation
-from .base import CompiledLaw, Controller, ControllerInternal
+from .base import Controller, ControllerInternal
 from .command import Command
+from .compiled_law import CompiledLaw, f64
 from .fast import _rigid_grasp_torques, backstepping_errors, load_pid_acceleration, load_wrench
 from .gains import TABLE_I_A, backstepping_diagonals, merged_table
 from .law import LawTerms, lyapunov_terms
-from .layouts import LAW_RIGID_CHAIN, RIGID_CHAIN_LAYOUT_N
 from .reference import Reference
 from .rigid_grasp import rigid_grasp_torques
 
@@ -436,15 +436,18 @@ class RigidChainController(Controller):
             return None
         if not self._started:  # (the matched gain is fixed by start or by the first step)
             return None
-        fp, ip = RIGID_CHAIN_LAYOUT_N(self.team.n, len(self.gamma_w), self.team.N).pack(
-            K_I=self.K_I, K_P=self.K_P, K_D=self.K_D, G1=self.G1, G2=self.G2,
-            gamma_w=self.gamma_w, sigma_w=self.sigma_w, gamma_tau=self.gamma_tau.ravel(),
-            squeeze=self.squeeze,
-            bound=self.estimate_bound or 0.0, dead_zone=self.dead_zone, adaptive=self.adaptive,
-            prediction=[self.prediction_rate, self.observer_bandwidth],
-            q_lower=self.team.q_lower, q_upper=self.team.q_upper, limit_margin=self.limit_margin,
+        n, N, U = self.team.n, self.team.N, len(self.gamma_w)
+        rec = RigidChainParams(
+            K_I=f64(self.K_I, 6), K_P=f64(self.K_P, 6), K_D=f64(self.K_D, 6), G1=f64(self.G1, 6),
+            G2=f64(self.G2, 6), gamma_w=f64(self.gamma_w, U), sigma_w=f64(self.sigma_w, U),
+            gamma_tau=f64(self.gamma_tau, (U - 6) ** 2).reshape((U - 6, U - 6)),
+            squeeze=f64(self.squeeze, 6 * (n - 1)), bound=float(self.estimate_bound or 0.0),
+            dead_zone=float(self.dead_zone), adaptive=bool(self.adaptive),
+            prediction=f64([self.prediction_rate, self.observer_bandwidth], 2),
+            q_lower=f64(self.team.q_lower, N), q_upper=f64(self.team.q_upper, N),
+            limit_margin=float(self.limit_margin),
         )  # fmt: skip
-        return CompiledLaw(LAW_RIGID_CHAIN, fp, ip)
+        return CompiledLaw(rigid_chain_law, rec, self.name)
 
     # -- the law ---------------------------------------------------------------------------
     def evaluate(
@@ -652,3 +655,41 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
                 du[:U] = 0.0  # the plant is not (11a) on a joint stop
                 break
     return u, du, e_P, e_D, z1, z2
+
+
+class RigidChainParams(NamedTuple):
+    """The rigid-chain law's compiled parameters: the load PID's diagonals K_I, K_P, K_D and
+    the backstepping gains G1, G2 (6,); the composite update's gamma_w, sigma_w (U,) and the
+    joint-bias gain gamma_tau (U-6, U-6); the squeeze references (6(n-1),); the estimate's
+    bound (0: none) and dead zone; whether it adapts; the prediction rate and observer
+    bandwidth (2,); the joint limits (N,) and the margin at which the hold acts."""
+
+    K_I: Array
+    K_P: Array
+    K_D: Array
+    G1: Array
+    G2: Array
+    gamma_w: Array
+    sigma_w: Array
+    gamma_tau: Array
+    squeeze: Array
+    bound: float
+    dead_zone: float
+    adaptive: bool
+    prediction: Array
+    q_lower: Array
+    q_upper: Array
+    limit_margin: float
+
+
+@njit(cache=True)
+def rigid_chain_law(m, xr, dxr, ddxr, e_I, u_hat, P):  # noqa: N803
+    """The rigid-chain law's compiled law (coopmanip.control.compiled_law's signature)."""
+    uh = u_hat if P.adaptive else np.zeros(u_hat.shape[0])
+    u, du, e_P, e_D, z1, z2 = rigid_chain_kernel(
+        m.offs, m.mass, m.T, m.Ti, m.dT, m.deta, m.I_w, m.b_L, m.G, m.Gp, m.J, m.dJ, m.B,
+        m.b_R, m.r, m.p_L, m.eta, m.v_L, m.dq, xr, dxr, ddxr, e_I, uh, P.K_I, P.K_P, P.K_D,
+        P.G1, P.G2, P.gamma_w, P.sigma_w, P.gamma_tau, P.adaptive, P.squeeze, P.bound,
+        P.dead_zone, P.prediction, m.q, m.q_nom, P.q_lower, P.q_upper, P.limit_margin,
+    )  # fmt: skip
+    return u, du, e_P, e_D, z1, z2, uh

@@ -57,6 +57,18 @@ CONTROLLERS: dict[str, list[str]] = {
 }
 
 
+def controller_rows() -> dict[str, list[str]]:
+    """The rows compare can run: CONTROLLERS (the default grid, the saved comparison's), then
+    every controller kind of the registry with its defaults under its kind's name (a new kind
+    can be compared the day it is registered: ``--controllers pd``)."""
+    from ..control.registry import CONTROLLER_KINDS
+
+    rows = dict(CONTROLLERS)
+    for kind in CONTROLLER_KINDS:
+        rows.setdefault(kind, [f"controller.kind={kind}"])
+    return rows
+
+
 def _d(text: str) -> list[str]:
     return [f"disturbances=[{text}]"] if text else ["disturbances=[]"]
 
@@ -137,7 +149,7 @@ def grid(
 ) -> list[dict[str, Any]]:
     for name, table, what in (
         (teams, TEAMS, "team"),
-        (controllers, CONTROLLERS, "controller"),
+        (controllers, controller_rows(), "controller"),
         (disturbances, DISTURBANCES, "disturbance"),
     ):
         bad = [x for x in name if x not in table]
@@ -168,7 +180,7 @@ def cell_scenario(cell: dict[str, Any], overrides: tuple[str, ...] = ()) -> Any:
         [
             *TEAM_BASE.get(cell["team"], []),
             WINDOWS,
-            *CONTROLLERS[cell["controller"]],
+            *controller_rows()[cell["controller"]],
             *DISTURBANCES[cell["disturbance"]],
             *seeds,
             *overrides,
@@ -270,7 +282,7 @@ def summarize(out: Path) -> dict[str, Path]:
         "",
     ]
     teams = sorted({r["team"] for r in rows}, key=lambda t: list(TEAMS).index(t))
-    ctrls = [c for c in CONTROLLERS if any(r["controller"] == c for r in rows)]
+    ctrls = [c for c in controller_rows() if any(r["controller"] == c for r in rows)]
     dists = [d for d in DISTURBANCES if any(r["disturbance"] == d for r in rows)]
     for team in teams:
         lines += [

@@ -69,11 +69,10 @@ from ..control.allocation import (
     store_compiled_layer,
     update_capacity,
 )
-from ..control.base import CompiledLaw, Controller
-from ..control.laws import law_step
-from ..control.layouts import LAW_CODES
+from ..control.base import Controller
+from ..control.compiled_law import CompiledLaw, ModelQuantities, law_kernel
 from ..disturbances import LoadWrench
-from ..errors import ConfigError, DivergenceError
+from ..errors import DivergenceError
 from ..geometry import Array
 from ..linalg import mv as matvec
 from ..linalg import symmetrize_upper
@@ -182,20 +181,20 @@ def _put(row, lo, f, v):
 # -- the run's constants, packed ------------------------------------------------------------
 # Every array argument of a call from Python costs ~0.08 us of dispatch (measured), and the
 # loop makes two such calls per step, so the arrays the loop owns travel as few arrays:
-#   consts = [fp (the loop's: team model, plant), the law's CompiledLaw.fp, the allocation
-#             layer's aconst]; ints = [ip (the loop's), the law's CompiledLaw.ip, lo (the log's
-#             column offsets)]; work = [e_I, u^ (the controller's state), astate, scratch];
+#   consts = [fp (the loop's: team model, plant), the allocation layer's aconst];
+#   ints = [ip (the loop's), lo (the log's column offsets)];
+#   work = [e_I, u^ (the controller's state), astate, scratch];
 #   table (K, 24 + 3N + 6n) = [x_r, dx_r, ddx_r, the torque sensors' additive error, the
 #             measured twist's noise, the torque sensors' gain, the joint rates' noise, the
 #             wrist wrenches' noise] per step (MujocoPlant.sensor_noise_table).
 # fp / ip are prefixes of consts / ints, in _unpack's order (pack_parameters, held by a
-# round-trip test); the controller's parameters stay its own (packed by its layout, read back
-# by its kernel through _views), the loop only places them.
+# round-trip test). The controller's parameters are not among them: they travel as its own
+# named record (CompiledLaw.params), the last argument of control_step, whose type selects the
+# kernel (coopmanip.control.compiled_law).
 FP_SCALARS = 12  # mass, g, loop delay [periods], T_c, bound, max joint speed, max excursion,
 #                  p0 (3), encoder resolution, joint sensors on (1) / off (0); then r_b (3n),
 #                  inertia_b (9), frame_t (3n), q_nominal (N)
-IP_SCALARS = 18  # n N S U law integrates lyap_dq law_fp_size q0 q1 d0 d1 la_q la_v nv eq bad
-#                  law_ip_size
+IP_SCALARS = 15  # n N S U integrates lyap_dq q0 q1 d0 d1 la_q la_v nv eq bad
 
 
 @njit(cache=True)
@@ -210,16 +209,8 @@ def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float, realism
     loop), in _unpack's order; the controller contributes only what its interface declares."""
     tm = controller.team
     n, N = tm.n, tm.N
-    law = controller.compiled_law()
-    if law is None:
+    if controller.compiled_law() is None:
         raise ValueError(f"the controller {controller.no_compiled_form()}")
-    if law.code not in LAW_CODES:
-        raise ConfigError(
-            "controller",
-            f"{controller.name} (compiled law code {law.code})",
-            "a compiled law of law_step: "
-            + ", ".join(f"{c} {name}" for c, name in LAW_CODES.items()),
-        )
     S, U = controller.integral_size, controller.estimate_size
     fp = np.concatenate(
         [
@@ -245,10 +236,9 @@ def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float, realism
         raise ValueError(f"packed floats: {fp.size} values, _unpack reads {nf}")
     ip = np.concatenate(
         [
-            [n, N, S, U, law.code, controller.integrates_error, controller.lyapunov_includes_dq],
-            [law.fp.size],
+            [n, N, S, U, controller.integrates_error, controller.lyapunov_includes_dq],
             mv.index,
-            [mv.nv, mv.eq_type, mv.badqacc, law.ip.size],
+            [mv.nv, mv.eq_type, mv.badqacc],
             tm.arm_offsets,
             pv.frame_parent,
             mv.eq_ids,
@@ -280,27 +270,20 @@ def _unpack(fp, ip):
     return r_b, inertia_b, frame_t, q_nom, offs, frame_parent, eq_ids, load_sites
 
 
-def pack_run(fp: Array, ip: Any, law: CompiledLaw, aconst: Array, lo: Any) -> tuple:
-    """(consts, ints): the loop's fp / ip followed by the law's parameters and the allocation
-    layer's constants, and by the log's column offsets (the order _views reads)."""
-    consts = np.concatenate([fp, law.fp, aconst]).astype(float)
-    ints = np.concatenate([ip, law.ip, lo]).astype(np.int64)
+def pack_run(fp: Array, ip: Any, aconst: Array, lo: Any) -> tuple:
+    """(consts, ints): the loop's fp / ip followed by the allocation layer's constants and by
+    the log's column offsets (the order _views reads)."""
+    consts = np.concatenate([fp, aconst]).astype(float)
+    ints = np.concatenate([ip, lo]).astype(np.int64)
     return consts, ints
 
 
 @njit(cache=True)
 def _views(consts, ints):
-    """(law fp, law ip, aconst, lo): views of the run's packed arrays (pack_run)."""
+    """(aconst, lo): views of the run's packed arrays (pack_run)."""
     n, N = ints[0], ints[1]
     f0, i0 = loop_sizes(n, N)
-    f1 = f0 + ints[7]
-    i1 = i0 + ints[17]
-    return (
-        consts[f0:f1],
-        ints[i0:i1],
-        consts[f1 : f1 + ACONST_HEAD + 3 * N],
-        ints[i1 : i1 + LOG_FIELDS],
-    )
+    return consts[f0 : f0 + ACONST_HEAD + 3 * N], ints[i0 : i0 + LOG_FIELDS]
 
 
 @njit(cache=True)
@@ -320,8 +303,9 @@ def _work(work, S, U, N, W):
 
 @njit(cache=True)
 def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, support, consts,
-                 ints, rules, work, ring, log):  # fmt: skip
-    """Measurement, model, the controller's compiled law (coopmanip.control.laws.law_step),
+                 ints, rules, work, ring, log, P):  # fmt: skip
+    """Measurement, model, the controller's compiled law (the kernel bound to its parameter
+    record P: coopmanip.control.compiled_law.law_kernel, resolved when this is compiled),
     the allocation layer's bounds, disturbances, ctrl, Euler update and the pre-step part of
     log row k (module docstring, step 2).
 
@@ -329,21 +313,21 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     twist's noise, the torque sensors' gain, the joint rates' noise, the wrist wrenches' noise]
     per step; qpos,
     qvel, ctrl, act (actuator_force): MuJoCo's; Jw, dJw, Mw, nle, oMi, support: Pinocchio's
-    (PinocchioViews); consts, ints: pack_run (the loop's constants, the controller's
-    CompiledLaw parameters, whose code is ints[4], the allocation layer's constants, the log's
-    column offsets); rules (R, 5): torque rules; work = [e_I (S); u^ (U); astate; scratch]
-    (allocation_arrays), advanced in place; log (K, W).
+    (PinocchioViews); consts, ints: pack_run (the loop's constants, the allocation layer's
+    constants, the log's column offsets); rules (R, 5): torque rules; work = [e_I (S); u^ (U);
+    astate; scratch] (allocation_arrays), advanced in place; log (K, W); P: the controller's
+    parameter record (CompiledLaw.params).
     Returns (code, value): 0 ok, 1 non-finite output or rate, 2 |u_c| beyond the bound,
     NEEDS_QP: the command breaks a bound; scratch then holds tau_c, D and the rest, and the
     caller solves the allocation QP and calls finish_step."""
     fp, ip = consts, ints  # (their prefixes are the loop's fp, ip)
     r_b, inertia_b, frame_t, q_nom, offs, frame_parent, _, _ = _unpack(fp, ip)
-    lfp, lip, aconst, lo = _views(consts, ints)
+    aconst, lo = _views(consts, ints)
     N, S, U = ip[1], ip[2], ip[3]
     W = int(aconst[7])
     state, astate, scratch = _work(work, S, U, N, W)
-    code, lyap_dq = ip[4], ip[6] != 0
-    q0, q1, d0, d1, la_q, la_v = ip[8], ip[9], ip[10], ip[11], ip[12], ip[13]
+    lyap_dq = ip[5] != 0
+    q0, q1, d0, d1, la_q, la_v = ip[6], ip[7], ip[8], ip[9], ip[10], ip[11]
     mass, grav, Tc, bound = fp[0], fp[1], fp[3], fp[4]
     e_I = state[:S]
     u_hat = state[S:]
@@ -356,10 +340,9 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
         eta, v_L[3:].copy(), r_b, mass, inertia_b, grav
     )
     xr, dxr, ddxr = table[k, 0:6], table[k, 6:12], table[k, 12:18]  # (read-only views)
-    u, du, e_P, e_D, z1, z2, uh = law_step(
-        code, lfp, lip, offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ,
-        B, b_R, r, p, p_L, eta, v_L, q, dq, q_nom, xr, dxr, ddxr, e_I, u_hat,
-    )  # fmt: skip
+    m = ModelQuantities(offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B,
+                        b_R, r, p, p_L, eta, v_L, q, dq, q_nom)  # fmt: skip
+    u, du, e_P, e_D, z1, z2, uh = law_kernel(m, xr, dxr, ddxr, e_I, u_hat, P)
     eI = e_I
     peak = np.max(np.abs(u))
     if not (peak <= bound and np.isfinite(np.sum(du))):
@@ -475,10 +458,10 @@ def finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, wo
     MujocoPlant.delay_command), the log's tau_sent, effect and allocation status, and the
     Euler update of e_I (by e_P) and u^_d (by du) (not on a least-violation step: no
     wind-up)."""
-    N, S, U, integrates = ints[1], ints[2], ints[3], ints[5] != 0
+    N, S, U, integrates = ints[1], ints[2], ints[3], ints[4] != 0
     Tc = consts[3]
-    lo = _views(consts, ints)[3]
-    W = int(_views(consts, ints)[2][7])
+    aconst, lo = _views(consts, ints)
+    W = int(aconst[7])
     state, astate, _ = _work(work, S, U, N, W)
     row = log[k]
     _put(row, lo, F_TAU_SENT, tau)  # (logged and kept before the rules change tau in place)
@@ -514,7 +497,7 @@ def allocation_problem(work, consts, ints, H, upper, lower):
     torques) and the bounds on D z, upper = cap - tau_c, lower = -cap - tau_c, written in
     place; the same problem as solve_allocation's."""
     n, N, S, U = ints[0], ints[1], ints[2], ints[3]
-    aconst = _views(consts, ints)[2]
+    aconst = _views(consts, ints)[0]
     _, astate, scratch = _work(work, S, U, N, int(aconst[7]))
     m = H.shape[0]
     o = N + S + U + 3 * n
@@ -531,8 +514,7 @@ def finish_allocation(k, t, z, status, slack, ctrl, consts, ints, rules, work, r
     wrench N_G z added to the log's h_int_cmd, then finish_step (status, slack as
     coopmanip.control.allocation.AllocationResult)."""
     n, N, S, U = ints[0], ints[1], ints[2], ints[3]
-    aconst = _views(consts, ints)[2]
-    lo = _views(consts, ints)[3]
+    aconst, lo = _views(consts, ints)
     _, _, scratch = _work(work, S, U, N, int(aconst[7]))
     m = z.shape[0]
     o = N + S + U
@@ -556,24 +538,16 @@ def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, 
     caller then logs through the plant)."""
     fp, ip = consts, ints  # (their prefixes are the loop's fp, ip)
     _, _, _, _, _, _, eq_ids, load_sites = _unpack(fp, ip)
-    lo = _views(consts, ints)[3]
+    lo = _views(consts, ints)[1]
     N = ip[1]
-    d0, d1, la_q, la_v, nv, eq_type, badqacc = (
-        ip[10],
-        ip[11],
-        ip[12],
-        ip[13],
-        ip[14],
-        ip[15],
-        ip[16],
-    )
+    d0, d1, la_q, la_v, nv, eq_type, badqacc = ip[8], ip[9], ip[10], ip[11], ip[12], ip[13], ip[14]
     if warning_number[badqacc] > 0:
         return 4, 0.0, -1, True
     code, value, j = guard_kernel(qvel, qpos, d0, d1, la_q, fp[7:10], fp[5], fp[6])
     if code != 0:
         return code, value, j, True
     if fp[11] > 0 and k + 1 < table.shape[0]:
-        q0, q1 = ip[8], ip[9]
+        q0, q1 = ip[6], ip[7]
         sense_state(qpos, qvel, q0, q1, d0, d1, fp[10], table[k + 1, 24 + 2 * N : 24 + 3 * N],
                     qpos_m, qvel_m)  # fmt: skip
     row = log[k]
@@ -631,6 +605,7 @@ class CompiledLoop:
         fp, ip = pack_parameters(controller, self.mv, self.pv, self.Tc, plant.realism)
         law = controller.compiled_law()
         assert isinstance(law, CompiledLaw)  # pack_parameters raised otherwise
+        self.law = law
         ref = reference_table(controller.reference, self.K, self.Tc)
         sensors = plant.sensor_noise_table(self.K, self.Tc)
         self.table = np.ascontiguousarray(np.hstack([ref, sensors]))
@@ -640,7 +615,7 @@ class CompiledLoop:
         self.S = S = controller.integral_size
         U = controller.estimate_size
         aconst, astate, scratch = allocation_arrays(controller, S, U)
-        self.consts, self.ints = pack_run(fp, ip, law, aconst, self.lo)
+        self.consts, self.ints = pack_run(fp, ip, aconst, self.lo)
         state = np.concatenate([controller.internal.e_I, controller.internal.u_hat])
         self.work = np.concatenate([state, astate, scratch]).astype(float)
         N = team.N
@@ -662,7 +637,7 @@ class CompiledLoop:
         self.ring = np.zeros((realism.loop_delay_periods + 1, N))
         self.ctrl_args = (self.qpos_m, self.qvel_m, mv.ctrl, mv.actuator_force, pv.J, pv.dJ, pv.M,
                           pv.nle, pv.oMi, pv.support, self.consts, self.ints, self.rules,
-                          self.work, self.ring, self.log)  # fmt: skip
+                          self.work, self.ring, self.log, law.params)  # fmt: skip
         self.finish_args = (mv.ctrl, self.consts, self.ints, self.rules, self.work, self.ring,
                             self.log)  # fmt: skip
         n = team.n
