@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from coopmanip.control.controller import AdaptiveController, ControllerInternal
+from coopmanip.control.framework.controller import AdaptiveController, ControllerInternal
 from coopmanip.errors import ConfigError
 from coopmanip.plant.base import PlantInput
 from coopmanip.plant.ideal import IdealPlant

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from coopmanip.control.controller import AdaptiveController
+from coopmanip.control.framework.controller import AdaptiveController
 from coopmanip.control.reference import Sinusoid
 from coopmanip.disturbances import TorqueSaturation
 from coopmanip.errors import ConfigError

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from coopmanip.control.controller import AdaptiveController
+from coopmanip.control.framework.controller import AdaptiveController
 from coopmanip.control.reference import MinimumJerk, Sinusoid
 from coopmanip.disturbances import JointFailure, TorqueBias, TorqueSaturation
 from coopmanip.errors import ConfigError
@@ -82,9 +82,9 @@ def test_grasp_kinematics_equals_pinocchio(any_team):
 
 
 def test_traditional_kernel_equals_the_python_baseline(any_arms):
-    from coopmanip.control.baselines import TraditionalController
-    from coopmanip.control.fast import traditional_kernel
     from coopmanip.control.reference import Sinusoid as Sin
+    from coopmanip.control.traditional.controller import TraditionalController
+    from coopmanip.control.traditional.kernel import traditional_kernel
 
     rng = np.random.default_rng(53)
     tm = any_arms.model
@@ -112,7 +112,7 @@ def test_traditional_kernel_equals_the_python_baseline(any_arms):
 
 def test_decentralized_kernel_equals_the_python_baseline(any_arms):
     from coopmanip.control.decentralized import DecentralizedAdaptiveController
-    from coopmanip.control.fast import decentralized_kernel
+    from coopmanip.control.decentralized.kernel import decentralized_kernel
     from coopmanip.model.team import GRAVITY_MPS2
 
     rng = np.random.default_rng(54)
@@ -212,7 +212,7 @@ def test_packed_constants_round_trip(paper, case):
     np.testing.assert_array_equal(sites, mv_.load_sites)
     assert fp[3] == 0.002
     S, U = c.integral_size, 6 * 2 + tm.N
-    assert list(ip[:6]) == [2, tm.N, S, U, case == "b", 1]
+    assert list(ip[:6]) == [2, tm.N, S, U, 1, case == "b"]
     assert list(ip[6:12]) == list(mv_.index)
     got = c.compiled_law().params
     np.testing.assert_array_equal(got.K_I, c.case.K_I)
@@ -239,7 +239,7 @@ def test_the_loop_runs_the_kernel_its_controller_hands_it(paper):
     from numba.core.errors import TypingError
 
     from coopmanip.control.compiled_law import CompiledLaw, KernelError, law_kernel
-    from coopmanip.control.controller import CaseAParams, case_b_law
+    from coopmanip.control.framework.controller import CaseAParams, case_b_law
 
     tm = paper.model
     ref = Sinusoid.create(np.r_[paper.spec.load_position0_m, 0, 0, 0], 0.05, 5.0)

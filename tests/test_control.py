@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from coopmanip.control.controller import AdaptiveController, ControllerInternal
+from coopmanip.control.framework.controller import AdaptiveController, ControllerInternal
 from coopmanip.control.gains import TABLE_I_A, TABLE_I_B, GainsA, GainsB
 from coopmanip.control.law import control_law, update_law
 from coopmanip.control.reference import MinimumJerk, Sinusoid, grasp_point_reference

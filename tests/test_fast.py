@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coopmanip.control.controller import ControllerInternal
 from coopmanip.control.fast import grasp_point_reference_kernel
+from coopmanip.control.framework.controller import ControllerInternal
 from coopmanip.control.reference import Sinusoid, grasp_point_reference
 from coopmanip.geometry import rpy_rate_matrix, rpy_rate_matrix_dot, rpy_to_matrix
 from coopmanip.plant.base import PlantInput
@@ -27,7 +27,7 @@ def law_option_table() -> list[dict]:
     from pydantic import ValidationError
 
     from coopmanip.control.allocation import WithAllocation
-    from coopmanip.control.controller import FrameworkConfig
+    from coopmanip.control.framework.controller import FrameworkConfig
 
     skip = {"kind", "case", "gains_a", "gains_b"}
     rows: list[dict] = []
@@ -68,7 +68,7 @@ def test_the_option_table_covers_every_option():
 def assert_fast_matches_readable(team, options, rng, samples=6, rtol=1e-10):
     """The law built from ``options`` in its fast form (compiled block kernels, the compiled
     loop's too) against its readable form (the theory's dense matrices) at random states."""
-    from coopmanip.control.controller import FrameworkConfig
+    from coopmanip.control.framework.controller import FrameworkConfig
 
     ref = Sinusoid.create(
         np.r_[team.spec.load_position0_m, 0, 0, 0], [0.05] * 3 + [0.1] * 3, 5.0, 0.4, 1.0

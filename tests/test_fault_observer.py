@@ -1,14 +1,14 @@
-"""The fault estimator without torque sensors (coopmanip.control.fault_observer, theory §13): its
-compiled rigid-chain terms against the readable ones, its hypothesis bank against the readable
-least squares, and on plants: a dead joint isolated to the right joint and estimated, a load
-wrench and a payload error not attributed to any joint."""
+"""The fault estimator without torque sensors (coopmanip.control.allocation.fault_observer,
+theory §13): its compiled rigid-chain terms against the readable ones, its hypothesis bank
+against the readable least squares, and on plants: a dead joint isolated to the right joint
+and estimated, a load wrench and a payload error not attributed to any joint."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from coopmanip.control.fault_observer import (
+from coopmanip.control.allocation.fault_observer import (
     _window_sums,
     hypothesis_fit,
     observe_faults,

@@ -1,8 +1,8 @@
 """The per-joint momentum residual from wrist force/torque sensors
-(coopmanip.control.joint_residual, theory §13) and the allocation's fused mode that reads it:
-the fast form against the readable one, the residual against the plant's own fault (MuJoCo:
-model against plant), and the fused layer on the plant (a dead joint bounded, a bias cancelled,
-no alarm under load-space disturbances), and its refusals."""
+(coopmanip.control.allocation.joint_residual, theory §13) and the allocation's fused mode that
+reads it: the fast form against the readable one, the residual against the plant's own fault
+(MuJoCo: model against plant), and the fused layer on the plant (a dead joint bounded, a bias
+cancelled, no alarm under load-space disturbances), and its refusals."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from coopmanip.control.allocation import (
     learn_friction,
     struck_arms,
 )
-from coopmanip.control.joint_residual import (
+from coopmanip.control.allocation.joint_residual import (
     advance_joint_residual,
     joint_residual_sample,
     joint_residual_state_size,

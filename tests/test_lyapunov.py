@@ -5,7 +5,7 @@ every stage (coopmanip.sim.continuous); the integrator's accuracy is what bounds
 below (measured: V_A's largest single-step change is -3.5e-6 V_A(0), i.e. never positive, and
 dV/dt agrees with -|e_I|^2_G1 - |z1|^2_G2 - |z2|^2_G3 to 2e-5 of its peak).
 
-Case A runs with null-space damping (see coopmanip.control.case_a): without it the ideal
+Case A runs with null-space damping (see coopmanip.control.framework.case_a): without it the ideal
 plant's uncontrolled null-space joint speeds grow until the run diverges (~2.4 s), although
 V_A keeps decreasing; the damping leaves V_A and its derivative exactly as in the paper.
 """
@@ -15,7 +15,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from coopmanip.control.controller import AdaptiveController
+from coopmanip.control.framework.controller import AdaptiveController
 from coopmanip.control.reference import Sinusoid
 from coopmanip.model.team import TeamState
 from coopmanip.sim.continuous import simulate_ideal_continuous

@@ -113,8 +113,9 @@ def test_the_plant_carries_the_drawn_errors_and_the_controller_never_sees_them()
     # the controller: built from the nominal URDF and its configuration only
     a, b = exact.controller, lab.controller
     la, lb = a.compiled_law(), b.compiled_law()
-    np.testing.assert_array_equal(la.fp, lb.fp)
-    np.testing.assert_array_equal(la.ip, lb.ip)
+    assert type(la.params) is type(lb.params) and la.kernel is lb.kernel
+    for x, y in zip(la.params, lb.params, strict=True):
+        np.testing.assert_array_equal(x, y)
     assert [float(Y.mass) for Y in a.team.model.inertias] == [
         float(Y.mass) for Y in b.team.model.inertias
     ]

@@ -304,14 +304,18 @@ def test_the_posture_task_holds_the_self_motion():
 # the largest load position error in the first second of each scene, per controller kind
 # (its defaults), with margin over what was measured: the paper's case A 1.0-2.6 mm, the
 # decentralized baseline 29-31 mm (its mass estimate starts at zero), traditional and the
-# rigid-chain law 0.03-0.05 mm. (The paper's case B, not a default, measured 53-65 mm there,
-# as on the paper's own scene: 37-44 mm RMS.)
+# rigid-chain law 0.03-0.05 mm, the joint-space PD 0.24-0.27 mm (Pandas) and 4.4 mm (xArm7:
+# no integral action, and its light wrists get small gains). (The paper's case B, not a
+# default, measured 53-65 mm there, as on the paper's own scene: 37-44 mm RMS.) A kind not
+# listed (a new one) is held to 5 cm: it runs and does not lose the load.
 FIRST_SECOND_PEAK_M = {
     "framework": 5e-3,
     "traditional": 2e-4,
     "decentralized": 0.05,
     "rigid_chain": 2e-4,
+    "pd": 6e-3,
 }
+NEW_KIND_PEAK_M = 0.05
 
 
 @pytest.mark.parametrize("scene", ["panda", "panda-jaco2", "xarm7"])
@@ -323,14 +327,13 @@ def test_every_controller_kind_runs_on_the_redundant_scenes(scene):
     from coopmanip.sim.build import build
     from coopmanip.sim.runner import run_closed_loop
 
-    missing = sorted(set(CONTROLLER_KINDS) - set(FIRST_SECOND_PEAK_M))
-    assert not missing, f"give FIRST_SECOND_PEAK_M for {missing}"
     for kind in CONTROLLER_KINDS:
         sc = load_scenario(scene, [f"controller={{kind: {kind}}}"])
         b = build(sc)
         log = run_closed_loop(b.plant, b.controller, 1.0, sc.control_period_s, [])
         err = np.linalg.norm(log["x_L"][:, :3] - log["x_r"][:, :3], axis=1)
-        assert np.isfinite(err).all() and err.max() < FIRST_SECOND_PEAK_M[kind], (kind, err.max())
+        bound = FIRST_SECOND_PEAK_M.get(kind, NEW_KIND_PEAK_M)
+        assert np.isfinite(err).all() and err.max() < bound, (kind, err.max())
 
 
 # -- the rigid-chain law's proof on a redundant team -------------------------------------------

@@ -97,20 +97,17 @@ def test_every_plant_kind_runs(kind):
 
 
 def _by_hand(kind, team, ref):
-    """Each kind's controller as a user builds it in Python, with no options."""
-    from coopmanip import (
-        AdaptiveController,
-        DecentralizedAdaptiveController,
-        RigidChainController,
-        TraditionalController,
-    )
+    """Each kind's controller as a user builds it in Python, with no options: the class its
+    package exports (ControllerClass(team, reference)); the paper's law also takes its case."""
+    from coopmanip import AdaptiveController
+    from coopmanip.control.base import Controller
+    from coopmanip.control.registry import kind_exports
 
-    return {
-        "framework": lambda: AdaptiveController(team, "a", ref),
-        "traditional": lambda: TraditionalController(team, ref),
-        "decentralized": lambda: DecentralizedAdaptiveController(team, ref),
-        "rigid_chain": lambda: RigidChainController(team, ref),
-    }[kind]()
+    if kind == "framework":
+        return AdaptiveController(team, "a", ref)
+    (cls,) = [c for c in kind_exports().values()
+              if isinstance(c, type) and issubclass(c, Controller) and c.kind == kind]  # fmt: skip
+    return cls(team, ref)
 
 
 @pytest.mark.parametrize("kind", sorted(CONTROLLER_KINDS))

@@ -292,7 +292,7 @@ def test_the_rigid_chain_update_map_is_what_the_rigid_chain_does(paper):
     response: a joint-torque disturbance delta changes case A's task acceleration [ddx_L; ddp]
     by Lambda_d,rc [0; delta], and a grasp-wrench disturbance d (G d on the load, -J^T d on the
     arms) changes nothing."""
-    from coopmanip.control.update_map import rigid_chain_update_map
+    from coopmanip.control.framework.update_map import rigid_chain_update_map
     from coopmanip.geometry import skew
 
     rng = np.random.default_rng(82)

@@ -6,10 +6,10 @@
   kind: sign flip
   why: the rigid-chain law's tracking-error update (11b) flipped, both forms
   edits:
-    - file: control/rigid_chain.py
+    - file: control/rigid_chain/controller.py
       old: "du[:6] = -self.gamma_w[:6] * (g + self.sigma_w[:6] * w_hat[:6])"
       new: "du[:6] = self.gamma_w[:6] * (g - self.sigma_w[:6] * w_hat[:6])"
-    - file: control/rigid_chain.py
+    - file: control/rigid_chain/controller.py
       old: "du[k] = -gamma_w[k] * (g[k] + sigma_w[k] * w_hat[k])"
       new: "du[k] = gamma_w[k] * (g[k] - sigma_w[k] * w_hat[k])"
   tests: ["tests/test_rigid_chain.py::test_V_t_never_increases_on_the_rigid_chain"]
@@ -17,10 +17,10 @@
   kind: sign flip
   why: the composite (prediction-error) term flipped, both forms
   edits:
-    - file: control/rigid_chain.py
+    - file: control/rigid_chain/controller.py
       old: "du[:6] -= self.prediction_rate * (w_tot - w_obs)"
       new: "du[:6] += self.prediction_rate * (w_tot - w_obs)"
-    - file: control/rigid_chain.py
+    - file: control/rigid_chain/controller.py
       old: "du[k] -= k_o * (w_tot[k] - w_obs[k])"
       new: "du[k] += k_o * (w_tot[k] - w_obs[k])"
   tests: ["tests/test_rigid_chain.py::test_V_t_never_increases_on_the_rigid_chain"]
@@ -28,40 +28,40 @@
   kind: changed default
   why: the composite term's rate k_o 100 -> 20 1/s
   edits:
-    - {file: control/rigid_chain.py, old: "PREDICTION_RATE_DEFAULT = 100.0", new: "PREDICTION_RATE_DEFAULT = 20.0"}
+    - {file: control/rigid_chain/controller.py, old: "PREDICTION_RATE_DEFAULT = 100.0", new: "PREDICTION_RATE_DEFAULT = 20.0"}
   tests: ["tests/test_rigid_chain.py::test_the_default_composite_term_learns_a_load_wrench_in_tens_of_milliseconds"]
 - id: rc-limit-hold-default
   kind: changed default
   why: the joint-stop hold turned off by default
   edits:
-    - {file: control/rigid_chain.py, old: "LIMIT_MARGIN_DEFAULT = 0.02", new: "LIMIT_MARGIN_DEFAULT = 0.0"}
+    - {file: control/rigid_chain/controller.py, old: "LIMIT_MARGIN_DEFAULT = 0.02", new: "LIMIT_MARGIN_DEFAULT = 0.0"}
   tests: ["tests/test_rigid_chain.py::test_the_default_holds_the_estimate_near_a_joint_stop"]
 - id: rc-dead-zone-default
   kind: changed default
   why: the dead zone 1e-5 -> 1e-4 (lets a payload error through)
   edits:
-    - {file: control/rigid_chain.py, old: "DEAD_ZONE_DEFAULT = 1e-5", new: "DEAD_ZONE_DEFAULT = 1e-4"}
+    - {file: control/rigid_chain/controller.py, old: "DEAD_ZONE_DEFAULT = 1e-5", new: "DEAD_ZONE_DEFAULT = 1e-4"}
   tests: ["tests/test_rigid_chain.py::test_the_default_dead_zone_lets_little_of_a_payload_error_through"]
 - id: rc-joint-bias-sign
   kind: sign flip
   why: the joint-bias estimate added to the command instead of subtracted, both forms
   edits:
-    - {file: control/rigid_chain.py, old: "tau = tau - tau_d  # so that", new: "tau = tau + tau_d  # so that"}
-    - {file: control/rigid_chain.py, old: "u[6 * n + k] -= w_hat[6 + k]", new: "u[6 * n + k] += w_hat[6 + k]"}
+    - {file: control/rigid_chain/controller.py, old: "tau = tau - tau_d  # so that", new: "tau = tau + tau_d  # so that"}
+    - {file: control/rigid_chain/controller.py, old: "u[6 * n + k] -= w_hat[6 + k]", new: "u[6 * n + k] += w_hat[6 + k]"}
   tests: ["tests/test_rigid_chain.py::test_the_joint_bias_estimate_form_equals_the_readable_one"]
 - id: rc-bound-projection
   kind: sign flip
   why: the estimate bound's projection stops the wrong direction, both forms
   edits:
-    - {file: control/rigid_chain.py, old: "(np.sign(d_est) == np.sign(est))", new: "(np.sign(d_est) != np.sign(est))"}
-    - {file: control/rigid_chain.py, old: "du[k] * w_hat[k] > 0:", new: "du[k] * w_hat[k] < 0:"}
+    - {file: control/rigid_chain/controller.py, old: "(np.sign(d_est) == np.sign(est))", new: "(np.sign(d_est) != np.sign(est))"}
+    - {file: control/rigid_chain/controller.py, old: "du[k] * w_hat[k] > 0:", new: "du[k] * w_hat[k] < 0:"}
   tests: ["tests/test_rigid_chain.py::test_the_joint_bias_estimate_form_equals_the_readable_one"]
 - id: rc-filter-dropped
   kind: dropped term
   why: the composite term's filtered force f_f dropped from w_o, both forms
   edits:
-    - {file: control/rigid_chain.py, old: "return M_t @ dvf - ff, dvf", new: "return M_t @ dvf, dvf"}
-    - {file: control/rigid_chain.py, old: "w_obs = mv(Mt, dvf) - ff", new: "w_obs = mv(Mt, dvf)"}
+    - {file: control/rigid_chain/controller.py, old: "return M_t @ dvf - ff, dvf", new: "return M_t @ dvf, dvf"}
+    - {file: control/rigid_chain/controller.py, old: "w_obs = mv(Mt, dvf) - ff", new: "w_obs = mv(Mt, dvf)"}
   tests: ["tests/test_rigid_chain.py::test_V_t_never_increases_on_the_rigid_chain"]
 - id: grasp-cross-swapped
   kind: swapped frame
@@ -82,16 +82,16 @@
   why: the sigma-modification removed from the paper's update law (6), all three forms
   edits:
     - {file: control/law.py, old: "(t.Lambda_d.T @ (t.Gamma_a @ t.e) + sigma * u_hat)", new: "(t.Lambda_d.T @ (t.Gamma_a @ t.e))"}
-    - {file: control/fast.py, old: "du[k] = -gamma_eff[k] * (g[k] + sigma[k] * u_hat[k])", new: "du[k] = -gamma_eff[k] * (g[k] + 0.0 * sigma[k])"}
-    - {file: control/fast.py, old: "du = -gamma_eff * (g + sigma * u_hat)", new: "du = -gamma_eff * (g + 0.0 * sigma)"}
+    - {file: control/framework/kernels.py, old: "du[k] = -gamma_eff[k] * (g[k] + sigma[k] * u_hat[k])", new: "du[k] = -gamma_eff[k] * (g[k] + 0.0 * sigma[k])"}
+    - {file: control/framework/kernels.py, old: "du = -gamma_eff * (g + sigma * u_hat)", new: "du = -gamma_eff * (g + 0.0 * sigma)"}
   tests: ["tests/test_lyapunov.py::test_sigma_modification_keeps_estimate_bounded"]
 - id: paper-update-sign
   kind: sign flip
   why: the paper's update law (6) flipped, all three forms
   edits:
     - {file: control/law.py, old: "out: Array = -gamma_d_eff *", new: "out: Array = gamma_d_eff *"}
-    - {file: control/fast.py, old: "du[k] = -gamma_eff[k] * (g[k] + sigma[k] * u_hat[k])", new: "du[k] = gamma_eff[k] * (g[k] + sigma[k] * u_hat[k])"}
-    - {file: control/fast.py, old: "du = -gamma_eff * (g + sigma * u_hat)", new: "du = gamma_eff * (g + sigma * u_hat)"}
+    - {file: control/framework/kernels.py, old: "du[k] = -gamma_eff[k] * (g[k] + sigma[k] * u_hat[k])", new: "du[k] = gamma_eff[k] * (g[k] + sigma[k] * u_hat[k])"}
+    - {file: control/framework/kernels.py, old: "du = -gamma_eff * (g + sigma * u_hat)", new: "du = gamma_eff * (g + sigma * u_hat)"}
   tests: ["tests/test_lyapunov.py::test_V_A_never_increases"]
 - id: saturation-window-closed
   kind: off-by-one window
@@ -119,13 +119,13 @@
   kind: dropped term
   why: the allocation QP's correction D z not applied
   edits:
-    - {file: control/allocation.py, old: "return AllocationResult(tau_c + mv(D, z), z, STATUS_CORRECTED, 0.0)", new: "return AllocationResult(tau_c, z, STATUS_CORRECTED, 0.0)"}
+    - {file: control/allocation/qp.py, old: "return AllocationResult(tau_c + mv(D, z), z, STATUS_CORRECTED, 0.0)", new: "return AllocationResult(tau_c, z, STATUS_CORRECTED, 0.0)"}
   tests: ["tests/test_allocation.py::test_allocation_qp_matches_a_second_solver"]
 - id: allocation-capacity-ignores-sensor
   kind: dropped term
   why: the sensed capacity ignores a measured shortfall
   edits:
-    - {file: control/allocation.py, old: "capacity[k] = min(delivered, limits[k])", new: "capacity[k] = limits[k]"}
+    - {file: control/allocation/capacity.py, old: "capacity[k] = min(delivered, limits[k])", new: "capacity[k] = limits[k]"}
   tests: ["tests/test_allocation.py::test_capacity_tightens_on_a_shortfall_and_recovers_at_its_rate"]
 - id: metrics-window-shifted
   kind: off-by-one window
@@ -185,19 +185,19 @@
   kind: changed default
   why: the rigid-chain constructor's default k_o differs from the scenario's (another law by hand)
   edits:
-    - {file: control/rigid_chain.py, old: "prediction_rate: float = PREDICTION_RATE_DEFAULT,", new: "prediction_rate: float = 0.0,"}
+    - {file: control/rigid_chain/controller.py, old: "prediction_rate: float = PREDICTION_RATE_DEFAULT,", new: "prediction_rate: float = 0.0,"}
   tests: ["tests/test_registry.py::test_a_controller_built_by_hand_is_the_law_its_default_config_builds"]
 - id: realism-offset-not-subtracted
   kind: dropped term
   why: the sensed layer learns its torque sensors' offsets but does not subtract them
   edits:
-    - {file: control/allocation.py, old: "signed = sensed[k] - off[k]", new: "signed = sensed[k] + 0.0 * off[k]"}
+    - {file: control/allocation/capacity.py, old: "signed = sensed[k] - off[k]", new: "signed = sensed[k] + 0.0 * off[k]"}
   tests: ["tests/test_realism.py::test_no_false_detection_undisturbed_and_the_dead_joint_found_at_once"]
 - id: realism-ideal-response-only
   kind: dropped term
   why: the shortfall tested against the best-fitting response alone (a lagging or delayed healthy joint cascades into false detections after a jump)
   edits:
-    - {file: control/allocation.py, old: "if err[p] <= RESPONSE_CONSISTENT * err[best]:", new: "if p == best:"}
+    - {file: control/allocation/capacity.py, old: "if err[p] <= RESPONSE_CONSISTENT * err[best]:", new: "if p == best:"}
   tests: ["tests/test_realism.py::test_a_lagging_delayed_healthy_joint_is_not_taken_for_faulty_when_torque_jumps_onto_it"]
 - id: realism-friction-dropped
   kind: dropped term
@@ -233,25 +233,25 @@
   kind: flipped sign
   why: the friction compensation subtracts what it should add (both loops share the kernel)
   edits:
-    - {file: control/allocation.py, old: "tau[k] += coulomb[k] * math.tanh(dq[k] / eps) + viscous[k] * dq[k]", new: "tau[k] -= coulomb[k] * math.tanh(dq[k] / eps) + viscous[k] * dq[k]"}
+    - {file: control/allocation/step.py, old: "tau[k] += coulomb[k] * math.tanh(dq[k] / eps) + viscous[k] * dq[k]", new: "tau[k] -= coulomb[k] * math.tanh(dq[k] / eps) + viscous[k] * dq[k]"}
   tests: ["tests/test_realism.py::test_friction_compensation_is_the_same_in_both_loops_and_checks_its_lists"]
 - id: observer-residual-sign
   kind: flipped sign
   why: the fault estimator's residual adds the sent torque's load-space effect instead of subtracting it
   edits:
-    - {file: control/fault_observer.py, old: "acc -= Ap[a, k] * sent_prev[k]", new: "acc += Ap[a, k] * sent_prev[k]"}
+    - {file: control/allocation/fault_observer.py, old: "acc -= Ap[a, k] * sent_prev[k]", new: "acc += Ap[a, k] * sent_prev[k]"}
   tests: ["tests/test_fault_observer.py::test_a_dead_joint_on_the_rigid_chain_plant_is_isolated_and_estimated"]
 - id: observer-no-isolation-margin
   kind: dropped term
   why: the bank isolates whichever joint explains most, however close the next one comes
   edits:
-    - {file: control/fault_observer.py, old: "and E0 - second >= margin * (E0 - best_E)", new: "and True"}
+    - {file: control/allocation/fault_observer.py, old: "and E0 - second >= margin * (E0 - best_E)", new: "and True"}
   tests: ["tests/test_fault_observer.py::test_a_load_wrench_or_a_payload_error_is_not_a_joint_fault"]
 - id: observer-no-shortfall-test
   kind: dropped term
   why: a joint that delivers more than it is sent is taken as a fault to bound
   edits:
-    - {file: control/fault_observer.py, old: "and abs(tau_k + f_hat) < abs(tau_k)", new: "and True"}
+    - {file: control/allocation/fault_observer.py, old: "and abs(tau_k + f_hat) < abs(tau_k)", new: "and True"}
   tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_is_found_estimated_and_cancelled"]
 - id: rigid-chain-terms-no-arm-inertia
   kind: dropped term
@@ -263,91 +263,91 @@
   kind: flipped sign
   why: the accommodation adds the estimated bias to the command instead of cancelling it
   edits:
-    - {file: control/allocation.py, old: "return min(limit, max(-limit, tau - f))", new: "return min(limit, max(-limit, tau + f))"}
+    - {file: control/allocation/step.py, old: "return min(limit, max(-limit, tau - f))", new: "return min(limit, max(-limit, tau + f))"}
   tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_is_found_estimated_and_cancelled"]
 - id: accommodation-dropped-compiled
   kind: dropped term
-  why: the compiled loop finds the bias but never cancels it (the Python loop does)
+  why: the compiled loop's layer step finds the bias but never cancels it (the Python loop does)
   edits:
-    - {file: sim/compiled.py, old: "tau[kf] = accommodate(tau[kf], row[o + kf], limits[kf])", new: "pass"}
+    - {file: control/allocation/capacity.py, old: "tau[kf] = accommodate(tau[kf], est[kf], limits[kf])", new: "pass"}
   tests: ["tests/test_compiled.py::test_compiled_loop_equals_python_loop"]
 - id: residual-wrench-sign
   kind: sign flip
   why: the joint residual's J^T h flipped in its fast form (the wrist wrench taken as the load's on the arm)
   edits:
-    - {file: control/joint_residual.py, old: "acc += JTp[i, j] * h[j]", new: "acc -= JTp[i, j] * h[j]"}
+    - {file: control/allocation/joint_residual.py, old: "acc += JTp[i, j] * h[j]", new: "acc -= JTp[i, j] * h[j]"}
   tests: ["tests/test_joint_residual.py::test_the_fast_residual_equals_the_readable_one_through_its_filter"]
 - id: residual-readable-wrench-sign
   kind: sign flip
   why: the readable residual's J^T h flipped (the form the plant test holds to the plant's fault)
   edits:
-    - {file: control/joint_residual.py, old: "return B @ (np.asarray(dq) - dq_prev) / dt + b + J.T @ h - sent", new: "return B @ (np.asarray(dq) - dq_prev) / dt + b - J.T @ h - sent"}
+    - {file: control/allocation/joint_residual.py, old: "return B @ (np.asarray(dq) - dq_prev) / dt + b + J.T @ h - sent", new: "return B @ (np.asarray(dq) - dq_prev) / dt + b - J.T @ h - sent"}
   tests: ["tests/test_joint_residual.py::test_the_residual_is_the_plants_fault"]
 - id: fused-confirm-now
   kind: changed constant
   why: the fused mode bounds a joint the first period its residual is short (before the estimator's window has seen the fault alone)
   edits:
-    - {file: control/allocation.py, old: "CONFIRM = 3  #", new: "CONFIRM = 0  #"}
+    - {file: control/allocation/capacity.py, old: "CONFIRM = 3  #", new: "CONFIRM = 0  #"}
   tests: ["tests/test_joint_residual.py::test_a_bias_either_way_is_cancelled_from_the_command"]
 - id: fused-no-excess
   kind: dropped term
   why: the fused mode's test of a joint delivering more than expected (a bias along the command) removed
   edits:
-    - {file: control/allocation.py, old: "along = hold[j] == 0.0 and d_raw * e > 0", new: "along = False and d_raw * e > 0"}
+    - {file: control/allocation/capacity.py, old: "along = hold[j] == 0.0 and d_raw * e > 0", new: "along = False and d_raw * e > 0"}
   tests: ["tests/test_joint_residual.py::test_a_bias_either_way_is_cancelled_from_the_command"]
 - id: fused-residual-track
   kind: changed default
   why: the residual's offset tracked as slowly as a torque sensor's drift (5 s)
   edits:
-    - {file: control/allocation.py, old: "RESIDUAL_TRACK_S = 0.2  #", new: "RESIDUAL_TRACK_S = 5.0  #"}
+    - {file: control/allocation/capacity.py, old: "RESIDUAL_TRACK_S = 0.2  #", new: "RESIDUAL_TRACK_S = 5.0  #"}
   tests: ["tests/test_joint_residual.py::test_on_lab_arms_the_residual_raises_no_false_alarm", "tests/test_joint_residual.py::test_on_lab_arms_a_dead_joint_is_found_by_the_residual", "tests/test_joint_residual.py::test_on_lab_arms_a_rate_reversal_is_no_fault"]
 - id: fused-no-confirm
   kind: dropped rule
   why: the fused mode never uses the residual's own bound (the estimator alone, as observed)
   edits:
-    - {file: control/allocation.py, old: "            capacity[j] = min(cap_o[j], cap_s[j])\n            fault[j] = r_j", new: "            capacity[j] = cap_o[j]\n            fault[j] = r_j"}
+    - {file: control/allocation/capacity.py, old: "            capacity[j] = min(cap_o[j], cap_s[j])\n            fault[j] = r_j", new: "            capacity[j] = cap_o[j]\n            fault[j] = r_j"}
   tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_dead_joint_is_found_by_the_residual"]
 - id: fused-no-flipped
   kind: dropped term
   why: the fused mode's test of a joint delivering the other sign than its command (a bias larger than the command) removed
   edits:
-    - {file: control/allocation.py, old: "flipped = d_raw * e < 0 and abs(d_raw) > thr", new: "flipped = False"}
+    - {file: control/allocation/capacity.py, old: "flipped = d_raw * e < 0 and abs(d_raw) > thr", new: "flipped = False"}
   tests: ["tests/test_joint_residual.py::test_a_bias_larger_than_the_command_is_cancelled_too"]
 - id: fused-no-friction-allowance
   kind: dropped term
   why: the fused residual's test without the friction allowance (a lab arm's Coulomb friction at a rate reversal taken for a fault)
   edits:
-    - {file: control/allocation.py, old: "a = 2.0 * frac * limits[j]", new: "a = 0.0 * frac * limits[j]"}
+    - {file: control/allocation/capacity.py, old: "a = 2.0 * frac * limits[j]", new: "a = 0.0 * frac * limits[j]"}
   tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_rate_reversal_is_no_fault"]
 - id: fused-allowance-no-decay
   kind: dropped term
   why: the friction allowance kept at 2F while the joint slides (the offset's tracking not followed)
   edits:
-    - {file: control/allocation.py, old: "allow[j] = a * math.exp(-slid[j] / RESIDUAL_TRACK_S)", new: "allow[j] = a"}
+    - {file: control/allocation/capacity.py, old: "allow[j] = a * math.exp(-slid[j] / RESIDUAL_TRACK_S)", new: "allow[j] = a"}
   tests: ["tests/test_joint_residual.py::test_the_friction_allowance_is_twice_the_coulomb_bound_while_stuck_then_decays"]
 - id: fused-friction-not-learned
   kind: dropped rule
   why: the friction allowance never learned (the prior's 2F kept on arms without friction)
   edits:
-    - {file: control/allocation.py, old: "learned[j] = max(learned[j], FRICTION_LEARN_MARGIN * peak[j])", new: "learned[j] = -1.0"}
+    - {file: control/allocation/capacity.py, old: "learned[j] = max(learned[j], FRICTION_LEARN_MARGIN * peak[j])", new: "learned[j] = -1.0"}
   tests: ["tests/test_joint_residual.py::test_on_exact_arms_the_learned_allowance_keeps_a_bias_at_a_reversal_on_its_joint"]
 - id: fused-struck-ignored
   kind: dropped rule
   why: an arm whose joints leave their bands together (a collision) is never taken as struck
   edits:
-    - {file: control/allocation.py, old: "if (out >= 2 and free and not isolated) or (out > 0 and was):", new: "if False:"}
+    - {file: control/allocation/capacity.py, old: "if (out >= 2 and free and not isolated) or (out > 0 and was):", new: "if False:"}
   tests: ["tests/test_joint_residual.py::test_the_collision_is_no_joint_fault"]
 - id: fused-struck-while-busy
   kind: dropped rule
   why: an arm with a bounded joint can be taken as struck (its neighbours' deviations after the bound)
   edits:
-    - {file: control/allocation.py, old: "            if busy[j]:\n                free = False", new: "            if busy[j]:\n                free = True"}
+    - {file: control/allocation/capacity.py, old: "            if busy[j]:\n                free = False", new: "            if busy[j]:\n                free = True"}
   tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_joint_dead_while_it_sticks_is_still_found"]
 - id: fused-struck-explained
   kind: dropped term
   why: two joints outside their bands strike the arm even when one of them explains it
   edits:
-    - {file: control/allocation.py, old: "if (out >= 2 and free and not isolated)", new: "if (out >= 2 and free)"}
+    - {file: control/allocation/capacity.py, old: "if (out >= 2 and free and not isolated)", new: "if (out >= 2 and free)"}
   tests: ["tests/test_joint_residual.py::test_an_arm_is_struck_when_two_of_its_joints_leave_their_bands_unexplained"]
 - id: posture-dropped
   kind: dropped term
@@ -374,13 +374,13 @@
   kind: changed default
   why: null-space torques at the internal wrenches' cost in the allocation QP
   edits:
-    - {file: control/allocation.py, old: "NULL_SPACE_COST = 1000.0", new: "NULL_SPACE_COST = 0.0"}
+    - {file: control/allocation/qp.py, old: "NULL_SPACE_COST = 1000.0", new: "NULL_SPACE_COST = 0.0"}
   tests: ["tests/test_redundant.py::test_a_dead_panda_joint_is_relieved_by_internal_wrenches_first"]
 - id: null-space-basis-wrong
   kind: dropped term
   why: the allocation's null-space columns taken from the identity instead of N^T (they then move the load)
   edits:
-    - {file: control/allocation.py, old: "        NT = np.eye(m) - mm(np.ascontiguousarray(Ji.T), np.ascontiguousarray(Jbar.T))", new: "        NT = np.eye(m) + 0.0 * mm(np.ascontiguousarray(Ji.T), np.ascontiguousarray(Jbar.T))"}
+    - {file: control/allocation/qp.py, old: "        NT = np.eye(m) - mm(np.ascontiguousarray(Ji.T), np.ascontiguousarray(Jbar.T))", new: "        NT = np.eye(m) + 0.0 * mm(np.ascontiguousarray(Ji.T), np.ascontiguousarray(Jbar.T))"}
   tests: ["tests/test_redundant.py::test_the_allocation_map_spans_both_freedoms"]
 - id: redundant-plant-wrench-sign
   kind: sign flip

@@ -35,17 +35,12 @@ _LAZY = {
     "paper_load": "coopmanip.model.scenes",
     "ring_team": "coopmanip.model.scenes",
     "solve_initial_configuration": "coopmanip.model.ik",
-    # control
-    "AdaptiveController": "coopmanip.control.controller",
+    # control (and every controller kind's package exports: control.registry.kind_exports)
     "Command": "coopmanip.control.command",
     "GainsA": "coopmanip.control.gains",
     "GainsB": "coopmanip.control.gains",
     "Sinusoid": "coopmanip.control.reference",
     "MinimumJerk": "coopmanip.control.reference",
-    "TraditionalController": "coopmanip.control.baselines",
-    "DecentralizedAdaptiveController": "coopmanip.control.decentralized",
-    "RigidChainController": "coopmanip.control.rigid_chain",
-    "RigidChainControllerConfig": "coopmanip.control.rigid_chain",
     "AllocatedController": "coopmanip.control.allocation",
     "AllocationSettings": "coopmanip.control.allocation",
     # plants and disturbances

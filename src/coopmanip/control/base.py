@@ -2,7 +2,7 @@
 law, the allocation layer that wraps any of them).
 
 A :class:`Controller` maps a measurement (:class:`~coopmanip.model.team.TeamState`) and the
-time to a :class:`~coopmanip.control.controller.Command`, and declares what the loop needs to
+time to a :class:`~coopmanip.control.command.Command`, and declares what the loop needs to
 know of it: the sizes of its internal state (integral e_I and estimate u^), whether it integrates
 its error, whether its Lyapunov terms include |dgamma|^2/2, and, if it has one, its compiled
 form (:class:`~coopmanip.control.compiled_law.CompiledLaw`: its kernel and its own parameters

@@ -1,7 +1,7 @@
 """The general framework (theory §3): control law (5) and update law (6).
 
 Both are plain linear algebra on the terms a particularization (case A or B) supplies; see
-:mod:`coopmanip.control.case_a` and :mod:`coopmanip.control.case_b`.
+:mod:`coopmanip.control.framework.case_a` and :mod:`coopmanip.control.framework.case_b`.
 """
 
 from __future__ import annotations

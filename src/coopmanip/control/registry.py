@@ -20,11 +20,11 @@ from ..config import kind_of, lookup_kind, registered
 from ..model.team import TeamModel
 from .allocation import AllocatedController
 from .base import Controller
-from .baselines import TraditionalConfig
-from .controller import FrameworkConfig
 from .decentralized import DecentralizedConfig
+from .framework import FrameworkConfig
 from .pd import PDConfig
 from .rigid_chain import RigidChainControllerConfig
+from .traditional import TraditionalConfig
 
 # the registry: one line per kind (its config model, tagged with its kind)
 ControllerConfig = Annotated[

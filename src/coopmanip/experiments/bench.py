@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from ..control.controller import AdaptiveController
+from ..control.framework import AdaptiveController
 from ..control.reference import Sinusoid
 from ..model.arms import builtin_arm
 from ..model.ik import solve_initial_configuration

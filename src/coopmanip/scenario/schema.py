@@ -341,6 +341,6 @@ def dump_scenario(sc: Scenario) -> str:
 
 
 def _default_controller() -> Any:
-    from ..control.controller import FrameworkConfig
+    from ..control.framework import FrameworkConfig
 
     return FrameworkConfig()

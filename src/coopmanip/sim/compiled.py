@@ -10,15 +10,16 @@ Per control step k (t_k = k T_c), the same sequence as the Python loop:
    read in place through :meth:`~coopmanip.model.team.TeamModel.compiled_views`).
 2. :func:`control_step` (one compiled call): measurement (quaternion -> roll-pitch-yaw, world
    twist), the grasp-frame Jacobians J, dJ (LOCAL_WORLD_ALIGNED) from Pinocchio's world-frame
-   joint Jacobians, B, b_R, the load terms, the reference (a table computed before the run by
-   the controller's own reference), law (5) and update law (6) by *the same kernels* as
-   ``AdaptiveController(implementation="fast")`` (or the baselines' kernels, traditional
-   and decentralized, each held to its Python class by a test), the controller's divergence
-   check, the joint-torque disturbances (:func:`coopmanip.torque_rules.apply_torque_rules`),
-   ctrl (through the loop's delay, as MujocoPlant.delay_command), forward Euler of e_I and
-   u^_d, and the pre-step part of log row k. With an allocation layer
-   (coopmanip.control.allocation) it also advances the layer's bounds; a command that breaks
-   one returns NEEDS_QP, and then :func:`allocation_problem` (compiled: the QP's cost and
+   joint Jacobians, B, b_R, the load terms (as one ModelQuantities record), the reference (a
+   table computed before the run by the controller's own reference), the controller's
+   compiled law: the kernel it handed the loop (coopmanip.control.compiled_law, resolved from
+   its parameter record's type when this is compiled; each kind's kernel held to its Python
+   form by tests/test_compiled_laws.py), the controller's divergence check, the joint-torque
+   disturbances (:func:`coopmanip.torque_rules.apply_torque_rules`), ctrl (through the loop's
+   delay, as MujocoPlant.delay_command), forward Euler of e_I and u^_d, and the pre-step part
+   of log row k. With an allocation layer (coopmanip.control.allocation) it also advances the
+   layer's bounds (its compiled step, ``allocation.layer_bounds``); a command that breaks one
+   returns NEEDS_QP, and then :func:`allocation_problem` (compiled: the QP's cost and
    bounds), DAQP (the one Python call of the step) and :func:`finish_allocation` (compiled:
    tau_c + D z, the logged internal wrench, the rest of the step) follow.
 3. Python hooks only for disturbances that act on the plant itself (load wrench, obstacle,
@@ -54,20 +55,16 @@ from ..control.allocation import (
     DAQP_OPTIMAL,
     STATUS_CORRECTED,
     STATUS_LEAST_VIOLATION,
-    accommodate,
     allocation_columns,
     allocation_hessian,
     allocation_map,
     breaks_bounds,
+    compensate,
     compiled_layer,
-    friction_compensation,
-    fuse_capacity,
+    layer_bounds,
     layer_state_size,
-    layer_views,
-    observe_capacity,
     solve_allocation,
     store_compiled_layer,
-    update_capacity,
 )
 from ..control.base import Controller
 from ..control.compiled_law import CompiledLaw, ModelQuantities, law_kernel
@@ -77,7 +74,7 @@ from ..geometry import Array
 from ..linalg import mv as matvec
 from ..linalg import symmetrize_upper
 from ..model.kinematics import grasp_kinematics, load_terms
-from ..model.rigid_chain import add_internal_wrench, rigid_chain_terms
+from ..model.rigid_chain import add_internal_wrench
 from ..model.team import GRAVITY_MPS2
 from ..plant.mujoco_kernels import guard_kernel, measure_kernel, sense_state, weld_rows_kernel
 from ..rotations import quat_to_matrix
@@ -351,10 +348,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
         return 2, peak
     n6 = u.shape[0] - N
     tau = u[n6:].copy()
-    eps = aconst[6]
-    if eps > 0:  # the friction compensation (coopmanip.control.allocation), at the measured rates
-        a = ACONST_HEAD + N
-        friction_compensation(tau, dq, aconst[a : a + N], aconst[a + N : a + 2 * N], eps)
+    compensate(tau, dq, aconst)  # the allocation layer's friction compensation (if any)
     row = log[k]
     row[lo[F_T]] = t
     _put(row, lo, F_XL, p_L)
@@ -393,47 +387,17 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     o = lo[F_FAULT_EST]
     for i in range(N):
         row[o + i] = 0.0
-    mode = int(aconst[0])
-    if mode == 0:  # no layer: the bounds are the limits, written into the log once (CompiledLoop)
+    h = np.zeros(J.shape[0])  # the wrist wrenches measured over the last period, with noise
+    if k > 0:
+        hm, c0 = lo[F_HMEAS], 24 + 3 * N
+        for i in range(h.shape[0]):
+            h[i] = log[k - 1, hm + i] + table[k, c0 + i]
+    # the allocation layer (coopmanip.control.allocation): the bounds, the accommodation
+    if not layer_bounds(m, tau, aconst, astate, sensed, h, Tc, row[o : o + N]):
+        # no layer: the bounds are the limits, written into the log once (CompiledLoop)
         finish_step(k, t, tau, 0, 0.0, e_P, du, ctrl, consts, ints, rules, work, ring, log)
         return 0, 0.0
-    limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
     cap = astate[:N]
-    layer = astate[2 * N + 1 :]  # the modes' states (coopmanip.control.allocation.layer_views)
-    if mode == 2 and astate[2 * N] > 0:
-        update_capacity(
-            cap, limits, astate[N : 2 * N], sensed, aconst[1], aconst[2], Tc, 2,
-            layer_views(layer, N, W)[0], aconst[3], aconst[4], aconst[5], np.zeros(N),
-        )  # fmt: skip
-    elif mode == 3 or mode == 4:  # the fault estimator on the load's motion (fault_observer)
-        M = np.zeros((6, 6))
-        for i in range(3):
-            M[i, i] = mass
-        M[3:, 3:] = I_w
-        A, Mt, bt = rigid_chain_terms(offs, M, b_L, G, J, dJ, B, b_R, r, v_L, dq)
-        if mode == 3:
-            kf, cancel = observe_capacity(
-                cap, limits, layer_views(layer, N, W)[1], W, A, Mt, bt, v_L, astate[N : 2 * N],
-                M, aconst[1], aconst[2], Tc, aconst[3], aconst[4], aconst[8], aconst[9],
-                row[o : o + N],
-            )  # fmt: skip
-        else:  # and the joint residual from the wrist sensors (coopmanip.control.joint_residual)
-            m6 = J.shape[0]
-            h = np.zeros(m6)
-            if k > 0:  # the wrench measured over the last period: its log row, with the noise
-                hm = lo[F_HMEAS]
-                c0 = 24 + 3 * N
-                for i in range(m6):
-                    h[i] = log[k - 1, hm + i] + table[k, c0 + i]
-            kf, cancel = fuse_capacity(
-                cap, limits, layer, W, A, Mt, bt, v_L, astate[N : 2 * N], M, B, b_R, J, dq, h,
-                aconst[1], aconst[2], Tc, aconst[3], aconst[4], aconst[8], aconst[9],
-                aconst[10], aconst[11], row[o : o + N],
-            )  # fmt: skip
-        if cancel:  # accommodation (coopmanip.control.allocation.accommodate)
-            tau[kf] = accommodate(tau[kf], row[o + kf], limits[kf])  # (tau_cmd logged: without)
-    elif mode == 1:
-        cap[:] = limits
     for i in range(N):
         row[lo[F_TAU_LO] + i] = -cap[i]
         row[lo[F_TAU_HI] + i] = cap[i]

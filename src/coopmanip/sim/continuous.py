@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from ..control.controller import AdaptiveController, ControllerInternal
+from ..control.base import ControllerInternal
+from ..control.framework import AdaptiveController
 from ..geometry import Array
 from ..model.rigid_chain import rigid_chain
 from ..model.team import TeamState

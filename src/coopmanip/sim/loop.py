@@ -57,7 +57,7 @@ def log_shapes(controller: Controller) -> dict[str, tuple[int, ...]]:
         "tau_sensed": (N,),
         # the observed mode's estimate f^ of the isolated joint's fault over the last period
         # (it delivered tau_sent + f: negative when it falls short; theory §13,
-        # coopmanip.control.fault_observer), zeros elsewhere and in the other modes
+        # coopmanip.control.allocation.fault_observer), zeros elsewhere and in the other modes
         "fault_estimate": (N,),
     }
 

@@ -1,6 +1,6 @@
 # The fused allocation: joint faults found from the load's measured motion and from a per-joint
-# momentum residual on wrist force/torque sensors (theory §13, coopmanip.control.fault_observer
-# and coopmanip.control.joint_residual), with the rigid-chain law: the observed file's rows with
+# momentum residual on wrist force/torque sensors (theory §13, coopmanip.control.allocation.fault_observer
+# and coopmanip.control.allocation.joint_residual), with the rigid-chain law: the observed file's rows with
 # the wrist sensors on. The residual's constants (its gain 200/s, the 3 periods it confirms a
 # joint in, its offset tracked in 0.2 s) were worked out on the paper scene's dead joint 3 of
 # arm 1 (exact and lab seed 0) and on lab seeds 0 and 1 undisturbed, so this file is a

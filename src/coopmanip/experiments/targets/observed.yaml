@@ -1,5 +1,5 @@
 # The observed allocation: joint faults found without joint torque sensors, from the load's
-# measured motion (theory §13, coopmanip.control.fault_observer), with the rigid-chain law.
+# measured motion (theory §13, coopmanip.control.allocation.fault_observer), with the rigid-chain law.
 # The targets of the issue on the paper's team (MuJoCo, exact arms): each of the 12 joints dead
 # for 2 s from 4 s, and in turn the paper's 4 N m saturation on it: RMS over [4, 7) s at most
 # 0.3 mm / 1.5 mrad and peak at most 1.5 mm, every detection of the faulty joint (none of

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import Array, skew
-from ..model.rigid_chain import rigid_chain
-from ..model.team import TeamModel, TeamQuantities, TeamState
+from ...geometry import Array, skew
+from ...model.rigid_chain import rigid_chain
+from ...model.team import TeamModel, TeamQuantities, TeamState
 
 # ruff: noqa: N806  (the paper's upper-case matrix names)
 

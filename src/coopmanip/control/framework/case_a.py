@@ -23,12 +23,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..geometry import Array, wrap_angle
-from ..model.team import TeamQuantities, TeamState
-from .gains import GainsA, backstepping_diagonals
-from .law import LawTerms
-from .reference import grasp_point_reference
+from ...errors import ConfigError
+from ...geometry import Array, wrap_angle
+from ...model.team import TeamQuantities, TeamState
+from ..gains import GainsA, backstepping_diagonals
+from ..law import LawTerms
+from ..reference import grasp_point_reference
 
 FEEDFORWARDS = ("exact", "paper")
 

@@ -100,24 +100,24 @@ import numpy as np
 from numba import njit
 from pydantic import Field, model_validator
 
-from ..geometry import Array, wrap_angle
-from ..linalg import lu_solve, mtv, mv
-from ..model.rigid_chain import (
+from ...geometry import Array, wrap_angle
+from ...linalg import lu_solve, mtv, mv
+from ...model.rigid_chain import (
     add_internal_wrench,
     grasp_inverse_times,
     internal_wrench_basis,
     rigid_chain,
 )
-from ..model.team import TeamModel, TeamQuantities, TeamState
-from .allocation import WithAllocation
-from .base import Controller, ControllerInternal
-from .command import Command
-from .compiled_law import CompiledLaw, f64
-from .fast import _rigid_grasp_torques, backstepping_errors, load_pid_acceleration, load_wrench
-from .gains import TABLE_I_A, backstepping_diagonals, merged_table
-from .law import LawTerms, lyapunov_terms
-from .reference import Reference
-from .rigid_grasp import rigid_grasp_torques
+from ...model.team import TeamModel, TeamQuantities, TeamState
+from ..allocation import WithAllocation
+from ..base import Controller, ControllerInternal
+from ..command import Command
+from ..compiled_law import CompiledLaw, f64
+from ..fast import _rigid_grasp_torques, backstepping_errors, load_pid_acceleration, load_wrench
+from ..gains import TABLE_I_A, backstepping_diagonals, merged_table
+from ..law import LawTerms, lyapunov_terms
+from ..reference import Reference
+from ..rigid_grasp import rigid_grasp_torques
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 

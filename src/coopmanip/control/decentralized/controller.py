@@ -30,8 +30,8 @@ from typing import Literal, NamedTuple
 import numpy as np
 from numba import njit
 
-from ..errors import ConfigError
-from ..geometry import (
+from ...errors import ConfigError
+from ...geometry import (
     Array,
     rotation_log,
     rpy_rate_matrix,
@@ -40,15 +40,15 @@ from ..geometry import (
     skew,
     wrap_angle,
 )
-from ..model.team import GRAVITY_MPS2, TeamModel, TeamQuantities, TeamState
-from .allocation import WithAllocation
-from .base import Controller, ControllerInternal
-from .command import Command
-from .compiled_law import CompiledLaw, f64
-from .fast import decentralized_kernel
-from .law import LawTerms, lyapunov_terms
-from .reference import Reference
-from .rigid_grasp import rigid_grasp_torques
+from ...model.team import GRAVITY_MPS2, TeamModel, TeamQuantities, TeamState
+from ..allocation import WithAllocation
+from ..base import Controller, ControllerInternal
+from ..command import Command
+from ..compiled_law import CompiledLaw, f64
+from ..law import LawTerms, lyapunov_terms
+from ..reference import Reference
+from ..rigid_grasp import rigid_grasp_torques
+from .kernel import decentralized_kernel
 
 _E = [
     np.diag([1.0, 0, 0]),

@@ -21,17 +21,17 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 from numba import njit
 
-from ..geometry import Array, wrap_angle
-from ..model.team import TeamModel, TeamQuantities, TeamState
-from .allocation import WithAllocation
-from .base import Controller, ControllerInternal
-from .command import Command
-from .compiled_law import CompiledLaw, f64
-from .fast import traditional_kernel
-from .gains import TABLE_I_B, GainsB, backstepping_diagonals, merged_table, paper_gains_b
-from .law import LawTerms, lyapunov_terms
-from .reference import Reference
-from .rigid_grasp import rigid_grasp_torques
+from ...geometry import Array, wrap_angle
+from ...model.team import TeamModel, TeamQuantities, TeamState
+from ..allocation import WithAllocation
+from ..base import Controller, ControllerInternal
+from ..command import Command
+from ..compiled_law import CompiledLaw, f64
+from ..gains import TABLE_I_B, GainsB, backstepping_diagonals, merged_table, paper_gains_b
+from ..law import LawTerms, lyapunov_terms
+from ..reference import Reference
+from ..rigid_grasp import rigid_grasp_torques
+from .kernel import traditional_kernel
 
 
 class TraditionalParams(NamedTuple):

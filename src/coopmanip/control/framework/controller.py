@@ -20,17 +20,15 @@ import numpy as np
 from numba import njit
 from pydantic import Field, model_validator
 
-from ..errors import ConfigError
-from ..geometry import Array
-from ..model.team import TeamModel, TeamQuantities, TeamState
-from .allocation import WithAllocation
-from .base import Controller, ControllerInternal
-from .case_a import CaseA
-from .case_b import CaseB
-from .command import Command
-from .compiled_law import CompiledLaw, f64
-from .fast import case_a_kernel, case_b_kernel, grasp_point_reference_kernel
-from .gains import (
+from ...errors import ConfigError
+from ...geometry import Array
+from ...model.team import TeamModel, TeamQuantities, TeamState
+from ..allocation import WithAllocation
+from ..base import Controller, ControllerInternal
+from ..command import Command
+from ..compiled_law import CompiledLaw, f64
+from ..fast import grasp_point_reference_kernel
+from ..gains import (
     TABLE_I_A,
     TABLE_I_B,
     GainsA,
@@ -39,8 +37,11 @@ from .gains import (
     paper_gains_a,
     paper_gains_b,
 )
-from .law import LawTerms, control_law, lyapunov_terms, update_law
-from .reference import Reference
+from ..law import LawTerms, control_law, lyapunov_terms, update_law
+from ..reference import Reference
+from .case_a import CaseA
+from .case_b import CaseB
+from .kernels import case_a_kernel, case_b_kernel
 from .update_map import rigid_chain_update_map
 
 GAMMA_D_READINGS = ("literal", "inverse")
@@ -179,7 +180,7 @@ class AdaptiveController(Controller):
         feedforward: case A only, "exact" (default) or "paper" (theory §4).
         gamma_d_reading: "literal" (law (6) multiplies by Gamma_d, default) or "inverse"
             (the adaptation gain is Gamma_d^-1, the weight the printed V_A suggests).
-        null_space_damping: case A only, see :mod:`coopmanip.control.case_a` (default 0).
+        null_space_damping: case A only, see :mod:`coopmanip.control.framework.case_a` (default 0).
         disturbance_map: "P_d" (the paper's law (5)) or "identity" (the baseline without the
             kernel projection: u_c = ... - u^_d), to measure what P_d buys.
         implementation: "fast" (compiled block kernels, coopmanip.control.fast) or

@@ -1,7 +1,7 @@
 """A per-joint momentum residual from wrist force/torque sensors (theory §13): what each joint
 delivered, without joint torque sensors. The allocation layer's ``fused`` mode
 (coopmanip.control.allocation) reads it as a virtual torque sensor per joint, beside the load-
-space fault estimator of coopmanip.control.fault_observer.
+space fault estimator of coopmanip.control.allocation.fault_observer.
 
 **The residual.** Arm i's joints obey B_i ddq_i + b_i = tau_i + f_i - J_i^T h_i (theory §1:
 h_i the wrench arm i applies to the load at its grasp point, in the world frame, J_i its
@@ -31,7 +31,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..geometry import Array
+from ...geometry import Array
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 

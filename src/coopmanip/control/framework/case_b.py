@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import Array, wrap_angle
-from ..model.team import TeamQuantities, TeamState
-from .gains import GainsB, backstepping_diagonals
-from .law import LawTerms
+from ...geometry import Array, wrap_angle
+from ...model.team import TeamQuantities, TeamState
+from ..gains import GainsB, backstepping_diagonals
+from ..law import LawTerms
 
 
 class CaseB:

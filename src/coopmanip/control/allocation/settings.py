@@ -1,0 +1,237 @@
+"""The allocation layer's options: the scenario keys every controller kind's configuration has
+(WithAllocation) and the settings the layer runs with (AllocationSettings)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from ...config import Strict
+from ...errors import ConfigError
+from ...geometry import Array
+
+# ruff: noqa: N803, N806  (the paper's upper-case matrix names)
+
+
+ALLOCATION_MODES = ("none", "limits", "sensed", "observed", "fused")
+
+MODE_CODES = {"none": 0, "limits": 1, "sensed": 2, "observed": 3, "fused": 4}
+
+
+class WithAllocation(Strict):
+    """The allocation layer's keys, common to every controller kind's configuration."""
+
+    allocation: Literal["none", "limits", "sensed", "observed", "fused"] = Field(
+        "none",
+        description="torque allocation after the controller (coopmanip.control.allocation): "
+        "none; limits (the actuator limits as bounds); sensed (bounds from the joint torque "
+        "sensors); observed (bounds from the fault estimator on the load's motion, no torque "
+        "sensors: coopmanip.control.allocation.fault_observer); fused (observed, and a "
+        "per-joint residual from wrist force/torque sensors: "
+        "coopmanip.control.allocation.joint_residual; needs plant.wrist_force_torque)",
+    )
+    allocation_detect_nm: float = Field(
+        0.02, ge=0, description="shortfall [N m] that marks a joint as unable to deliver"
+    )
+    allocation_recover_nm_per_s: float = Field(
+        10.0, gt=0, description="rate [N m/s] at which a tightened bound grows back"
+    )
+    allocation_calibration_s: float = Field(
+        0.5,
+        ge=0,
+        allow_inf_nan=False,
+        description="time [s] at the start over which the torque sensors' offsets and noise "
+        "(sensed) or the fault estimator's noise (observed) are learned before a fault is "
+        "tested; a joint fault inside it is refused (0: trust the measurements as they are)",
+    )
+    allocation_n_sigma: float = Field(
+        6.0, ge=0, allow_inf_nan=False, description="fault threshold in learned noise stds"
+    )
+    allocation_track_s: float = Field(
+        5.0,
+        ge=0,
+        allow_inf_nan=False,
+        description="time constant [s] of the online offset tracking on healthy joints (0: off)",
+    )
+    allocation_window_s: float = Field(
+        0.01,
+        gt=0,
+        le=1.0,
+        allow_inf_nan=False,
+        description="observed mode: the fault estimator's window [s] (onsets within it are tested)",
+    )
+    allocation_baseline_s: float = Field(
+        0.0,
+        ge=0,
+        le=10.0,
+        allow_inf_nan=False,
+        description="observed mode: time constant [s] of the residual's baseline (the model's "
+        "slowly varying error, learned from the samples leaving the window; 0: none). It also "
+        "learns a fault that goes undetected, whose end is then seen as one",
+    )
+    allocation_isolation_margin: float = Field(
+        3.0,
+        ge=1,
+        allow_inf_nan=False,
+        description="observed mode: the second-best joint hypothesis must leave this many times "
+        "the unexplained energy of the best",
+    )
+    allocation_observer_gain_per_s: float = Field(
+        200.0,
+        gt=0,
+        le=1e4,
+        allow_inf_nan=False,
+        description="fused mode: gain K [1/s] of the per-joint momentum residual (its low-pass: "
+        "delay 1/K against the differentiated rate noise)",
+    )
+    allocation_friction_frac: float = Field(
+        0.02,
+        ge=0,
+        le=0.2,
+        allow_inf_nan=False,
+        description="fused mode: the Coulomb friction each joint may have, as a fraction of its "
+        "effort limit (harmonic-drive arms: a few % of the rated torque); the residual, which "
+        "sees the net torque, allows twice it where a joint sticks or has just reversed",
+    )
+
+    friction_coulomb_nm: float | list[float] = Field(
+        0.0,
+        description="friction compensation: Coulomb level per joint (or one for all) [N m], "
+        "e.g. from coopmanip identify-friction; 0: off",
+    )
+    friction_viscous_nms: float | list[float] = Field(
+        0.0, description="friction compensation: viscous coefficient per joint [N m s/rad]"
+    )
+    friction_smoothing_rad_s: float = Field(
+        0.05, gt=0, allow_inf_nan=False, description="joint rate of the tanh that smooths sign"
+    )
+
+    def allocation_settings(self) -> AllocationSettings:
+        return AllocationSettings(
+            self.allocation,
+            self.allocation_detect_nm,
+            self.allocation_recover_nm_per_s,
+            self.allocation_calibration_s,
+            self.allocation_n_sigma,
+            self.allocation_track_s,
+            self.allocation_window_s,
+            self.allocation_isolation_margin,
+            self.allocation_baseline_s,
+            self.allocation_observer_gain_per_s,
+            self.allocation_friction_frac,
+            _per_joint(self.friction_coulomb_nm),
+            _per_joint(self.friction_viscous_nms),
+            self.friction_smoothing_rad_s,
+        )
+
+    @property
+    def compensates_friction(self) -> bool:
+        return self.allocation_settings().compensates
+
+
+def _per_joint(v: float | list[float]) -> tuple[float, ...]:
+    return tuple(float(x) for x in (v if isinstance(v, list) else [v]))
+
+
+@dataclass(frozen=True)
+class AllocationSettings:
+    """The allocation layer's configuration.
+
+    Attributes:
+        mode: "none" (send tau_c), "limits" (bounds = actuator limits), "sensed" (bounds from
+            the joint torque sensors, see the module docstring).
+        detect_nm: a joint that delivered less than commanded by more than this [N m] is taken
+            as unable to deliver more (keep it above the sensor noise).
+        recover_nm_per_s: rate [N m/s] at which a tightened capacity grows back to its limit.
+        calibration_s / n_sigma / track_s: the sensors' calibration (module docstring);
+            observed: calibration_s and n_sigma are the fault estimator's noise calibration.
+        window_s / isolation_margin / baseline_s: the observed mode's fault estimator
+            (coopmanip.control.allocation.fault_observer); also the fused mode's.
+        observer_gain_per_s: the fused mode's per-joint momentum residual's gain K [1/s]
+            (coopmanip.control.allocation.joint_residual).
+        friction_frac: the fused mode's friction allowance: the Coulomb friction a joint may
+            have, as a fraction of its effort limit (:func:`friction_allowance`).
+        friction_coulomb_nm / friction_viscous_nms / friction_smoothing_rad_s: the friction
+            compensation added to the controller's command before the allocation, c tanh(dq /
+            eps) + v dq per joint at the measured rates (one value: every joint).
+    """
+
+    mode: str = "none"
+    detect_nm: float = 0.02
+    recover_nm_per_s: float = 10.0
+    calibration_s: float = 0.5
+    n_sigma: float = 6.0
+    track_s: float = 5.0
+    window_s: float = 0.01
+    isolation_margin: float = 3.0
+    baseline_s: float = 0.0
+    observer_gain_per_s: float = 200.0
+    friction_frac: float = 0.02
+    friction_coulomb_nm: tuple[float, ...] = (0.0,)
+    friction_viscous_nms: tuple[float, ...] = (0.0,)
+    friction_smoothing_rad_s: float = 0.05
+
+    @property
+    def compensates(self) -> bool:
+        """Whether the friction compensation is on (a coefficient not zero)."""
+        return any(v != 0 for v in (*self.friction_coulomb_nm, *self.friction_viscous_nms))
+
+    def friction(self, N: int) -> tuple[Array, Array]:
+        """(c, v) per joint for a team of N joints; ConfigError when a list is not N long."""
+        out = []
+        for name, vals in (("friction_coulomb_nm", self.friction_coulomb_nm),
+                           ("friction_viscous_nms", self.friction_viscous_nms)):  # fmt: skip
+            if len(vals) not in (1, N):
+                raise ConfigError(
+                    f"controller.{name}", list(vals), f"one value or one per joint ({N})"
+                )
+            a = np.full(N, vals[0]) if len(vals) == 1 else np.asarray(vals, float)
+            if not np.all(np.isfinite(a)):
+                raise ConfigError(f"controller.{name}", list(vals), "finite values")
+            out.append(a)
+        return out[0], out[1]
+
+    def __post_init__(self) -> None:
+        if self.mode not in ALLOCATION_MODES:
+            raise ConfigError("controller.allocation", self.mode, f"one of {ALLOCATION_MODES}")
+        if not (np.isfinite(self.detect_nm) and self.detect_nm >= 0):
+            raise ConfigError(
+                "controller.allocation_detect_nm", self.detect_nm, "a finite torque >= 0 [N m]"
+            )
+        if not (np.isfinite(self.recover_nm_per_s) and self.recover_nm_per_s > 0):
+            raise ConfigError(
+                "controller.allocation_recover_nm_per_s",
+                self.recover_nm_per_s,
+                "a finite rate > 0 [N m/s]",
+            )
+        for name in ("calibration_s", "n_sigma", "track_s"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ConfigError(f"controller.allocation_{name}", v, "a finite value >= 0")
+        if not (np.isfinite(self.window_s) and 0 < self.window_s <= 1):
+            raise ConfigError(
+                "controller.allocation_window_s", self.window_s, "0 < window <= 1 [s]"
+            )
+        if not (np.isfinite(self.baseline_s) and 0 <= self.baseline_s <= 10):
+            raise ConfigError(
+                "controller.allocation_baseline_s", self.baseline_s, "0 <= value <= 10 [s]"
+            )
+        if not (np.isfinite(self.observer_gain_per_s) and 0 < self.observer_gain_per_s <= 1e4):
+            raise ConfigError(
+                "controller.allocation_observer_gain_per_s",
+                self.observer_gain_per_s,
+                "0 < gain <= 1e4 [1/s]",
+            )
+        if not (np.isfinite(self.friction_frac) and 0 <= self.friction_frac <= 0.2):
+            raise ConfigError(
+                "controller.allocation_friction_frac", self.friction_frac, "0 <= value <= 0.2"
+            )
+        if not (np.isfinite(self.isolation_margin) and self.isolation_margin >= 1):
+            raise ConfigError(
+                "controller.allocation_isolation_margin",
+                self.isolation_margin,
+                "a finite ratio >= 1",
+            )
