@@ -5,8 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from ..geometry import Array
-from .law import LawTerms
+from .law import LawTerms, lyapunov_terms
 
 
 @dataclass
@@ -34,3 +36,14 @@ class Command:
     x_r: Array | None = None
     dx_r: Array | None = None
     allocation: Any = None
+
+    @classmethod
+    def without_estimate(
+        cls, h: Array, tau: Array, terms: LawTerms, x_r: Array, dx_r: Array
+    ) -> Command:
+        """The command of a law that estimates nothing (u^ and its rate zero, V's error part
+        from its terms alone)."""
+        zeros = np.zeros(h.shape[0] + tau.shape[0])
+        lyap = lyapunov_terms(terms, None)
+        return cls(tau=tau, h_c=h, u_c=np.concatenate([h, tau]), terms=terms, u_hat=zeros,
+                   du_hat=zeros, lyapunov=lyap, x_r=x_r, dx_r=dx_r)  # fmt: skip

@@ -30,7 +30,7 @@ from ...model.team import TeamModel, TeamQuantities, TeamState
 from ..base import Controller, ControllerInternal
 from ..command import Command
 from ..compiled_law import CompiledLaw, f64
-from ..law import LawTerms, lyapunov_terms
+from ..law import LawTerms
 from ..reference import Reference
 from .kernel import PDParams, pd_law
 
@@ -106,16 +106,5 @@ class PDController(Controller):
             tau = tau + q.b_R + q.J.T @ h
         e_I = internal.e_I
         terms = LawTerms.vectors(np.concatenate([e_I, e_P, e_D]), e_I, e_P, e_D, -e_P, e_D)
-        zeros = np.zeros(6 * tm.n + tm.N)
-        cmd = Command(
-            tau=tau,
-            h_c=h,
-            u_c=np.concatenate([h, tau]),
-            terms=terms,
-            u_hat=zeros,
-            du_hat=zeros,
-            lyapunov=lyapunov_terms(terms, None),
-            x_r=x_r,
-            dx_r=dx_r,
-        )
-        return cmd, np.zeros(6), zeros
+        cmd = Command.without_estimate(h, tau, terms, x_r, dx_r)
+        return cmd, np.zeros(6), np.zeros(6 * tm.n + tm.N)

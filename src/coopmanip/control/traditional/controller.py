@@ -28,7 +28,7 @@ from ..base import Controller, ControllerInternal
 from ..command import Command
 from ..compiled_law import CompiledLaw, f64
 from ..gains import TABLE_I_B, GainsB, backstepping_diagonals, merged_table, paper_gains_b
-from ..law import LawTerms, lyapunov_terms
+from ..law import LawTerms
 from ..reference import Reference
 from ..rigid_grasp import rigid_grasp_torques
 from .kernel import traditional_kernel
@@ -119,16 +119,5 @@ class TraditionalController(Controller):
         z1 = -g.G4 * e_I - e_P
         z2 = -g.G5 * z1 + e_I + g.G4 * e_P + e_D
         terms = LawTerms.vectors(np.concatenate([e_I, e_P, e_D]), e_I, e_P, e_D, z1, z2)
-        zeros = np.zeros(6 * n + N)
-        cmd = Command(
-            tau=tau,
-            h_c=h,
-            u_c=np.concatenate([h, tau]),
-            terms=terms,
-            u_hat=zeros,
-            du_hat=zeros,
-            lyapunov=lyapunov_terms(terms, None),
-            x_r=x_r,
-            dx_r=dx_r,
-        )
-        return cmd, e_P, zeros
+        cmd = Command.without_estimate(h, tau, terms, x_r, dx_r)
+        return cmd, e_P, np.zeros(6 * n + N)
