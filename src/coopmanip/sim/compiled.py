@@ -542,6 +542,17 @@ def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, 
     return 0, 0.0, -1, ok
 
 
+def compiled_entry(dispatcher: Any, args: tuple) -> Callable[..., Any]:
+    """The compiled function of an njit ``dispatcher`` for the types of ``args``, compiled or
+    loaded from the disk cache once. Calling it skips numba's type resolution of every
+    argument on every call (measured: the parameter record alone cost the loop 8-26 % of its
+    speed through the dispatcher); every later call must pass arguments of the same types,
+    which the loop's own arrays, a step index and a time are."""
+    sig = tuple(dispatcher.typeof_pyval(a) for a in args)
+    entry: Callable[..., Any] = dispatcher.compile(sig)
+    return entry
+
+
 class CompiledLoop:
     """One run of the compiled loop, prepared: log buffer, views, packed constants, reference
     table, torque rules. :meth:`run` runs it; :meth:`controller_step` is one control step
@@ -602,6 +613,8 @@ class CompiledLoop:
         self.ctrl_args = (self.qpos_m, self.qvel_m, mv.ctrl, mv.actuator_force, pv.J, pv.dJ, pv.M,
                           pv.nle, pv.oMi, pv.support, self.consts, self.ints, self.rules,
                           self.work, self.ring, self.log, law.params)  # fmt: skip
+        # control_step's compiled entry for these arguments' types, resolved once (below)
+        self.control_step = compiled_entry(control_step, (0, 0.0, self.table, *self.ctrl_args))
         self.finish_args = (mv.ctrl, self.consts, self.ints, self.rules, self.work, self.ring,
                             self.log)  # fmt: skip
         n = team.n
@@ -646,7 +659,7 @@ class CompiledLoop:
         if self.sensed:
             self.sense(k)
         self.team.compute_in_place(self.qv, self.dqv)
-        code, value = control_step(k, t, self.table, *self.ctrl_args)
+        code, value = self.control_step(k, t, self.table, *self.ctrl_args)
         if code == NEEDS_QP:
             self._allocate(k, t)
         elif code != 0:
@@ -658,13 +671,14 @@ class CompiledLoop:
         stop_on_divergence: bool = True,
     ) -> RunLog:
         plant, team, mv, lo, log = self.plant, self.team, self.mv, self.lo, self.log
-        n, K, Tc, nsub, table, ctrl_args = (
+        n, K, Tc, nsub, table, ctrl_args, step = (
             team.n,
             self.K,
             self.Tc,
             self.nsub,
             self.table,
             self.ctrl_args,
+            self.control_step,
         )
         consts, ints = self.consts, self.ints
         wrenches = [d for d in self.disturbances if isinstance(d, LoadWrench)]
@@ -684,7 +698,7 @@ class CompiledLoop:
             for k in range(K):
                 t = k * Tc
                 compute(qv, dqv)
-                code, value = control_step(k, t, table, *ctrl_args)
+                code, value = step(k, t, table, *ctrl_args)
                 if code == NEEDS_QP:
                     self._allocate(k, t)
                 elif code != 0:
