@@ -232,3 +232,25 @@ def test_reproduce_resumed_under_other_settings_reruns(tmp_path):
         m = json.loads((out / key / "metrics.json").read_text())
         assert m["run_key"] == run_key(sc) and sc.load.mass_kg == 3.0
     assert Path(out / "claims.json").is_file() and not list(out.rglob("*.part"))
+
+
+def _raise_config_error(_):
+    from coopmanip.errors import ConfigError
+
+    raise ConfigError("team.base_radius_m", 0.6, "a placement the arms can reach")
+
+
+def test_a_config_error_in_a_worker_process_reaches_the_parent_as_itself():
+    """A ConfigError raised in a pool worker (compare, targets, campaign runs) pickles with its
+    field, value and what is allowed, so the command prints its one line (it was a
+    BrokenProcessPool traceback: the default pickling re-called __init__ with the message)."""
+    import pickle
+    from concurrent.futures import ProcessPoolExecutor
+
+    from coopmanip.errors import ConfigError
+
+    e = pickle.loads(pickle.dumps(ConfigError("a.b", [1, 2], "positive")))
+    assert (e.field, e.value, e.allowed) == ("a.b", [1, 2], "positive")
+    assert str(e) == "a.b = [1, 2] is invalid: positive"
+    with ProcessPoolExecutor(1) as pool, pytest.raises(ConfigError, match="base_radius_m = 0.6"):
+        pool.submit(_raise_config_error, 0).result()

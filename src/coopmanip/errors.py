@@ -16,6 +16,11 @@ class ConfigError(CoopmanipError, ValueError):
         self.allowed = allowed
         super().__init__(f"{field} = {value!r} is invalid: {allowed}")
 
+    def __reduce__(self) -> tuple:
+        # (so that one raised in a worker process reaches the parent as itself, not as a
+        # BrokenProcessPool: the default pickling calls __init__ with the message alone)
+        return (type(self), (self.field, self.value, self.allowed))
+
 
 class ModelError(CoopmanipError):
     """A robot model cannot be built (missing URDF, frame, unsupported joint type...)."""

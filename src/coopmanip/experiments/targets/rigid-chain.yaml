@@ -28,12 +28,12 @@ rows:
     scenes:
       - scenario: paper-nominal
         label: paper
-        grid: {team.base_radius_m: [0.6, 0.7, 0.85], team.load_height_m: [0.25, 0.35, 0.45]}
+        grid: {team.base_radius_m: [0.7, 0.85], team.load_height_m: [0.25, 0.35, 0.45]}
     windows: [every]
     max_ratio: 1.2
     floor_pos_m: 5.0e-6
     floor_att_rad: 2.0e-5
-    note: No absolute bound (at base radius 0.6 m a joint rests on its stop and both laws err by 5-25 mm).
+    note: No absolute bound. (Base radius 0.6 m was in this grid until the IK refused a reference path that leaves the joint range; at 0.6 m the Jaco2's joints 2 and 4 pass their limits by 0.07-0.33 rad along the path.)
   - label: load wrench [5, 0, -10, 0, 0, 1]
     scenes: [{scenario: paper-nominal, label: paper}, {scenario: trio}, {scenario: quad}, {scenario: mixed}]
     set: ["disturbances=[{kind: load_wrench, wrench_w: [5, 0, -10, 0, 0, 1], t_start_s: 3.0, t_end_s: 10.0}]"]
