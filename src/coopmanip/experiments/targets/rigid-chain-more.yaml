@@ -25,8 +25,13 @@ rows:
     max_ratio: 1.2
   - label: undisturbed, other geometry
     scenes:
+      # (the trio at base radius 0.65 m, load height 0.3 m is refused by the IK since it checks
+      # the joint range along the path: arm 2 passes a limit by 0.066 rad; the other three kept)
       - scenario: trio
-        grid: {team.base_radius_m: [0.65, 0.8], team.load_height_m: [0.3, 0.45]}
+        grid: {team.base_radius_m: [0.8], team.load_height_m: [0.3, 0.45]}
+      - scenario: trio
+        label: trio base_radius_m=0.65, load_height_m=0.45
+        set: ["team.base_radius_m=0.65", "team.load_height_m=0.45"]
       - scenario: mixed
         grid: {team.base_radius_m: [0.65, 0.8], team.load_height_m: [0.3, 0.45]}
     windows: [every]
