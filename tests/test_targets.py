@@ -33,7 +33,7 @@ def _file(tmp_path, rows, name="t.yaml"):
 def test_the_builtin_file_plans_every_run_once():
     t = T.load_targets("rigid-chain")
     runs = T.plan(t)
-    assert len(runs) == 2 * (4 + 9 + 4 + 4 + 4 + 1 + 1 + 3 + 2)
+    assert len(runs) == 2 * (4 + 6 + 4 + 4 + 4 + 1 + 1 + 3 + 2)  # (paper geometry: 2 x 3 grid)
     assert len({r["key"] for r in runs}) == len(runs)
     assert {r["variant"] for r in runs} == {"test", "reference"}
 
