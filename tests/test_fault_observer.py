@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from coopmanip.control.allocation.capacity import observe_capacity
 from coopmanip.control.allocation.fault_observer import (
     _window_sums,
     hypothesis_fit,
@@ -66,6 +67,47 @@ def test_the_bank_equals_the_readable_least_squares():
         np.testing.assert_allclose(C / G, f_ref, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(C * C / G, E_ref, rtol=1e-10, atol=1e-12)
         assert abs(E0 - float(np.sum((R[-m:] * w) ** 2))) <= 1e-10 * E0
+
+
+def test_every_isolation_reported_acts_on_its_joint():
+    """observe_capacity on synthetic residuals (M_t = I, a still load, random columns A, noise
+    0.05, constant commands): short shortfalls of 0.1-0.4 N m on random joints, many near the
+    threshold. Every step that reports a fault (f^ != 0) bounds that joint below its limit or
+    cancels it: a hypothesis the bank isolates whose shortfall is within the threshold at a
+    joint at its limit is released the same step and not reported (the paper's collision in
+    the fused mode was such a one). Non-vacuous: the bank isolated at least 20 hypotheses more
+    than were reported."""
+    rng = np.random.default_rng(142)
+    N, W, calib, K = 12, 10, 300, 3000
+    limits = np.full(N, 20.0)
+    cap = limits.copy()
+    obs = np.zeros(observer_state_size(N, W))
+    fault = np.zeros(N)
+    M = np.eye(6)
+    A = rng.normal(size=(K + 1, 6, N))
+    sent = np.tile(rng.uniform(1.0, 3.0, size=N) * rng.choice([-1, 1], size=N), (K + 1, 1))
+    f = np.zeros((K + 1, N))
+    t = calib + 20
+    while t < K - 40:
+        j, L = rng.integers(N), rng.integers(3, 30)
+        f[t : t + L, j] = -np.sign(sent[t : t + L, j]) * rng.uniform(0.1, 0.4)
+        t += L + rng.integers(20, 60)
+    acted, quiet, episodes, was = 0, 0, 0, False
+    for k in range(K):
+        # the b_t stored now enters the next step's residual, with the next step's sent torque
+        bt = A[k] @ sent[k + 1] + A[k] @ f[k + 1] + rng.normal(size=6) * 0.05
+        _, cancel = observe_capacity(cap, limits, obs, W, A[k], M, bt, np.zeros(6), sent[k], M,
+                                     0.2, 2000.0, 1e-3, calib, 4.0, 3.0, 0, fault)  # fmt: skip
+        now = bool(np.any(fault != 0.0))
+        if now:
+            j = int(np.flatnonzero(fault)[0])
+            acted += int(cap[j] < limits[j] or cancel)
+            quiet += int(not (cap[j] < limits[j] or cancel))
+        episodes += int(now and not was)
+        was = now
+    isolations = int(observer_views(obs, N, W)[0][8])
+    assert quiet == 0 and acted > 100
+    assert isolations >= episodes + 20, (isolations, episodes)
 
 
 def _run(scenario, sets):

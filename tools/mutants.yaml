@@ -253,6 +253,12 @@
   edits:
     - {file: control/allocation/fault_observer.py, old: "and abs(tau_k + f_hat) < abs(tau_k)", new: "and True"}
   tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_is_found_estimated_and_cancelled"]
+- id: observer-released-still-reported
+  kind: dropped statement
+  why: a hypothesis released the step it is isolated (its shortfall within the threshold, the joint at its limit) is still reported as a fault (the paper's collision's one false detection in the fused mode)
+  edits:
+    - {file: control/allocation/capacity.py, old: "            release(obs)\n            fault[k] = 0.0\n            return -1, False\n    return k, False\n", new: "            release(obs)\n    return k, False\n"}
+  tests: ["tests/test_fault_observer.py::test_every_isolation_reported_acts_on_its_joint"]
 - id: rigid-chain-terms-no-arm-inertia
   kind: dropped term
   why: the compiled M_t leaves out A B A^T (the arms' reflected inertia)

@@ -88,9 +88,11 @@ def observe_capacity(capacity, limits, obs, W, A, Mt, bt, v_L, sent_prev, M, det
     torque: the capacity stays at the limit and the caller cancels f^ from the command
     (accommodation). Every other bound grows back toward its limit at ``rate``. The hypothesis
     is released when the bound is back at its limit, or when an added torque has gone (|f^|
-    within the threshold). fault (N,) gets f^ over the last period at the isolated joint (it
-    delivered sent + f^), 0 elsewhere. Returns (the isolated joint or -1, whether to cancel
-    fault from the command)."""
+    within the threshold); a released joint is not isolated any more (-1, no f^): so a
+    hypothesis whose shortfall is within the threshold at a joint at its limit, released the
+    step it is isolated, is no detection (it never bounds the joint). fault (N,) gets f^ over
+    the last period at the isolated joint (it delivered sent + f^), 0 elsewhere. Returns (the
+    isolated joint or -1, whether to cancel fault from the command)."""
     settle = math.floor(CALIBRATION_SETTLE * calib_steps)
     k, d_hat, thr, f_hat, adds = observe_faults(obs, W, A, Mt, bt, v_L, sent_prev,
                                                 load_weights(M), dt, calib_steps, settle,
@@ -114,8 +116,10 @@ def observe_capacity(capacity, limits, obs, W, A, Mt, bt, v_L, sent_prev, M, det
         capacity[k] = min(abs(d_hat), limits[k])
     else:
         capacity[k] = min(limits[k], capacity[k] + rate * dt)
-        if capacity[k] >= limits[k]:
+        if capacity[k] >= limits[k]:  # released: no longer isolated, as an added torque's
             release(obs)
+            fault[k] = 0.0
+            return -1, False
     return k, False
 
 

@@ -340,6 +340,10 @@ class AdaptiveController(Controller):
         e_I: Array,
         u_hat: Array,
     ) -> tuple[LawTerms, Array, Array]:
+        """The fast form from Python: the case's kernel with its arguments by position, not
+        case_a_law / case_b_law with the two records (measured: numba types a NamedTuple
+        argument anew at every call, which cost this step 13-20 us more, +40 %);
+        tests/test_compiled_laws.py holds the two wirings equal."""
         tm, c = self.team, self.case
         x_r, dx_r, ddx_r = ref
         common = (

@@ -459,7 +459,7 @@ class RigidChainController(Controller):
             q = self.team.update(s)
         x_r, dx_r, ddx_r = self.reference(t)
         w_hat = internal.u_hat.copy() if self.adaptive else np.zeros(len(internal.u_hat))
-        if self.implementation == "fast":
+        if self.implementation == "fast":  # (by position: AdaptiveController._evaluate_fast)
             u, du, e_P, e_D, z1, z2 = rigid_chain_kernel(
                 self.team.arm_offsets, self.team.mass_kg, q.T, q.T_inv, q.dT, q.deta, q.I_w,
                 q.b_L, q.G, q.G_pinv, q.J, q.dJ, q.B, q.b_R, q.r, s.p_L, s.eta_L, s.v_L, s.dq,
