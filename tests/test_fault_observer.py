@@ -205,6 +205,40 @@ def test_a_bias_against_the_command_is_found_estimated_and_cancelled(bias_nm):
     assert np.abs(np.delete(log["fault_estimate"], 2, axis=1)).max() == 0.0
 
 
+def test_a_bias_against_the_command_larger_than_it_is_cancelled_not_held():
+    """The rigid-chain plant, a -12 N m bias on joint 3 of arm 1 from 0.3 s against its +8.1
+    N m command: the joint delivers -3.9 N m where it is sent +8.1, a shortfall at once, which
+    the bound (|d^| = 3.9) then holds at +3.9 while the joint delivers -8.1: the other sign, no
+    dead or saturated joint's behaviour. Detected 1 ms after the onset on that joint only, then
+    accommodated once SETTLE + FOLLOW_SAMPLES periods show the reversal: from 8 periods on the
+    torque sent is the command plus 12 N m (within 2 %), the bound at the limit; the load's
+    RMS error over [0.3, 0.4) s <= 0.6 mm (0.36 measured; held at the bound instead: 3.2)."""
+    log, m = _run(
+        "paper",
+        [
+            "plant={kind: rigid_chain}",
+            "duration_s=0.4",
+            "windows={}",
+            OBSERVED,
+            "disturbances=[{kind: torque_bias, arm: 0, joint: 2, bias_nm: -12.0, "
+            "t_start_s: 0.3, t_end_s: 0.4}]",
+        ],
+    )
+    t = log["t"]
+    k0 = int(np.searchsorted(t, 0.3 - 1e-9))
+    assert 6.0 < log["tau_sent"][k0, 2] < 12.0  # (the scene: a command the bias exceeds)
+    det = m["fault_detections"]
+    assert [d["joint"] for d in det] == [2] and det[0]["t_s"] <= 0.3 + 0.0011
+    k = int(np.searchsorted(t, det[0]["t_s"] - 1e-9))
+    late = slice(k + 8, len(t))
+    cancel = log["tau_sent"][late, 2] - log["tau_cmd"][late, 2]
+    assert np.abs(cancel - 12.0).max() <= 0.02 * 12.0
+    limit = float(log.meta["torque_limits"][2])
+    assert np.abs(log["tau_hi"][late, 2] - limit).max() == 0.0
+    e = np.linalg.norm(log["x_L"][k0:, :3] - log["x_r"][k0:, :3], axis=1)
+    assert float(np.sqrt(np.mean(e**2))) <= 0.6e-3
+
+
 def test_the_diagnosis_scores_detections_against_the_fault():
     """fault_diagnosis: detected, the isolated joint and the delay from the first detection in
     the fault's window, the estimate error against the previous step's fault (the sign of each

@@ -259,6 +259,12 @@
   edits:
     - {file: control/allocation/capacity.py, old: "            release(obs)\n            fault[k] = 0.0\n            return -1, False\n    return k, False\n", new: "            release(obs)\n    return k, False\n"}
   tests: ["tests/test_fault_observer.py::test_every_isolation_reported_acts_on_its_joint"]
+- id: observer-reversal-held
+  kind: dropped term
+  why: a bounded joint that delivers the other sign than it is sent (a bias against the command larger than it) is held at its bound, never accommodated
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "                or _reverses(ring, head, N, W, post, k_iso, thr)\n", new: "                or False\n"}
+  tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_larger_than_it_is_cancelled_not_held"]
 - id: rigid-chain-terms-no-arm-inertia
   kind: dropped term
   why: the compiled M_t leaves out A B A^T (the arms' reflected inertia)

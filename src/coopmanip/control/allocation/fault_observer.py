@@ -60,8 +60,12 @@ back at the limit the hypothesis is released and the bank tests again.
 **A fault that adds torque** (a bias) looks like a shortfall when it opposes the command; the
 bound then moves the joint's command by the fault's size, and the fault stays (at least KEEPS
 of its size, over the samples from SETTLE periods after the isolation on, within the first W),
-where a dead or saturated joint's shrinks as its command comes down to what it delivers. Such a
-fault is
+where a dead or saturated joint's shrinks as its command comes down to what it delivers; or the
+bounded joint delivers the other sign than it is sent, and more (over the samples from SETTLE
+periods after the isolation on, at least FOLLOW_SAMPLES: a dead joint delivers nothing, a
+saturated one its limit of the command's sign; a torque added against the command and larger
+than it does this, and the offset test cannot see it: the bound moved the command once, at
+the isolation, and holds it there). Such a fault is
 **accommodated**: its bound is lifted and f^ (the window's mean of delivered - sent) is
 cancelled from the joint's command, within its limit. While it is accommodated, a joint whose
 delivered torque does not follow its command (a slope of delivered on sent below BOUNDED: a
@@ -86,6 +90,8 @@ HEAD = 12  # the state's scalars (observer_views); a zero state is a fresh one
 KEEPS = 0.7  # an added torque keeps at least this share of its size when the command moves
 BOUNDED = 0.5  # slope of delivered on sent below which a fault bounds the joint
 FOLLOW_SAMPLES = 4  # samples either test needs (after SETTLE)
+REVERSAL_SHARE = 0.3  # a reversal's delivered torque is at least this share of the fault found
+#                      at the isolation (an added torque's: more than half; measured 0.67-1.15)
 SETTLE = 3  # periods after the bound's jump left out of that slope (the grasp's compliance:
 #             measured on MuJoCo's welds, the residual of the 2-3 periods after a jump of the
 #             command does not yet show the new torque)
@@ -247,8 +253,13 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, weights, Tc, calib_steps, 
         f_mean = C[k_iso] / g
         if head[9] == 0.0:
             post = int(head[6] - head[10])  # samples since the isolation
-            if post <= W and _keeps_offset(ring, head, N, W, post, k_iso, head[11]):
-                head[9] = 1.0  # its fault stayed while its command moved: it adds a torque
+            if post <= W and (
+                _keeps_offset(ring, head, N, W, post, k_iso, head[11])
+                or _reverses(ring, head, N, W, post, k_iso, thr)
+            ):
+                # its fault stayed while its command moved, or it delivers the other sign than
+                # it is sent (no dead or saturated joint does): it adds a torque
+                head[9] = 1.0
                 head[4] = head[6]
         elif _follows_command(ring, head, N, W, int(head[6] - head[4]), k_iso, abs(f_mean)) == -1:
             head[9] = 0.0  # accommodated, it still does not deliver what it is sent: a bound
@@ -321,6 +332,43 @@ def _keeps_offset(ring, head, N, W, post, k, f0):
         return False
     f = c_sum / g_sum
     return f * f0 > 0.0 and abs(f) >= KEEPS * abs(f0)
+
+
+@njit(cache=True)
+def _reverses(ring, head, N, W, post, k, thr):
+    """Whether bounded joint k delivers the other sign than it is sent, and more than it is
+    sent: over the newest ``post`` samples (those since the isolation) less the first SETTLE
+    (the grasp's compliance after the bound's jump), at least FOLLOW_SAMPLES, the g-weighted
+    means of the sent and of the delivered torque have opposite signs, |delivered| > |sent| +
+    thr and |delivered| >= REVERSAL_SHARE |f0| (f0 the fault found at the isolation). A dead
+    joint delivers nothing and a saturated one its limit, of the command's sign. A torque b
+    added against a command s0 that the shortfall test isolated (|b| < 2 |s0|) and that is
+    larger than it: the bound holds the joint at |b| - |s0|, where it delivers -|s0|, more
+    than it is sent and more than half of b (the campaign's draws 49 and 84: a 16 N m bias
+    against a -15 N m command, bounded at 4.6 N m, delivering +12 N m for 1.4 s; measured
+    |delivered| / |f0| 0.67-1.15). Measured: without the share, dead joints were taken for
+    added torques (the weld's rebound after the bound's jump shows the other sign at a few %
+    of the fault, 0.21 N m of 3.6 on the paper team's joint 3 of arm 2, just above |sent| +
+    thr: 4-9 target scenes, up to 115 mm)."""
+    slot = int(head[2])
+    m = min(post - SETTLE, int(head[1]))
+    if m < FOLLOW_SAMPLES:
+        return False
+    sw, ss, sd = 0.0, 0.0, 0.0
+    for i in range(m):
+        row = ring[(slot - 1 - i) % W]
+        g, sent = row[N + k], row[2 * N + k]
+        sw += g
+        ss += g * sent
+        sd += row[k] + g * sent  # g x delivered
+    if sw <= 0.0:
+        return False
+    s_bar, d_bar = ss / sw, sd / sw
+    return (
+        s_bar * d_bar < 0.0
+        and abs(d_bar) > abs(s_bar) + thr
+        and abs(d_bar) >= REVERSAL_SHARE * abs(head[11])
+    )
 
 
 @njit(cache=True)
