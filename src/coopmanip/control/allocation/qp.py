@@ -69,19 +69,21 @@ def allocation_map(J, B, offs, r):
             continue
         Ji = J[6 * i : 6 * i + 6, a0:a1]
         Jbar, _ = consistent_inverse(Ji, B[a0:a1, a0:a1])
-        NT = np.eye(m) - mm(np.ascontiguousarray(Ji.T), np.ascontiguousarray(Jbar.T))
+        # N = I - Jbar J, whose rows are N^T's columns (contiguous: np.dot on a column copied
+        # it, and numba warned at every compile; the products and sums are the same)
+        Nr = np.eye(m) - mm(Jbar, np.ascontiguousarray(Ji))
         got = 0
         while got < m - 6:  # Gram-Schmidt on N^T's columns, the largest remaining first
             best, bj = -1.0, 0
             for j in range(m):
-                v = NT[:, j]
+                v = Nr[j]
                 nv = np.sqrt(np.sum(v * v))
                 if nv > best:
                     best, bj = nv, j
-            v = NT[:, bj] / best
+            v = Nr[bj] / best
             D[a0:a1, c + got] = v
             for j in range(m):  # remove v from every column
-                NT[:, j] -= v * np.dot(v, NT[:, j])
+                Nr[j] -= v * np.dot(v, Nr[j])
             got += 1
         c += m - 6
     return D
