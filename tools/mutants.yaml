@@ -392,7 +392,7 @@
   kind: dropped term
   why: the allocation's null-space columns taken from the identity instead of N^T (they then move the load)
   edits:
-    - {file: control/allocation/qp.py, old: "        NT = np.eye(m) - mm(np.ascontiguousarray(Ji.T), np.ascontiguousarray(Jbar.T))", new: "        NT = np.eye(m) + 0.0 * mm(np.ascontiguousarray(Ji.T), np.ascontiguousarray(Jbar.T))"}
+    - {file: control/allocation/qp.py, old: "        Nr = np.eye(m) - mm(Jbar, np.ascontiguousarray(Ji))", new: "        Nr = np.eye(m) + 0.0 * mm(Jbar, np.ascontiguousarray(Ji))"}
   tests: ["tests/test_redundant.py::test_the_allocation_map_spans_both_freedoms"]
 - id: redundant-plant-wrench-sign
   kind: sign flip
