@@ -69,6 +69,33 @@ def test_the_bank_equals_the_readable_least_squares():
         assert abs(E0 - float(np.sum((R[-m:] * w) ** 2))) <= 1e-10 * E0
 
 
+def test_the_bank_isolates_shortfalls_only():
+    """observe_faults itself, synthetic residuals as below (M_t = I, random columns, noise
+    0.05, constant commands): a 0.5 N m fault of one joint against its command is isolated to
+    that joint; the same fault along the command (the joint delivers more than it is sent) is
+    never isolated, though it explains the residual as well (the bank's shortfall test; since
+    a released hypothesis is no detection, observe_capacity alone would hide it too)."""
+    found = {}
+    for sign in (-1.0, 1.0):
+        rng = np.random.default_rng(143)
+        N, W, calib, K = 12, 10, 300, 420
+        obs = np.zeros(observer_state_size(N, W))
+        A = rng.normal(size=(K + 1, 6, N))
+        sent = np.tile(rng.uniform(1.0, 3.0, size=N) * rng.choice([-1, 1], size=N), (K + 1, 1))
+        f = np.zeros((K + 1, N))
+        f[350:, 5] = sign * np.sign(sent[350:, 5]) * 0.5
+        w = np.ones(6)
+        ks = []
+        for k in range(K):
+            bt = A[k] @ sent[k + 1] + A[k] @ f[k + 1] + rng.normal(size=6) * 0.05
+            j = observe_faults(obs, W, A[k], np.eye(6), bt, np.zeros(6), sent[k], w, 1e-3,
+                               calib, 60, 4.0, 0.2, 3.0, 0)[0]  # fmt: skip
+            ks.append(j)
+        found[sign] = {j for j in ks if j >= 0}
+    assert found[-1.0] == {5}
+    assert found[1.0] == set()
+
+
 def test_every_isolation_reported_acts_on_its_joint():
     """observe_capacity on synthetic residuals (M_t = I, a still load, random columns A, noise
     0.05, constant commands): short shortfalls of 0.1-0.4 N m on random joints, many near the

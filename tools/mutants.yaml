@@ -252,7 +252,9 @@
   why: a joint that delivers more than it is sent is taken as a fault to bound
   edits:
     - {file: control/allocation/fault_observer.py, old: "and abs(tau_k + f_hat) < abs(tau_k)", new: "and True"}
-  tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_is_found_estimated_and_cancelled"]
+  # (its old test, a bias along the command not reported, passes under it since a hypothesis
+  # released the step it is isolated is no detection, 15d203f: the bank's own contract instead)
+  tests: ["tests/test_fault_observer.py::test_the_bank_isolates_shortfalls_only"]
 - id: observer-released-still-reported
   kind: dropped statement
   why: a hypothesis released the step it is isolated (its shortfall within the threshold, the joint at its limit) is still reported as a fault (the paper's collision's one false detection in the fused mode)
