@@ -335,6 +335,23 @@ def _keeps_offset(ring, head, N, W, post, k, f0):
 
 
 @njit(cache=True)
+def _sent_and_delivered(ring, head, N, W, m, k):
+    """Over the newest m samples of the ring, joint k's sums (sum g, sum g sent, sum g
+    delivered) and the smallest and largest torque sent (g = |a_k|^2, the sample's weight)."""
+    slot = int(head[2])
+    sw, ss, sd = 0.0, 0.0, 0.0
+    lo, hi = math.inf, -math.inf
+    for i in range(m):
+        row = ring[(slot - 1 - i) % W]
+        g, sent = row[N + k], row[2 * N + k]
+        sw += g
+        ss += g * sent
+        sd += row[k] + g * sent  # g x delivered
+        lo, hi = min(lo, sent), max(hi, sent)
+    return sw, ss, sd, lo, hi
+
+
+@njit(cache=True)
 def _reverses(ring, head, N, W, post, k, thr):
     """Whether bounded joint k delivers the other sign than it is sent, and more than it is
     sent: over the newest ``post`` samples (those since the isolation) less the first SETTLE
@@ -350,17 +367,10 @@ def _reverses(ring, head, N, W, post, k, thr):
     added torques (the weld's rebound after the bound's jump shows the other sign at a few %
     of the fault, 0.21 N m of 3.6 on the paper team's joint 3 of arm 2, just above |sent| +
     thr: 4-9 target scenes, up to 115 mm)."""
-    slot = int(head[2])
     m = min(post - SETTLE, int(head[1]))
     if m < FOLLOW_SAMPLES:
         return False
-    sw, ss, sd = 0.0, 0.0, 0.0
-    for i in range(m):
-        row = ring[(slot - 1 - i) % W]
-        g, sent = row[N + k], row[2 * N + k]
-        sw += g
-        ss += g * sent
-        sd += row[k] + g * sent  # g x delivered
+    sw, ss, sd, _, _ = _sent_and_delivered(ring, head, N, W, m, k)
     if sw <= 0.0:
         return False
     s_bar, d_bar = ss / sw, sd / sw
@@ -387,15 +397,7 @@ def _follows_command(ring, head, N, W, post, k, spread):
     m = min(post - 2 * SETTLE, int(head[1]))
     if m < FOLLOW_SAMPLES:
         return 0
-    sw, ss, sd = 0.0, 0.0, 0.0
-    lo, hi = math.inf, -math.inf
-    for i in range(m):
-        row = ring[(slot - 1 - i) % W]
-        g, sent = row[N + k], row[2 * N + k]
-        sw += g
-        ss += g * sent
-        sd += row[k] + g * sent  # g x delivered
-        lo, hi = min(lo, sent), max(hi, sent)
+    sw, ss, sd, lo, hi = _sent_and_delivered(ring, head, N, W, m, k)
     if hi - lo <= spread or sw <= 0.0:
         return 0
     s_bar, d_bar = ss / sw, sd / sw
