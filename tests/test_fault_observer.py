@@ -69,6 +69,14 @@ def test_the_bank_equals_the_readable_least_squares():
         assert abs(E0 - float(np.sum((R[-m:] * w) ** 2))) <= 1e-10 * E0
 
 
+def _columns_and_commands(rng, N, K):
+    """Synthetic inputs of the estimator's unit tests: a random A (6, N) per step and constant
+    commands of 1-3 N m, either sign, per joint ((K + 1, 6, N), (K + 1, N))."""
+    A = rng.normal(size=(K + 1, 6, N))
+    sent = np.tile(rng.uniform(1.0, 3.0, size=N) * rng.choice([-1, 1], size=N), (K + 1, 1))
+    return A, sent
+
+
 def test_the_bank_isolates_shortfalls_only():
     """observe_faults itself, synthetic residuals as below (M_t = I, random columns, noise
     0.05, constant commands): a 0.5 N m fault of one joint against its command is isolated to
@@ -80,8 +88,7 @@ def test_the_bank_isolates_shortfalls_only():
         rng = np.random.default_rng(143)
         N, W, calib, K = 12, 10, 300, 420
         obs = np.zeros(observer_state_size(N, W))
-        A = rng.normal(size=(K + 1, 6, N))
-        sent = np.tile(rng.uniform(1.0, 3.0, size=N) * rng.choice([-1, 1], size=N), (K + 1, 1))
+        A, sent = _columns_and_commands(rng, N, K)
         f = np.zeros((K + 1, N))
         f[350:, 5] = sign * np.sign(sent[350:, 5]) * 0.5
         w = np.ones(6)
@@ -111,8 +118,7 @@ def test_every_isolation_reported_acts_on_its_joint():
     obs = np.zeros(observer_state_size(N, W))
     fault = np.zeros(N)
     M = np.eye(6)
-    A = rng.normal(size=(K + 1, 6, N))
-    sent = np.tile(rng.uniform(1.0, 3.0, size=N) * rng.choice([-1, 1], size=N), (K + 1, 1))
+    A, sent = _columns_and_commands(rng, N, K)
     f = np.zeros((K + 1, N))
     t = calib + 20
     while t < K - 40:
@@ -128,8 +134,9 @@ def test_every_isolation_reported_acts_on_its_joint():
         now = bool(np.any(fault != 0.0))
         if now:
             j = int(np.flatnonzero(fault)[0])
-            acted += int(cap[j] < limits[j] or cancel)
-            quiet += int(not (cap[j] < limits[j] or cancel))
+            acts = bool(cap[j] < limits[j] or cancel)
+            acted += int(acts)
+            quiet += int(not acts)
         episodes += int(now and not was)
         was = now
     isolations = int(observer_views(obs, N, W)[0][8])
