@@ -2,16 +2,19 @@
 identities at random states of every built-in team, the QP against a second solver, the
 least-violation answer, MuJoCo against (11a), and closed-loop runs with faults."""
 
+import daqp
 import mujoco
 import numpy as np
 import pytest
 import qpsolvers
 
 from coopmanip.control.allocation import (
+    DAQP_OPTIMAL,
     NULL_SPACE_COST,
     STATUS_CORRECTED,
     STATUS_LEAST_VIOLATION,
     AllocationSettings,
+    WarmQP,
     allocation_hessian,
     internal_torque_map,
     sensor_state_size,
@@ -194,6 +197,36 @@ def test_allocation_qp_matches_a_second_solver():
         assert (res.tau <= hi + 1e-9).all() and (res.tau >= lo - 1e-9).all()
         assert res.slack_nm == 0.0
     assert solved >= 30
+
+
+def test_the_warm_qp_solves_what_a_cold_solve_does():
+    """WarmQP (the compiled loop's DAQP, set up once and warm-started) against daqp.solve set
+    up cold on every problem, along a slowly drifting sequence as a run makes them (the active
+    set carries over), with infeasible problems between (the workspace is dropped, the next
+    solve is cold): the same z to 1e-12 and the same exit flags."""
+    rng = np.random.default_rng(75)
+    _, D, lo, hi, limits = _random_problem(rng, m=8)
+    inside, z0 = rng.uniform(lo, hi), rng.normal(scale=8.0, size=8)
+    qp = WarmQP()
+    flags = []
+    for step in range(60):
+        D = D + rng.normal(scale=0.02, size=D.shape)
+        inside = np.clip(inside + rng.normal(scale=0.3, size=inside.size), lo, hi)
+        z0 = z0 + rng.normal(scale=0.2, size=8)
+        tau_c = inside - D @ z0  # feasible by construction, out of the bounds along D
+        cap = 0.5 if step in (20, 21, 40) else 15.0  # three infeasible problems
+        H = np.empty((8, 8))
+        allocation_hessian(np.ascontiguousarray(D), limits, 6, H)
+        upper, lower = cap - tau_c, -cap - tau_c
+        z, flag = qp.solve(H, np.zeros(8), D, upper, lower)
+        z_cold, _, flag_cold, _ = daqp.solve(H, np.zeros(8), D, upper, lower)
+        assert flag == flag_cold
+        flags.append(flag)
+        if flag in DAQP_OPTIMAL:
+            np.testing.assert_allclose(
+                z, z_cold, rtol=0, atol=1e-12 * max(1.0, np.abs(z_cold).max())
+            )
+    assert flags.count(1) >= 50 and sum(f not in DAQP_OPTIMAL for f in flags) == 3
 
 
 def test_infeasible_request_gets_the_least_violation():

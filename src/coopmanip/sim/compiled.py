@@ -20,8 +20,9 @@ Per control step k (t_k = k T_c), the same sequence as the Python loop:
    of log row k. With an allocation layer (coopmanip.control.allocation) it also advances the
    layer's bounds (its compiled step, ``allocation.layer_bounds``); a command that breaks one
    returns NEEDS_QP, and then :func:`allocation_problem` (compiled: the QP's cost and
-   bounds), DAQP (the one Python call of the step) and :func:`finish_allocation` (compiled:
-   tau_c + D z, the logged internal wrench, the rest of the step) follow.
+   bounds), DAQP (the one Python call of the step; set up once per run and warm-started,
+   coopmanip.control.allocation.WarmQP) and :func:`finish_allocation` (compiled: tau_c + D z,
+   the logged internal wrench, the rest of the step) follow.
 3. Python hooks only for disturbances that act on the plant itself (load wrench, obstacle,
    brake), as in the Python loop.
 4. mj_step, T_c / dt times (the guard after each).
@@ -46,7 +47,6 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-import daqp
 import numpy as np
 from numba import njit
 
@@ -55,6 +55,7 @@ from ..control.allocation import (
     DAQP_OPTIMAL,
     STATUS_CORRECTED,
     STATUS_LEAST_VIOLATION,
+    WarmQP,
     allocation_columns,
     allocation_hessian,
     allocation_map,
@@ -624,6 +625,7 @@ class CompiledLoop:
         self._D = self.scratch[self._D_slice].reshape(N, m)  # (a view: control_step fills it)
         self._H, self._f = np.zeros((m, m)), np.zeros(m)
         self._upper, self._lower = np.zeros(N), np.zeros(N)
+        self._qp = WarmQP()  # DAQP set up once, warm-started from the previous QP step
         self.limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
         if aconst[0] == 0:  # no allocation layer: the bounds in force are the limits
             a, b = int(self.lo[F_TAU_LO]), int(self.lo[F_TAU_HI])
@@ -635,7 +637,7 @@ class CompiledLoop:
         step's end compiled, DAQP between; an infeasible step goes through solve_allocation's
         least violation (the same problem, readable)."""
         allocation_problem(self.work, self.consts, self.ints, self._H, self._upper, self._lower)
-        z, _, flag, _ = daqp.solve(self._H, self._f, self._D, self._upper, self._lower)
+        z, flag = self._qp.solve(self._H, self._f, self._D, self._upper, self._lower)
         status, slack = STATUS_CORRECTED, 0.0
         if flag not in DAQP_OPTIMAL:
             N, n = self.team.N, self.team.n
@@ -643,7 +645,7 @@ class CompiledLoop:
             cap = self.astate[:N]
             res = solve_allocation(tau_c, self._D, -cap, cap, self.limits, 6 * (n - 1))
             z, status, slack = res.z, res.status, res.slack_nm
-        finish_allocation(k, t, np.asarray(z, float), status, slack, *self.finish_args)
+        finish_allocation(k, t, z, status, slack, *self.finish_args)
 
     def sense(self, k: int) -> None:
         """The measured joint state of step k (only when the sensors are not exact; in a run,

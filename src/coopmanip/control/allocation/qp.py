@@ -5,6 +5,7 @@ when no correction is feasible."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import daqp
 import numpy as np
@@ -139,6 +140,28 @@ def allocation_hessian(D, limits, internal, H):
         H[a, a] += 1e-12
     for a in range(internal, m):
         H[a, a] += NULL_SPACE_COST * H[a, a]
+
+
+class WarmQP:
+    """DAQP kept set up between the allocation QPs of one run (``daqp.Model``): the workspace
+    is allocated once and each solve starts from the previous active set, where
+    ``daqp.solve`` sets up, factors and frees on every call. The QP is strictly convex, so
+    the warm start changes the path to the optimum, not the optimum: on the panda scene's
+    3809 QP steps the two agreed bit for bit, and tests/test_allocation.py holds them equal
+    along a drifting sequence of problems with infeasible ones between. Measured in that
+    loop: 9.9 us a solve against 17.6 (medians; docs/speed.md). An update DAQP refuses (it
+    returns < 0) sets the workspace up again."""
+
+    def __init__(self) -> None:
+        self._model: Any = None
+
+    def solve(self, H: Array, f: Array, D: Array, upper: Array, lower: Array) -> tuple[Array, int]:
+        """(z, DAQP's exit flag) of min 1/2 z^T H z + f^T z, lower <= D z <= upper."""
+        if self._model is None or self._model.update(H=H, f=f, A=D, bupper=upper, blower=lower) < 0:
+            self._model = daqp.Model()
+            self._model.setup(H, f, D, upper, lower)
+        z, _, flag, _ = self._model.solve()
+        return np.asarray(z, float), int(flag)
 
 
 @dataclass(frozen=True)
