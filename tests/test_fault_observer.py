@@ -275,8 +275,9 @@ def test_a_bias_against_the_command_larger_than_it_is_cancelled_not_held():
 
 def test_the_diagnosis_scores_detections_against_the_fault():
     """fault_diagnosis: detected, the isolated joint and the delay from the first detection in
-    the fault's window, the estimate error against the previous step's fault (the sign of each
-    kind's logged effect), false alarms outside the window (or any, without a fault)."""
+    the fault's window (from the onset, and from the fault's first effect), the estimate
+    error against the previous step's fault (the sign of each kind's logged effect), false
+    alarms outside the window (or any, without a fault)."""
     from coopmanip.analysis.metrics import fault_diagnosis
     from coopmanip.runlog import RunLog
 
@@ -297,3 +298,11 @@ def test_the_diagnosis_scores_detections_against_the_fault():
     assert fault_diagnosis(log, [], [])["false_alarm"] is False
     assert fault_diagnosis(log, det, [])["wrong_detections"] == 2
     assert fault_diagnosis(log, det, [("joint_failure", 0, 0, 1)] * 2)["detected"] is None
+    # a saturation from 0.2 s that binds at 0.4 s (the first nonzero effect): the delay from
+    # the onset counts the 0.2 s in which it did not act, the delay from its effect does not
+    d = fault_diagnosis(log, det[:1], [("torque_saturation", 1, 0.2, 0.8)])
+    assert d["detection_delay_s"] == pytest.approx(0.3)
+    assert d["first_effect_s"] == pytest.approx(0.4)
+    assert d["detection_delay_effect_s"] == pytest.approx(0.1)
+    d = fault_diagnosis(log, [], [("torque_saturation", 0, 0.2, 0.8)])  # never acts, undetected
+    assert d["first_effect_s"] is None and d["detection_delay_effect_s"] is None

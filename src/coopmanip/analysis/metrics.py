@@ -182,7 +182,12 @@ def fault_diagnosis(
     ``faults`` = [(kind, team joint index, t_start_s, t_end_s)] (kinds of FAULT_SIGN):
 
     detected: a detection in [t_start, t_end); isolated_joint: the joint of the first one (team
-    index; None without); detection_delay_s: its time from the onset; estimate_error_nm: the
+    index; None without); detection_delay_s: its time from the onset; first_effect_s: the
+    first step in [t_start, t_end) at which the joint does not deliver what it is sent (the
+    plant's ``dist_effect`` is not zero: a dead joint or a bias from the onset, a saturation
+    once its demand reaches the limit; None if it never does); detection_delay_effect_s: the
+    detection's time from that step (None without both; negative if the detection came
+    first, which a fault that does not act yet cannot explain); estimate_error_nm: the
     RMS, over the steps of the window in which the estimator held that joint isolated (a
     nonzero ``fault_estimate``, the observed mode), of f^ against the fault of the period it
     estimates (the previous step's f, from ``dist_effect``); None without such steps (the
@@ -190,7 +195,8 @@ def fault_diagnosis(
     or any detection in a run without a joint fault; wrong_detections: how many detections
     were not of the faulty joint in its window (every one without a joint fault). With more
     than one joint fault nothing is scored (all None)."""
-    keys = ("detected", "isolated_joint", "detection_delay_s", "estimate_error_nm", "false_alarm",
+    keys = ("detected", "isolated_joint", "detection_delay_s", "first_effect_s",
+            "detection_delay_effect_s", "estimate_error_nm", "false_alarm",
             "wrong_detections")  # fmt: skip
     out: dict[str, Any] = dict.fromkeys(keys)
     if len(faults) > 1:
@@ -208,6 +214,14 @@ def fault_diagnosis(
 
     def of_the_fault(d: dict[str, Any]) -> bool:
         return t0 <= d["t_s"] < t1 + FALSE_ALARM_GRACE_S
+
+    if "dist_effect" in log.data and len(log["t"]):
+        t = np.asarray(log["t"], float)
+        acts = np.nonzero((t >= t0) & (t < t1) & (np.asarray(log["dist_effect"])[:, j] != 0.0))[0]
+        if len(acts):
+            out["first_effect_s"] = float(t[acts[0]])
+            if inside:
+                out["detection_delay_effect_s"] = float(inside[0]["t_s"] - t[acts[0]])
 
     out["false_alarm"] = not all(of_the_fault(d) for d in detections)
     out["wrong_detections"] = sum(

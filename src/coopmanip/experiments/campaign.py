@@ -220,14 +220,16 @@ def run_one(c: Campaign, i: int, controller: str, peak: list[float]) -> dict[str
     }
 
 
-DIAGNOSIS_COLUMNS = ("detected", "isolated_joint", "detection_delay_s", "estimate_error_nm",
-                     "false_alarm")  # fmt: skip
+DIAGNOSIS_COLUMNS = ("detected", "isolated_joint", "detection_delay_s", "first_effect_s",
+                     "detection_delay_effect_s", "estimate_error_nm", "false_alarm")  # fmt: skip
 
 
 def _diagnosis(m: dict[str, Any], joint_index: int) -> dict[str, Any]:
     """The row's detection columns (coopmanip.analysis.metrics.fault_diagnosis): detected,
-    isolated_joint (team index, -1: none), detection_delay_s and estimate_error_nm (None:
-    none), false_alarm, and isolated_correctly (the isolated joint is the faulty one)."""
+    isolated_joint (team index, -1: none), detection_delay_s (from the onset),
+    first_effect_s (the first step the joint does not deliver what it is sent),
+    detection_delay_effect_s (from that step) and estimate_error_nm (None: none),
+    false_alarm, and isolated_correctly (the isolated joint is the faulty one)."""
     diag = m.get("fault_diagnosis") or {}
     iso = diag.get("isolated_joint")
     return {
@@ -236,6 +238,8 @@ def _diagnosis(m: dict[str, Any], joint_index: int) -> dict[str, Any]:
         "isolated_joint": -1 if iso is None else int(iso),
         "isolated_correctly": iso is not None and int(iso) == joint_index,
         "detection_delay_s": diag.get("detection_delay_s"),
+        "first_effect_s": diag.get("first_effect_s"),
+        "detection_delay_effect_s": diag.get("detection_delay_effect_s"),
         "estimate_error_nm": diag.get("estimate_error_nm"),
         "false_alarm": bool(diag.get("false_alarm") or False),
     }
@@ -444,8 +448,10 @@ def detection_statistics(
 ) -> list[dict]:
     """summary.md's second table: per controller that detected or alarmed at all, and per
     fault kind, the share of faults detected, of detected faults isolated to the faulty joint,
-    the median and p90 detection delay, the median estimate error (the observed mode's) and
-    the share of runs with a false alarm."""
+    the median and p90 detection delay (from the onset, and from the fault's first effect:
+    a saturation acts only once its demand reaches the limit; rows saved before that column
+    give NaN), the median estimate error (the observed mode's) and the share of runs with a
+    false alarm."""
     out = []
     for ctrl in controllers:
         mine = [r for r in rows if r["controller"] == ctrl]
@@ -457,6 +463,8 @@ def detection_statistics(
                 continue
             det = [r for r in sel if r.get("detected")]
             delay = np.array([r.get("detection_delay_s") for r in det], float)
+            effect = np.array([r.get("detection_delay_effect_s") for r in det], float)
+            effect = effect[np.isfinite(effect)]
             err = np.array([r.get("estimate_error_nm") for r in det], float)
             err = err[np.isfinite(err)]
             out.append({
@@ -465,6 +473,8 @@ def detection_statistics(
                 "isolated_correctly": (sum(bool(r.get("isolated_correctly")) for r in det)
                                        / len(det)) if det else float("nan"),
                 "median_delay_s": _quantile(delay, 50), "p90_delay_s": _quantile(delay, 90),
+                "median_delay_effect_s": _quantile(effect, 50),
+                "p90_delay_effect_s": _quantile(effect, 90),
                 "median_estimate_error_nm": _quantile(err, 50),
                 "false_alarm": sum(bool(r.get("false_alarm")) for r in sel) / len(sel),
             })  # fmt: skip
@@ -513,12 +523,15 @@ def summarize(c: Campaign, rows: list[dict[str, Any]], out: Path) -> dict[str, P
             "",
             "Fault detection (the allocation's sensed and observed modes): the share of faults "
             "detected during their window, of those the share isolated to the faulty joint, "
-            "the delay from the onset, the observed mode's estimate error of the missing torque, "
-            "and the share of runs with a detection outside the fault's window (false alarm).",
+            "the delay from the onset and from the fault's first effect (the first step the "
+            "joint does not deliver what it is sent: a saturation acts once its demand reaches "
+            "the limit), the observed mode's estimate error of the missing torque, and the share "
+            "of runs with a detection outside the fault's window (false alarm).",
             "",
             "| controller | fault | runs | detected | isolated correctly | median delay [ms] | "
-            "p90 delay [ms] | median estimate error [N m] | false alarms |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "p90 delay [ms] | from the effect, median / p90 [ms] | median estimate error [N m] "
+            "| false alarms |",
+            "|---|---|---|---|---|---|---|---|---|---|",
         ]
         for st in det:
             e = st["median_estimate_error_nm"]
@@ -526,6 +539,7 @@ def summarize(c: Campaign, rows: list[dict[str, Any]], out: Path) -> dict[str, P
                 f"| {st['controller']} | {st['kind']} | {st['runs']} | "
                 f"{_fmt_share(st['detected'])} | {_fmt_share(st['isolated_correctly'])} | "
                 f"{_fmt_ms(st['median_delay_s'])} | {_fmt_ms(st['p90_delay_s'])} | "
+                f"{_fmt_ms(st['median_delay_effect_s'])} / {_fmt_ms(st['p90_delay_effect_s'])} | "
                 f"{'-' if not np.isfinite(e) else f'{e:.3g}'} | {_fmt_share(st['false_alarm'])} |"
             )
     paths["summary.md"] = write_text_atomic(out / "summary.md", "\n".join(lines) + "\n")

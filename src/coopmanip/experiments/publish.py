@@ -183,7 +183,8 @@ def campaign_pair(docs: Path, names: str, link: str = "docs/") -> str:
 
 def campaign_detection(docs: Path, name: str, link: str = "docs/") -> str:
     """The campaign's fault detection per detecting controller and fault kind (the share
-    detected, of those isolated to the faulty joint, the median / p90 delay, the median
+    detected, of those isolated to the faulty joint, the median / p90 delay from the onset
+    and from the fault's first effect, the median
     estimate error, the share of runs with a false alarm), from its results.parquet
     (coopmanip.experiments.campaign.detection_statistics)."""
     import pyarrow.parquet as pq
@@ -204,8 +205,8 @@ def campaign_detection(docs: Path, name: str, link: str = "docs/") -> str:
         f"{len(rows) // len(ctrls)} draws:",
         "",
         "| controller | fault | detected | isolated correctly | delay median / p90 [ms] | "
-        "estimate error, median [N m] | false alarms |",
-        "|---|---|---|---|---|---|---|",
+        "from the effect [ms] | estimate error, median [N m] | false alarms |",
+        "|---|---|---|---|---|---|---|---|",
     ]
 
     def share(v: float) -> str:
@@ -219,7 +220,9 @@ def campaign_detection(docs: Path, name: str, link: str = "docs/") -> str:
         lines.append(
             f"| {st['controller']} | {st['kind']} | {share(st['detected'])} | "
             f"{share(st['isolated_correctly'])} | {ms(st['median_delay_s'])} / "
-            f"{ms(st['p90_delay_s'])} | {'-' if e != e else _g(e)} | {share(st['false_alarm'])} |"
+            f"{ms(st['p90_delay_s'])} | {ms(st['median_delay_effect_s'])} / "
+            f"{ms(st['p90_delay_effect_s'])} | {'-' if e != e else _g(e)} | "
+            f"{share(st['false_alarm'])} |"
         )
     return "\n".join(lines)
 
