@@ -176,8 +176,9 @@ def rigid_chain_terms(offs, M, b_L, G, J, dJ, B, b_R, r, v_L, dq):
     tests/test_fault_observer.py): offs (n+1,) arm column offsets, M (6, 6) and b_L (6,) the
     load's inertia and bias, G (6, 6n), J and dJ (6n, N), B (N, N) (block-diagonal by arm),
     b_R (N,), r (n, 3), v_L (6,) the load's world twist, dq (N,). Arm by arm, with
-    X_i = J_i^-1 G_i^T (the rows of A^T of arm i): A B A^T = sum X_i^T B_i X_i. Every J_i must
-    be square (6 joints); a singular one gives non-finite values (the caller's check)."""
+    X_i = J_i^-1 G_i^T (the rows of A^T of arm i; Jbar_i G_i^T for a redundant arm, (13a)):
+    A B A^T = sum X_i^T B_i X_i. A singular J_i gives non-finite values (the caller's
+    check)."""
     n = offs.shape[0] - 1
     N = dq.shape[0]
     A = np.zeros((6, N))
@@ -188,18 +189,21 @@ def rigid_chain_terms(offs, M, b_L, G, J, dJ, B, b_R, r, v_L, dq):
         a0, a1 = offs[i], offs[i + 1]
         m = a1 - a0
         Ji = J[6 * i : 6 * i + 6, a0:a1]
-        GiT = np.ascontiguousarray(G[:, 6 * i : 6 * i + 6].T)
         Bi = B[a0:a1, a0:a1]
-        X = grasp_inverse_times(Ji, Bi, GiT)  # (m, 6)
-        # b_R + B J^-1 (dG^T v_L - dJ dq), dG_i^T v_L = [w x (w x r_i); 0]
-        rhs = np.empty(6)
+        # one solve for both right-hand sides, [G_i^T | dG_i^T v_L - dJ_i dq_i] (6, 7):
+        # X = J_i^-1 G_i^T (m, 6), and y for b_R + B J^-1 (dG^T v_L - dJ dq), with
+        # dG_i^T v_L = [w x (w x r_i); 0] (column by column the same arithmetic as two solves)
+        R = np.empty((6, 7))
+        R[:, :6] = G[:, 6 * i : 6 * i + 6].T
         wr = cross3(om, cross3(om, r[i]))
         for e in range(6):
             acc = wr[e] if e < 3 else 0.0
             for c in range(a0, a1):
                 acc -= dJ[6 * i + e, c] * dq[c]
-            rhs[e] = acc
-        y = grasp_inverse_times(Ji, Bi, rhs.reshape((6, 1)))[:, 0]
+            R[e, 6] = acc
+        XY = grasp_inverse_times(Ji, Bi, R)  # (m, 7)
+        X = XY[:, :6]
+        y = XY[:, 6]
         arm = np.empty(m)
         for j in range(m):
             acc = b_R[a0 + j]
