@@ -37,13 +37,15 @@ def _load_errors(xr, dxr, p_L, eta, v_L, deta, e_P, e_D):
 
 
 @njit(cache=True)
-def _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, q, dq, q_nom, dv, h, u):
+def _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, q, dq, q_nom, dv, h, u, Jbars):
     """Open-loop allocation for a rigid grasp (coopmanip.control.rigid_grasp.rigid_grasp_torques)
     into u[6n:]: J_i ddgamma_i = G_i^T dv_L + [omega x (omega x r_i); 0] - dJ_i dgamma_i solved
     in the least-squares / minimum-norm sense (numpy's lstsq for a full-rank J_i) for an arm of
     at most 6 joints; for a redundant arm by the dynamically consistent inverse plus the
     posture task in its null space (rigid_grasp's module docstring; q_nom (N,) the posture);
-    then tau_i = B_i ddgamma_i + b_R,i + J_i^T h_i."""
+    then tau_i = B_i ddgamma_i + b_R,i + J_i^T h_i. Jbars (N, 6) receives each redundant
+    arm's consistent inverse in its rows (the rigid-chain law's M_t reuses it); the rows of
+    the other arms are left as they are."""
     n = offs.shape[0] - 1
     for i in range(n):
         a0, a1 = offs[i], offs[i + 1]
@@ -56,6 +58,7 @@ def _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, q, dq, q_nom, dv, h, u):
         if m > 6:  # redundant: Jbar rhs + (I - Jbar J) ddq_0, the posture task's acceleration
             Bi = B[a0:a1, a0:a1]
             Jbar, _ = consistent_inverse(Ji, Bi)
+            Jbars[a0:a1] = Jbar
             ddq = mv(Jbar, rhs)
             d0 = np.empty(m)
             for j in range(m):

@@ -59,7 +59,7 @@ def decentralized_kernel(
             h[6 * i + k] = F[k]
             h[6 * i + 3 + k] = m_[k]
     u[: 6 * n] = h
-    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, q, dq, q_nom, dv_r, h, u)
+    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, omega, q, dq, q_nom, dv_r, h, u, np.empty((N, 6)))
     g = mtv(Y, sl)
     du = np.empty(7 * n)
     for i in range(n):

@@ -101,7 +101,7 @@ from numba import njit
 from pydantic import Field, model_validator
 
 from ...geometry import Array, wrap_angle
-from ...linalg import lu_solve, mtv, mv
+from ...linalg import lu_solve, mm, mtv, mv
 from ...model.rigid_chain import (
     add_internal_wrench,
     grasp_inverse_times,
@@ -575,7 +575,8 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
     add_internal_wrench(r, squeeze, h)  # the N_G squeeze: h += N_G e
     u = np.empty(6 * n + N)
     u[: 6 * n] = h
-    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], q, dq, q_nom, dv, h, u)
+    Jbars = np.empty((N, 6))  # the redundant arms' consistent inverses, for M_t below
+    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], q, dq, q_nom, dv, h, u, Jbars)
     if U > 6:  # tau -= tau_d^ (A (tau - tau_d^) = ... - A tau_d^)
         for k in range(N):
             u[6 * n + k] -= w_hat[6 + k]
@@ -600,8 +601,12 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
         GiT[0, 4], GiT[0, 5] = ri[2], -ri[1]
         GiT[1, 3], GiT[1, 5] = -ri[2], ri[0]
         GiT[2, 3], GiT[2, 4] = ri[1], -ri[0]
-        X = grasp_inverse_times(J[6 * i : 6 * i + 6, a0:a1], B[a0:a1, a0:a1], GiT)
-        m = a1 - a0  # Mt += X^T B_i X (loops: BLAS calls cost more at 6 x 6)
+        m = a1 - a0
+        if m > 6:  # Jbar_i G_i^T, Jbar_i as _rigid_grasp_torques made it (grasp_inverse_times)
+            X = mm(Jbars[a0:a1], GiT)
+        else:
+            X = grasp_inverse_times(J[6 * i : 6 * i + 6, a0:a1], B[a0:a1, a0:a1], GiT)
+        # Mt += X^T B_i X (loops: BLAS calls cost more at 6 x 6)
         BX = np.zeros((m, 6))
         for j in range(m):
             for k in range(m):

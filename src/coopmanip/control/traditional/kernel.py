@@ -29,6 +29,6 @@ def traditional_kernel(
     h = mv(Gp, load_wrench(mass, I_w, b_L, dv))
     u = np.empty(6 * n + N)
     u[: 6 * n] = h
-    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], q, dq, q_nom, dv, h, u)
+    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], q, dq, q_nom, dv, h, u, np.empty((N, 6)))
     z1, z2 = backstepping_errors(G4, G5, e_I, e_P, e_D)
     return u, e_P, e_D, z1, z2
