@@ -450,3 +450,21 @@
   edits:
     - {file: control/pd/kernel.py, old: "P.kd[a + j] * (dq_r[j] - dq[a + j])", new: "P.kd[a + j] * (dq[a + j] - dq_r[j])"}
   tests: ["tests/test_compiled_laws.py::test_every_compiled_law_equals_its_controller"]
+- id: warm-qp-stale-problem
+  kind: dropped term
+  why: the warm-started allocation QP updates its bounds but keeps the first step's cost and columns
+  edits:
+    - {file: control/allocation/qp.py, old: "self._model.update(H=H, f=f, A=D, bupper=upper, blower=lower)", new: "self._model.update(f=f, bupper=upper, blower=lower)"}
+  tests: ["tests/test_allocation.py::test_the_warm_qp_solves_what_a_cold_solve_does"]
+- id: effect-delay-from-onset
+  kind: wrong origin
+  why: the detection delay from the fault's first effect counted from the window's start instead
+  edits:
+    - {file: analysis/metrics.py, old: "out[\"detection_delay_effect_s\"] = float(inside[0][\"t_s\"] - t[acts[0]])", new: "out[\"detection_delay_effect_s\"] = float(inside[0][\"t_s\"] - t0)"}
+  tests: ["tests/test_fault_observer.py::test_the_diagnosis_scores_detections_against_the_fault"]
+- id: rc-reused-inverse-wrong-arm
+  kind: wrong index
+  why: M_t of the rigid-chain law's fast form takes every redundant arm's X_i from the first arm's consistent inverse
+  edits:
+    - {file: control/rigid_chain/controller.py, old: "X = mm(Jbars[a0:a1], GiT)", new: "X = mm(Jbars[: a1 - a0], GiT)"}
+  tests: ["tests/test_rigid_chain.py::test_the_command_has_the_load_effect_asked_for"]
