@@ -215,23 +215,22 @@ def fault_diagnosis(
     def of_the_fault(d: dict[str, Any]) -> bool:
         return t0 <= d["t_s"] < t1 + FALSE_ALARM_GRACE_S
 
-    if "dist_effect" in log.data and len(log["t"]):
-        t = np.asarray(log["t"], float)
-        acts = np.nonzero((t >= t0) & (t < t1) & (np.asarray(log["dist_effect"])[:, j] != 0.0))[0]
-        if len(acts):
-            out["first_effect_s"] = float(t[acts[0]])
-            if inside:
-                out["detection_delay_effect_s"] = float(inside[0]["t_s"] - t[acts[0]])
-
     out["false_alarm"] = not all(of_the_fault(d) for d in detections)
     out["wrong_detections"] = sum(
         1 for d in detections if not (of_the_fault(d) and d["joint"] == j)
     )
-    if "fault_estimate" in log.data and len(log["t"]) > 1:
-        t = np.asarray(log["t"], float)
+    t = np.asarray(log["t"], float)
+    window = (t >= t0) & (t < t1)
+    if "dist_effect" in log.data:
+        acts = np.nonzero(window & (np.asarray(log["dist_effect"])[:, j] != 0.0))[0]
+        if len(acts):
+            out["first_effect_s"] = float(t[acts[0]])
+            if inside:
+                out["detection_delay_effect_s"] = float(inside[0]["t_s"] - t[acts[0]])
+    if "fault_estimate" in log.data and len(t) > 1:
         fe = np.asarray(log["fault_estimate"], float)[:, j]
         f = FAULT_SIGN[kind] * np.asarray(log["dist_effect"], float)[:, j]
-        ks = np.nonzero((t >= t0) & (t < t1) & (fe != 0.0))[0]
+        ks = np.nonzero(window & (fe != 0.0))[0]
         ks = ks[ks >= 1]
         if len(ks):
             out["estimate_error_nm"] = float(np.sqrt(np.mean((fe[ks] - f[ks - 1]) ** 2)))

@@ -220,10 +220,6 @@ def run_one(c: Campaign, i: int, controller: str, peak: list[float]) -> dict[str
     }
 
 
-DIAGNOSIS_COLUMNS = ("detected", "isolated_joint", "detection_delay_s", "first_effect_s",
-                     "detection_delay_effect_s", "estimate_error_nm", "false_alarm")  # fmt: skip
-
-
 def _diagnosis(m: dict[str, Any], joint_index: int) -> dict[str, Any]:
     """The row's detection columns (coopmanip.analysis.metrics.fault_diagnosis): detected,
     isolated_joint (team index, -1: none), detection_delay_s (from the onset),
