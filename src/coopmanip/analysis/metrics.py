@@ -221,15 +221,17 @@ def fault_diagnosis(
     )
     t = np.asarray(log["t"], float)
     window = (t >= t0) & (t < t1)
-    if "dist_effect" in log.data:
-        acts = np.nonzero(window & (np.asarray(log["dist_effect"])[:, j] != 0.0))[0]
-        if len(acts):
-            out["first_effect_s"] = float(t[acts[0]])
-            if inside:
-                out["detection_delay_effect_s"] = float(inside[0]["t_s"] - t[acts[0]])
+    if "dist_effect" not in log.data:
+        return out
+    effect = np.asarray(log["dist_effect"], float)[:, j]
+    acts = np.nonzero(window & (effect != 0.0))[0]
+    if len(acts):
+        out["first_effect_s"] = float(t[acts[0]])
+        if inside:
+            out["detection_delay_effect_s"] = float(inside[0]["t_s"] - t[acts[0]])
     if "fault_estimate" in log.data and len(t) > 1:
         fe = np.asarray(log["fault_estimate"], float)[:, j]
-        f = FAULT_SIGN[kind] * np.asarray(log["dist_effect"], float)[:, j]
+        f = FAULT_SIGN[kind] * effect
         ks = np.nonzero(window & (fe != 0.0))[0]
         ks = ks[ks >= 1]
         if len(ks):

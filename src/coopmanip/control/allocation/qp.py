@@ -148,8 +148,8 @@ class WarmQP:
     ``daqp.solve`` sets up, factors and frees on every call. The QP is strictly convex, so
     the warm start changes the path to the optimum, not the optimum: on the panda scene's
     3809 QP steps the two agreed bit for bit, in the paper-faults campaigns 4 of 1650 runs
-    moved in the 12th or 13th digit, and tests/test_allocation.py holds them equal to 1e-12 along a
-    drifting sequence of problems with infeasible ones between. Measured in that
+    moved in the 12th or 13th digit, and tests/test_allocation.py holds them equal to 1e-12
+    along a drifting sequence of problems with infeasible ones between. Measured in that
     loop: 9.9 us a solve against 17.6 (medians; docs/speed.md). An update DAQP refuses (it
     returns < 0) sets the workspace up again."""
 
