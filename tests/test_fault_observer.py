@@ -54,8 +54,8 @@ def test_the_bank_equals_the_readable_least_squares():
         A = rng.normal(size=(6, N))
         rho = rng.normal(size=6)
         # this step stores A, M_t = I, b_t = rho; the next step's residual is rho through A
-        observe_faults(obs, W, A, np.eye(6), rho, v, np.zeros(N), w, 1e-3, 10**9, 0, 6.0,
-                       0.0, 3.0, 0)  # fmt: skip
+        observe_faults(obs, W, A, np.eye(6), rho, v, np.zeros(N), np.full(N, 1e9), w, 1e-3,
+                       10**9, 0, 6.0, 0.0, 3.0, 0)  # fmt: skip
         rhos.append(rho)
         As.append(A)
     head, *_, ring = observer_views(obs, N, W)
@@ -95,12 +95,46 @@ def test_the_bank_isolates_shortfalls_only():
         ks = []
         for k in range(K):
             bt = A[k] @ sent[k + 1] + A[k] @ f[k + 1] + rng.normal(size=6) * 0.05
-            j = observe_faults(obs, W, A[k], np.eye(6), bt, np.zeros(6), sent[k], w, 1e-3,
-                               calib, 60, 4.0, 0.2, 3.0, 0)[0]  # fmt: skip
+            j = observe_faults(obs, W, A[k], np.eye(6), bt, np.zeros(6), sent[k],
+                               np.full(N, 20.0), w, 1e-3, calib, 60, 4.0, 0.2, 3.0,
+                               0)[0]  # fmt: skip
             ks.append(j)
         found[sign] = {j for j in ks if j >= 0}
     assert found[-1.0] == {5}
     assert found[1.0] == set()
+
+
+def test_a_force_no_joint_can_deliver_strikes_the_team():
+    """observe_faults on synthetic residuals (M_t = I, random columns, noise 0.05, constant
+    commands of 1-3 N m, effort limits 5 N m): a push along joint 5's column that would have
+    the joint deliver 7 N m against its command (no joint delivers more than its limit) for
+    20 periods, then 0.5 of its command against it for 80 (a shortfall the bank would isolate,
+    as it did the paper's collision), is an external force: no joint is isolated while the
+    residual stays loud. After it has been quiet W periods, a real shortfall of that joint is
+    isolated at once. With limits no push reaches (1e9), the same push is isolated as joint 5:
+    the limit is what refuses it."""
+    first = {}
+    for limit in (5.0, 1e9):
+        rng = np.random.default_rng(144)
+        N, W, calib, K = 12, 10, 300, 560
+        obs = np.zeros(observer_state_size(N, W))
+        A, sent = _columns_and_commands(rng, N, K)
+        s5 = sent[:, 5]
+        f = np.zeros((K + 1, N))
+        f[350:370, 5] = -np.sign(s5[350:370]) * (np.abs(s5[350:370]) + 7.0)
+        f[370:450, 5] = -1.5 * s5[370:450]
+        f[500:, 5] = -0.5 * s5[500:]
+        found = []
+        for k in range(K):
+            bt = A[k] @ sent[k + 1] + A[k] @ f[k + 1] + rng.normal(size=6) * 0.05
+            j = observe_faults(obs, W, A[k], np.eye(6), bt, np.zeros(6), sent[k],
+                               np.full(N, limit), np.ones(6), 1e-3, calib, 60, 4.0, 0.2, 3.0,
+                               0)[0]  # fmt: skip
+            if j >= 0:
+                found.append((k, j))
+        first[limit] = found[0]
+    assert first[1e9][1] == 5 and 370 <= first[1e9][0] < 390, first
+    assert first[5.0][1] == 5 and 500 <= first[5.0][0] < 505, first
 
 
 def test_every_isolation_reported_acts_on_its_joint():

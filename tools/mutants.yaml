@@ -267,6 +267,18 @@
   edits:
     - {file: control/allocation/fault_observer.py, old: "                or _reverses(ring, head, N, W, post, k_iso, thr)\n", new: "                or False\n"}
   tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_larger_than_it_is_cancelled_not_held"]
+- id: observer-struck-ignored
+  kind: dropped term
+  why: a loud residual whose best hypothesis needs more than its joint's effort limit (a force on the links) strikes nothing; the bank goes on testing
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "        head[12], head[13] = 1.0, 0.0  # no joint delivers that", new: "        pass  # no joint delivers that"}
+  tests: ["tests/test_fault_observer.py::test_a_force_no_joint_can_deliver_strikes_the_team"]
+- id: observer-struck-never-released
+  kind: wrong condition
+  why: a struck team is never released, so a real fault after a collision is never found
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "        if head[13] >= W:\n", new: "        if head[13] >= 10 * W * W * W:\n"}
+  tests: ["tests/test_fault_observer.py::test_a_force_no_joint_can_deliver_strikes_the_team"]
 - id: rigid-chain-terms-no-arm-inertia
   kind: dropped term
   why: the compiled M_t leaves out A B A^T (the arms' reflected inertia)

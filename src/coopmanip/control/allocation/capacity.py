@@ -94,7 +94,7 @@ def observe_capacity(capacity, limits, obs, W, A, Mt, bt, v_L, sent_prev, M, det
     the last period at the isolated joint (it delivered sent + f^), 0 elsewhere. Returns (the
     isolated joint or -1, whether to cancel fault from the command)."""
     settle = math.floor(CALIBRATION_SETTLE * calib_steps)
-    k, d_hat, thr, f_hat, adds = observe_faults(obs, W, A, Mt, bt, v_L, sent_prev,
+    k, d_hat, thr, f_hat, adds = observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits,
                                                 load_weights(M), dt, calib_steps, settle,
                                                 n_sigma, detect, margin,
                                                 baseline_steps)  # fmt: skip

@@ -50,6 +50,21 @@ n_sigma^2 s_m^2 the most. A joint fault is **detected** there when
   * and it is a shortfall: the joint delivers less than it was sent, |tau_k + f^_k| <
     |tau_k| (what a dead, saturated or braked joint does, and a bias against the command).
 
+**A force no joint can deliver.** A joint's motor is clamped at its effort limit whatever the
+fault (dead: it delivers nothing; saturated: its limit; biased: its command plus the bias,
+clamped), so when the best hypothesis, above its noise threshold, would have its joint deliver
+|d^_k| > limit_k + its threshold (d^_k as below, over the best onset's samples), the residual
+is a force on the team's links (a collision, a push) and the team is taken as **struck**: no
+joint is tested until the residual has been quiet (no hypothesis above its threshold) W
+samples running. Measured on the paper's collision (a box on arm 1's fourth link): from its
+first period (4.000 s) the wrist joint's hypothesis needed 2.4x its 20 N m limit; the team
+stays struck until 6.334 s (the contact ends at 6.08 s). Before this rule, at 4.366 s, the
+shoulder's column explained the push to 98.4 % as a shortfall within its limit and was
+isolated: a false alarm. No hypothesis of a dead,
+saturated or biased joint came above its limit on the observed targets' 69 fault scenes
+(paper, trio, quad, mixed; counted at every loud period). A push along one column within the
+limits stays indistinguishable from a bias of that joint without wrist sensors (``fused``).
+
 **After isolation** the estimator is a virtual torque sensor of joint k: the torque it
 delivered, d^_k = sum_j (c_kj + g_kj tau_kj) / sum_j g_kj over the samples since the onset
 (at most W: the residual with joint k's own command left out, projected on a_k), and its
@@ -86,7 +101,7 @@ from numba import njit
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
-HEAD = 12  # the state's scalars (observer_views); a zero state is a fresh one
+HEAD = 14  # the state's scalars (observer_views); a zero state is a fresh one
 KEEPS = 0.7  # an added torque keeps at least this share of its size when the command moves
 BOUNDED = 0.5  # slope of delivered on sent below which a fault bounds the joint
 FOLLOW_SAMPLES = 4  # samples either test needs (after SETTLE)
@@ -113,7 +128,8 @@ def observer_views(obs, N, W):
     accommodation began, isolated joint + 1 (0: none),
     samples since the onset, calibration samples in the noise sums, detection count, the
     isolated fault adds torque (1) or bounds it (0), samples from the onset to the
-    isolation, f^ at the isolation]."""
+    isolation, f^ at the isolation, the team is struck (1: an external force, see
+    observe_faults), quiet samples since it was]."""
     o = HEAD
     A = obs[o : o + 6 * N].reshape((6, N))
     o += 6 * N
@@ -169,15 +185,18 @@ def _window_sums(ring, head, N, W, m):
 
 
 @njit(cache=True)
-def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, weights, Tc, calib_steps, settle,
+def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib_steps, settle,
                    n_sigma, detect, margin, baseline_steps):  # fmt: skip
     """Advance the estimator's state ``obs`` (observer_state_size(N, W)) by one control step
     (module docstring): A, M_t, b_t (rigid_chain_terms) and the measured twist v_L at this
-    step, sent_prev (N,) the torque sent at the previous step. Returns (joint, delivered,
-    threshold, fault): the isolated joint (-1: none), the torque it delivered d^, the threshold
-    of its shortfall test [N m], the fault's estimate f^ over the last period (d^ - sent for a
-    fault that bounds the joint, the window's mean of delivered - sent for one that adds a
-    torque) and whether it adds a torque (accommodated: cancelled from the command)."""
+    step, sent_prev (N,) the torque sent at the previous step, limits (N,) the joints' effort
+    limits (what no joint can deliver more than: a loud residual whose best hypothesis needs
+    more is an external force, and the team is struck until the residual is quiet). Returns
+    (joint, delivered, threshold, fault): the isolated joint (-1: none), the torque it
+    delivered d^, the threshold of its shortfall test [N m], the fault's estimate f^ over the
+    last period (d^ - sent for a fault that bounds the joint, the window's mean of delivered -
+    sent for one that adds a torque) and whether it adds a torque (accommodated: cancelled from
+    the command)."""
     N = A.shape[1]
     head, Ap, Mp, bp, vp, base, zs, ring = observer_views(obs, N, W)
     none = (-1, 0.0, 0.0, 0.0, False)
@@ -280,12 +299,21 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, weights, Tc, calib_steps, 
             if x > best_x:
                 best_x, best_m, best_k = x, i + 1, k
     C, G, E0, D = _window_sums(ring, head, N, W, best_m)
+    g = max(G[best_k], 1e-300)
+    d_hat = D[best_k] / g
+    thr = detect + n_sigma * math.sqrt(zs[best_m - 1] / seen / g)
+    if best_x > 0.0 and abs(d_hat) > limits[best_k] + thr:
+        head[12], head[13] = 1.0, 0.0  # no joint delivers that: a force on the team's links
+    if head[12] > 0.0:  # struck: no joint is tested until the residual is quiet, W samples
+        head[13] = head[13] + 1.0 if best_x <= 0.0 else 0.0
+        if head[13] >= W:
+            head[12], head[13] = 0.0, 0.0
+        return none
     best_E = C[best_k] * C[best_k] / max(G[best_k], 1e-300)
     second = 0.0
     for k in range(N):
         if k != best_k:
             second = max(second, C[k] * C[k] / max(G[k], 1e-300))
-    g = max(G[best_k], 1e-300)
     f_hat = C[best_k] / g
     tau_k = sent_prev[best_k]
     if (
@@ -300,8 +328,6 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, weights, Tc, calib_steps, 
         head[8] += 1.0
         head[9] = 0.0
         head[11] = f_hat
-        d_hat = D[best_k] / g
-        thr = detect + n_sigma * math.sqrt(zs[best_m - 1] / seen / g)
         return best_k, d_hat, thr, d_hat - tau_k, False
     return none
 

@@ -4,9 +4,9 @@
 # for 2 s from 4 s, and in turn the paper's 4 N m saturation on it: RMS over [4, 7) s at most
 # 0.3 mm / 1.5 mrad and peak at most 1.5 mm, every detection of the faulty joint (none of
 # another, none outside the fault); no detection in the undisturbed runs of every built-in team,
-# nor under a load wrench or a payload error of +-50 % (the paper's collision is its own row:
-# it is not met, one detection on the struck arm, said in docs/faults-without-sensors.md); on
-# lab arms (three draws), no detection undisturbed or under those disturbances.
+# nor under a load wrench or a payload error of +-50 %, nor under the paper's collision (its own
+# row: a force no joint can deliver, the team struck); on lab arms (three draws), no detection
+# undisturbed or under those disturbances.
 # The estimator's constants (window 10 ms, isolation margin 3, the baseline off, the settle and
 # offset of the bias test) were worked out on the paper scene's dead joint 3 of arm 1 and on lab
 # seed 0 of the same scene, so this file is a selection set; observed-heldout chose nothing.
@@ -75,7 +75,7 @@ rows:
     windows: [during]
     max_pos_m: 1.0e-3
     max_detections: 0
-  - label: "the paper's collision: no detection (not met: docs/faults-without-sensors.md)"
+  - label: "the paper's collision: no detection"
     scenes:
       - {scenario: paper, label: "collision, arm 1 joint 4", set: ["disturbances=[{kind: collision, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
     windows: [during]
