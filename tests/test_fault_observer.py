@@ -77,31 +77,40 @@ def _columns_and_commands(rng, N, K):
     return A, sent
 
 
-def test_the_bank_isolates_shortfalls_only():
+def test_the_bank_takes_a_shortfall_at_once_and_a_surplus_after_a_window():
     """observe_faults itself, synthetic residuals as below (M_t = I, random columns, noise
-    0.05, constant commands): a 0.5 N m fault of one joint against its command is isolated to
-    that joint; the same fault along the command (the joint delivers more than it is sent) is
-    never isolated, though it explains the residual as well (the bank's shortfall test; since
-    a released hypothesis is no detection, observe_capacity alone would hide it too)."""
-    found = {}
-    for sign in (-1.0, 1.0):
+    0.05, constant commands of 1-3 N m): a 0.5 N m fault of one joint against its command (a
+    shortfall) is isolated to that joint within 2 periods of its onset, as a bound; the same
+    fault along the command (the joint delivers more than it is sent: a torque added, what no
+    dead or saturated joint does) is isolated to that joint as an added torque once it has
+    been found W periods running, not before; a surplus that lasts W / 2 periods (the welds'
+    rebound after a bound's release is shorter) is never isolated, though the window's sums
+    hold it for W periods more."""
+    first = {}
+    for case in ("short", "surplus", "brief"):
         rng = np.random.default_rng(143)
         N, W, calib, K = 12, 10, 300, 420
         obs = np.zeros(observer_state_size(N, W))
         A, sent = _columns_and_commands(rng, N, K)
         f = np.zeros((K + 1, N))
-        f[350:, 5] = sign * np.sign(sent[350:, 5]) * 0.5
-        w = np.ones(6)
-        ks = []
+        sign = -1.0 if case == "short" else 1.0
+        end = 350 + W // 2 if case == "brief" else K + 1
+        f[350:end, 5] = sign * np.sign(sent[350:end, 5]) * 0.5
+        found = []
         for k in range(K):
             bt = A[k] @ sent[k + 1] + A[k] @ f[k + 1] + rng.normal(size=6) * 0.05
-            j = observe_faults(obs, W, A[k], np.eye(6), bt, np.zeros(6), sent[k],
-                               np.full(N, 20.0), w, 1e-3, calib, 60, 4.0, 0.2, 3.0,
-                               0)[0]  # fmt: skip
-            ks.append(j)
-        found[sign] = {j for j in ks if j >= 0}
-    assert found[-1.0] == {5}
-    assert found[1.0] == set()
+            j, _, _, _, adds = observe_faults(obs, W, A[k], np.eye(6), bt, np.zeros(6),
+                                              sent[k], np.full(N, 20.0), np.ones(6), 1e-3,
+                                              calib, 60, 4.0, 0.2, 3.0, 0)  # fmt: skip
+            if j >= 0:
+                found.append((k, j, adds))
+        first[case] = found[0] if found else None
+    # the fault enters the residual of the period that ends at step 351 (f[k + 1] above)
+    assert first["short"] is not None and first["short"][1:] == (5, False), first
+    assert 350 <= first["short"][0] <= 352, first
+    assert first["surplus"] is not None and first["surplus"][1:] == (5, True), first
+    assert 350 + W - 1 <= first["surplus"][0] <= 350 + W + 2, first
+    assert first["brief"] is None, first
 
 
 def test_a_force_no_joint_can_deliver_strikes_the_team():
@@ -111,8 +120,8 @@ def test_a_force_no_joint_can_deliver_strikes_the_team():
     20 periods, then 0.5 of its command against it for 80 (a shortfall the bank would isolate,
     as it did the paper's collision), is an external force: no joint is isolated while the
     residual stays loud. After it has been quiet W periods, a real shortfall of that joint is
-    isolated at once. With limits no push reaches (1e9), the same push is isolated as joint 5:
-    the limit is what refuses it."""
+    isolated at once. With limits no push reaches (1e9), the same push is isolated as joint 5
+    (a torque added, once found W periods running): the limit is what refuses it."""
     first = {}
     for limit in (5.0, 1e9):
         rng = np.random.default_rng(144)
@@ -133,7 +142,7 @@ def test_a_force_no_joint_can_deliver_strikes_the_team():
             if j >= 0:
                 found.append((k, j))
         first[limit] = found[0]
-    assert first[1e9][1] == 5 and 370 <= first[1e9][0] < 390, first
+    assert first[1e9][1] == 5 and 350 <= first[1e9][0] < 390, first
     assert first[5.0][1] == 5 and 500 <= first[5.0][0] < 505, first
 
 
@@ -236,13 +245,14 @@ def test_a_load_wrench_or_a_payload_error_is_not_a_joint_fault(dist):
 
 
 @pytest.mark.parametrize("bias_nm", [2.0, -2.0])
-def test_a_bias_against_the_command_is_found_estimated_and_cancelled(bias_nm):
-    """The rigid-chain plant, a 2 N m bias on joint 3 of arm 1 from 0.3 s. Along the command
-    (the joint delivers more than it is sent) it is not a shortfall: not reported at all (the
-    law's own estimate takes it). Against it: detected 1 ms after the onset on that joint only,
-    first bounded as a shortfall, then found to follow its command (SETTLE + 2 periods later),
-    f^ within 2 % of the bias, and accommodated: from 10 ms on the torque sent is the command
-    less the bias (within 2 %), the bound back at its limit."""
+def test_a_bias_either_way_is_found_estimated_and_cancelled(bias_nm):
+    """The rigid-chain plant, a 2 N m bias on joint 3 of arm 1 from 0.3 s. Against the command:
+    detected 1 ms after the onset on that joint only, first bounded as a shortfall, then found
+    to follow its command (SETTLE + 2 periods later). Along it (the joint delivers more than it
+    is sent: a surplus): detected on that joint only once the bank has found it W = 10 periods
+    running (10-12 ms after the onset), as a torque added. Either way f^ within 2 % of the bias,
+    and accommodated: from 10 ms after the detection on the torque sent is the command less the
+    bias (within 2 %), the bound back at its limit."""
     log, m = _run(
         "paper",
         [
@@ -257,12 +267,12 @@ def test_a_bias_against_the_command_is_found_estimated_and_cancelled(bias_nm):
     t = log["t"]
     k0 = int(np.searchsorted(t, 0.3 - 1e-9))
     det = m["fault_detections"]
-    if bias_nm * log["tau_sent"][k0, 2] > 0:
-        assert det == [] and np.abs(log["fault_estimate"]).max() == 0.0
-        return
     assert [d["joint"] for d in det] == [2]
     k = int(np.searchsorted(t, det[0]["t_s"] - 1e-9))
-    assert det[0]["t_s"] <= 0.3 + 0.0011
+    if bias_nm * log["tau_sent"][k0, 2] > 0:  # along the command
+        assert 0.3 + 0.0095 <= det[0]["t_s"] <= 0.3 + 0.0125
+    else:
+        assert det[0]["t_s"] <= 0.3 + 0.0011
     assert abs(log["fault_estimate"][k, 2] - bias_nm) <= 0.02 * abs(bias_nm)
     late = slice(k + 10, len(t))
     cancel = log["tau_sent"][late, 2] - log["tau_cmd"][late, 2]

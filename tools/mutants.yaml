@@ -247,14 +247,18 @@
   edits:
     - {file: control/allocation/fault_observer.py, old: "and E0 - second >= margin * (E0 - best_E)", new: "and True"}
   tests: ["tests/test_fault_observer.py::test_a_load_wrench_or_a_payload_error_is_not_a_joint_fault"]
-- id: observer-no-shortfall-test
-  kind: dropped term
-  why: a joint that delivers more than it is sent is taken as a fault to bound
+- id: observer-surplus-as-bound
+  kind: dropped rule
+  why: a joint that delivers more than it is sent (a torque added) is taken as a shortfall to bound, never accommodated
   edits:
-    - {file: control/allocation/fault_observer.py, old: "and abs(tau_k + f_hat) < abs(tau_k)", new: "and True"}
-  # (its old test, a bias along the command not reported, passes under it since a hypothesis
-  # released the step it is isolated is no detection, 15d203f: the bank's own contract instead)
-  tests: ["tests/test_fault_observer.py::test_the_bank_isolates_shortfalls_only"]
+    - {file: control/allocation/fault_observer.py, old: "adds = abs(tau_k + f_hat) >= abs(tau_k)", new: "adds = False"}
+  tests: ["tests/test_fault_observer.py::test_the_bank_takes_a_shortfall_at_once_and_a_surplus_after_a_window"]
+- id: observer-surplus-at-once
+  kind: off-by-one window
+  why: a surplus is isolated the first period the bank finds it, not after W periods running (a weld's rebound is taken for a torque added)
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "            if head[15] < W:\n", new: "            if head[15] < 1:\n"}
+  tests: ["tests/test_fault_observer.py::test_the_bank_takes_a_shortfall_at_once_and_a_surplus_after_a_window"]
 - id: observer-released-still-reported
   kind: dropped statement
   why: a hypothesis released the step it is isolated (its shortfall within the threshold, the joint at its limit) is still reported as a fault (the paper's collision's one false detection in the fused mode)
@@ -290,7 +294,7 @@
   why: the accommodation adds the estimated bias to the command instead of cancelling it
   edits:
     - {file: control/allocation/step.py, old: "return min(limit, max(-limit, tau - f))", new: "return min(limit, max(-limit, tau + f))"}
-  tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_is_found_estimated_and_cancelled"]
+  tests: ["tests/test_fault_observer.py::test_a_bias_either_way_is_found_estimated_and_cancelled"]
 - id: accommodation-dropped-compiled
   kind: dropped term
   why: the compiled loop's layer step finds the bias but never cancels it (the Python loop does)

@@ -21,10 +21,11 @@ alike). The optional **baseline** (time constant ``baseline_steps`` periods; off
 is the slow mean of the samples that have left the window, held while a joint is isolated:
 the model's slowly varying error (on lab arms, a few N m at a joint's scale, from the link
 masses and friction), taken out of every new sample. It cannot tell that error from a fault
-that goes undetected (a bias along the command): it learns that too, and the fault's end is
-then seen as a shortfall of the same size (measured on exact arms: a 3 N m bias along the
-command for 2 s, its end detected and accommodated as a -3 N m fault). Off, the lab arms'
-model error raises the learned noise instead (fewer detections, no false alarm measured).
+that goes undetected: it learns that too, and the fault's end is then seen as a fault of the
+same size (measured on exact arms, when a bias along the command was never isolated: a 3 N m
+bias along the command for 2 s, its end detected and accommodated as a -3 N m fault). Off,
+the lab arms' model error raises the learned noise instead (fewer detections, no false alarm
+measured).
 
 **The bank.** Per sample j the estimator keeps c_kj = a_k . (rho_j - baseline), g_kj = |a_k|^2
 and e_j = |rho_j - baseline|^2 (weighted), in a ring of the last W samples. For each joint k
@@ -48,7 +49,18 @@ n_sigma^2 s_m^2 the most. A joint fault is **detected** there when
     a payload error is not tied to one column of A: no joint explains it much better than the
     next; measured, this is the test that refuses them, tests/test_fault_observer.py),
   * and it is a shortfall: the joint delivers less than it was sent, |tau_k + f^_k| <
-    |tau_k| (what a dead, saturated or braked joint does, and a bias against the command).
+    |tau_k| (what a dead, saturated or braked joint does, and a bias against the command);
+    isolated at once, as a bound;
+  * or a surplus: it delivers at least what it was sent, |tau_k + f^_k| >= |tau_k| (more
+    along the command, or the other sign and more: what no dead or saturated joint does, a
+    torque added), isolated once it has been the bank's finding on the same joint W periods
+    running, and accommodated from then on (below). Measured: accommodated at once, a dead
+    shoulder's 0.09 N m rebound at its released bound (the welds' compliance, 3 periods before
+    the command jumped) was taken for a torque added, and the accommodation sent ever more
+    until the run diverged (the campaign's draw 77, fused); a bias against or along the
+    command is found 10-25 ms after its onset so (the campaign's p90 from the fault's effect
+    25 ms, was 56 ms when a surplus was never isolated: a bias along the command waited for
+    the command to reverse, up to 2.2 s).
 
 **A force no joint can deliver.** A joint's motor is clamped at its effort limit whatever the
 fault (dead: it delivers nothing; saturated: its limit; biased: its command plus the bias,
@@ -87,9 +99,9 @@ delivered torque does not follow its command (a slope of delivered on sent below
 dead joint mistaken for a bias would be sent ever more) is bounded again. It is released when
 |f^| falls within the threshold.
 
-Not covered (stated): a bias along the command (not a shortfall: the law's own estimate takes
-it), wrist force/torque sensors (a ``fused`` mode), a second fault while one is isolated (the
-others are not tested then), redundant arms (A needs square J_i).
+Not covered (stated): a second fault while one is isolated (the others are not tested then),
+redundant arms (A needs square J_i); wrist force/torque sensors are the ``fused`` mode's
+(coopmanip.control.allocation.capacity).
 """
 
 from __future__ import annotations
@@ -101,7 +113,7 @@ from numba import njit
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
-HEAD = 14  # the state's scalars (observer_views); a zero state is a fresh one
+HEAD = 16  # the state's scalars (observer_views); a zero state is a fresh one
 KEEPS = 0.7  # an added torque keeps at least this share of its size when the command moves
 BOUNDED = 0.5  # slope of delivered on sent below which a fault bounds the joint
 FOLLOW_SAMPLES = 4  # samples either test needs (after SETTLE)
@@ -316,19 +328,28 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
             second = max(second, C[k] * C[k] / max(G[k], 1e-300))
     f_hat = C[best_k] / g
     tau_k = sent_prev[best_k]
-    if (
-        best_x > 0.0
-        and abs(f_hat) > detect
-        and E0 - second >= margin * (E0 - best_E)
-        and abs(tau_k + f_hat) < abs(tau_k)
-    ):
+    if best_x > 0.0 and abs(f_hat) > detect and E0 - second >= margin * (E0 - best_E):
+        adds = abs(tau_k + f_hat) >= abs(tau_k)  # more than it is sent: a torque added
+        if adds:  # found W periods running on the same joint
+            if head[14] == best_k + 1.0:
+                head[15] += 1.0
+            else:
+                head[14], head[15] = best_k + 1.0, 1.0
+            if head[15] < W:
+                return none
+        head[14], head[15] = 0.0, 0.0
         head[5] = float(best_k + 1)
         head[6] = float(best_m)
         head[10] = float(best_m)
         head[8] += 1.0
-        head[9] = 0.0
         head[11] = f_hat
+        if adds:
+            head[9] = 1.0
+            head[4] = head[6]
+            return best_k, d_hat, thr, f_hat, True
+        head[9] = 0.0
         return best_k, d_hat, thr, d_hat - tau_k, False
+    head[14], head[15] = 0.0, 0.0
     return none
 
 
