@@ -298,14 +298,14 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
     delivered less what it was expected to: per joint, not through the load); the residual's for
     every confirmed joint; 0 elsewhere. A joint that delivers more than expected along its
     command (beyond the test's threshold, not held short: a torque added, which the estimator
-    does not test) or the other sign than its command (a bias larger than the command, which the
-    estimator holds to a bound the joint delivers the opposite of), in the unfiltered residual
-    5/K periods running, is accommodated by the residual (r^ cancelled from its command) until
-    r^ is back inside the threshold. An arm with two or more joints outside their bands at once
-    that no one joint explains is taken as struck (:func:`struck_arms`: an external force on
-    its links, not a joint fault) until every one of its joints is back inside: no joint of it
-    is bounded, accommodated or reported then, by either test. Returns (the joint to
-    accommodate or -1, whether to), as observe_capacity."""
+    accommodates itself once its bank has found it W periods running, within 5/K on exact arms)
+    or the other sign than its command (a bias larger than the command), in the unfiltered
+    residual 5/K periods running, is accommodated by the residual (r^ cancelled from its
+    command) until r^ is back inside the threshold. An arm with two or more joints outside
+    their bands at once that no one joint explains is taken as struck (:func:`struck_arms`: an
+    external force on its links, not a joint fault) until every one of its joints is back
+    inside: no joint of it is bounded, accommodated or reported then, by either test. Returns
+    (the joint to accommodate or -1, whether to), as observe_capacity."""
     N = capacity.shape[0]
     sens, obs, fused = layer_views(state, N, W)
     cap_o = fused[:N]

@@ -2,7 +2,8 @@
 # the observed-heldout file's rows with the wrist sensors on (the other built-in teams, other
 # onsets, durations and saturation levels), and dead joints on lab arms (other draws than the
 # selection's seeds 0 and 1, every joint of the paper team but the one worked on: at most 1 mm
-# RMS over [4, 7) s, the campaign's success bound). Every detection must be of the faulty joint.
+# RMS over [4, 7) s, the campaign's success bound), and the paper's collision on the other
+# teams (no detection). Every detection must be of the faulty joint.
 # Regenerate: coopmanip targets fused-heldout --out docs/targets/fused-heldout
 name: the fused allocation on held-out scenes
 description: >-
@@ -111,3 +112,11 @@ rows:
     windows: [during]
     max_pos_m: 1.0e-3
     max_wrong_detections: 0
+  - label: "the paper's collision on the other teams: no detection"
+    scenes:
+      - {scenario: trio, label: "trio, arm 1 joint 4", set: ["disturbances=[{kind: collision, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "quad, arm 1 joint 4", set: ["disturbances=[{kind: collision, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: mixed, label: "mixed, arm 1 joint 4", set: ["disturbances=[{kind: collision, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+    windows: [during]
+    max_pos_m: 0.1
+    max_detections: 0

@@ -1,7 +1,8 @@
 # The observed allocation on scenes no constant of the fault estimator was chosen on: the
 # other built-in teams (three Jaco2, four Jaco2, UR5 + Jaco2: the issue's bound there, dead
 # joints at most 0.4 mm / 2 mrad over [4, 7) s), the paper team with other onsets and
-# durations, and saturations at other levels. Every detection must be of the faulty joint.
+# durations, saturations at other levels, and the paper's collision on the other teams (no
+# detection). Every detection must be of the faulty joint.
 # Regenerate: coopmanip targets observed-heldout --out docs/targets/observed-heldout
 name: the observed allocation on held-out scenes
 description: >-
@@ -96,3 +97,11 @@ rows:
     max_pos_m: 3.0e-4
     max_att_rad: 1.5e-3
     max_wrong_detections: 0
+  - label: "the paper's collision on the other teams: no detection"
+    scenes:
+      - {scenario: trio, label: "trio, arm 1 joint 4", set: ["disturbances=[{kind: collision, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: quad, label: "quad, arm 1 joint 4", set: ["disturbances=[{kind: collision, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+      - {scenario: mixed, label: "mixed, arm 1 joint 4", set: ["disturbances=[{kind: collision, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"]}
+    windows: [during]
+    max_pos_m: 0.1
+    max_detections: 0
