@@ -57,10 +57,10 @@ n_sigma^2 s_m^2 the most. A joint fault is **detected** there when
     running, and accommodated from then on (below). Measured: accommodated at once, a dead
     shoulder's 0.09 N m rebound at its released bound (the welds' compliance, 3 periods before
     the command jumped) was taken for a torque added, and the accommodation sent ever more
-    until the run diverged (the campaign's draw 77, fused); a bias against or along the
-    command is found 10-25 ms after its onset so (the campaign's p90 from the fault's effect
-    25 ms, was 56 ms when a surplus was never isolated: a bias along the command waited for
-    the command to reverse, up to 2.2 s).
+    until the run diverged (the campaign's draw 77, fused). The campaign's biases are found so
+    with a median of 11 ms and a p90 of 19 ms, and its faults of every kind with a p90 of 25
+    ms from their effect (56 ms when a surplus was never isolated: a bias along the command
+    waited for the command to reverse, up to 2.2 s).
 
 **A force no joint can deliver.** A joint's motor is clamped at its effort limit whatever the
 fault (dead: it delivers nothing; saturated: its limit; biased: its command plus the bias,
@@ -72,9 +72,9 @@ samples running. Measured on the paper's collision (a box on arm 1's fourth link
 first period (4.000 s) the wrist joint's hypothesis needed 2.4x its 20 N m limit; the team
 stays struck until 6.334 s (the contact ends at 6.08 s). Before this rule, at 4.366 s, the
 shoulder's column explained the push to 98.4 % as a shortfall within its limit and was
-isolated: a false alarm. No hypothesis of a dead,
-saturated or biased joint came above its limit on the observed targets' 69 fault scenes
-(paper, trio, quad, mixed; counted at every loud period). A push along one column within the
+isolated: a false alarm. No best hypothesis came above its joint's limit on the observed
+targets' 69 scenes of dead and saturated joints (paper, trio, quad, mixed; counted at every
+loud period). A push along one column within the
 limits stays indistinguishable from a bias of that joint without wrist sensors (``fused``).
 
 **After isolation** the estimator is a virtual torque sensor of joint k: the torque it
@@ -141,7 +141,8 @@ def observer_views(obs, N, W):
     samples since the onset, calibration samples in the noise sums, detection count, the
     isolated fault adds torque (1) or bounds it (0), samples from the onset to the
     isolation, f^ at the isolation, the team is struck (1: an external force, see
-    observe_faults), quiet samples since it was]."""
+    observe_faults), quiet samples since it was, the joint + 1 of the surplus the bank found
+    last (0: none), the periods running it has found it]."""
     o = HEAD
     A = obs[o : o + 6 * N].reshape((6, N))
     o += 6 * N
