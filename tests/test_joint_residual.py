@@ -136,11 +136,11 @@ def test_a_dead_joint_is_bounded_by_what_it_delivers():
 def test_a_bias_either_way_is_cancelled_from_the_command(bias_nm):
     """MuJoCo, fused: a 4 N m bias on joint 3 of arm 1 from 0.3 s, either sign (one opposes the
     command there, the other adds to it). Found on that joint only (against the command by the
-    load-space estimator within 4 ms; along it by the residual, which sees the joint deliver
-    more than expected for 5/K = 25 periods: the observed mode does not test that) and
-    cancelled; once the
-    residual's filter has settled (25 periods) the torque sent is the command less the bias
-    within 1 % (the joint delivers its command), the bound at its limit."""
+    load-space estimator within 4 ms; along it by the estimator's surplus test, W periods
+    running, or the residual, which sees the joint deliver more than expected for 5/K = 25
+    periods, whichever is first) and cancelled; once the residual's filter has settled (25
+    periods) the torque sent is the command less the bias within 1 % (the joint delivers its
+    command), the bound at its limit."""
     log, m = _run(
         [FUSED, SENSORS, "duration_s=0.4", "windows={}",
          f"disturbances=[{{kind: torque_bias, arm: 0, joint: 2, bias_nm: {bias_nm}, "
@@ -160,6 +160,35 @@ def test_a_bias_either_way_is_cancelled_from_the_command(bias_nm):
     limit = float(log.meta["torque_limits"][2])
     assert np.abs(log["tau_hi"][late, 2] - limit).max() == 0.0
     assert np.abs(np.delete(log["fault_estimate"], 2, axis=1)).max() == 0.0
+
+
+def test_the_residual_alone_finds_a_bias_along_the_command():
+    """MuJoCo, fused, the load-space estimator unable to isolate anything (isolation margin
+    1e9): the 4 N m bias of the test above on joint 3 of arm 1, of the sign that adds to its
+    command, is found by the joint residual alone (the joint delivers more than expected for
+    5/K = 25 periods), on that joint only, and cancelled to 1 % once the filter has settled.
+    The residual's own test of a torque added, which the estimator's surplus test otherwise
+    forestalls on exact arms."""
+    along = 0
+    for bias_nm in (4.0, -4.0):
+        log, m = _run(
+            [FUSED, SENSORS, "duration_s=0.4", "windows={}",
+             "controller.allocation_isolation_margin=1e9",
+             f"disturbances=[{{kind: torque_bias, arm: 0, joint: 2, bias_nm: {bias_nm}, "
+             "t_start_s: 0.3, t_end_s: 0.4}]"],
+        )  # fmt: skip
+        t = log["t"]
+        k0 = int(np.searchsorted(t, 0.3 - 1e-9))
+        if bias_nm * log["tau_cmd"][k0, 2] <= 0:
+            continue
+        along += 1
+        det = m["fault_detections"]
+        assert [d["joint"] for d in det] == [2]
+        assert 0.3 + 0.02 <= det[0]["t_s"] <= 0.3 + 0.0261
+        late = slice(k0 + 55, len(t))
+        cancel = log["tau_sent"][late, 2] - log["tau_cmd"][late, 2]
+        assert np.abs(cancel + bias_nm).max() <= 0.01 * abs(bias_nm)
+    assert along == 1
 
 
 def test_a_bias_larger_than_the_command_is_cancelled_too():

@@ -324,7 +324,7 @@
   why: the fused mode's test of a joint delivering more than expected (a bias along the command) removed
   edits:
     - {file: control/allocation/capacity.py, old: "along = hold[j] == 0.0 and d_raw * e > 0", new: "along = False and d_raw * e > 0"}
-  tests: ["tests/test_joint_residual.py::test_a_bias_either_way_is_cancelled_from_the_command"]
+  tests: ["tests/test_joint_residual.py::test_the_residual_alone_finds_a_bias_along_the_command"]
 - id: fused-residual-track
   kind: changed default
   why: the residual's offset tracked as slowly as a torque sensor's drift (5 s)
