@@ -104,11 +104,11 @@ def _run(sets):
     return log, metrics
 
 
-def _fused_fault(fault):
+def _fused_fault(fault, *more):
     """The paper's team on exact arms, fused, 0.45 s, the fault (a flow mapping without its
-    window) from 0.3 s to the end."""
+    window) from 0.3 s to the end; ``more``: further overrides."""
     window = "t_start_s: 0.3, t_end_s: 0.45}"
-    return _run([FUSED, SENSORS, "duration_s=0.45", "windows={}",
+    return _run([FUSED, SENSORS, "duration_s=0.45", "windows={}", *more,
                  f"disturbances=[{fault[:-1]}, {window}]"])  # fmt: skip
 
 
@@ -191,14 +191,15 @@ def test_the_residual_alone_finds_a_bias_along_the_command():
     assert along == 1
 
 
-def test_a_bias_larger_than_the_command_is_cancelled_too():
+@pytest.mark.parametrize("margin", [3.0, 1e9])
+def test_a_bias_larger_than_the_command_is_cancelled_too(margin):
     """MuJoCo, fused: a -20 N m bias on joint 3 of arm 1 (commanded about +8 N m there) from
-    0.3 s: the joint delivers the other sign than it is sent. The load-space estimator holds
-    it to a bound (a bias it does not tell from a shortfall: measured, the bound then settles
-    where the joint delivers the opposite of what it is sent); the residual sees the other
-    sign for 25 periods (5/K) and cancels the bias: from 60 ms on the joint delivers its
-    command within 2 % of the bias."""
-    log, m = _fused_fault("{kind: torque_bias, arm: 0, joint: 2, bias_nm: -20.0}")
+    0.3 s: the joint delivers the other sign than it is sent. The load-space estimator's
+    surplus test takes it after W periods, or (its isolation off: margin 1e9) the residual
+    sees the other sign for 25 periods (5/K); either way the bias is cancelled: from 60 ms on
+    the joint delivers its command within 2 % of the bias."""
+    log, m = _fused_fault("{kind: torque_bias, arm: 0, joint: 2, bias_nm: -20.0}",
+                          f"controller.allocation_isolation_margin={margin}")  # fmt: skip
     t = log["t"]
     k0 = int(np.searchsorted(t, 0.3 - 1e-9))
     assert log["tau_cmd"][k0, 2] > 5.0  # (the scene this test is about)
