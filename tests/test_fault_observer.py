@@ -120,10 +120,10 @@ def test_a_force_no_joint_can_deliver_strikes_the_team():
     20 periods, then 0.5 of its command against it for 80 (a shortfall the bank would isolate,
     as it did the paper's collision), is an external force: no joint is isolated while the
     residual stays loud. After it has been quiet W periods, a real shortfall of that joint is
-    isolated at once. With limits no push reaches (1e9), the same push is isolated as joint 5
-    (a torque added, once found W periods running): the limit is what refuses it."""
+    isolated at once. With limits the push does not reach (100 N m), the same push is isolated
+    as joint 5 (a torque added, once found W periods running): the limit is what refuses it."""
     first = {}
-    for limit in (5.0, 1e9):
+    for limit in (5.0, 100.0):
         rng = np.random.default_rng(144)
         N, W, calib, K = 12, 10, 300, 560
         obs = np.zeros(observer_state_size(N, W))
@@ -142,8 +142,88 @@ def test_a_force_no_joint_can_deliver_strikes_the_team():
             if j >= 0:
                 found.append((k, j))
         first[limit] = found[0]
-    assert first[1e9][1] == 5 and 350 <= first[1e9][0] < 390, first
+    assert first[100.0][1] == 5 and 350 <= first[100.0][0] < 390, first
     assert first[5.0][1] == 5 and 500 <= first[5.0][0] < 505, first
+
+
+def _first_isolation(seed, wrench, f, limit=20.0, K=560):
+    """observe_faults on synthetic residuals (M_t = I, random columns, noise 0.05, constant
+    commands of 1-3 N m, effort limits ``limit``): wrench(k, rng) the load-space wrench of
+    period k, f (K + 1, N) the joints' faults. Returns the first (step, joint) isolated, or
+    None."""
+    rng = np.random.default_rng(seed)
+    N, W, calib = 12, 10, 300
+    obs = np.zeros(observer_state_size(N, W))
+    A, sent = _columns_and_commands(rng, N, K)
+    faults = f(sent)
+    for k in range(K):
+        bt = A[k] @ sent[k + 1] + A[k] @ faults[k + 1] + wrench(k + 1, rng)
+        bt = bt + rng.normal(size=6) * 0.05
+        j = observe_faults(obs, W, A[k], np.eye(6), bt, np.zeros(6), sent[k],
+                           np.full(N, limit), np.ones(6), 1e-3, calib, 60, 4.0, 0.2, 3.0,
+                           0)[0]  # fmt: skip
+        if j >= 0:
+            return k, j
+    return None
+
+
+def _shortfalls(*spans):
+    """f(sent): joint 5 delivers half its command over each span [a, b)."""
+
+    def f(sent):
+        out = np.zeros_like(sent)
+        for a, b in spans:
+            out[a:b, 5] = -0.5 * sent[a:b, 5]
+        return out
+
+    return f
+
+
+def test_a_moving_residual_no_joint_explains_strikes_the_team():
+    """A push on the team that moves (a wrench of size 3 in a new random direction every
+    period, for 50 periods: over the whole window no joint explains half of it, and it is far
+    from steady) with a brief one-column residual on top (joint 5 short of half its command
+    for 6 periods, as the mixed team's shoulder showed after the paper's collision) is a force
+    on the team: nothing is isolated while it lasts. Once the residual has been quiet W
+    periods, a real shortfall of that joint is isolated at once. Without the push the brief
+    shortfall is isolated at its onset: the push is what refuses it."""
+
+    def ringing(size):
+        def wrench(k, rng):
+            if not 350 <= k < 400:
+                return np.zeros(6)
+            d = rng.normal(size=6)
+            return size * d / np.linalg.norm(d)
+
+        return wrench
+
+    alone = _first_isolation(145, ringing(0.0), _shortfalls((380, 386), (500, 561)))
+    pushed = _first_isolation(145, ringing(3.0), _shortfalls((380, 386), (500, 561)))
+    assert alone is not None and alone[1] == 5 and 380 <= alone[0] < 383, alone
+    assert pushed is not None and pushed[1] == 5 and 500 <= pushed[0] < 503, pushed
+
+
+def test_a_steady_wrench_does_not_hide_a_joint_fault():
+    """A constant wrench on the load from period 350 on (size 1, 20x the noise: a payload error
+    or a steady push; no joint explains it) strikes nothing: a shortfall of joint 5 at period
+    450 is still isolated at once, as without the wrench."""
+    for size in (0.0, 1.0):
+
+        def wrench(k, rng, size=size):
+            p = np.array([0.6, -0.3, 0.5, 0.2, -0.4, 0.3])
+            return size * p / np.linalg.norm(p) if k >= 350 else np.zeros(6)
+
+        found = _first_isolation(146, wrench, _shortfalls((450, 601)), K=600)
+        assert found is not None and found[1] == 5 and 450 <= found[0] < 453, (size, found)
+
+
+def test_a_fault_below_a_thousandth_of_its_limit_is_not_reported():
+    """The same shortfall (half of a 1-3 N m command) is isolated at once on joints with 20 N m
+    limits and never on joints with 5000 N m limits (FLOOR: a thousandth, 5 N m, above every
+    such fault)."""
+    none = lambda k, rng: np.zeros(6)  # noqa: E731
+    assert _first_isolation(147, none, _shortfalls((400, 561)))[1] == 5
+    assert _first_isolation(147, none, _shortfalls((400, 561)), limit=5000.0) is None
 
 
 def test_every_isolation_reported_acts_on_its_joint():

@@ -277,6 +277,25 @@
   edits:
     - {file: control/allocation/fault_observer.py, old: "        head[12], head[13] = 1.0, 0.0  # no joint delivers that", new: "        pass  # no joint delivers that"}
   tests: ["tests/test_fault_observer.py::test_a_force_no_joint_can_deliver_strikes_the_team"]
+- id: observer-unexplained-ignored
+  kind: dropped term
+  why: a loud residual over the whole window that no joint explains (a push within the limits) strikes nothing; the bank goes on testing and takes what follows for a joint fault
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "and best_E < EXPLAINED * E0 and not steady", new: "and best_E < 0.0 * E0 and not steady"}
+  tests: ["tests/test_fault_observer.py::test_a_moving_residual_no_joint_explains_strikes_the_team"]
+- id: observer-steady-strikes
+  kind: dropped term
+  why: a steady residual no joint explains (a constant wrench, a payload error) strikes the team and is never released while it lasts, so no fault under it is found
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "EXPLAINED * E0 and not steady", new: "EXPLAINED * E0 and True"}
+    - {file: control/allocation/fault_observer.py, old: "    if head[12] == 2.0 and steady:\n", new: "    if head[12] == 2.0 and False:\n"}
+  tests: ["tests/test_fault_observer.py::test_a_steady_wrench_does_not_hide_a_joint_fault"]
+- id: observer-no-floor
+  kind: dropped term
+  why: a fault of a thousandth of its joint's limit or less is reported (the mixed team's 0.03 N m at a 150 N m shoulder after the collision)
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "    floor = max(detect, FLOOR * limits[best_k])\n", new: "    floor = detect\n"}
+  tests: ["tests/test_fault_observer.py::test_a_fault_below_a_thousandth_of_its_limit_is_not_reported"]
 - id: observer-struck-never-released
   kind: wrong condition
   why: a struck team is never released, so a real fault after a collision is never found

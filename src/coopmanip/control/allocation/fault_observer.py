@@ -43,7 +43,7 @@ noise weighs on short windows more). The onset is the m at which the best hypoth
 n_sigma^2 s_m^2 the most. A joint fault is **detected** there when
   * E_best > n_sigma^2 s_m^2 (for Gaussian noise a false alarm per test and joint has
     probability 2 Phi(-n_sigma)),
-  * |f^_best| > detect_nm (a floor in N m),
+  * |f^_best| > max(detect_nm, FLOOR x the joint's effort limit) (a floor in N m),
   * it is **isolated**: the second-best hypothesis leaves at least ``margin`` times the
     unexplained energy of the best, E_0 - E_2nd >= margin (E_0 - E_best) (an external wrench or
     a payload error is not tied to one column of A: no joint explains it much better than the
@@ -74,8 +74,27 @@ stays struck until 6.334 s (the contact ends at 6.08 s). Before this rule, at 4.
 shoulder's column explained the push to 98.4 % as a shortfall within its limit and was
 isolated: a false alarm. No best hypothesis came above its joint's limit on the observed
 targets' 69 scenes of dead and saturated joints (paper, trio, quad, mixed; counted at every
-loud period). A push along one column within the
-limits stays indistinguishable from a bias of that joint without wrist sensors (``fused``).
+loud period). The team is struck too (until the residual is quiet or steady) when the best
+hypothesis, loud, with its onset at the window's start (the residual has been there W
+samples), explains less than EXPLAINED of the window's energy and the residual is not steady
+(its spread about the window's mean above 6 W n_sigma^2 s_1^2, what no noise reaches): a
+residual no one joint's fault explains, and that moves, is a push on the team within the
+joints' limits. A steady one (a constant wrench: a payload error, a steady push) strikes
+nothing, so a fault under it is still found at once (tests/test_fault_observer.py).
+Measured on the 69 fault scenes and the 28 others of the observed targets (held-out ones
+included) at every such period before the first detection: a fault's best hypothesis
+explained 0.947 to 0.992 of it; the mixed team's collision (within every limit) 0.49 to 0.59
+in contact and down to 0.07 after it; a load wrench, 0.04. Before this rule the mixed team
+was not struck, and at 6.037 s, 29 ms after the box left, the other arm's shoulder, coming off
+its 40 N m limit while the team took back an 82 mm error, explained a one-period residual of
+the welds' ringing to 99.4 % as a 0.5 N m shortfall and was isolated: a false alarm (now
+struck from 4.731 to 6.081 s). At the onset itself (one sample) a dead joint's column explains
+as little as 0.11 (the welds' compliance), which is why only a full window is judged. Once
+released, the slowly decaying residual of that recovery (3e4 times the calibration's noise,
+94 % along the UR5 shoulder's column) was a 0.03 N m shortfall of a 150 N m joint: no fault
+below FLOOR of its joint's effort limit is reported (a motor's own torque resolution and
+ripple are of that order). A push along one column within the limits stays
+indistinguishable from a bias of that joint without wrist sensors (``fused``).
 
 **After isolation** the estimator is a virtual torque sensor of joint k: the torque it
 delivered, d^_k = sum_j (c_kj + g_kj tau_kj) / sum_j g_kj over the samples since the onset
@@ -119,6 +138,10 @@ BOUNDED = 0.5  # slope of delivered on sent below which a fault bounds the joint
 FOLLOW_SAMPLES = 4  # samples either test needs (after SETTLE)
 REVERSAL_SHARE = 0.3  # a reversal's delivered torque is at least this share of the fault found
 #                      at the isolation (an added torque's: more than half; measured 0.67-1.15)
+FLOOR = 1e-3  # a fault below this share of its joint's effort limit is not reported (a motor's
+#              torque resolution and ripple are of this order: 0.15 N m at a UR5 shoulder)
+EXPLAINED = 0.5  # a loud residual over the whole window that no joint explains this share of
+#                 is a force on the team (measured: 0.95-0.99 for the target scenes' faults)
 SETTLE = 3  # periods after the bound's jump left out of that slope (the grasp's compliance:
 #             measured on MuJoCo's welds, the residual of the 2-3 periods after a jump of the
 #             command does not yet show the new torque)
@@ -140,7 +163,8 @@ def observer_views(obs, N, W):
     accommodation began, isolated joint + 1 (0: none),
     samples since the onset, calibration samples in the noise sums, detection count, the
     isolated fault adds torque (1) or bounds it (0), samples from the onset to the
-    isolation, f^ at the isolation, the team is struck (1: an external force, see
+    isolation, f^ at the isolation, the team is struck (1: by a force no joint delivers, 2: by
+    a moving residual no joint explains; 0: not; see
     observe_faults), quiet samples since it was, the joint + 1 of the surplus the bank found
     last (0: none), the periods running it has found it]."""
     o = HEAD
@@ -198,13 +222,32 @@ def _window_sums(ring, head, N, W, m):
 
 
 @njit(cache=True)
+def _spread(ring, head, N, W, m):
+    """The weighted residual's spread over the newest m samples: sum_j |rho_j - mean|^2 (the
+    stored samples, before the baseline: a constant shift does not change it)."""
+    slot = int(head[2])
+    s = np.zeros(6)
+    ss = 0.0
+    for i in range(m):
+        row = ring[(slot - 1 - i) % W]
+        for a in range(6):
+            r = row[3 * N + 1 + a]
+            s[a] += r
+            ss += r * r
+    for a in range(6):
+        ss -= s[a] * s[a] / m
+    return ss
+
+
+@njit(cache=True)
 def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib_steps, settle,
                    n_sigma, detect, margin, baseline_steps):  # fmt: skip
     """Advance the estimator's state ``obs`` (observer_state_size(N, W)) by one control step
     (module docstring): A, M_t, b_t (rigid_chain_terms) and the measured twist v_L at this
     step, sent_prev (N,) the torque sent at the previous step, limits (N,) the joints' effort
     limits (what no joint can deliver more than: a loud residual whose best hypothesis needs
-    more is an external force, and the team is struck until the residual is quiet). Returns
+    more is an external force, and the team is struck until the residual is quiet; so is a
+    moving one no joint explains, until it is quiet or steady). Returns
     (joint, delivered, threshold, fault): the isolated joint (-1: none), the torque it
     delivered d^, the threshold of its shortfall test [N m], the fault's estimate f^ over the
     last period (d^ - sent for a fault that bounds the joint, the window's mean of delivered -
@@ -315,21 +358,31 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     g = max(G[best_k], 1e-300)
     d_hat = D[best_k] / g
     thr = detect + n_sigma * math.sqrt(zs[best_m - 1] / seen / g)
+    best_E = C[best_k] * C[best_k] / g
+    # the residual's spread over the window against the noise's (a steady residual is a
+    # constant wrench, whatever its size: a payload error, a steady push)
+    steady = _spread(ring, head, N, W, count) <= 6.0 * W * n_sigma * n_sigma * zs[0] / seen
     if best_x > 0.0 and abs(d_hat) > limits[best_k] + thr:
         head[12], head[13] = 1.0, 0.0  # no joint delivers that: a force on the team's links
-    if head[12] > 0.0:  # struck: no joint is tested until the residual is quiet, W samples
+    elif (
+        head[12] == 0.0 and best_x > 0.0 and best_m == W and best_E < EXPLAINED * E0 and not steady
+    ):
+        head[12], head[13] = 2.0, 0.0  # no joint explains it, and it moves: a force too
+    if head[12] == 2.0 and steady:
+        head[12], head[13] = 0.0, 0.0
+    if head[12] > 0.0:  # struck: nothing is tested until the residual is quiet W samples
         head[13] = head[13] + 1.0 if best_x <= 0.0 else 0.0
         if head[13] >= W:
             head[12], head[13] = 0.0, 0.0
         return none
-    best_E = C[best_k] * C[best_k] / max(G[best_k], 1e-300)
     second = 0.0
     for k in range(N):
         if k != best_k:
             second = max(second, C[k] * C[k] / max(G[k], 1e-300))
     f_hat = C[best_k] / g
     tau_k = sent_prev[best_k]
-    if best_x > 0.0 and abs(f_hat) > detect and E0 - second >= margin * (E0 - best_E):
+    floor = max(detect, FLOOR * limits[best_k])
+    if best_x > 0.0 and abs(f_hat) > floor and E0 - second >= margin * (E0 - best_E):
         adds = abs(tau_k + f_hat) >= abs(tau_k)  # more than it is sent: a torque added
         if adds:  # found W periods running on the same joint
             if head[14] == best_k + 1.0:
