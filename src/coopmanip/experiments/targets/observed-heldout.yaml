@@ -105,3 +105,14 @@ rows:
     windows: [during]
     max_pos_m: 0.1
     max_detections: 0
+  # added with the moving-residual rule and the floor (fault_observer), which the mixed
+  # collision above was looked at for; these four were chosen before either was run on them
+  - label: "other collisions on every team: no detection"
+    scenes:
+      - {scenario: paper-nominal, label: "paper team, arm 2 joint 3, from the side", set: ["disturbances=[{kind: collision, arm: 1, joint: 2, direction: [1, 0, 0], t_start_s: 3.5, t_end_s: 5.0}]"]}
+      - {scenario: trio, label: "trio, arm 2 joint 3", set: ["disturbances=[{kind: collision, arm: 1, joint: 2, direction: [0, 1, 0], t_start_s: 5.0, t_end_s: 6.5}]"]}
+      - {scenario: quad, label: "quad, arm 3 joint 4, deeper", set: ["disturbances=[{kind: collision, arm: 2, joint: 3, depth_m: 0.02, t_start_s: 4.0, t_end_s: 5.5}]"]}
+      - {scenario: mixed, label: "mixed, arm 2 joint 3, from the side", set: ["disturbances=[{kind: collision, arm: 1, joint: 2, direction: [1, 0, 0], t_start_s: 3.0, t_end_s: 4.5}]"]}
+    windows: [during]
+    max_pos_m: 0.1
+    max_detections: 0
