@@ -186,7 +186,10 @@ def test_a_moving_residual_no_joint_explains_strikes_the_team():
     for 6 periods, as the mixed team's shoulder showed after the paper's collision) is a force
     on the team: nothing is isolated while it lasts. Once the residual has been quiet W
     periods, a real shortfall of that joint is isolated at once. Without the push the brief
-    shortfall is isolated at its onset: the push is what refuses it."""
+    shortfall is isolated at its onset: the push is what refuses it. And a shortfall that
+    starts as the push ends, with no quiet period between (a dead joint's own residual can
+    strike the team while its command is near zero: the campaign's draw 6, 0.02 N m), is
+    isolated once one joint explains the window W periods running, within 2 W + 2 periods."""
 
     def ringing(size):
         def wrench(k, rng):
@@ -201,6 +204,8 @@ def test_a_moving_residual_no_joint_explains_strikes_the_team():
     pushed = _first_isolation(145, ringing(3.0), _shortfalls((380, 386), (500, 561)))
     assert alone is not None and alone[1] == 5 and 380 <= alone[0] < 383, alone
     assert pushed is not None and pushed[1] == 5 and 500 <= pushed[0] < 503, pushed
+    after = _first_isolation(145, ringing(3.0), _shortfalls((400, 561)))
+    assert after is not None and after[1] == 5 and 400 <= after[0] < 422, after
 
 
 def test_a_steady_wrench_does_not_hide_a_joint_fault():

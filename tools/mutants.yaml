@@ -288,8 +288,14 @@
   why: a steady residual no joint explains (a constant wrench, a payload error) strikes the team and is never released while it lasts, so no fault under it is found
   edits:
     - {file: control/allocation/fault_observer.py, old: "EXPLAINED * E0 and not steady", new: "EXPLAINED * E0 and True"}
-    - {file: control/allocation/fault_observer.py, old: "    if head[12] == 2.0 and steady:\n", new: "    if head[12] == 2.0 and False:\n"}
+    - {file: control/allocation/fault_observer.py, old: "(head[12] == 2.0 and (steady or isolable))", new: "(head[12] == 2.0 and isolable)"}
   tests: ["tests/test_fault_observer.py::test_a_steady_wrench_does_not_hide_a_joint_fault"]
+- id: observer-struck-not-released-when-isolable
+  kind: dropped term
+  why: a team struck by a moving residual is released only when the residual is quiet or steady, so a fault that follows a push with no quiet between (or a dead joint's own residual at a near-zero command) is never found
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "(head[12] == 2.0 and (steady or isolable))", new: "(head[12] == 2.0 and steady)"}
+  tests: ["tests/test_fault_observer.py::test_a_moving_residual_no_joint_explains_strikes_the_team"]
 - id: observer-no-floor
   kind: dropped term
   why: a fault of a thousandth of its joint's limit or less is reported (the mixed team's 0.03 N m at a 150 N m shoulder after the collision)

@@ -74,7 +74,9 @@ stays struck until 6.334 s (the contact ends at 6.08 s). Before this rule, at 4.
 shoulder's column explained the push to 98.4 % as a shortfall within its limit and was
 isolated: a false alarm. No best hypothesis came above its joint's limit on the observed
 targets' 69 scenes of dead and saturated joints (paper, trio, quad, mixed; counted at every
-loud period). The team is struck too (until the residual is quiet or steady) when the best
+loud period). The team is struck too (until the residual has been quiet, steady, or one
+joint's to isolate, W samples running: its best full-window hypothesis explains at least the
+share 1 - 1/margin that the isolation test needs) when the best
 hypothesis, loud, with its onset at the window's start (the residual has been there W
 samples), explains less than EXPLAINED of the window's energy and the residual is not steady
 (its spread about the window's mean above 6 W n_sigma^2 s_1^2, what no noise reaches): a
@@ -88,7 +90,10 @@ in contact and down to 0.07 after it; a load wrench, 0.04. Before this rule the 
 was not struck, and at 6.037 s, 29 ms after the box left, the other arm's shoulder, coming off
 its 40 N m limit while the team took back an 82 mm error, explained a one-period residual of
 the welds' ringing to 99.4 % as a 0.5 N m shortfall and was isolated: a false alarm (now
-struck from 4.731 to 6.081 s). At the onset itself (one sample) a dead joint's column explains
+struck from 4.731 to 6.078 s). A dead joint whose command is near zero has a residual its
+column does not explain either (the campaign's draw 6, 0.02 N m: struck 4.939 to 4.955 s,
+isolated at 4.989 s, as before the rule; released only when quiet or steady, it stayed struck
+for 1.3 s). At the onset itself (one sample) a dead joint's column explains
 as little as 0.11 (the welds' compliance), which is why only a full window is judged. Once
 released, the slowly decaying residual of that recovery (3e4 times the calibration's noise,
 94 % along the UR5 shoulder's column) was a 0.03 N m shortfall of a 150 N m joint: no fault
@@ -247,7 +252,7 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     step, sent_prev (N,) the torque sent at the previous step, limits (N,) the joints' effort
     limits (what no joint can deliver more than: a loud residual whose best hypothesis needs
     more is an external force, and the team is struck until the residual is quiet; so is a
-    moving one no joint explains, until it is quiet or steady). Returns
+    moving one no joint explains, until it is quiet, steady or one joint's). Returns
     (joint, delivered, threshold, fault): the isolated joint (-1: none), the torque it
     delivered d^, the threshold of its shortfall test [N m], the fault's estimate f^ over the
     last period (d^ - sent for a fault that bounds the joint, the window's mean of delivered -
@@ -345,15 +350,22 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     best_x, best_m, best_k = -math.inf, 1, 0
     C, G = np.zeros(N), np.zeros(N)
     slot = int(head[2])
+    e0_all = 0.0
     for i in range(count):  # the sums over the newest m = i + 1 samples, grown one at a time
         row = ring[(slot - 1 - i) % W]
         bar = n_sigma * n_sigma * zs[i] / seen
+        e0_all += row[3 * N]
         for k in range(N):
             C[k] += row[k]
             G[k] += row[N + k]
             x = C[k] * C[k] / max(G[k], 1e-300) - bar
             if x > best_x:
                 best_x, best_m, best_k = x, i + 1, k
+    # could one joint be isolated from the whole window (the margin test's necessary share)
+    e_all = 0.0
+    for k in range(N):
+        e_all = max(e_all, C[k] * C[k] / max(G[k], 1e-300))
+    isolable = e_all >= (1.0 - 1.0 / margin) * e0_all
     C, G, E0, D = _window_sums(ring, head, N, W, best_m)
     g = max(G[best_k], 1e-300)
     d_hat = D[best_k] / g
@@ -368,10 +380,10 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
         head[12] == 0.0 and best_x > 0.0 and best_m == W and best_E < EXPLAINED * E0 and not steady
     ):
         head[12], head[13] = 2.0, 0.0  # no joint explains it, and it moves: a force too
-    if head[12] == 2.0 and steady:
-        head[12], head[13] = 0.0, 0.0
     if head[12] > 0.0:  # struck: nothing is tested until the residual is quiet W samples
-        head[13] = head[13] + 1.0 if best_x <= 0.0 else 0.0
+        # (struck by a moving residual: or steady, or one joint's to isolate)
+        free = best_x <= 0.0 or (head[12] == 2.0 and (steady or isolable))
+        head[13] = head[13] + 1.0 if free else 0.0
         if head[13] >= W:
             head[12], head[13] = 0.0, 0.0
         return none
