@@ -35,8 +35,11 @@ install: $(STAMP) $(BROWSER_STAMP)
 demo: install
 	$(BIN)/coopmanip demo --out $(OUT)/demo
 
+# the suite in TEST_WORKERS processes (pytest-xdist; 0 runs it in this one): on a cold machine most
+# of its time is numba compiling the kernels, which two processes share between them
+TEST_WORKERS ?= 2
 test: install
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist worksteal
 
 # deliberate bugs (tools/mutants.yaml), each of which the fast tests must catch: prints
 # "mutants: K killed of N" and fails unless every one is killed (40-50 minutes on 2 cores:
