@@ -42,7 +42,7 @@ test: install
 	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist worksteal
 
 # deliberate bugs (tools/mutants.yaml), each of which the fast tests must catch: prints
-# "mutants: K killed of N" and fails unless every one is killed (40-50 minutes on 2 cores:
+# "mutants: K killed of N" and fails unless every one is killed (about 35 minutes on 2 cores:
 # each mutant recompiles the kernels its tests touch)
 mutants: install
 	$(BIN)/python tools/mutants.py --jobs 2
