@@ -101,6 +101,50 @@ def test_transmitted_wrenches_satisfy_load_dynamics(paper):
     assert worst < 1e-8, worst
 
 
+def _arm_side_mismatch(plant):
+    """max over arms of |tau_weld_i + J_i^T h_i| / max |tau_weld_i|: tau_weld_i the generalized
+    force each weld puts on its arm's joints (its constraint rows' arm columns), h_i the
+    measured wrist wrench, J_i MuJoCo's Jacobian of the arm's grasp site, all of the last
+    constraint solve (after mj_step: the step's start)."""
+    m, d = plant.model, plant.data
+    J = d.efc_J.reshape(d.nefc, m.nv)
+    h = plant.grasp_wrenches()
+    eq = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+    offs = plant.team.arm_offsets
+    worst = 0.0
+    for i in range(plant.team.n):
+        dofs = plant.dadr[offs[i] : offs[i + 1]]
+        rows = (d.efc_type == eq) & (d.efc_id == plant.eq_ids[i])
+        tau_weld = J[rows][:, dofs].T @ d.efc_force[rows]
+        jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, d, jp, jr, plant.arm_sites[i])
+        # each side's force acts at its own site (the soft weld's couple between the two,
+        # their offset times f, is no one's): the arm feels -h_i at its grasp site
+        mismatch = tau_weld + np.vstack([jp, jr])[:, dofs].T @ h[6 * i : 6 * i + 6]
+        worst = max(worst, np.abs(mismatch).max() / np.abs(tau_weld).max())
+    return worst
+
+
+def test_wrist_wrenches_after_a_step_are_what_the_arms_feel(paper):
+    """The wrist wrench the plant reports after mj_step is the one its constraint solve put on
+    the arms: -J_i^T h_i equals each weld's force on its arm's joints, to rounding, while the
+    load moves (the pose of the solve, not the next state's qpos: with qpos the moment was off
+    by v_L T x f, a relative 1e-4 here and 0.035 N m at the joints in a violent collision)."""
+    plant = MujocoPlant(paper.model, paper.q0)
+    rng = np.random.default_rng(13)
+    amp = rng.uniform(2.0, 4.0, size=paper.model.N)
+    worst, fastest = 0.0, 0.0
+    for k in range(400):
+        s = plant.measure()
+        tau = _gravity_hold(paper, s) + amp * np.sin(2 * np.pi * 2.0 * k * plant.timestep_s)
+        plant.step(PlantInput(tau))
+        if k % 20 == 19:
+            worst = max(worst, _arm_side_mismatch(plant))
+            fastest = max(fastest, np.linalg.norm(plant.data.qvel[plant.load_dadr :][:3]))
+    assert fastest > 0.05  # the load really moved (the old error grew with its speed)
+    assert worst < 1e-9, worst
+
+
 def test_measured_twist_matches_pose_rates(paper):
     """v_L from the plant: world linear CoM velocity and world angular velocity T(eta) deta."""
     plant = MujocoPlant(paper.model, paper.q0)

@@ -55,10 +55,8 @@ def main() -> None:
             jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
             mujoco.mj_jacSite(m, d, jp, jr, p.arm_sites[i])
             Js = np.vstack([jp, jr])[:, dofs]
-            hi = h[6 * i : 6 * i + 6]
-            dp = d.site_xpos[p.load_sites[i]] - d.site_xpos[p.arm_sites[i]]
-            w = np.concatenate([hi[:3], hi[3:] + np.cross(dp, hi[:3])])  # about the arm's site
-            row += [float(np.abs(arm_side + Js.T @ w).max()), float(np.abs(arm_side).max())]
+            hi = h[6 * i : 6 * i + 6]  # each side's force acts at its own site
+            row += [float(np.abs(arm_side + Js.T @ hi).max()), float(np.abs(arm_side).max())]
         rows.append(row)
 
     t_end = max(hi for _, hi in windows)

@@ -171,6 +171,8 @@ class MujocoViews:
     ctrl: Array
     actuator_force: Array
     site_xpos: Array
+    load_xpos: Array
+    load_xmat: Array
     load_xfrc: Array
     warning_number: Array
     index: Any
@@ -693,6 +695,8 @@ class MujocoPlant:
             ctrl=d.ctrl,
             actuator_force=d.actuator_force,
             site_xpos=d.site_xpos,
+            load_xpos=d.xpos[self.load_body],
+            load_xmat=d.xmat[self.load_body],
             load_xfrc=d.xfrc_applied[self.load_body],
             warning_number=d.warning.number,
             index=np.array(
@@ -735,16 +739,19 @@ class MujocoPlant:
             self._eq_id_arr,
             int(mujoco.mjtConstraint.mjCNSTR_EQUALITY),
             int(self.load_dadr),
-            self.load_rotation(),
+            d.xmat[self.load_body].reshape(3, 3),  # the load's pose of the constraint solve
             d.site_xpos[self.load_sites],
-            d.qpos[self.load_qadr : self.load_qadr + 3].copy(),
+            d.xpos[self.load_body].copy(),
         )
         self._weld_cache = (*key, out)
         return out
 
     def grasp_wrenches(self) -> Array:
         """h measured: the wrench each weld transmits to the load, [f_i; m_i about grasp point
-        i], world, stacked (6n,) (theory §1 convention), from the last constraint solve."""
+        i], world, stacked (6n,) (theory §1 convention), from the last constraint solve, with
+        the load's pose of that solve (MjData's xpos, xmat: after mj_step they are of the
+        step's start, as the rows are, while qpos is already the next state's; with qpos the
+        moment was off by v_L T x f, up to 0.035 N m at the joints in a violent collision)."""
         m, d = self.model, self.data
         n = self.team.n
         if d.nefc == 0:
@@ -753,8 +760,8 @@ class MujocoPlant:
         if ok:
             return h
         J = d.efc_J.reshape(d.nefc, m.nv)
-        la, R = self.load_dadr, self.load_rotation()
-        p_L = d.qpos[self.load_qadr : self.load_qadr + 3]
+        la = self.load_dadr
+        R, p_L = d.xmat[self.load_body].reshape(3, 3), d.xpos[self.load_body]
         eq_rows = d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
         for i, eq in enumerate(self.eq_ids):
             rows = eq_rows & (d.efc_id == eq)

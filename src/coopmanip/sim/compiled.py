@@ -78,7 +78,6 @@ from ..model.kinematics import grasp_kinematics, load_terms
 from ..model.rigid_chain import add_internal_wrench
 from ..model.team import GRAVITY_MPS2
 from ..plant.mujoco_kernels import guard_kernel, measure_kernel, sense_state, weld_rows_kernel
-from ..rotations import quat_to_matrix
 from ..runlog import RunLog
 from ..torque_rules import apply_torque_rules
 from .loop import ESTIMATE_BOUND, controller_divergence, log_shapes, run_meta, substeps
@@ -495,7 +494,8 @@ def finish_allocation(k, t, z, status, slack, ctrl, consts, ints, rules, work, r
 
 @njit(cache=True)
 def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, efc_pos,
-               efc_type, efc_id, site_xpos, consts, ints, log, table, qpos_m, qvel_m):  # fmt: skip
+               efc_type, efc_id, site_xpos, load_xpos, load_xmat, consts, ints, log, table,
+               qpos_m, qvel_m):  # fmt: skip
     """The plant's guard, the measured joint state of step k + 1 (qpos_m, qvel_m, through the
     encoders and rate sensors when they are not exact: sense_state), then the post-step part
     of log row k (module docstring, step 5). Returns (code, value, joint, rows_ok): code as
@@ -532,9 +532,9 @@ def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, 
         eq_ids,
         eq_type,
         la_v,
-        quat_to_matrix(qpos, la_q + 3),
-        sp,
-        qpos[la_q : la_q + 3].copy(),
+        load_xmat.reshape((3, 3)),  # the load's pose of the constraint solve (not qpos: the
+        sp,  # next state's, after mj_step; MujocoPlant.grasp_wrenches)
+        load_xpos.copy(),
     )
     if ok:
         _put(row, lo, F_HMEAS, h)
@@ -693,7 +693,7 @@ class CompiledLoop:
         if self.sensed:
             self.sense(0)  # (after_step measures every later step's)
         qpos, qvel, act, warn = mv.qpos, mv.qvel, mv.actuator_force, mv.warning_number
-        sxp = mv.site_xpos
+        sxp, lxp, lxm = mv.site_xpos, mv.load_xpos, mv.load_xmat
         meta = run_meta(Tc, plant.timestep_s, K, "compiled")
         k = 0
         try:
@@ -723,6 +723,8 @@ class CompiledLoop:
                     warn,
                     *rows(),
                     sxp,
+                    lxp,
+                    lxm,
                     consts,
                     ints,
                     log,
