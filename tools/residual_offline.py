@@ -65,7 +65,7 @@ def main() -> None:
             ri = np.abs(r[w, a0:a1]).max(1)
             speed = np.linalg.norm(dq[w, a0:a1], axis=1)
             wrench = np.linalg.norm(h[w, 6 * i : 6 * i + 6], axis=1)
-            line = f"  arm {i + 1}: max |r| {ri.max():.4f} N m, median {np.median(ri):.4f}"
+            line = f"  arm {i + 1}: max |r| {ri.max():.2e} N m, median {np.median(ri):.2e}"
             if w.sum() > 2 and ri.std() > 0:
                 cs = np.corrcoef(ri, speed)[0, 1]
                 cw = np.corrcoef(ri, wrench)[0, 1]
