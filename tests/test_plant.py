@@ -102,27 +102,13 @@ def test_transmitted_wrenches_satisfy_load_dynamics(paper):
 
 
 def _arm_side_mismatch(plant):
-    """max over arms of |tau_weld_i + J_i^T h_i| / max |tau_weld_i|: tau_weld_i the generalized
-    force each weld puts on its arm's joints (its constraint rows' arm columns), h_i the
-    measured wrist wrench, J_i MuJoCo's Jacobian of the arm's grasp site, all of the last
-    constraint solve (after mj_step: the step's start)."""
-    m, d = plant.model, plant.data
-    J = d.efc_J.reshape(d.nefc, m.nv)
-    h = plant.grasp_wrenches()
-    eq = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+    """max over arms of |tau_weld_i + J_i^T h_i| / max |tau_weld_i| (weld_arm_torques)."""
+    tau_weld, JTh = plant.weld_arm_torques()
     offs = plant.team.arm_offsets
-    worst = 0.0
-    for i in range(plant.team.n):
-        dofs = plant.dadr[offs[i] : offs[i + 1]]
-        rows = (d.efc_type == eq) & (d.efc_id == plant.eq_ids[i])
-        tau_weld = J[rows][:, dofs].T @ d.efc_force[rows]
-        jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
-        mujoco.mj_jacSite(m, d, jp, jr, plant.arm_sites[i])
-        # each side's force acts at its own site (the soft weld's couple between the two,
-        # their offset times f, is no one's): the arm feels -h_i at its grasp site
-        mismatch = tau_weld + np.vstack([jp, jr])[:, dofs].T @ h[6 * i : 6 * i + 6]
-        worst = max(worst, np.abs(mismatch).max() / np.abs(tau_weld).max())
-    return worst
+    return max(
+        np.abs(tau_weld[a0:a1] + JTh[a0:a1]).max() / np.abs(tau_weld[a0:a1]).max()
+        for a0, a1 in zip(offs[:-1], offs[1:], strict=True)
+    )
 
 
 def test_wrist_wrenches_after_a_step_are_what_the_arms_feel(paper):

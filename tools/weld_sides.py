@@ -1,9 +1,9 @@
 """What each weld's force does to its arm's joints, against what the wrist wrench the plant
-measures (MujocoPlant.grasp_wrenches: the load's side of the weld) predicts through the arm's
-grasp Jacobian, -J_i^T h_i, every 10 ms of a run. On a rigid grasp the two are one; MuJoCo's
-soft weld gives each side its own constraint Jacobian, so they can differ, and the fused
-mode's joint residual (coopmanip.control.allocation.joint_residual) sees the difference as a
-torque the joint did not deliver.
+measures (MujocoPlant.grasp_wrenches) predicts through the arm's grasp Jacobian, -J_i^T h_i
+(MujocoPlant.weld_arm_torques), every 10 ms of a run. The two agree to rounding; where they
+do not, the fused mode's joint residual (coopmanip.control.allocation.joint_residual) sees
+the difference as a torque the joint did not deliver (how the sensor's pose bug was found:
+docs/faults-without-sensors.md).
 
     python tools/weld_sides.py OUT [--arms 1,2,4] [--window A,B ...]
 
@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
 from coopmanip.scenario.schema import load_scenario
@@ -35,28 +34,21 @@ def main() -> None:
     sc = load_scenario(a.out / "scenario.yaml")
     b = build(sc)
     p, team = b.plant, b.team
-    m, d = p.model, p.data
+    d = p.data
     arms = [int(s) - 1 for s in a.arms.split(",") if s] or list(range(team.n))
     windows = [tuple(map(float, w.split(","))) for w in a.window] or [(0.0, sc.duration_s)]
-    eq = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
     offs = team.arm_offsets
     rows: list[list[float]] = []
 
     def sample(t: float) -> None:  # after the step from t: efc and kinematics are of time t
         if d.nefc == 0:
             return
-        J = d.efc_J.reshape(d.nefc, m.nv)
-        h = p.grasp_wrenches()
+        tau_weld, JTh = p.weld_arm_torques()
         row = [t]
         for i in arms:
-            dofs = p.dadr[offs[i] : offs[i + 1]]
-            weld = (d.efc_type == eq) & (d.efc_id == p.eq_ids[i])
-            arm_side = J[weld][:, dofs].T @ d.efc_force[weld]
-            jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
-            mujoco.mj_jacSite(m, d, jp, jr, p.arm_sites[i])
-            Js = np.vstack([jp, jr])[:, dofs]
-            hi = h[6 * i : 6 * i + 6]  # each side's force acts at its own site
-            row += [float(np.abs(arm_side + Js.T @ hi).max()), float(np.abs(arm_side).max())]
+            a0, a1 = offs[i], offs[i + 1]
+            row += [float(np.abs(tau_weld[a0:a1] + JTh[a0:a1]).max()),
+                    float(np.abs(tau_weld[a0:a1]).max())]  # fmt: skip
         rows.append(row)
 
     t_end = max(hi for _, hi in windows)

@@ -773,6 +773,32 @@ class MujocoPlant:
             h[6 * i + 3 : 6 * i + 6] = m_com - np.cross(r_i, f)
         return h
 
+    def weld_arm_torques(self) -> tuple[Array, Array]:
+        """(tau_weld, JTh), (N,) each, of the last constraint solve (after mj_step: the step's
+        start): tau_weld the generalized force each weld puts on its arm's joints (its
+        constraint rows' arm columns), JTh = J_i^T h_i with h_i the measured wrist wrench
+        (:meth:`grasp_wrenches`) and J_i MuJoCo's Jacobian of arm i's grasp site. Each side's
+        force acts at its own site, so the arm feels -h_i there: tau_weld = -JTh to rounding
+        (tests/test_plant.py; tools/weld_sides.py over a run)."""
+        m, d = self.model, self.data
+        N = self.team.N
+        tau_weld, JTh = np.zeros(N), np.zeros(N)
+        if d.nefc == 0:
+            return tau_weld, JTh
+        J = d.efc_J.reshape(d.nefc, m.nv)
+        h = self.grasp_wrenches()
+        eq = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+        offs = self.team.arm_offsets
+        jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        for i in range(self.team.n):
+            a0, a1 = offs[i], offs[i + 1]
+            dofs = self.dadr[a0:a1]
+            rows = (d.efc_type == eq) & (d.efc_id == self.eq_ids[i])
+            tau_weld[a0:a1] = J[rows][:, dofs].T @ d.efc_force[rows]
+            mujoco.mj_jacSite(m, d, jp, jr, self.arm_sites[i])
+            JTh[a0:a1] = np.vstack([jp, jr])[:, dofs].T @ h[6 * i : 6 * i + 6]
+        return tau_weld, JTh
+
     def weld_violation(self) -> tuple[Array, Array]:
         """Grasp constraint violation per arm: position [m] and orientation [rad], (n,) each,
         from the welds' constraint residuals (efc_pos) of the last solve; MuJoCo's rotational

@@ -227,24 +227,6 @@ def _window_sums(ring, head, N, W, m):
 
 
 @njit(cache=True)
-def _spread(ring, head, N, W, m):
-    """The weighted residual's spread over the newest m samples: sum_j |rho_j - mean|^2 (the
-    stored samples, before the baseline: a constant shift does not change it)."""
-    slot = int(head[2])
-    s = np.zeros(6)
-    ss = 0.0
-    for i in range(m):
-        row = ring[(slot - 1 - i) % W]
-        for a in range(6):
-            r = row[3 * N + 1 + a]
-            s[a] += r
-            ss += r * r
-    for a in range(6):
-        ss -= s[a] * s[a] / m
-    return ss
-
-
-@njit(cache=True)
 def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib_steps, settle,
                    n_sigma, detect, margin, baseline_steps):  # fmt: skip
     """Advance the estimator's state ``obs`` (observer_state_size(N, W)) by one control step
@@ -351,10 +333,16 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     C, G = np.zeros(N), np.zeros(N)
     slot = int(head[2])
     e0_all = 0.0
+    rs, spread = np.zeros(6), 0.0  # the weighted residual's sum and sum of squares (stored
+    #                                samples, before the baseline: a shift does not change it)
     for i in range(count):  # the sums over the newest m = i + 1 samples, grown one at a time
         row = ring[(slot - 1 - i) % W]
         bar = n_sigma * n_sigma * zs[i] / seen
         e0_all += row[3 * N]
+        for a in range(6):
+            r = row[3 * N + 1 + a]
+            rs[a] += r
+            spread += r * r
         for k in range(N):
             C[k] += row[k]
             G[k] += row[N + k]
@@ -371,9 +359,11 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     d_hat = D[best_k] / g
     thr = detect + n_sigma * math.sqrt(zs[best_m - 1] / seen / g)
     best_E = C[best_k] * C[best_k] / g
-    # the residual's spread over the window against the noise's (a steady residual is a
-    # constant wrench, whatever its size: a payload error, a steady push)
-    steady = _spread(ring, head, N, W, count) <= 6.0 * W * n_sigma * n_sigma * zs[0] / seen
+    # the residual's spread over the window, sum_j |rho_j - mean|^2, against the noise's (a
+    # steady residual is a constant wrench, whatever its size: a payload error, a steady push)
+    for a in range(6):
+        spread -= rs[a] * rs[a] / count
+    steady = spread <= 6.0 * W * n_sigma * n_sigma * zs[0] / seen
     if best_x > 0.0 and abs(d_hat) > limits[best_k] + thr:
         head[12], head[13] = 1.0, 0.0  # no joint delivers that: a force on the team's links
     elif (
