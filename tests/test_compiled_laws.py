@@ -1,7 +1,8 @@
 """Every controller kind of the registry: its compiled law (the kernel and record it hands the
 compiled loop) against its own Python evaluate, at random states, for its defaults and for
 each of its bool and Literal options set away from the default in turn (generated from the
-registry and the config models: a new kind or option is in the table the day it is added)."""
+registry and the config models: a new kind or option is in the table the day it is added); and
+the same law bit for bit when its model record carries the rigid-chain terms."""
 
 import typing
 
@@ -88,3 +89,12 @@ def test_every_compiled_law_equals_its_controller(any_arms, kind, options):
         np.testing.assert_allclose(z1[:S], cmd.terms.z1[:S], atol=1e-12)
         np.testing.assert_allclose(z2[:S], cmd.terms.z2[:S], atol=1e-12)
         np.testing.assert_allclose(uh, cmd.u_hat, atol=1e-15)
+        # the record with the rigid-chain terms (as the compiled loop builds it for the observed
+        # and fused layers; a law may read them instead of solving again): bit for bit the same
+        mt = model_quantities(tm, s, q, terms=True)
+        assert mt.A.shape == (6, tm.N)
+        again = law.kernel(
+            mt, xr, dxr, ddxr, internal.e_I.copy(), internal.u_hat.copy(), law.params
+        )
+        for a, b in zip((u, du_c, e_P, e_D, z1, z2, uh), again, strict=True):
+            assert np.array_equal(a, b), (kind, options)

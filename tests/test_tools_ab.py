@@ -1,5 +1,6 @@
-"""tools/ab.py (the speed A/B between two commits) refuses bad arguments before any worktree
-is made: exit 2 with the reason, no traceback."""
+"""tools/ab.py (the speed A/B between two commits) refuses bad arguments, before any worktree
+is made or (a scene no commit has) from the first child's error: exit 2 with the reason, no
+traceback."""
 
 import subprocess
 import sys
@@ -15,6 +16,7 @@ TOOL = Path(__file__).resolve().parents[1] / "tools" / "ab.py"
     [
         (["HEAD", "no-such-rev-x"], "'no-such-rev-x' is not a commit"),
         (["HEAD", "HEAD", "--rounds", "0"], "--rounds must be >= 1"),
+        (["HEAD", "HEAD", "--rounds", "1", "--scenes", "no-such-scene"], "no-such-scene"),
     ],
 )
 def test_ab_refuses_bad_arguments(args, needle):

@@ -7,7 +7,9 @@ venv's Python with that worktree's sources first on the path; the rounds alterna
 ... so that a slow spell of a shared machine (seen here: 3x within minutes) hits both alike.
 Each child warms numba's cache and the scenes up, then times one 10-s run of each scene
 (coopmanip.experiments.bench's ``_paper`` scenes: the fault over [4, 6) s, the allocation
-calibrated before it; ``paper+sensed`` is the paper's scene with the sensed allocation).
+calibrated before it; ``paper+sensed`` is the paper's scene with the sensed allocation,
+``paper+observed`` and ``paper+fused`` the bench's rigid-chain law with that layer, the
+fused one on wrist sensors).
 Prints every run's real-time factor and the medians, and the ratio B / A per scene.
 Defaults: REV_A = HEAD~1, REV_B = HEAD, 3 rounds, the three scenes above.
 """
@@ -25,10 +27,15 @@ from pathlib import Path
 
 CHILD = r"""
 import json, sys
-from coopmanip.experiments.bench import _paper, _timed_run, load_scenario_copy
+from coopmanip.experiments.bench import _paper, _timed_run, _with_controller, load_scenario_copy
 def scene(name, duration):
     base, _, mode = name.partition("+")
     sc = _paper(duration, base)
+    if mode in ("observed", "fused"):  # as the bench's: the rigid-chain law with that layer
+        ctrl = {"kind": "rigid_chain", "allocation": mode,
+                "allocation_calibration_s": min(0.5, sc.disturbances[0].t_start_s)}
+        plant = {"wrist_force_torque": True} if mode == "fused" else {}
+        return _with_controller(sc, ctrl, **plant)
     return load_scenario_copy(sc, mode) if mode else sc
 names = sys.argv[1].split(",")
 for name in names:
@@ -80,8 +87,13 @@ def main() -> int:
                         [sys.executable, "-c", CHILD, args.scenes],
                         env={**os.environ, "PYTHONPATH": str(trees[k] / "src"),
                              "MUJOCO_GL": "egl"},
-                        capture_output=True, text=True, check=True,
+                        capture_output=True, text=True,
                     )  # fmt: skip
+                    if res.returncode != 0:  # (a scene that commit cannot run, say)
+                        last = (res.stderr.strip().splitlines() or ["(no output)"])[-1]
+                        print(f"error: {revs[k]} on --scenes {args.scenes}: {last}",
+                              file=sys.stderr)  # fmt: skip
+                        return 2
                     got = json.loads(res.stdout.strip().splitlines()[-1])
                     line = " | ".join(f"{n} {v:.1f}" if v else f"{n} div" for n, v in got.items())
                     print(f"round {r + 1} {k} ({revs[k]}): {line}", flush=True)

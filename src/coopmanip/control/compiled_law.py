@@ -32,6 +32,8 @@ from numba.extending import overload
 
 from ..errors import CoopmanipError
 from ..geometry import Array
+from ..model.rigid_chain import rigid_chain_terms
+from ..model.team import GRAVITY_MPS2
 
 # ruff: noqa: N815  (the paper's upper-case matrix names as record fields)
 
@@ -46,7 +48,11 @@ class ModelQuantities(NamedTuple):
     wrench; G, Gp: the grasp matrix and its pseudoinverse; J, dJ: the grasp frames' Jacobians
     and derivative; B, b_R: the arms' inertia and bias torques; r (n, 3): the grasp points from
     the load in world; p: the grasp points; p_L, eta, v_L: the load's pose and twist; q, dq: the
-    joints; q_nom: the posture of redundant arms (TeamModel.q_nominal).
+    joints; q_nom: the posture of redundant arms (TeamModel.q_nominal); A (6, N), Mt (6, 6),
+    bt (6,): the rigid-chain terms at this state (coopmanip.model.rigid_chain.rigid_chain_terms)
+    when the loop has computed them (the observed and fused allocation layers need them each
+    step; a law that needs them too reads them here instead of solving again), else A (6, 0),
+    Mt and bt empty (:func:`no_terms`).
     """
 
     offs: Array
@@ -74,20 +80,34 @@ class ModelQuantities(NamedTuple):
     q: Array
     dq: Array
     q_nom: Array
+    A: Array
+    Mt: Array
+    bt: Array
 
 
-def model_quantities(team: Any, s: Any, q: Any) -> ModelQuantities:
+def no_terms() -> tuple[Array, Array, Array]:
+    """The (A, Mt, bt) of a record without the rigid-chain terms."""
+    return np.zeros((6, 0)), np.zeros((0, 0)), np.zeros(0)
+
+
+def model_quantities(team: Any, s: Any, q: Any, terms: bool = False) -> ModelQuantities:
     """The record of a TeamModel ``team`` at state ``s`` with quantities ``q`` (TeamQuantities),
     from Python: what the compiled loop builds inside control_step (for tests and callers of a
-    kernel outside the loop)."""
-    from ..model.team import GRAVITY_MPS2
-
+    kernel outside the loop); with the rigid-chain terms when ``terms``."""
     T_inv = q.T_inv if q.T_inv is not None else np.linalg.inv(q.T)
     I_w = q.I_w if q.I_w is not None else q.M[3:, 3:]
+    A, Mt, bt = no_terms()
+    if terms:
+        M = np.zeros((6, 6))
+        M[:3, :3] = float(team.mass_kg) * np.eye(3)
+        M[3:, 3:] = I_w
+        A, Mt, bt = rigid_chain_terms(
+            team.arm_offsets, M, q.b_L, q.G, q.J, q.dJ, q.B, q.b_R, q.r, s.v_L, s.dq
+        )
     return ModelQuantities(
         team.arm_offsets, float(team.mass_kg), GRAVITY_MPS2, team.r_b, q.R_L, q.T, T_inv, q.dT,
         q.deta, I_w, q.b_L, q.G, q.G_pinv, q.J, q.dJ, q.B, q.b_R, q.r, q.p, s.p_L, s.eta_L,
-        s.v_L, s.q, s.dq, team.q_nominal,
+        s.v_L, s.q, s.dq, team.q_nominal, A, Mt, bt,
     )  # fmt: skip
 
 

@@ -64,6 +64,7 @@ from ..control.allocation import (
     compiled_layer,
     layer_bounds,
     layer_state_size,
+    layer_terms,
     solve_allocation,
     store_compiled_layer,
 )
@@ -337,8 +338,10 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
         eta, v_L[3:].copy(), r_b, mass, inertia_b, grav
     )
     xr, dxr, ddxr = table[k, 0:6], table[k, 6:12], table[k, 12:18]  # (read-only views)
+    # the rigid-chain terms, once, when the allocation layer needs them (the law reads them too)
+    A, Mt, bt = layer_terms(aconst, offs, mass, I_w, b_L, G, J, dJ, B, b_R, r, v_L, dq)
     m = ModelQuantities(offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B,
-                        b_R, r, p, p_L, eta, v_L, q, dq, q_nom)  # fmt: skip
+                        b_R, r, p, p_L, eta, v_L, q, dq, q_nom, A, Mt, bt)  # fmt: skip
     u, du, e_P, e_D, z1, z2, uh = law_kernel(m, xr, dxr, ddxr, e_I, u_hat, P)
     eI = e_I
     peak = np.max(np.abs(u))
@@ -616,6 +619,13 @@ class CompiledLoop:
                           self.work, self.ring, self.log, law.params)  # fmt: skip
         # control_step's compiled entry for these arguments' types, resolved once (below)
         self.control_step = compiled_entry(control_step, (0, 0.0, self.table, *self.ctrl_args))
+        # and after_step's (its constraint rows' arrays keep their types from step to step)
+        self.after_step = compiled_entry(
+            after_step,
+            (0, mv.qpos, mv.qvel, mv.actuator_force, mv.warning_number, *plant.constraint_rows(),
+             mv.site_xpos, mv.load_xpos, mv.load_xmat, self.consts, self.ints, self.log,
+             self.table, self.qpos_m, self.qvel_m),
+        )  # fmt: skip
         self.finish_args = (mv.ctrl, self.consts, self.ints, self.rules, self.work, self.ring,
                             self.log)  # fmt: skip
         n = team.n
@@ -626,6 +636,14 @@ class CompiledLoop:
         self._H, self._f = np.zeros((m, m)), np.zeros(m)
         self._upper, self._lower = np.zeros(N), np.zeros(N)
         self._qp = WarmQP()  # DAQP set up once, warm-started from the previous QP step
+        # (the QP step's two compiled calls, resolved once as control_step's)
+        self._problem = compiled_entry(
+            allocation_problem, (self.work, self.consts, self.ints, self._H, self._upper,
+                                 self._lower),
+        )  # fmt: skip
+        self._finish = compiled_entry(
+            finish_allocation, (0, 0.0, self._f, 0, 0.0, *self.finish_args)
+        )
         self.limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
         if aconst[0] == 0:  # no allocation layer: the bounds in force are the limits
             a, b = int(self.lo[F_TAU_LO]), int(self.lo[F_TAU_HI])
@@ -636,7 +654,7 @@ class CompiledLoop:
         """The allocation QP of step k (control_step returned NEEDS_QP): its terms and the
         step's end compiled, DAQP between; an infeasible step goes through solve_allocation's
         least violation (the same problem, readable)."""
-        allocation_problem(self.work, self.consts, self.ints, self._H, self._upper, self._lower)
+        self._problem(self.work, self.consts, self.ints, self._H, self._upper, self._lower)
         z, flag = self._qp.solve(self._H, self._f, self._D, self._upper, self._lower)
         status, slack = STATUS_CORRECTED, 0.0
         if flag not in DAQP_OPTIMAL:
@@ -644,8 +662,8 @@ class CompiledLoop:
             tau_c = self.scratch[:N]
             cap = self.astate[:N]
             res = solve_allocation(tau_c, self._D, -cap, cap, self.limits, 6 * (n - 1))
-            z, status, slack = res.z, res.status, res.slack_nm
-        finish_allocation(k, t, z, status, slack, *self.finish_args)
+            z, status, slack = np.ascontiguousarray(res.z, float), int(res.status), res.slack_nm
+        self._finish(k, t, z, status, float(slack), *self.finish_args)
 
     def sense(self, k: int) -> None:
         """The measured joint state of step k (only when the sensors are not exact; in a run,
@@ -688,6 +706,7 @@ class CompiledLoop:
         has_obstacles = bool(getattr(plant, "obstacles", None))
         every = max(1, int(round(0.01 / Tc)))
         compute, raw_step, rows = team.compute_in_place, plant.raw_step, plant.constraint_rows
+        post = self.after_step
         qv, dqv = self.qv, self.dqv
         qpos_m, qvel_m = self.qpos_m, self.qvel_m
         if self.sensed:
@@ -715,7 +734,7 @@ class CompiledLoop:
                     raw_step()
                     plant.check_state()
                 raw_step()
-                code, value, j, ok = after_step(  # type: ignore[call-arg]
+                code, value, j, ok = post(
                     k,
                     qpos,
                     qvel,

@@ -537,11 +537,34 @@ def compensate(tau, dq, aconst):
 
 
 @njit(cache=True)
+def load_inertia(mass, I_w):
+    """M = blkdiag(m I3, I_w) (6, 6), the load's inertia in world axes."""
+    M = np.zeros((6, 6))
+    for i in range(3):
+        M[i, i] = mass
+    M[3:, 3:] = I_w
+    return M
+
+
+@njit(cache=True)
+def layer_terms(aconst, offs, mass, I_w, b_L, G, J, dJ, B, b_R, r, v_L, dq):
+    """The rigid-chain terms (A (6, N), M_t, b_t; coopmanip.model.rigid_chain.rigid_chain_terms)
+    at the measured state when the layer's mode needs them (observed, fused), else A (6, 0) and
+    empty M_t, b_t (coopmanip.control.compiled_law.no_terms): the compiled loop computes them once
+    per step, before the law, into the model record that the law and layer_bounds both read."""
+    mode = int(aconst[0])
+    if mode == 3 or mode == 4:
+        return rigid_chain_terms(offs, load_inertia(mass, I_w), b_L, G, J, dJ, B, b_R, r, v_L, dq)
+    return np.zeros((6, 0)), np.zeros((0, 0)), np.zeros(0)
+
+
+@njit(cache=True)
 def layer_bounds(m, tau, aconst, astate, sensed, h, dt, est):
     """One control period of the layer in the compiled loop: each joint's capacity (the bounds
     of the mode aconst[0], in astate[:N]) from the torque sensors' reading ``sensed`` (N,), the
     model record m (coopmanip.control.compiled_law.ModelQuantities) and the wrist wrenches
-    measured over the last period h (6n,); the accommodation of an isolated bias on tau (N,),
+    measured over the last period h (6n,) (m carries the rigid-chain terms in the observed and
+    fused modes: layer_terms); the accommodation of an isolated bias on tau (N,),
     in place; the fault estimate in est (N,). Returns False when there is no layer (mode 0:
     the bounds are the limits, which the loop logs once), True otherwise."""
     mode = int(aconst[0])
@@ -558,13 +581,8 @@ def layer_bounds(m, tau, aconst, astate, sensed, h, dt, est):
             layer_views(layer, N, W)[0], aconst[3], aconst[4], aconst[5], np.zeros(N),
         )  # fmt: skip
     elif mode == 3 or mode == 4:  # the fault estimator on the load's motion (fault_observer)
-        M = np.zeros((6, 6))
-        for i in range(3):
-            M[i, i] = m.mass
-        M[3:, 3:] = m.I_w
-        A, Mt, bt = rigid_chain_terms(
-            m.offs, M, m.b_L, m.G, m.J, m.dJ, m.B, m.b_R, m.r, m.v_L, m.dq
-        )
+        M = load_inertia(m.mass, m.I_w)
+        A, Mt, bt = m.A, m.Mt, m.bt  # (layer_terms: computed before the law, which reads them)
         if mode == 3:
             kf, cancel = observe_capacity(
                 cap, limits, layer_views(layer, N, W)[1], W, A, Mt, bt, m.v_L,

@@ -112,7 +112,7 @@ from ...model.team import TeamModel, TeamQuantities, TeamState
 from ..allocation import WithAllocation
 from ..base import Controller, ControllerInternal
 from ..command import Command
-from ..compiled_law import CompiledLaw, f64
+from ..compiled_law import CompiledLaw, f64, no_terms
 from ..fast import _rigid_grasp_torques, backstepping_errors, load_pid_acceleration, load_wrench
 from ..gains import TABLE_I_A, backstepping_diagonals, merged_table
 from ..law import LawTerms, lyapunov_terms
@@ -468,6 +468,7 @@ class RigidChainController(Controller):
                 self.squeeze, self.estimate_bound or 0.0, self.dead_zone,
                 np.array([self.prediction_rate, self.observer_bandwidth]), s.q,
                 self.team.q_nominal, self.team.q_lower, self.team.q_upper, self.limit_margin,
+                *no_terms()[:2],
             )  # fmt: skip
         else:
             u, du, e_P, e_D, z1, z2 = self._readable(q, s, x_r, dx_r, ddx_r, internal.e_I, w_hat)
@@ -554,41 +555,13 @@ class RigidChainController(Controller):
 
 
 @njit(cache=True)
-def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta,
-                       v_L, dq, xr, dxr, ddxr, e_I, w_hat, K_I, K_P, K_D, G1, G2, gamma_w,
-                       sigma_w, gamma_tau, adaptive, squeeze, bound, dead_zone,
-                       prediction, q, q_nom, q_lower, q_upper, limit_margin):  # fmt: skip
-    """The rigid-chain law, one step (module docstring), block by block per arm: returns
-    u_c = [h; tau] (6n+N,), du^/dt, e_P, e_D, z1, z2 (6,); prediction = [k_o, omega] of the
-    composite term; no estimate update while a joint of q is within limit_margin of q_lower or
-    q_upper (> 0). M_t = M + sum_i X_i^T B_i X_i with X_i = J_i^-1 G_i^T (so A B A^T without
-    forming A)."""
+def _inertia_terms(offs, mass, I_w, J, B, r, Jbars):
+    """(A^T (N, 6), M_t (6, 6)) by arm (the rigid-chain law's docstring): X_i = J_i^-1 G_i^T
+    (Jbar_i G_i^T for a redundant arm, Jbars from _rigid_grasp_torques), M_t = M + sum_i
+    X_i^T B_i X_i; the same arithmetic as rigid_chain_terms' A and M_t (held equal bit for bit
+    by tests/test_compiled_laws.py)."""
     n = offs.shape[0] - 1
-    N = dq.shape[0]
-    e_P, e_D, dv = load_pid_acceleration(xr, dxr, ddxr, p_L, eta, v_L, deta, e_I, K_I, K_P,
-                                         K_D, T, dT)  # fmt: skip
-    F = load_wrench(mass, I_w, b_L, dv)
-    for k in range(6):
-        F[k] -= w_hat[k]
-    h = mv(Gp, F)
-    U = gamma_w.shape[0]  # 6 (load wrench) or 6 + N (and a joint-torque bias)
-    add_internal_wrench(r, squeeze, h)  # the N_G squeeze: h += N_G e
-    u = np.empty(6 * n + N)
-    u[: 6 * n] = h
-    Jbars = np.empty((N, 6))  # the redundant arms' consistent inverses, for M_t below
-    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], q, dq, q_nom, dv, h, u, Jbars)
-    if U > 6:  # tau -= tau_d^ (A (tau - tau_d^) = ... - A tau_d^)
-        for k in range(N):
-            u[6 * n + k] -= w_hat[6 + k]
-    z1, z2 = backstepping_errors(G1, G2, e_I, e_P, e_D)
-    du = np.zeros(w_hat.shape[0])
-    zn = 0.0  # |z_2 / G2|: z_2 in units of the pose error (m, rad) it mostly is
-    for k in range(6):
-        zn += (z2[k] / G2[k]) ** 2
-    outside = np.sqrt(zn) >= dead_zone  # (the dead zone holds both terms)
-    k_o, om = prediction[0], prediction[1]
-    if not adaptive or not (outside or k_o > 0):
-        return u, du, e_P, e_D, z1, z2
+    N = B.shape[0]
     Mt = np.zeros((6, 6))
     for k in range(3):
         Mt[k, k] = mass
@@ -622,6 +595,53 @@ def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b
                 if c != a:
                     Mt[c, a] += acc
         Xs[a0:a1] = X
+    return Xs, Mt
+
+
+@njit(cache=True)
+def rigid_chain_kernel(offs, mass, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B, b_R, r, p_L, eta,
+                       v_L, dq, xr, dxr, ddxr, e_I, w_hat, K_I, K_P, K_D, G1, G2, gamma_w,
+                       sigma_w, gamma_tau, adaptive, squeeze, bound, dead_zone,
+                       prediction, q, q_nom, q_lower, q_upper, limit_margin, terms,
+                       terms_Mt):  # fmt: skip
+    """The rigid-chain law, one step (module docstring), block by block per arm: returns
+    u_c = [h; tau] (6n+N,), du^/dt, e_P, e_D, z1, z2 (6,); prediction = [k_o, omega] of the
+    composite term; no estimate update while a joint of q is within limit_margin of q_lower or
+    q_upper (> 0). M_t = M + sum_i X_i^T B_i X_i with X_i = J_i^-1 G_i^T (so A B A^T without
+    forming A); terms (6, N), terms_Mt: A and M_t when the caller has them at this state
+    (ModelQuantities' A, Mt: the compiled loop's layer_terms), else terms (6, 0) and they are
+    computed here (_inertia_terms, the same arithmetic)."""
+    n = offs.shape[0] - 1
+    N = dq.shape[0]
+    e_P, e_D, dv = load_pid_acceleration(xr, dxr, ddxr, p_L, eta, v_L, deta, e_I, K_I, K_P,
+                                         K_D, T, dT)  # fmt: skip
+    F = load_wrench(mass, I_w, b_L, dv)
+    for k in range(6):
+        F[k] -= w_hat[k]
+    h = mv(Gp, F)
+    U = gamma_w.shape[0]  # 6 (load wrench) or 6 + N (and a joint-torque bias)
+    add_internal_wrench(r, squeeze, h)  # the N_G squeeze: h += N_G e
+    u = np.empty(6 * n + N)
+    u[: 6 * n] = h
+    Jbars = np.empty((N, 6))  # the redundant arms' consistent inverses, for M_t below
+    _rigid_grasp_torques(offs, J, dJ, B, b_R, r, v_L[3:], q, dq, q_nom, dv, h, u, Jbars)
+    if U > 6:  # tau -= tau_d^ (A (tau - tau_d^) = ... - A tau_d^)
+        for k in range(N):
+            u[6 * n + k] -= w_hat[6 + k]
+    z1, z2 = backstepping_errors(G1, G2, e_I, e_P, e_D)
+    du = np.zeros(w_hat.shape[0])
+    zn = 0.0  # |z_2 / G2|: z_2 in units of the pose error (m, rad) it mostly is
+    for k in range(6):
+        zn += (z2[k] / G2[k]) ** 2
+    outside = np.sqrt(zn) >= dead_zone  # (the dead zone holds both terms)
+    k_o, om = prediction[0], prediction[1]
+    if not adaptive or not (outside or k_o > 0):
+        return u, du, e_P, e_D, z1, z2
+    if terms.shape[1] == N:  # A and M_t already computed (the loop's layer_terms): the same
+        Xs = np.ascontiguousarray(terms.T)  # numbers as _inertia_terms (A^T's rows; M_t)
+        Mt = terms_Mt.copy()
+    else:
+        Xs, Mt = _inertia_terms(offs, mass, I_w, J, B, r, Jbars)
     if outside:
         y = np.empty(6)  # TT^-T z2
         y[:3] = z2[:3]
@@ -695,6 +715,7 @@ def rigid_chain_law(m, xr, dxr, ddxr, e_I, u_hat, P):  # noqa: N803
         m.offs, m.mass, m.T, m.Ti, m.dT, m.deta, m.I_w, m.b_L, m.G, m.Gp, m.J, m.dJ, m.B,
         m.b_R, m.r, m.p_L, m.eta, m.v_L, m.dq, xr, dxr, ddxr, e_I, uh, P.K_I, P.K_P, P.K_D,
         P.G1, P.G2, P.gamma_w, P.sigma_w, P.gamma_tau, P.adaptive, P.squeeze, P.bound,
-        P.dead_zone, P.prediction, m.q, m.q_nom, P.q_lower, P.q_upper, P.limit_margin,
+        P.dead_zone, P.prediction, m.q, m.q_nom, P.q_lower, P.q_upper, P.limit_margin, m.A,
+        m.Mt,
     )  # fmt: skip
     return u, du, e_P, e_D, z1, z2, uh
