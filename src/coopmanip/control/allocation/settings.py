@@ -34,7 +34,11 @@ class WithAllocation(Strict):
         "coopmanip.control.allocation.joint_residual; needs plant.wrist_force_torque)",
     )
     allocation_detect_nm: float = Field(
-        0.02, ge=0, description="shortfall [N m] that marks a joint as unable to deliver"
+        0.02,
+        ge=0,
+        description="shortfall [N m] that marks a joint as unable to deliver (observed and "
+        "fused modes: and at least a thousandth of the joint's effort limit, the fault "
+        "estimator's floor, coopmanip.control.allocation.fault_observer.FLOOR)",
     )
     allocation_recover_nm_per_s: float = Field(
         10.0, gt=0, description="rate [N m/s] at which a tightened bound grows back"
