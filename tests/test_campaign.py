@@ -83,6 +83,19 @@ def test_a_campaign_writes_a_row_per_run_and_resumes(small, local_run):
     # more draws keep the first ones
     campaign(small, local_run, runs=5, jobs=1)
     assert len(_table(local_run)) == 10
+    assert "Every row ran on python" in (local_run / "summary.md").read_text()
+
+
+def test_a_resume_on_another_install_redoes_every_row(small, tmp_path, monkeypatch):
+    from coopmanip.experiments import resume
+
+    out = tmp_path / "c"
+    campaign(small, out, runs=1, jobs=1)
+    before = {f.name for f in (out / "runs").glob("*.json")}
+    monkeypatch.setattr(resume, "versions_hash", lambda: "000000000000")
+    campaign(small, out, runs=1, jobs=1)
+    after = {f.name for f in (out / "runs").glob("*.json")}
+    assert len(before) == 2 and len(after - before) == 2  # both rows run again, new keys
 
 
 def test_a_dask_local_cluster_gives_the_same_table(small, local_run, tmp_path):

@@ -34,5 +34,6 @@ def test_a_cache_dir_given_or_numba_imported_first_is_left_alone(tmp_path):
 
 def test_the_hash_is_the_run_keys_code_part():
     from coopmanip.experiments.resume import code_version
+    from coopmanip.provenance import versions_hash
 
-    assert code_version() == source_hash() and len(source_hash()) == 16
+    assert code_version() == f"{source_hash()}-{versions_hash()}" and len(source_hash()) == 16

@@ -42,6 +42,7 @@ from ..model.scenes import paper_load, ring_team
 from ..model.team import TeamModel
 from ..plant.base import PlantInput
 from ..plant.mujoco_plant import MujocoPlant
+from ..provenance import dependency_versions
 from ..sim.compiled import CompiledLoop
 
 
@@ -128,9 +129,6 @@ def run_benchmarks(
     repeats: int = 3,
     by_n_s: float = 2.0,
 ) -> dict[str, Any]:
-    import mujoco
-    import pinocchio
-
     results: list[dict[str, Any]] = []
     for n in arms:
         tm, q0 = _team(n)
@@ -155,11 +153,7 @@ def run_benchmarks(
             "python": platform.python_version(),
             "platform": platform.platform(),
         },
-        "versions": {
-            "numpy": np.__version__,
-            "pinocchio": pinocchio.__version__,
-            "mujoco": mujoco.__version__,
-        },
+        "versions": dependency_versions(),
         "reps": reps,
         "warmup": warmup,
         "results": results,

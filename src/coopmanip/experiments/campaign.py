@@ -39,6 +39,7 @@ from pydantic import Field, model_validator
 from ..config import Strict
 from ..errors import ConfigError
 from ..io import write_json_atomic, write_text_atomic
+from ..provenance import describe, versions_hash
 from ..scenario.schema import load_scenario
 from .files import builtin_names, load_model_file
 from .resume import clean_partials, code_version
@@ -217,6 +218,8 @@ def run_one(c: Campaign, i: int, controller: str, peak: list[float]) -> dict[str
         **_diagnosis(m, sum(joints[: d["arm"]]) + d["joint"]),
         "wall_time_s": m["wall_time_s"],
         "run_key": run_key(sc),
+        # the libraries it ran on, where it ran (a Dask worker's install, not the client's)
+        "versions": versions_hash(),
     }
 
 
@@ -494,6 +497,24 @@ def _fmt_mm(v: float) -> str:
     return "div" if not np.isfinite(v) else f"{v * 1e3:.3g}"
 
 
+def _provenance(rows: list[dict[str, Any]]) -> str:
+    """The summary's line on the libraries the rows ran on (coopmanip.provenance): this
+    install's when every row says so, else how many rows ran on which (a cluster of mixed
+    installs, or rows saved before the rows recorded it)."""
+    mine = versions_hash()
+    counts: dict[str, int] = {}
+    for r in rows:
+        key = r.get("versions") or "unrecorded"
+        counts[key] = counts.get(key, 0) + 1
+    if set(counts) == {mine}:
+        return f"Every row ran on {describe()} (versions {mine})."
+    parts = ", ".join(f"{n} on {k}" for k, n in sorted(counts.items()))
+    return (
+        f"The rows ran on more than one install of the libraries ({parts}; this one, {mine}: "
+        f"{describe()}): rows from different installs may differ (coopmanip.provenance)."
+    )
+
+
 def summarize(c: Campaign, rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
     paths = {"results.parquet": table(rows, out / "results.parquet")}
     lines = [
@@ -513,6 +534,7 @@ def summarize(c: Campaign, rows: list[dict[str, Any]], out: Path) -> dict[str, P
             f"{st['ci_low']:.0%}-{st['ci_high']:.0%} | {_fmt_mm(st['median_rms_pos_m'])} | "
             f"{_fmt_mm(st['p90_rms_pos_m'])} |"
         )
+    lines += ["", _provenance(rows)]
     det = detection_statistics(rows, list(c.controllers), list(c.faults.kinds))
     if det:
         lines += [

@@ -12,11 +12,12 @@ import numpy as np
 from ..analysis.metrics import FAULT_SIGN, fault_detections, fault_diagnosis, window_metrics
 from ..disturbances import OnJoint
 from ..io import write_json_atomic, write_text_atomic
+from ..provenance import dependency_versions
 from ..runlog import RunLog
 from ..scenario.schema import Scenario, dump_scenario
 from ..sim.build import build
 from ..sim.runner import run_closed_loop
-from .resume import run_key
+from .resume import code_version, run_key
 
 LOG_NAME, METRICS_NAME, SCENARIO_NAME, FIGURE_NAME = (
     "log.npz",
@@ -147,6 +148,8 @@ def run_scenario(
     )
     metrics = metrics_from_log(log, sc)
     metrics["run_key"] = run_key(sc)
+    metrics["code_version"] = code_version()  # (what the key hashes besides the scenario)
+    metrics["versions"] = dependency_versions()
     if out_dir is not None:
         out = Path(out_dir)
         log.save(out / LOG_NAME)

@@ -1,8 +1,9 @@
 """The one resume rule of reproduce, compare and sweep: a finished run is known by its key, a
-hash of its resolved scenario (every field, defaults included, as the schema resolved them) and
-of the code that computed it. A resume keeps a saved result only when its key is the key of a
-run it is asked for now; anything else (other settings, other code, a torn row) is discarded
-and recomputed, never reported as new.
+hash of its resolved scenario (every field, defaults included, as the schema resolved them), of
+the code that computed it and of the versions of the libraries it ran on (coopmanip.provenance).
+A resume keeps a saved result only when its key is the key of a run it is asked for now;
+anything else (other settings, other code, other library versions, a torn row) is discarded and
+recomputed, never reported as new.
 
 Tables (results.csv) are appended row by row and fsynced (coopmanip.io.append_csv_row); a row
 cut by a kill or a full disk has no line end, and :func:`read_rows` drops it (and any row with
@@ -21,13 +22,16 @@ from typing import Any
 
 from ..codehash import source_hash
 from ..io import write_text_atomic
+from ..provenance import versions_hash
 
 KEY_FIELD = "run_key"
 
 
 def code_version() -> str:
-    """A hash of the package's sources (any change to the code changes every key)."""
-    return source_hash()
+    """The package's source hash and the hash of the versions of the libraries that compute a
+    run (coopmanip.provenance): any change to the code, or another install of the libraries,
+    changes every key."""
+    return f"{source_hash()}-{versions_hash()}"
 
 
 def run_key(sc: Any) -> str:
