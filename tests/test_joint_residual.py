@@ -20,6 +20,7 @@ from coopmanip.control.allocation import (
     learn_friction,
     struck_arms,
 )
+from coopmanip.control.allocation.capacity import contradicts
 from coopmanip.control.allocation.joint_residual import (
     advance_joint_residual,
     joint_residual_sample,
@@ -413,3 +414,49 @@ def test_the_fused_mode_needs_the_wrist_sensors():
     """Refused at validation, naming the field to set."""
     with pytest.raises(ConfigError, match="wrist_force_torque"):
         load_scenario("paper", [FUSED])
+
+
+def test_the_residual_overrules_an_isolation_on_the_wrong_joint_of_an_arm():
+    """MuJoCo, fused, the trio (a held-out scene of ``targets fused-heldout``): arm 3's shoulder
+    dead from 4 s, with a command of 0.1 N m. Its column of A and the fourth joint's are within
+    1.4 % there, and the load-space estimator's first isolation (4.001 s, one sample) was the
+    fourth joint's; the unfiltered residual says that one delivers what it is expected to and
+    the shoulder does not, so the isolation is dropped the same step (capacity.contradicts) and
+    the residual's own test finds the shoulder at 4.004 s: one detection, the right joint."""
+    log, m = _fault_on("trio", "{kind: joint_failure, mode: free, arm: 2, joint: 0}", 4.0, 4.1)
+    assert [(d["joint"], round(d["t_s"], 3)) for d in m["fault_detections"]] == [(12, 4.004)]
+
+
+def _fault_on(scenario, fault, t0, t1):
+    window = f"t_start_s: {t0}, t_end_s: {t1}}}"
+    sc = load_scenario(scenario, [FUSED, SENSORS, f"duration_s={t1}", "windows={}",
+                                  f"disturbances=[{fault[:-1]}, {window}]"])  # fmt: skip
+    log, metrics = run_scenario(sc, None, figure=False)
+    assert not log.meta["diverged"]
+    return log, metrics
+
+
+def test_contradicts_by_hand():
+    """capacity.contradicts on two arms of six joints: joint k inside its band and another
+    joint of its arm short beyond its band contradicts a fault of k; a short joint of the other
+    arm, a joint that delivers more than expected, or k itself outside its band does not."""
+    N = 12
+    band = np.full(N, 0.1)
+    off = np.zeros(N)
+    expected = np.full(N, 1.0)
+    sent = np.full(N, 1.0)
+    raw = np.zeros(N)  # every joint delivers what it is sent and expected to
+
+    def case(**devs):
+        r = raw.copy()
+        for name, v in devs.items():
+            r[int(name[1:])] = v
+        return contradicts(2, sent, r, off, expected, band)
+
+    assert not case()
+    assert case(j4=-0.5)  # joint 4 (arm 1) short: not joint 2
+    assert not case(j4=-0.05)  # within its band
+    assert not case(j8=-0.5)  # short on the other arm
+    assert not case(j4=+0.5)  # more than expected is no shortfall
+    assert not case(j4=-0.5, j2=-0.5)  # joint 2 itself short: no contradiction
+    assert case(j4=-0.5, j2=-0.05)  # joint 2 within its band

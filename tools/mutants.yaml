@@ -362,6 +362,18 @@
   edits:
     - {file: control/allocation/capacity.py, old: "            capacity[j] = min(cap_o[j], cap_s[j])\n            fault[j] = r_j", new: "            capacity[j] = cap_o[j]\n            fault[j] = r_j"}
   tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_dead_joint_is_found_by_the_residual"]
+- id: fused-no-veto
+  kind: dropped rule
+  why: the fused mode keeps the estimator's isolation of a joint that the unfiltered residual says delivers what it is expected to, while another joint of its arm is short (the trio's arm 3, joints 1 and 4 alike in A)
+  edits:
+    - {file: control/allocation/capacity.py, old: "        if contradicts(k, sent_prev, raw, off, pred[best], band):\n", new: "        if False:\n"}
+  tests: ["tests/test_joint_residual.py::test_the_residual_overrules_an_isolation_on_the_wrong_joint_of_an_arm"]
+- id: fused-veto-inverted
+  kind: wrong test
+  why: the contradiction looks at the isolated joint's own sign of shortfall the wrong way (a joint short of what it is expected to taken as delivering it)
+  edits:
+    - {file: control/allocation/capacity.py, old: "    if abs(sent_prev[k] + raw[k] - off[k] - expected[k]) > band[k]:\n        return False\n", new: "    if abs(sent_prev[k] + raw[k] - off[k] - expected[k]) <= band[k]:\n        return False\n"}
+  tests: ["tests/test_joint_residual.py::test_the_residual_overrules_an_isolation_on_the_wrong_joint_of_an_arm", "tests/test_joint_residual.py::test_contradicts_by_hand"]
 - id: fused-no-flipped
   kind: dropped term
   why: the fused mode's test of a joint delivering the other sign than its command (a bias larger than the command) removed

@@ -14,6 +14,7 @@ from numba import njit
 from ...model.rigid_chain import rigid_chain_terms
 from .fault_observer import (
     load_weights,
+    newly_isolated,
     observe_faults,
     observer_state_size,
     release,
@@ -275,6 +276,21 @@ def fused_state_size(N):
 
 
 @njit(cache=True)
+def contradicts(k, sent_prev, raw, off, expected, band):
+    """Whether the unfiltered joint residual contradicts a fault of joint k (fused mode): k
+    delivers what it is expected to within its band (sent + raw - offset against the expected
+    response), while another joint of its arm (6 joints each) delivers short of its expected
+    response by more than its band."""
+    if abs(sent_prev[k] + raw[k] - off[k] - expected[k]) > band[k]:
+        return False
+    a0 = 6 * (k // 6)
+    for j in range(a0, a0 + 6):
+        if j != k and abs(expected[j]) - abs(sent_prev[j] + raw[j] - off[j]) > band[j]:
+            return True
+    return False
+
+
+@njit(cache=True)
 def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b_R, J, dq, h,
                   detect, rate, dt, calib_steps, n_sigma, margin, baseline_steps, gain,
                   friction_frac, fault):  # fmt: skip
@@ -286,13 +302,15 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
     responses, the threshold; its offset tracked with RESIDUAL_TRACK_S; the threshold widened by
     :func:`friction_allowance` where a joint's friction may have moved) reads as a torque
     sensor, with its own capacities; the load-space estimator (:func:`observe_capacity`) runs
-    beside it with its own. The estimator decides first: the joint it isolates takes its bound,
-    or its accommodation (a torque the joint adds cancelled from the command, the joint at its
-    limit; a joint both have found, not accommodated, takes the tighter bound). A joint the
-    residual's test finds short CONFIRM periods running, the estimator not isolating it, is
-    confirmed: its bound is then the smaller of the two until the residual's is back at the
-    limit (what the estimator cannot isolate: two hypotheses alike, a fault with no effect on
-    the load). fault (N,) gets f^: for the isolated joint the estimator's while the residual's
+    beside it with its own. The estimator decides first (unless the unfiltered residual
+    contradicts its isolation the step it is made: :func:`contradicts`, the isolation is then
+    dropped): the joint it isolates takes its bound, or its accommodation (a torque the joint
+    adds cancelled from the command, the joint at its limit; a joint both have found, not
+    accommodated, takes the tighter bound). A joint the residual's test finds short CONFIRM
+    periods running, the estimator not isolating it, is confirmed: its bound is then the smaller
+    of the two until the residual's is back at the limit (what the estimator cannot isolate: two
+    hypotheses alike, a fault with no effect on the load). fault (N,) gets f^: for the
+    isolated joint the estimator's while the residual's
     filter settles (its window's least squares is exact for a step from the onset on; the
     residual follows through a low-pass, 5/K to 1 %), then the residual's (what the joint
     delivered less what it was expected to: per joint, not through the load); the residual's for
@@ -401,6 +419,19 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
         fault[k] = 0.0
         release(obs)
         k, cancel = -1, False
+    if k >= 0 and not cancel and calibrated and newly_isolated(obs, N, W, k):
+        # the estimator's joint, the step it is isolated, against the unfiltered residual: two
+        # joints of one arm can have columns of A alike (the trio's arm 3, joints 1 and 4:
+        # within 1.4 %), and the estimator's best is then the other one; where the wrist
+        # sensors say the isolated joint delivers what it is expected to and another joint
+        # of its arm is short, the isolation is dropped the same step (no bound, no estimate:
+        # no detection), and the residual's own test finds the short joint (CONFIRM)
+        if contradicts(k, sent_prev, raw, off, pred[best], band):
+            capacity[k] = limits[k]
+            cap_o[k] = limits[k]
+            fault[k] = 0.0
+            release(obs)
+            k = -1
     healthy = np.zeros(N, np.bool_)
     for j in range(N):
         healthy[j] = (calibrated and cap_s[j] >= limits[j] and capacity[j] >= limits[j]

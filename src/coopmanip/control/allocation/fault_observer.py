@@ -190,6 +190,14 @@ def observer_views(obs, N, W):
 
 
 @njit(cache=True)
+def newly_isolated(obs, N, W, k):
+    """Whether joint k was isolated at the step just taken (its samples since the onset are
+    still those it was isolated with)."""
+    head = observer_views(obs, N, W)[0]
+    return head[5] == k + 1.0 and head[6] == head[10]
+
+
+@njit(cache=True)
 def samples_since_onset(obs, N, W):
     """Samples since the isolated fault's onset (0 when none is isolated)."""
     head = observer_views(obs, N, W)[0]
