@@ -366,7 +366,7 @@
   kind: dropped rule
   why: the fused mode keeps the estimator's isolation of a joint that the unfiltered residual says delivers what it is expected to, while another joint of its arm is short (the trio's arm 3, joints 1 and 4 alike in A)
   edits:
-    - {file: control/allocation/capacity.py, old: "        if contradicts(k, sent_prev, raw, off, pred[best], band):\n", new: "        if False:\n"}
+    - {file: control/allocation/capacity.py, old: "            and contradicts(k, sent_prev, raw, off, pred[best], band))\n", new: "            and False)\n"}
   tests: ["tests/test_joint_residual.py::test_the_residual_overrules_an_isolation_on_the_wrong_joint_of_an_arm"]
 - id: fused-veto-inverted
   kind: wrong test

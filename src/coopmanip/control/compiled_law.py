@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
+from numba import njit
 from numba.core.errors import TypingError
 from numba.core.registry import CPUDispatcher
 from numba.extending import overload
@@ -85,8 +86,10 @@ class ModelQuantities(NamedTuple):
     bt: Array
 
 
-def no_terms() -> tuple[Array, Array, Array]:
-    """The (A, Mt, bt) of a record without the rigid-chain terms."""
+@njit(cache=True)
+def no_terms():
+    """The (A, Mt, bt) of a record without the rigid-chain terms (compiled: the loop's
+    layer_terms returns them too)."""
     return np.zeros((6, 0)), np.zeros((0, 0)), np.zeros(0)
 
 
@@ -98,11 +101,8 @@ def model_quantities(team: Any, s: Any, q: Any, terms: bool = False) -> ModelQua
     I_w = q.I_w if q.I_w is not None else q.M[3:, 3:]
     A, Mt, bt = no_terms()
     if terms:
-        M = np.zeros((6, 6))
-        M[:3, :3] = float(team.mass_kg) * np.eye(3)
-        M[3:, 3:] = I_w
         A, Mt, bt = rigid_chain_terms(
-            team.arm_offsets, M, q.b_L, q.G, q.J, q.dJ, q.B, q.b_R, q.r, s.v_L, s.dq
+            team.arm_offsets, q.M, q.b_L, q.G, q.J, q.dJ, q.B, q.b_R, q.r, s.v_L, s.dq
         )
     return ModelQuantities(
         team.arm_offsets, float(team.mass_kg), GRAVITY_MPS2, team.r_b, q.R_L, q.T, T_inv, q.dT,

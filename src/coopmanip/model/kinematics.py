@@ -17,6 +17,16 @@ from ..rotations import rpy_matrices, rpy_rate_matrix_dot
 
 
 @njit(cache=True)
+def load_inertia(mass, I_w):
+    """M = blkdiag(m I3, I_w) (6, 6), the load's inertia in world axes."""
+    M = np.zeros((6, 6))
+    for i in range(3):
+        M[i, i] = mass
+    M[3:, 3:] = I_w
+    return M
+
+
+@njit(cache=True)
 def load_terms(eta, omega, r_b, mass, I_b, grav):
     """R, T, T^-1, dT, deta, G, G^+, I_w, b_L and r (n, 3: r_i = R r_i^b) of the load at Euler
     angles eta and world angular velocity omega; r_b (n, 3) the grasp points, load frame."""

@@ -19,7 +19,7 @@ from ..errors import ConfigError, ModelError
 from ..geometry import Array, rpy_to_matrix
 from ..linalg import symmetrize_upper
 from .arms import ArmDescription, prepared_urdf
-from .kinematics import grasp_kinematics, grasp_rotations, load_terms
+from .kinematics import grasp_kinematics, grasp_rotations, load_inertia, load_terms
 from .load import Grasp, LoadSpec
 
 GRAVITY_MPS2 = 9.81
@@ -384,9 +384,7 @@ class TeamModel:
             self.inertia_b,
             GRAVITY_MPS2,
         )
-        M = np.zeros((6, 6))
-        M[:3, :3] = self.mass_kg * np.eye(3)
-        M[3:, 3:] = I_w
+        M = load_inertia(float(self.mass_kg), I_w)
         return TeamQuantities(
             n=n,
             N=N,

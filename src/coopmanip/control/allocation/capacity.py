@@ -11,7 +11,9 @@ import math
 import numpy as np
 from numba import njit
 
+from ...model.kinematics import load_inertia
 from ...model.rigid_chain import rigid_chain_terms
+from ..compiled_law import no_terms
 from .fault_observer import (
     load_weights,
     newly_isolated,
@@ -413,25 +415,22 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
             hold[j] = CONFIRM + 1.0
             capacity[j] = min(cap_o[j], cap_s[j])
             fault[j] = r_j
-    if k >= 0 and struck[k] != 0.0:  # the estimator's joint is on a struck arm: no fault
+    # the estimator's isolation dropped (no bound, no estimate: no detection) when its joint is
+    # on a struck arm, or when, the step it is isolated, the unfiltered residual contradicts it:
+    # two joints of one arm can have columns of A alike (the trio's arm 3, joints 1 and 4:
+    # within 1.4 %), and the estimator's best is then the other one; the wrist sensors say the
+    # isolated joint delivers what it is expected to and another joint of its arm is short,
+    # which the residual's own test then finds (CONFIRM)
+    if k >= 0 and (
+        struck[k] != 0.0
+        or (not cancel and calibrated and newly_isolated(obs, N, W, k)
+            and contradicts(k, sent_prev, raw, off, pred[best], band))
+    ):  # fmt: skip
         capacity[k] = limits[k]
         cap_o[k] = limits[k]
         fault[k] = 0.0
         release(obs)
         k, cancel = -1, False
-    if k >= 0 and not cancel and calibrated and newly_isolated(obs, N, W, k):
-        # the estimator's joint, the step it is isolated, against the unfiltered residual: two
-        # joints of one arm can have columns of A alike (the trio's arm 3, joints 1 and 4:
-        # within 1.4 %), and the estimator's best is then the other one; where the wrist
-        # sensors say the isolated joint delivers what it is expected to and another joint
-        # of its arm is short, the isolation is dropped the same step (no bound, no estimate:
-        # no detection), and the residual's own test finds the short joint (CONFIRM)
-        if contradicts(k, sent_prev, raw, off, pred[best], band):
-            capacity[k] = limits[k]
-            cap_o[k] = limits[k]
-            fault[k] = 0.0
-            release(obs)
-            k = -1
     healthy = np.zeros(N, np.bool_)
     for j in range(N):
         healthy[j] = (calibrated and cap_s[j] >= limits[j] and capacity[j] >= limits[j]
@@ -568,16 +567,6 @@ def compensate(tau, dq, aconst):
 
 
 @njit(cache=True)
-def load_inertia(mass, I_w):
-    """M = blkdiag(m I3, I_w) (6, 6), the load's inertia in world axes."""
-    M = np.zeros((6, 6))
-    for i in range(3):
-        M[i, i] = mass
-    M[3:, 3:] = I_w
-    return M
-
-
-@njit(cache=True)
 def layer_terms(aconst, offs, mass, I_w, b_L, G, J, dJ, B, b_R, r, v_L, dq):
     """The rigid-chain terms (A (6, N), M_t, b_t; coopmanip.model.rigid_chain.rigid_chain_terms)
     at the measured state when the layer's mode needs them (observed, fused), else A (6, 0) and
@@ -586,7 +575,7 @@ def layer_terms(aconst, offs, mass, I_w, b_L, G, J, dJ, B, b_R, r, v_L, dq):
     mode = int(aconst[0])
     if mode == 3 or mode == 4:
         return rigid_chain_terms(offs, load_inertia(mass, I_w), b_L, G, J, dJ, B, b_R, r, v_L, dq)
-    return np.zeros((6, 0)), np.zeros((0, 0)), np.zeros(0)
+    return no_terms()
 
 
 @njit(cache=True)

@@ -102,6 +102,7 @@ from pydantic import Field, model_validator
 
 from ...geometry import Array, wrap_angle
 from ...linalg import lu_solve, mm, mtv, mv
+from ...model.kinematics import load_inertia
 from ...model.rigid_chain import (
     add_internal_wrench,
     grasp_inverse_times,
@@ -562,10 +563,7 @@ def _inertia_terms(offs, mass, I_w, J, B, r, Jbars):
     by tests/test_compiled_laws.py)."""
     n = offs.shape[0] - 1
     N = B.shape[0]
-    Mt = np.zeros((6, 6))
-    for k in range(3):
-        Mt[k, k] = mass
-    Mt[3:, 3:] = I_w
+    Mt = load_inertia(mass, I_w)
     Xs = np.empty((N, 6))  # the X_i stacked: A^T = [X_1; ...; X_n]
     for i in range(n):
         a0, a1 = offs[i], offs[i + 1]
