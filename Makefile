@@ -5,9 +5,10 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 OUT ?= out
-# numba's on-disk cache is keyed on the package's code by `import coopmanip` itself
-# (coopmanip.codehash: ~/.cache/coopmanip/numba/<hash of the sources>), so that a changed kernel
-# never runs stale, from make, scripts, the CLI or campaign workers alike.
+# numba's on-disk cache is keyed per module by `import coopmanip` itself (coopmanip.kernelcache:
+# ~/.cache/coopmanip/kernels/<module>/<hash of the sources it imports>), so that an edit
+# recompiles exactly the kernels that can see it and a changed kernel never runs stale, from
+# make, scripts, the CLI, campaign workers and the mutants alike.
 
 .PHONY: install demo test mutants docs bench lint clean clean-cache
 
@@ -65,5 +66,5 @@ clean: clean-cache
 
 # the compiled kernels of every version of the sources run here so far
 clean-cache:
-	rm -rf $${XDG_CACHE_HOME:-$$HOME/.cache}/coopmanip/numba .numba-cache
+	rm -rf $${XDG_CACHE_HOME:-$$HOME/.cache}/coopmanip/numba $${XDG_CACHE_HOME:-$$HOME/.cache}/coopmanip/kernels .numba-cache
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -1,35 +1,207 @@
-"""numba's on-disk cache keyed on the package's code (coopmanip.codehash), in a fresh process."""
+"""numba's on-disk cache keyed per module on the sources it can see (coopmanip.codehash,
+coopmanip.kernelcache): the import closure holds every callee, an edit recompiles exactly the
+kernels that can see it (numba's own per-file stamp, run beside it, shows the stale kernel this
+prevents), and the whole-package hash is the run keys' code part."""
 
+import inspect
 import os
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
-from coopmanip.codehash import source_hash
+import pytest
+from numba.core.registry import CPUDispatcher
+
+import coopmanip
+from coopmanip import codehash, kernelcache
+from coopmanip.codehash import module_closure, source_hash
 
 
-def _env(tmp_path):
-    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    env["XDG_CACHE_HOME"] = str(tmp_path)
+def _env(tmp_path, **extra):
+    drop = {"NUMBA_CACHE_DIR", "NUMBA_CACHE_LOCATOR_CLASSES", kernelcache.ENV_HOME}
+    env = {k: v for k, v in os.environ.items() if k not in drop}
+    env["XDG_CACHE_HOME"] = str(tmp_path / "xdg")
+    env.update(extra)
     return env
 
 
-def test_importing_coopmanip_keys_numba_cache_on_the_code(tmp_path):
-    code = "import coopmanip, numba.core.config as c; print(c.CACHE_DIR)"
+def _dispatchers(module):
+    return [v for v in vars(module).values() if isinstance(v, CPUDispatcher)
+            and v.py_func.__module__ == module.__name__]  # fmt: skip
+
+
+def _callees(dispatcher):
+    """The compiled functions a kernel names (its globals, attributes of modules included)."""
+    glb = dispatcher.py_func.__globals__
+    codes, out = [dispatcher.py_func.__code__], []
+    while codes:
+        c = codes.pop()
+        codes.extend(k for k in c.co_consts if inspect.iscode(k))
+        for name in c.co_names:
+            v = glb.get(name)
+            if isinstance(v, CPUDispatcher):
+                out.append(v)
+            elif inspect.ismodule(v):
+                out.extend(a for a in vars(v).values() if isinstance(a, CPUDispatcher)
+                           and a.py_func.__name__ in c.co_names)  # fmt: skip
+    return out
+
+
+def test_every_kernel_sees_the_modules_of_the_kernels_it_calls():
+    import importlib
+
+    checked = 0
+    for name in sorted(codehash.import_graph()):
+        module = importlib.import_module(name)
+        closure = module_closure(name)
+        for d in _dispatchers(module):
+            for callee in _callees(d):
+                assert callee.py_func.__module__ in closure, (name, d, callee)
+                checked += 1
+    assert checked >= 100  # (the loop alone calls dozens)
+
+
+def test_the_loop_sees_every_law_kernel_the_type_dispatch_can_resolve():
+    """law_kernel is resolved from the parameter record's type at compile time (an overload):
+    the compiled loop must see every module that binds a kernel to a record."""
+    from coopmanip.control import compiled_law
+    from coopmanip.control.registry import CONTROLLER_KINDS  # (imports every kind: binds)
+
+    assert CONTROLLER_KINDS
+    hub = "coopmanip.control.compiled_law"
+    binders = {m for m, edges in codehash.import_graph().items() if hub in edges}
+    loop = module_closure("coopmanip.sim.compiled")
+    assert binders <= loop and len(binders) >= 5
+    # and every kernel bound so far (the laws the suite's session has built) is among them
+    for kernel in compiled_law._KERNELS.values():
+        assert kernel.py_func.__module__ in loop
+
+
+def test_a_leaf_module_sees_only_itself():
+    assert module_closure("coopmanip.rotations") == {"coopmanip.rotations"}
+    assert "coopmanip.sim.compiled" not in module_closure("coopmanip.control.allocation.qp")
+
+
+PROBES = {
+    "_probe_callee.py": "from numba import njit\n\n\n@njit(cache=True)\ndef value():\n"
+    "    return 1.0\n",
+    "_probe_caller.py": "from numba import njit\n\nfrom ._probe_callee import value\n\n\n"
+    "@njit(cache=True)\ndef call():\n    return value() + 1.0\n",
+    "_probe_other.py": "from numba import njit\n\n\n@njit(cache=True)\ndef other():\n"
+    "    return 3.0\n",
+}
+RUN = (
+    "import coopmanip, sys\n"
+    "{prelude}"
+    "from coopmanip._probe_caller import call\n"
+    "from coopmanip._probe_other import other\n"
+    "print(call(), other(), sum(call.stats.cache_hits.values()),"
+    " sum(other.stats.cache_hits.values()), coopmanip.__file__.startswith(sys.argv[1]))\n"
+)
+
+
+def _copy_with_probes(tmp_path):
+    src = tmp_path / "src"
+    shutil.copytree(Path(coopmanip.__file__).parent, src / "coopmanip",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.nb?"))  # fmt: skip
+    for name, text in PROBES.items():
+        (src / "coopmanip" / name).write_text(text)
+    return src
+
+
+def _run(src, env, prelude=""):
+    out = subprocess.run([sys.executable, "-c", RUN.format(prelude=prelude), str(src)],
+                         env={**env, "PYTHONPATH": str(src)}, capture_output=True, text=True,
+                         timeout=300, cwd=src)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    call, other, hits_call, hits_other, ours = out.stdout.split()
+    assert ours == "True"
+    return float(call), float(other), int(hits_call), int(hits_other)
+
+
+def test_an_edit_recompiles_its_dependents_and_nothing_else(tmp_path):
+    src = _copy_with_probes(tmp_path)
+    env = _env(tmp_path)
+    assert _run(src, env) == (2.0, 3.0, 0, 0)  # compiled
+    assert _run(src, env) == (2.0, 3.0, 1, 1)  # both from the disk cache
+    callee = src / "coopmanip" / "_probe_callee.py"
+    callee.write_text(callee.read_text().replace("return 1.0", "return 5.0"))
+    # the caller sees the edit of the module it imports; the unrelated kernel is not recompiled
+    assert _run(src, env) == (6.0, 3.0, 0, 1)
+    assert _run(src, env) == (6.0, 3.0, 1, 1)
+    # and back: the first version's kernels are still there (a key per version, not a stamp)
+    callee.write_text(callee.read_text().replace("return 5.0", "return 1.0"))
+    assert _run(src, env) == (2.0, 3.0, 1, 1)
+
+
+def test_numbas_own_stamp_would_run_the_stale_callee(tmp_path):
+    """The trap this module closes, shown: numba's per-file stamp alone (its own locators in
+    force, NUMBA_CACHE_DIR given) keeps the caller's old code after the callee's file changed."""
+    src = _copy_with_probes(tmp_path)
+    numba_only = ",".join(kernelcache.NUMBA_DEFAULT_LOCATORS)
+    env = _env(tmp_path, NUMBA_CACHE_DIR=str(tmp_path / "plain"))
+    prelude = f"import numba.core.config as c\nc.CACHE_LOCATOR_CLASSES = {numba_only!r}\n"
+    assert _run(src, env, prelude)[0] == 2.0
+    callee = src / "coopmanip" / "_probe_callee.py"
+    callee.write_text(callee.read_text().replace("return 1.0", "return 5.0"))
+    call, _, hits, _ = _run(src, env, prelude)
+    assert (call, hits) == (2.0, 1)  # stale: the caller's cached code, the callee unseen
+    assert _run(src, env)[0] == 6.0  # (the closure locator, same copy: fresh)
+
+
+def test_importing_coopmanip_puts_the_closure_locator_first(tmp_path):
+    code = (
+        "import os, coopmanip\n"
+        "print(os.environ['NUMBA_CACHE_LOCATOR_CLASSES'].split(',')[0])\n"
+        "print(os.environ['NUMBA_CACHE_DIR'])\n"
+        "from coopmanip import rotations\n"
+        "print(rotations.quat_to_matrix._cache._cache_path)\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], env=_env(tmp_path), capture_output=True,
-                         text=True, check=True).stdout.strip()  # fmt: skip
-    assert out == str(tmp_path / "coopmanip" / "numba" / source_hash())
+                         text=True, check=True, timeout=120).stdout.split()  # fmt: skip
+    home = tmp_path / "xdg" / "coopmanip" / "kernels"
+    assert out[0] == "coopmanip.kernelcache.ClosureLocator"
+    assert out[1] == str(home / "outside" / source_hash())
+    rotations = "coopmanip.rotations"
+    assert out[2] == str(home / rotations / codehash.closure_hash(rotations))
 
 
-def test_a_cache_dir_given_or_numba_imported_first_is_left_alone(tmp_path):
-    env = {**_env(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "mine")}
-    code = "import coopmanip, os; print(os.environ['NUMBA_CACHE_DIR'])"
+def test_numba_imported_first_or_a_cache_dir_given_still_keys_the_package(tmp_path):
+    env = _env(tmp_path, NUMBA_CACHE_DIR=str(tmp_path / "mine"),
+               COOPMANIP_KERNEL_CACHE=str(tmp_path / "kernels"))  # fmt: skip
+    code = (
+        "import numba, os, coopmanip\n"
+        "from coopmanip import rotations\n"
+        "print(os.environ['NUMBA_CACHE_DIR'], rotations.quat_to_matrix._cache._cache_path)\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                         check=True).stdout.strip()  # fmt: skip
-    assert out == str(tmp_path / "mine")
-    code = "import numba, coopmanip, os; print(os.environ.get('NUMBA_CACHE_DIR'))"
-    out = subprocess.run([sys.executable, "-c", code], env=_env(tmp_path), capture_output=True,
-                         text=True, check=True).stdout.strip()  # fmt: skip
-    assert out == "None"
+                         check=True, timeout=120).stdout.split()  # fmt: skip
+    assert out[0] == str(tmp_path / "mine")  # (the user's, left alone: kernels outside the package)
+    assert out[1].startswith(str(tmp_path / "kernels" / "coopmanip.rotations"))
+
+
+@pytest.mark.parametrize("edit", ["callee", "unrelated"])
+def test_the_closure_hash_moves_with_exactly_the_closure(tmp_path, edit):
+    src = _copy_with_probes(tmp_path)
+    code = (
+        "from coopmanip import codehash as c\n"
+        "print(c.closure_hash('coopmanip._probe_caller'), c.closure_hash('coopmanip._probe_other'))"
+    )
+
+    def hashes():
+        env = {**_env(tmp_path), "PYTHONPATH": str(src)}
+        return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, check=True, timeout=120).stdout.split()  # fmt: skip
+
+    before = hashes()
+    f = src / "coopmanip" / ("_probe_callee.py" if edit == "callee" else "_probe_other.py")
+    f.write_text(f.read_text() + "# an edit\n")
+    after = hashes()
+    if edit == "callee":
+        assert after[0] != before[0] and after[1] == before[1]
+    else:
+        assert after[0] == before[0] and after[1] != before[1]
 
 
 def test_the_hash_is_the_run_keys_code_part():

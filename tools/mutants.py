@@ -11,6 +11,10 @@ mutant's fast tests against the copy (``PYTHONPATH`` first, its own numba cache)
 killed when a test fails; it survives when they all pass. Before any mutant, the same tests
 run once on the unmutated copy and must pass (else every mutant would look killed).
 
+The copies share the suite's compiled kernels (coopmanip.kernelcache: one cache keyed per
+module on the sources it can see), so a mutant compiles only the kernels of the modules that
+import the file it edits; everything else is loaded as ``make test`` left it.
+
 Prints one line per mutant and ``mutants: K killed of N``; the exit code is 0 only when every
 mutant is killed (1: some survived, 2: the catalogue or a baseline run is broken).
 
@@ -87,10 +91,9 @@ def apply(m: Mutant, src: Path, dry_run: bool = False) -> None:
             f.write_text(text.replace(e["old"], e["new"]))
 
 
-def _pytest(src: Path, tests: list[str], cache: Path) -> tuple[int, str, float]:
+def _pytest(src: Path, tests: list[str]) -> tuple[int, str, float]:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(src), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    env["NUMBA_CACHE_DIR"] = str(cache)
     env.setdefault("MUJOCO_GL", "egl")
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
     t0 = time.perf_counter()
@@ -119,7 +122,7 @@ def run_one(m: Mutant | None, tests: list[str]) -> tuple[str, int, str, float]:
         where = _which(src)
         if not where.startswith(str(src)):
             return (m.id if m else "baseline", 2, f"imports {where!r}, not the copy", 0.0)
-        rc, last, dt = _pytest(src, tests, Path(tmp) / "numba")
+        rc, last, dt = _pytest(src, tests)
         return (m.id if m else "baseline", rc, last, dt)
 
 

@@ -15,10 +15,10 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from .codehash import key_numba_cache
 from .errors import ConfigError, CoopmanipError, DivergenceError, IKError, ModelError
+from .kernelcache import configure as _configure_kernel_cache
 
-key_numba_cache()  # (before numba is imported: coopmanip.codehash)
+_configure_kernel_cache()  # (numba's cache keyed per module: coopmanip.kernelcache)
 
 _LAZY = {
     # model
