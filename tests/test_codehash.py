@@ -75,7 +75,8 @@ def test_the_loop_sees_every_law_kernel_the_type_dispatch_can_resolve():
     assert binders <= loop and len(binders) >= 5
     # and every kernel bound so far (the laws the suite's session has built) is among them
     for kernel in compiled_law._KERNELS.values():
-        assert kernel.py_func.__module__ in loop
+        if kernel.py_func.__module__.startswith("coopmanip."):  # (not a test's own)
+            assert kernel.py_func.__module__ in loop
 
 
 def test_a_leaf_module_sees_only_itself():
@@ -209,3 +210,27 @@ def test_the_hash_is_the_run_keys_code_part():
     from coopmanip.provenance import versions_hash
 
     assert code_version() == f"{source_hash()}-{versions_hash()}" and len(source_hash()) == 16
+
+
+def test_a_compile_is_announced_and_a_cached_run_is_silent(tmp_path):
+    """The first run of a version compiles for minutes: the command line says so (cli.main
+    announces through kernelcache.announce_compiles); a run from the cache says nothing."""
+    src = _copy_with_probes(tmp_path)
+    code = (
+        "import sys\n"
+        "from coopmanip.kernelcache import announce_compiles\n"
+        "announce_compiles(lambda s: print('said:', s))\n"
+        "from coopmanip._probe_caller import call\n"
+        "print(call())\n"
+    )
+    env = {**_env(tmp_path), "PYTHONPATH": str(src)}
+
+    def said():
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, check=True, timeout=300).stdout  # fmt: skip
+        return [line for line in out.splitlines() if line.startswith("said:")]
+
+    first = said()
+    assert len(first) == 2 and "compiling the kernels" in first[0]
+    assert "compiled 2 kernel(s)" in first[1]  # (the caller and its callee)
+    assert said() == []

@@ -16,9 +16,12 @@ numba not yet imported) at ``<home>/outside/<source_hash()>``.
 
 from __future__ import annotations
 
+import atexit
 import functools
 import os
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -72,9 +75,69 @@ def configure() -> str:
     return classes
 
 
+_ANNOUNCE: list[Callable[[str], None]] = []
+
+
+def announce_compiles(echo: Callable[[str], None]) -> None:
+    """Say through ``echo`` when numba starts compiling a kernel it did not find in the cache
+    (the first run of a version of the code on a machine takes minutes, which must not look
+    like a hang) and, at exit, how long it compiled. Light: the listener is registered when
+    numba is imported (now, if it is already)."""
+    _ANNOUNCE[:] = [echo]
+    if "numba.core.event" in sys.modules:
+        _listen()
+
+
+class _CompileNotice:
+    """numba's "numba:compile" event (a cache miss) -> one line at the first, the total at exit."""
+
+    def __init__(self) -> None:
+        self.depth, self.t0, self.total, self.count = 0, 0.0, 0.0, 0
+
+    def on_start(self, event: Any) -> None:
+        if self.depth == 0:
+            if self.count == 0:
+                self.say(
+                    "compiling the kernels this run needs (once per version of the code on this "
+                    f"machine, a minute or two; cached in {home()}) ..."
+                )
+                atexit.register(self.close)
+            self.t0 = time.perf_counter()
+        self.depth += 1
+        self.count += 1
+
+    def on_end(self, event: Any) -> None:
+        self.depth -= 1
+        if self.depth == 0:
+            self.total += time.perf_counter() - self.t0
+
+    def close(self) -> None:
+        self.say(f"compiled {self.count} kernel(s) in {self.total:.0f} s; later runs load them")
+
+    def say(self, text: str) -> None:
+        for echo in _ANNOUNCE:
+            echo(text)
+
+
+@functools.lru_cache(maxsize=1)
+def _listen() -> None:
+    """Register the _CompileNotice with numba (once; imports numba's event module)."""
+    from numba.core import event
+
+    notice = _CompileNotice()
+    listener = type("CompileListener", (event.Listener,), {
+        "on_start": lambda self, ev: notice.on_start(ev),
+        "on_end": lambda self, ev: notice.on_end(ev),
+    })()  # fmt: skip
+    event.register("numba:compile", listener)
+
+
 @functools.lru_cache(maxsize=1)
 def _locator_class() -> type:
     from numba.core.caching import _CacheLocator
+
+    if _ANNOUNCE:
+        _listen()
 
     class ClosureLocator(_CacheLocator):  # type: ignore[misc]
         """A numba cache locator for the package's files (module docstring)."""
