@@ -31,7 +31,9 @@ $(BROWSER_STAMP): $(BIN)/python
 	  || echo "no system chromium: tests/test_report.py's browser test will be skipped"; }
 	@touch $(BROWSER_STAMP)
 
-install: $(STAMP) $(BROWSER_STAMP)
+# (the packages and the browser side by side: pip and apt wait on different things)
+install:
+	@$(MAKE) --no-print-directory -j2 $(STAMP) $(BROWSER_STAMP)
 
 demo: install
 	$(BIN)/coopmanip demo --out $(OUT)/demo
@@ -43,8 +45,8 @@ test: install
 	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist worksteal
 
 # deliberate bugs (tools/mutants.yaml), each of which the fast tests must catch: prints
-# "mutants: K killed of N" and fails unless every one is killed (about 35 minutes on 2 cores:
-# each mutant recompiles the kernels its tests touch)
+# "mutants: K killed of N" and fails unless every one is killed (about 18 minutes on 2 cores
+# after `make test`, whose kernels they share: each mutant compiles only what its edit touches)
 mutants: install
 	$(BIN)/python tools/mutants.py --jobs 2
 

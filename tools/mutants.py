@@ -13,7 +13,12 @@ run once on the unmutated copy and must pass (else every mutant would look kille
 
 The copies share the suite's compiled kernels (coopmanip.kernelcache: one cache keyed per
 module on the sources it can see), so a mutant compiles only the kernels of the modules that
-import the file it edits; everything else is loaded as ``make test`` left it.
+import the file it edits; everything else is loaded as ``make test`` left it. The baseline runs
+first, alone, on every core and at numba's full optimisation, so that every unmutated kernel a
+mutant's tests need is in that cache as the suite would make it; the mutants then compile their
+own kernels at ``--opt`` (numba's NUMBA_OPT; 0 by default): LLVM's optimisation level changes
+how fast a kernel runs, not what it computes (no fast-math: no reassociation, no contraction),
+and a mutant's kernels are keyed on the mutated source, so no other run ever loads them.
 
 Prints one line per mutant and ``mutants: K killed of N``; the exit code is 0 only when every
 mutant is killed (1: some survived, 2: the catalogue or a baseline run is broken).
@@ -30,6 +35,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -91,11 +97,16 @@ def apply(m: Mutant, src: Path, dry_run: bool = False) -> None:
             f.write_text(text.replace(e["old"], e["new"]))
 
 
-def _pytest(src: Path, tests: list[str]) -> tuple[int, str, float]:
+def _pytest(
+    src: Path, tests: list[str], opt: int | None = None, workers: int = 0
+) -> tuple[int, str, float]:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(src), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     env.setdefault("MUJOCO_GL", "egl")
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+    if opt is not None:
+        env["NUMBA_OPT"] = str(opt)
+    parallel = ["-n", str(workers), "--dist", "worksteal"] if workers > 1 else []
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *parallel, *tests]
     t0 = time.perf_counter()
     try:
         p = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True,
@@ -113,16 +124,28 @@ def _which(src: Path) -> str:
                           text=True, cwd=ROOT).stdout  # fmt: skip
 
 
-def run_one(m: Mutant | None, tests: list[str]) -> tuple[str, int, str, float]:
-    """(id, pytest exit code, its last line, seconds) of one mutant (None: the baseline)."""
+def run_one(
+    m: Mutant | None,
+    tests: list[str],
+    opt: int | None = None,
+    workers: int = 0,
+    touch: Sequence[str] = (),
+) -> tuple[str, int, str, float]:
+    """(id, pytest exit code, its last line, seconds) of one mutant (None: the baseline), its
+    kernels compiled at numba's optimisation level ``opt`` (None: numba's default), its tests
+    in ``workers`` processes (0: one); the files ``touch`` (under src/coopmanip) get a comment
+    at their end (a change of no meaning that recompiles what imports them)."""
     with tempfile.TemporaryDirectory(prefix="coopmanip-mutant-") as tmp:
         src = _copy(Path(tmp))
         if m is not None:
             apply(m, src)
+        for name in touch:
+            f = src / "coopmanip" / name
+            f.write_text(f.read_text() + "\n# (recompiled: tools/mutants.py)\n")
         where = _which(src)
         if not where.startswith(str(src)):
             return (m.id if m else "baseline", 2, f"imports {where!r}, not the copy", 0.0)
-        rc, last, dt = _pytest(src, tests)
+        rc, last, dt = _pytest(src, tests, opt, workers)
         return (m.id if m else "baseline", rc, last, dt)
 
 
@@ -131,6 +154,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--only", nargs="*", default=None, help="mutant ids")
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
+    ap.add_argument("--opt", type=int, default=0, choices=range(4),
+                    help="numba's optimisation level for the mutants' own kernels")  # fmt: skip
     args = ap.parse_args(argv)
     mutants = load()
     if args.only:
@@ -151,17 +176,21 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     union = list(dict.fromkeys(t for m in mutants for t in m.tests))
     t0 = time.perf_counter()
-    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        base = pool.submit(run_one, None, union)
-        futs = [pool.submit(run_one, m, m.tests) for m in mutants]
-        _, rc, last, dt = base.result()
+    # the baseline alone first (module docstring: its kernels at full optimisation), then the
+    # same code with every file the catalogue edits touched by a comment, so that its kernels
+    # compile again as a mutant's do, at --opt: it must pass too (else a kill could be the
+    # optimisation level's, not the mutant's)
+    touched = sorted({e["file"] for m in mutants for e in m.edits})
+    phases = (("baseline", None, ()), (f"recompiled at --opt {args.opt}", args.opt, touched))
+    for label, opt, touch in phases:
+        _, rc, last, dt = run_one(None, union, opt, max(1, args.jobs), touch)
         if rc != 0:
-            for f in futs:
-                f.cancel()
-            print(f"mutants: the tests fail on the unmutated code ({last}): fix them first",
+            print(f"mutants: the tests fail on the unmutated code ({label}: {last}): fix that",
                   file=sys.stderr)  # fmt: skip
             return 2
-        print(f"baseline: {len(union)} test selections pass on the unmutated copy ({dt:.0f} s)")
+        print(f"{label}: {len(union)} test selections pass on the unmutated copy ({dt:.0f} s)")
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        futs = [pool.submit(run_one, m, m.tests, args.opt) for m in mutants]
         killed = 0
         for m, fut in zip(mutants, futs, strict=True):
             _, rc, last, dt = fut.result()

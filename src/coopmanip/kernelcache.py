@@ -142,8 +142,9 @@ def _locator_class() -> type:
     class ClosureLocator(_CacheLocator):  # type: ignore[misc]
         """A numba cache locator for the package's files (module docstring)."""
 
-        def __init__(self, py_func: Any, path: Path) -> None:
+        def __init__(self, py_func: Any, py_file: str, path: Path) -> None:
             self._lineno = py_func.__code__.co_firstlineno
+            self._py_file = py_file  # (numba names it in its warning of an uncachable kernel)
             self._path = path
 
         def get_cache_path(self) -> str:
@@ -160,7 +161,7 @@ def _locator_class() -> type:
             where = folder(py_file)
             if where is None:
                 return None
-            self = cls(py_func, where)
+            self = cls(py_func, py_file, where)
             try:
                 self.ensure_cache_path()
             except OSError:  # not writable: numba's next locator, or no cache
