@@ -234,3 +234,31 @@ def test_a_compile_is_announced_and_a_cached_run_is_silent(tmp_path):
     assert len(first) == 2 and "compiling the kernels" in first[0]
     assert "compiled 2 kernel(s)" in first[1]  # (the caller and its callee)
     assert said() == []
+
+
+@pytest.mark.parametrize(
+    "use",
+    ["from ._probe_hub import thing", "from . import _probe_hub", "import coopmanip._probe_hub"],
+)
+def test_a_type_dispatch_is_an_import_of_every_module_that_can_bind_it(tmp_path, use):
+    """A module calling an overloaded name (by name, or through its module) sees every module
+    that imports the overloading one: numba resolves the overload when it compiles the caller,
+    from what those modules bound."""
+    src = _copy_with_probes(tmp_path)
+    pkg = src / "coopmanip"
+    (pkg / "_probe_hub.py").write_text(
+        "from numba.extending import overload\n\n\ndef thing():\n    pass\n\n\n"
+        "@overload(thing)\ndef _thing():\n    return lambda: 1.0\n"
+    )
+    (pkg / "_probe_binder.py").write_text("from ._probe_hub import thing\n")
+    (pkg / "_probe_user.py").write_text(f"{use}\n")
+    code = (
+        "from coopmanip import codehash as c\n"
+        "print(sorted(c.module_closure('coopmanip._probe_user')))\n"
+        "print(sorted(c.module_closure('coopmanip._probe_other')))\n"
+    )
+    env = {**_env(tmp_path), "PYTHONPATH": str(src)}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True, timeout=120).stdout.splitlines()  # fmt: skip
+    assert "'coopmanip._probe_binder'" in out[0] and "'coopmanip._probe_hub'" in out[0]
+    assert out[1] == "['coopmanip._probe_other']"

@@ -126,7 +126,11 @@ def parse_import_graph() -> dict[str, frozenset[str]]:
                 for alias in node.names:
                     targets = _resolve(m, node, alias)
                     edges[m] |= targets
-                    imported_names[m] |= {(t, alias.name) for t in targets}
+                    # (a module imported as a whole: any of its names, "*")
+                    imported_names[m] |= {
+                        (t, "*" if t.endswith(f".{alias.name}") or t == alias.name else alias.name)
+                        for t in targets
+                    }
             elif isinstance(node, ast.FunctionDef):
                 for d in node.decorator_list:
                     if (
@@ -139,7 +143,7 @@ def parse_import_graph() -> dict[str, frozenset[str]]:
     for hub, names in overloads.items():
         binders = {m for m, e in edges.items() if hub in e}
         for m in mods:
-            if any((hub, n) in imported_names[m] for n in names):
+            if any((hub, n) in imported_names[m] for n in (*names, "*")):
                 edges[m] |= binders
     return {m: frozenset(e - {m}) for m, e in edges.items()}
 
