@@ -45,7 +45,7 @@ test: install
 	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist worksteal
 
 # deliberate bugs (tools/mutants.yaml), each of which the fast tests must catch: prints
-# "mutants: K killed of N" and fails unless every one is killed (about 18 minutes on 2 cores
+# "mutants: K killed of N" and fails unless every one is killed (about 15 minutes on 2 cores
 # after `make test`, whose kernels they share: each mutant compiles only what its edit touches)
 mutants: install
 	$(BIN)/python tools/mutants.py --jobs 2

@@ -262,3 +262,12 @@ def test_a_type_dispatch_is_an_import_of_every_module_that_can_bind_it(tmp_path,
                          check=True, timeout=120).stdout.splitlines()  # fmt: skip
     assert "'coopmanip._probe_binder'" in out[0] and "'coopmanip._probe_hub'" in out[0]
     assert out[1] == "['coopmanip._probe_other']"
+
+
+def test_the_compile_timer_runs_a_command_and_reports_its_compile_time():
+    """tools/compile_times.py (docs/speed.md's breakdown of a cold run) around a command."""
+    tool = Path(__file__).resolve().parent.parent / "tools" / "compile_times.py"
+    out = subprocess.run([sys.executable, str(tool), "--version"], capture_output=True,
+                         text=True, timeout=120)  # fmt: skip
+    assert out.returncode == 0 and out.stdout.startswith("coopmanip ")
+    assert "wall" in out.stderr and "inside numba's compile" in out.stderr
