@@ -28,6 +28,12 @@ PACKAGE = ROOT.name  # "coopmanip"
 COMPILER_DISTRIBUTIONS = ("numba", "llvmlite", "numpy")
 
 
+def cache_root() -> Path:
+    """``<cache home>/coopmanip`` (``$XDG_CACHE_HOME``, else ~/.cache): where what is derived
+    from the code is kept (the import graph here, the kernels: coopmanip.kernelcache)."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / PACKAGE
+
+
 @functools.lru_cache(maxsize=1)
 def source_hash() -> str:
     """sha256 over the package's .py files and built-in YAML (paths and bytes), 16 hex."""
@@ -88,12 +94,10 @@ def _statements(tree: ast.AST) -> list[ast.stmt]:
 
 @functools.lru_cache(maxsize=1)
 def import_graph() -> dict[str, frozenset[str]]:
-    """{module: the package's modules it imports} (:func:`parse_import_graph`), kept beside
-    the kernels under the whole package's :func:`source_hash` (parsing every file costs ~0.4 s,
+    """{module: the package's modules it imports} (:func:`parse_import_graph`), kept under
+    cache_root() by the whole package's :func:`source_hash` (parsing every file costs ~0.4 s,
     paid once per version of the sources, not once per process)."""
-    from .kernelcache import home  # (the cache's folder; kernelcache imports this module)
-
-    path = home() / "graphs" / f"{source_hash()}.json"
+    path = cache_root() / "graphs" / f"{source_hash()}.json"
     try:
         raw = json.loads(path.read_text())
         return {m: frozenset(v) for m, v in raw.items()}

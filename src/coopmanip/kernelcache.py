@@ -25,7 +25,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .codehash import ROOT, closure_hash, module_name, source_hash
+from .codehash import ROOT, cache_root, closure_hash, module_name, source_hash
 
 ENV_HOME = "COOPMANIP_KERNEL_CACHE"
 
@@ -33,10 +33,7 @@ ENV_HOME = "COOPMANIP_KERNEL_CACHE"
 def home() -> Path:
     """The folder of the package's compiled kernels (module docstring)."""
     given = os.environ.get(ENV_HOME)
-    if given:
-        return Path(given)
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return base / "coopmanip" / "kernels"
+    return Path(given) if given else cache_root() / "kernels"
 
 
 def folder(py_file: str | Path) -> Path | None:
