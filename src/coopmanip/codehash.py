@@ -18,13 +18,15 @@ import functools
 import hashlib
 import json
 import os
-from importlib import metadata
 from pathlib import Path
+
+from .provenance import dependency_versions
 
 ROOT = Path(__file__).resolve().parent
 PACKAGE = ROOT.name  # "coopmanip"
 
-# the libraries whose versions change the machine code numba makes of the same source
+# the libraries whose versions change the machine code numba makes of the same source (among
+# coopmanip.provenance.DEPENDENCIES)
 COMPILER_DISTRIBUTIONS = ("numba", "llvmlite", "numpy")
 
 
@@ -178,16 +180,6 @@ def closure_hash(name: str) -> str:
     digests = _digests()
     for m in sorted(module_closure(name)):
         h.update(f"{m} {digests[m]}\n".encode())
-    h.update(_compiler_versions().encode())
+    versions = dependency_versions()  # (one reading of the installed versions, cached)
+    h.update("".join(f"{d} {versions[d]}\n" for d in COMPILER_DISTRIBUTIONS).encode())
     return h.hexdigest()[:16]
-
-
-@functools.lru_cache(maxsize=1)
-def _compiler_versions() -> str:
-    out = []
-    for dist in COMPILER_DISTRIBUTIONS:
-        try:
-            out.append(f"{dist} {metadata.version(dist)}")
-        except metadata.PackageNotFoundError:
-            out.append(f"{dist} absent")
-    return "\n".join(out)
