@@ -131,6 +131,203 @@ def run(
         raise typer.Exit(EXIT_DIVERGED)
 
 
+def _scenario_overrides(
+    set_: list[str], case: str | None, adaptive: bool | None, plant: str | None, gains: str | None,
+    scenario: str,
+) -> list[str]:
+    """The --set overrides with run's shorthand options folded in (run and agents share them)."""
+    overrides = list(set_)
+    if gains is not None:
+        from .experiments.tune import gains_overrides
+
+        overrides = gains_overrides(gains, scenario, overrides)
+    if case is not None:
+        overrides.append(f"controller.case={case}")
+    if adaptive is not None:
+        overrides.append(f"controller.adaptive={str(adaptive).lower()}")
+    if plant is not None:
+        overrides.append(f"plant.kind={plant}")
+    return overrides
+
+
+def _agent_settings(
+    timing: str, watchdog_s: float, reaction: str, rate: float, lockstep_timeout_s: float,
+    start_timeout_s: float, kill: list[str], stop: list[str],
+) -> Any:
+    from .agents.setup import AgentSettings, parse_arm_at
+
+    return AgentSettings(
+        timing=timing, watchdog_s=watchdog_s, reaction=reaction,
+        torque_rate_limit_nm_per_s=rate, lockstep_timeout_s=lockstep_timeout_s,
+        start_timeout_s=start_timeout_s,
+        kill_agent=tuple(parse_arm_at(x, "--kill-agent") for x in kill),
+        stop_agent=tuple(parse_arm_at(x, "--stop-agent") for x in stop),
+    )  # fmt: skip
+
+
+_TIMING = typer.Option("lockstep", "--timing", help="lockstep (a barrier per period) or realtime")
+_WATCHDOG = typer.Option(0.02, "--watchdog-s", help="a driver's hold before its reaction [s]")
+_REACTION = typer.Option("brake", "--reaction", help="a lost agent's arm: brake or float")
+_RATE = typer.Option(
+    1000.0, "--torque-rate-limit", help="an agent's torque-rate limit [N m/s] (inf: none)"
+)
+_LOCKSTEP_TIMEOUT = typer.Option(
+    5.0, "--lockstep-timeout-s", help="lockstep: wall time before a silent agent is lost [s]"
+)
+_START_TIMEOUT = typer.Option(
+    300.0, "--start-timeout-s", help="wall time for every process to connect [s]"
+)
+
+
+@app.command()
+def agents(
+    scenario: str = typer.Argument(..., help="built-in name or a YAML path"),
+    out: str = typer.Option("out/agents", "--out", help="output folder"),
+    case: str | None = typer.Option(None, help="a or b (overrides the scenario)"),
+    adaptive: bool | None = typer.Option(None, "--adaptive/--no-adaptive"),
+    plant: str | None = typer.Option(None, help="the plant server drives mujoco"),
+    set_: list[str] = typer.Option([], "--set", help="override a field: key.sub=value"),
+    gains: str | None = typer.Option(None, "--gains", help="a best_gains.yaml of coopmanip tune"),
+    timing: str = _TIMING,
+    watchdog_s: float = _WATCHDOG,
+    reaction: str = _REACTION,
+    torque_rate_limit: float = _RATE,
+    lockstep_timeout_s: float = _LOCKSTEP_TIMEOUT,
+    start_timeout_s: float = _START_TIMEOUT,
+    kill_agent: list[str] = typer.Option([], "--kill-agent", help="ARM@T: SIGKILL at T [s]"),
+    stop_agent: list[str] = typer.Option([], "--stop-agent", help="ARM@T: SIGSTOP at T [s]"),
+) -> None:
+    """The team as agents: the plant server and one process per arm on this machine, over
+    zenoh on loopback; writes what run writes plus the network's figures (metrics.json's
+    "agents")."""
+    from .agents.launch import run_agents
+    from .errors import EXIT_TEAM_STOPPED
+    from .scenario.schema import load_scenario
+
+    sc = load_scenario(scenario, _scenario_overrides(set_, case, adaptive, plant, gains, scenario))
+    settings = _agent_settings(
+        timing, watchdog_s, reaction, torque_rate_limit, lockstep_timeout_s, start_timeout_s,
+        kill_agent, stop_agent,
+    )  # fmt: skip
+    settings.check(len(sc.team.arms), sc.duration_s)
+    if sc.plant.kind != "mujoco":
+        raise ConfigError("plant.kind", sc.plant.kind, "mujoco: the plant server drives it")
+    out_dir = ensure_output_dir(out)
+    _teams_reachable([sc])
+    typer.echo(f"{sc.name}: plant server and {len(sc.team.arms)} agents ({settings.timing})")
+    _, metrics = run_agents(sc, settings, out_dir, echo=typer.echo)
+    a = metrics["agents"]
+    net = a["network"]
+    if metrics.get("team_stopped"):
+        ts = metrics["team_stopped"]
+        typer.secho(
+            f"team stopped at t = {ts['at_s']:.3f} s: agent {ts['arm']} lost "
+            f"({a['lost'][0]['why']}); held by the drivers, not scored",
+            fg=typer.colors.YELLOW,
+        )
+    elif metrics["diverged"]:
+        typer.secho(
+            f"diverged at t = {metrics['diverged_at_s']:.3f} s: {metrics['diverged_where']} "
+            "(not scored)",
+            fg=typer.colors.YELLOW,
+        )
+    else:
+        for name, m in metrics["windows"].items():
+            typer.echo(
+                f"{name:>8}: RMS pos {m['rms_pos_error_m'] * 1e3:.3f} mm, "
+                f"RMS att {m['rms_att_error_rad'] * 1e3:.3f} mrad"
+            )
+    per = [f"{x.get('sent_bytes_per_period', 0):.0f}" for x in a["agents"]]
+    typer.echo(
+        f"network: command latency p50 {net['command_latency_p50_us'] or 0:.0f} us, "
+        f"p99 {net['command_latency_p99_us'] or 0:.0f} us; missed periods "
+        f"{net['missed_periods'] or 0}; bytes sent per period per agent {', '.join(per)}; "
+        f"replica spread {a['replica_spread_max']:.3g}"
+    )
+    typer.echo(f"log: {out_dir / 'log.npz'}\nmetrics: {out_dir / 'metrics.json'}")
+    if metrics.get("team_stopped"):
+        raise typer.Exit(EXIT_TEAM_STOPPED)
+    if metrics["diverged"]:
+        raise typer.Exit(EXIT_DIVERGED)
+
+
+@app.command("plant-server")
+def plant_server(
+    scenario: str = typer.Argument(..., help="built-in name or a YAML path"),
+    listen: str = typer.Option(..., "--listen", help="endpoint tcp/HOST:PORT to listen on"),
+    out: str = typer.Option("out/plant-server", "--out", help="folder for its log"),
+    set_: list[str] = typer.Option([], "--set", help="override a field: key.sub=value"),
+    timing: str = _TIMING,
+    watchdog_s: float = _WATCHDOG,
+    reaction: str = _REACTION,
+    torque_rate_limit: float = _RATE,
+    lockstep_timeout_s: float = _LOCKSTEP_TIMEOUT,
+    start_timeout_s: float = _START_TIMEOUT,
+    kill_agent: list[str] = typer.Option([], "--kill-agent", help="ARM@T: SIGKILL at T [s]"),
+    stop_agent: list[str] = typer.Option([], "--stop-agent", help="ARM@T: SIGSTOP at T [s]"),
+) -> None:
+    """The MuJoCo plant as each arm's driver, for agents started with `coopmanip agent`."""
+    from .agents.server import serve
+    from .agents.transport import check_listen
+    from .io import write_json_atomic
+    from .scenario.schema import load_scenario
+
+    sc = load_scenario(scenario, list(set_))
+    settings = _agent_settings(
+        timing, watchdog_s, reaction, torque_rate_limit, lockstep_timeout_s, start_timeout_s,
+        kill_agent, stop_agent,
+    )  # fmt: skip
+    settings.check(len(sc.team.arms), sc.duration_s)
+    check_listen(listen, "--listen")
+    out_dir = ensure_output_dir(out)
+
+    def ready(ep: str) -> None:
+        (out_dir / "ready").write_text(ep)
+        typer.echo(f"listening on {ep}")
+
+    res = serve(sc, settings, listen, ready=ready, echo=typer.echo)
+    import numpy as np
+
+    np.savez(out_dir / "plant.npz", **res.data)
+    write_json_atomic(out_dir / "plant-server.json", {"meta": res.meta, "net": res.net})
+    typer.echo(f"plant log: {out_dir / 'plant.npz'}")
+
+
+@app.command()
+def agent(
+    scenario: str = typer.Argument(..., help="built-in name or a YAML path"),
+    arm: int = typer.Option(..., "--arm", help="the arm this agent drives (0-based)"),
+    connect: str = typer.Option(..., "--connect", help="the plant server's endpoint"),
+    log: str | None = typer.Option(None, "--log", help="write the agent's log here (.npz)"),
+    set_: list[str] = typer.Option([], "--set", help="override a field: key.sub=value"),
+    timing: str = _TIMING,
+    watchdog_s: float = _WATCHDOG,
+    reaction: str = _REACTION,
+    torque_rate_limit: float = _RATE,
+    lockstep_timeout_s: float = _LOCKSTEP_TIMEOUT,
+    start_timeout_s: float = _START_TIMEOUT,
+) -> None:
+    """One arm's agent: connects to a plant server and drives arm ARM until the run ends."""
+    from .agents.runtime import run_agent
+    from .agents.transport import check_endpoint
+    from .io import write_json_atomic
+    from .scenario.schema import load_scenario
+
+    sc = load_scenario(scenario, list(set_))
+    settings = _agent_settings(
+        timing, watchdog_s, reaction, torque_rate_limit, lockstep_timeout_s, start_timeout_s,
+        [], [],
+    )  # fmt: skip
+    settings.check(len(sc.team.arms), sc.duration_s)
+    if not 0 <= arm < len(sc.team.arms):
+        raise ConfigError("--arm", arm, f"an arm 0..{len(sc.team.arms) - 1} of this team")
+    check_endpoint(connect, "--connect")
+    res = run_agent(sc, settings, arm, connect, log)
+    if log is not None:
+        write_json_atomic(Path(log).with_suffix(".json"), res.meta)
+    typer.echo(f"agent {arm}: {res.meta['stop']} ({res.meta['periods_updated']} periods)")
+
+
 @app.command()
 def reproduce(
     out: str = typer.Option("out/reproduce", "--out", help="output folder"),

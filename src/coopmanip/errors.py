@@ -52,3 +52,5 @@ class IncompleteError(CoopmanipError):
 
 #: the command line's exit codes (coopmanip.cli.main)
 EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INCOMPLETE = 0, 2, 3, 4
+#: coopmanip agents: the team stopped on a lost agent (held by the drivers, not scored)
+EXIT_TEAM_STOPPED = 5

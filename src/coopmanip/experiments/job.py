@@ -59,7 +59,11 @@ def metrics_from_log(log: RunLog, sc: Scenario) -> dict[str, Any]:
         if isinstance(d, OnJoint) and d.kind in FAULT_SIGN and d.arm < len(starts)
     ]
     out["fault_diagnosis"] = fault_diagnosis(log, out["fault_detections"], faults)
-    if out["diverged"]:
+    stopped = meta.get("team_stopped")
+    if stopped:
+        # the team stopped on a lost agent (coopmanip.agents): held, not tracking; not scored
+        out.update(team_stopped=stopped, windows={})
+    elif out["diverged"]:
         out.update(
             diverged_at_s=meta.get("diverged_at_s"),
             diverged_where=meta.get("diverged_where"),
@@ -112,6 +116,21 @@ def run_scenario(
         loop=sc.loop,
     )
     wall = time.perf_counter() - t0
+    return finish_run(log, b, sc, out_dir, wall, figure)
+
+
+def finish_run(
+    log: RunLog,
+    b: Any,
+    sc: Scenario,
+    out_dir: str | Path | None,
+    wall: float,
+    figure: bool,
+    extra: dict[str, Any] | None = None,
+) -> tuple[RunLog, dict[str, Any]]:
+    """A run's log meta, metrics and outputs (run_scenario's, and coopmanip.agents' for a team
+    run as agents, whose figures come in ``extra``), from its log, its built objects and its
+    wall time [s]."""
     sat = [
         (d.index(b.team), d.limit_nm, d.t_start_s, d.t_end_s)
         for d in b.disturbances
@@ -150,6 +169,7 @@ def run_scenario(
     metrics["run_key"] = run_key(sc)
     metrics["code_version"] = code_version()  # (what the key hashes besides the scenario)
     metrics["versions"] = dependency_versions()
+    metrics.update(extra or {})
     if out_dir is not None:
         out = Path(out_dir)
         log.save(out / LOG_NAME)

@@ -115,20 +115,26 @@ def reference_of(sc: Scenario, team: TeamModel) -> Any:
 _IK_CACHE: dict[str, IKResult] = {}
 
 
-def build(sc: Scenario, team_ik: tuple[TeamModel, IKResult] | None = None) -> Built:
-    """Everything one run needs; fails (ConfigError, IKError) before any simulation."""
-    team, ik = team_ik or build_team(sc)
+def build_controller_side(sc: Scenario, team: TeamModel, ik: IKResult) -> Controller:
+    """The scenario's controller on its model, started from the state every plant starts from
+    (at rest at the IK solution): what a controller may fix from it is fixed now
+    (Controller.start), before any loop packs its constants. What an agent builds: no plant."""
     x0 = np.concatenate([team.spec.load_position0_m, team.spec.load_rpy0_rad])
     ref = reference_of(sc, team)
     ctrl = build_controller(sc.controller, team, ref, sc.control_period_s)
-    # the state every plant starts from (at rest at the IK solution): what a controller may
-    # fix from it is fixed now (Controller.start), before any loop packs its constants
     ctrl.start(
         TeamState(
             q=np.asarray(ik.q, float), dq=np.zeros(team.N), p_L=np.asarray(x0[:3], float),
             eta_L=np.asarray(x0[3:], float), v_L=np.zeros(6),
         )
     )  # fmt: skip
+    return ctrl
+
+
+def build(sc: Scenario, team_ik: tuple[TeamModel, IKResult] | None = None) -> Built:
+    """Everything one run needs; fails (ConfigError, IKError) before any simulation."""
+    team, ik = team_ik or build_team(sc)
+    ctrl = build_controller_side(sc, team, ik)
     dist = list(sc.disturbances)  # the scenario's disturbance models are the objects
     for d in dist:
         d.check_team(team)

@@ -1,0 +1,158 @@
+"""One agent per arm: the controller of arm i with a runtime's lifecycle.
+
+:class:`ArmAgent` follows ros2_control's controller lifecycle: :meth:`~ArmAgent.configure`
+(the team's model, the reference and the settings, from the scenario), :meth:`~ArmAgent.activate`
+(the plant's sensor layout), then each period :meth:`~ArmAgent.exchange` (what it sends the
+others) and :meth:`~ArmAgent.update` (its arm's torques), :meth:`~ArmAgent.deactivate`, and
+``error`` when a period fails. Its inputs are typed: its own arm's :class:`OwnMeasurement`
+(from its driver) and the others' :class:`PeerState` messages; nothing else reaches it.
+
+What it exchanges (SPEC 16): every controller kind and allocation mode runs here as a
+*replicated* team law: each agent broadcasts its arm's measurement (``ARM_STATE``: q_i, dq_i and
+the arm's torque and wrist sensors where fitted: 2 d_i + d_i + 6 numbers), assembles the team's
+measurement from its own and the received ones, runs the whole law (the same code as the
+in-process loop, :func:`coopmanip.sim.runner.controller_period`) and sends only its own slice.
+In lockstep the copies stay equal (the same inputs); their spread is measured. The smaller
+exchanges SPEC 16 works out per law are not built yet.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..geometry import Array
+from ..model.team import TeamState
+from ..sim.loop import log_shapes
+from ..sim.runner import CONTROLLER_SERIES, controller_period, log_controller_row
+from .setup import AgentSettings, Layout, split_arm_state
+
+
+@dataclass(frozen=True)
+class OwnMeasurement:
+    """What arm i's driver measured in period k: the arm's state payload (q_i, dq_i, its torque
+    and wrist sensors where fitted; :class:`~coopmanip.agents.setup.Layout`) and the load
+    tracker [p_L (3), eta_L (3), v_L (6)]."""
+
+    period: int
+    arm_state: Array
+    tracker: Array
+
+
+@dataclass(frozen=True)
+class PeerState:
+    """Another agent's ARM_STATE message of period k: its arm's state payload."""
+
+    arm: int
+    period: int
+    arm_state: Array
+
+
+class ArmAgent:
+    """The controller of one arm (module docstring)."""
+
+    def __init__(self, arm: int):
+        self.arm = arm
+        self.state = "unconfigured"
+        self.rate_limited = 0  # periods in which the torque-rate limit cut the command
+        self.torque_limited = 0
+
+    # -- lifecycle -----------------------------------------------------------------------
+    def configure(self, scenario: Any, settings: AgentSettings) -> None:
+        """Build the team's model and the controller (the same for every agent)."""
+        from ..errors import ConfigError
+        from ..sim.build import build_controller_side, build_team
+
+        team, ik = build_team(scenario)
+        if not 0 <= self.arm < team.n:
+            raise ConfigError("--arm", self.arm, f"an arm 0..{team.n - 1} of this team")
+        self.scenario, self.settings = scenario, settings
+        self.team = team
+        self.controller = build_controller_side(scenario, team, ik)
+        self.sl = team.arm_slices[self.arm]
+        self.dt = scenario.control_period_s
+        self._ik = ik
+        self.state = "inactive"
+
+    def warm_up(self, layout: Layout) -> None:
+        """Evaluate a copy of the law once at the initial state with the plant's sensors
+        (``layout``), so that its compiled kernels are loaded (or compiled) before period 0."""
+        from ..sim.build import build_controller_side
+
+        c = build_controller_side(self.scenario, self.team, self._ik)
+        x0 = np.concatenate([self.team.spec.load_position0_m, self.team.spec.load_rpy0_rad])
+        s = TeamState(
+            q=np.asarray(self._ik.q, float), dq=np.zeros(self.team.N), p_L=x0[:3].copy(),
+            eta_L=x0[3:].copy(), v_L=np.zeros(6),
+            tau_sensed=np.zeros(self.team.N) if layout.tau else None,
+            h_sensed=np.zeros(6 * self.team.n) if layout.wrist else None,
+        )  # fmt: skip
+        controller_period(c, s, 0.0, self.dt)
+
+    def activate(self, layout: Layout, periods: int) -> None:
+        self.layout = layout
+        shapes = log_shapes(self.controller)
+        self.log = {k: np.full((periods, *shapes[k]), np.nan) for k in CONTROLLER_SERIES}
+        self.log["tau_agent"] = np.full((periods, self.sl.stop - self.sl.start), np.nan)
+        self.limits = np.asarray(self.team.torque_limits[self.sl], float)
+        self.last_tau: Array | None = None
+        self.last_period = -1
+        self.state = "active"
+
+    def deactivate(self) -> None:
+        self.state = "inactive"
+
+    def error(self) -> None:
+        self.state = "finalized"
+
+    # -- each period -----------------------------------------------------------------------
+    def exchange(self, own: OwnMeasurement) -> Array:
+        """What this agent sends the others in period k: its arm's state payload."""
+        return own.arm_state
+
+    def update(self, t: float, own: OwnMeasurement, peers: dict[int, PeerState]) -> Array:
+        """Arm i's torques (d_i,) [N m] for period k from its own measurement and the others'
+        messages of that period; within the torque and torque-rate limits."""
+        if self.state != "active":
+            raise RuntimeError(f"update in state {self.state}")
+        s = self._team_state(own, peers)
+        k = own.period
+        dt = self.dt * (k - self.last_period if self.last_period >= 0 else 1)
+        cmd, q = controller_period(self.controller, s, t, dt)
+        log_controller_row(self.log, k, s, q, cmd, self.team.torque_limits, self.controller.integral_size)
+        tau = np.clip(cmd.tau[self.sl], -self.limits, self.limits)
+        if not np.array_equal(tau, cmd.tau[self.sl]):
+            self.torque_limited += 1
+        rate = self.settings.torque_rate_limit_nm_per_s
+        if self.last_tau is not None and math.isfinite(rate):
+            step = rate * dt
+            cut = np.clip(tau, self.last_tau - step, self.last_tau + step)
+            if not np.array_equal(cut, tau):
+                self.rate_limited += 1
+            tau = cut
+        self.last_tau, self.last_period = tau, k
+        self.log["tau_agent"][k] = tau
+        return tau
+
+    def _team_state(self, own: OwnMeasurement, peers: dict[int, PeerState]) -> TeamState:
+        """The team's measurement: this arm's own and each peer's message, stacked."""
+        team, lay = self.team, self.layout
+        q, dq = np.empty(team.N), np.empty(team.N)
+        tau = np.empty(team.N) if lay.tau else None
+        h = np.empty(6 * team.n) if lay.wrist else None
+        for i, sl in enumerate(team.arm_slices):
+            x = own.arm_state if i == self.arm else peers[i].arm_state
+            part = split_arm_state(lay, i, x)
+            q[sl], dq[sl] = part["q"], part["dq"]
+            if tau is not None:
+                tau[sl] = part["tau"]
+            if h is not None:
+                h[6 * i : 6 * i + 6] = part["h"]
+        tr = own.tracker
+        return TeamState(
+            q=q, dq=dq, p_L=tr[:3].copy(), eta_L=tr[3:6].copy(), v_L=tr[6:12].copy(),
+            tau_sensed=tau, h_sensed=h,
+        )  # fmt: skip

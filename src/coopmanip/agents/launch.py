@@ -1,0 +1,212 @@
+"""``coopmanip agents``: the plant server and one agent per arm as OS processes on this machine,
+over zenoh on a free loopback port; their logs merged into what ``run`` writes.
+
+Every child runs ``coopmanip plant-server`` or ``coopmanip agent`` (the commands a user starts
+on separate computers), in its own session (a terminal's Ctrl-C reaches this process, which
+stops them) and with the kernel's parent-death signal set, so that no child outlives this
+process, even killed with SIGKILL. Every wait has a timeout.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError, CoopmanipError, IncompleteError
+from ..geometry import Array
+from ..io import write_text_atomic
+from ..runlog import RunLog
+from ..scenario.schema import dump_scenario
+from ..sim.runner import CONTROLLER_SERIES
+from .setup import AgentSettings
+from .transport import free_endpoint
+
+PARTS = "agents"  # the folder under --out with the processes' own files
+PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:  # (runs in the child between fork and exec)
+    libc = ctypes.CDLL("libc.so.6", use_errno=True)
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
+def settings_options(s: AgentSettings) -> list[str]:
+    """The command-line options that give a child process these settings."""
+    out = [
+        "--timing", s.timing, "--watchdog-s", repr(s.watchdog_s), "--reaction", s.reaction,
+        "--torque-rate-limit", repr(s.torque_rate_limit_nm_per_s),
+        "--lockstep-timeout-s", repr(s.lockstep_timeout_s),
+        "--start-timeout-s", repr(s.start_timeout_s),
+    ]  # fmt: skip
+    return out
+
+
+def _spawn(args: list[str], log: Path) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    with open(log, "wb") as f:
+        return subprocess.Popen(
+            [sys.executable, "-m", "coopmanip.cli", *args],
+            stdout=f,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            env=env,
+            start_new_session=True,
+            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None,
+        )
+
+
+def _last_error(log: Path) -> str:
+    lines = [ln for ln in log.read_text(errors="replace").splitlines() if ln.strip()]
+    errs = [ln for ln in lines if ln.startswith(("error:", "incomplete:"))]
+    return (errs or lines or ["(no output)"])[-1]
+
+
+def run_agents(
+    sc: Any, settings: AgentSettings, out_dir: Path, echo: Callable[[str], None] = print
+) -> tuple[RunLog, dict[str, Any]]:
+    """Run ``sc`` as agents (module docstring); write log.npz, metrics.json, scenario.yaml and
+    run.png into out_dir, the processes' own files under out_dir/agents."""
+    from ..experiments.job import finish_run
+    from ..sim.build import build
+
+    n = len(sc.team.arms)
+    settings.check(n, sc.duration_s)
+    b = build(sc)  # (the merged log's meta and metrics; also fails on bad input first)
+    parts = out_dir / PARTS
+    parts.mkdir(parents=True, exist_ok=True)
+    for old in parts.glob("*"):
+        if old.is_file():
+            old.unlink()
+    scen = parts / "scenario.yaml"
+    write_text_atomic(scen, dump_scenario(sc))
+    endpoint = free_endpoint()
+    opts = settings_options(settings)
+    faults = [f"--kill-agent={a}@{t!r}" for a, t in settings.kill_agent] + [
+        f"--stop-agent={a}@{t!r}" for a, t in settings.stop_agent
+    ]
+    procs: list[tuple[str, subprocess.Popen, Path]] = []
+    t0 = time.perf_counter()
+    try:
+        slog = parts / "plant-server.log"
+        server = _spawn(
+            ["plant-server", str(scen), "--listen", endpoint, "--out", str(parts), *opts, *faults],
+            slog,
+        )
+        procs.append(("plant server", server, slog))
+        _wait_ready(parts / "ready", server, slog, settings.start_timeout_s)
+        for i in range(n):
+            alog = parts / f"agent-{i}.log"
+            args = ["agent", str(scen), "--arm", str(i), "--connect", endpoint]
+            p = _spawn([*args, "--log", str(parts / f"agent-{i}.npz"), *opts], alog)
+            procs.append((f"agent {i}", p, alog))
+        K = int(round(sc.duration_s / sc.control_period_s))
+        limit = settings.start_timeout_s + K * settings.lockstep_timeout_s + 60.0
+        try:
+            server.wait(timeout=limit)
+        except subprocess.TimeoutExpired:
+            raise IncompleteError(f"the plant server did not finish within {limit:g} s") from None
+        if server.returncode != 0:
+            raise _child_error("plant server", slog)
+        info = json.loads((parts / "plant-server.json").read_text())
+        lost = {int(x["arm"]) for x in info["meta"].get("agents_lost", [])}
+        for i, (name, p, log) in enumerate(procs[1:]):
+            if i in lost and p.poll() is None:
+                p.kill()  # (a lost agent is out of the run, a frozen one too)
+                p.wait(timeout=10)
+                continue
+            try:
+                p.wait(timeout=30.0)
+            except subprocess.TimeoutExpired:
+                raise IncompleteError(f"{name} did not stop within 30 s of the run's end") from None
+    finally:
+        for _, p, _ in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait(timeout=10)
+    wall = time.perf_counter() - t0
+    log, figures = merge(parts, n)
+    failed = [
+        (name, p.returncode)
+        for name, p, _ in procs[1:]
+        if p.returncode != 0 and name not in figures["lost_agents"]
+    ]
+    if failed:
+        name = failed[0][0]
+        raise _child_error(name, parts / f"agent-{name.split()[-1]}.log")
+    return finish_run(log, b, sc, out_dir, wall, True, extra={"agents": figures})
+
+
+def _child_error(name: str, log: Path) -> CoopmanipError:
+    text = _last_error(log)
+    if text.startswith("error: "):
+        return ConfigError(name, "", text[len("error: ") :])
+    return IncompleteError(f"{name} failed: {text} (its output: {log})")
+
+
+def _wait_ready(flag: Path, server: subprocess.Popen, log: Path, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while not flag.is_file():
+        if server.poll() is not None:
+            raise _child_error("plant server", log)
+        if time.monotonic() > deadline:
+            raise IncompleteError(f"the plant server did not listen within {timeout:g} s")
+        time.sleep(0.05)
+
+
+def merge(parts: Path, n: int) -> tuple[RunLog, dict[str, Any]]:
+    """The run's log from the plant server's (plant side) and the agents' (each agent's copy of
+    the team law: each row from the first agent that computed it), and the network figures,
+    with the spread between the agents' copies (zero when they stay equal)."""
+    info = json.loads((parts / "plant-server.json").read_text())
+    with np.load(parts / "plant.npz") as z:
+        data = {k: z[k] for k in z.files}
+    K = len(data["t"])
+    copies: list[tuple[int, dict[str, Array], dict[str, Any]]] = []
+    for i in range(n):
+        f = parts / f"agent-{i}.npz"
+        if f.is_file():
+            with np.load(f) as z:
+                copies.append((i, {k: z[k][:K] for k in z.files}, {}))
+    spread: dict[str, float] = {}
+    for key in CONTROLLER_SERIES:
+        rows = None
+        for _, c, _ in copies:
+            if rows is None:
+                rows = c[key].copy()
+            else:
+                gap = np.isnan(rows).reshape(K, -1).any(axis=1)
+                rows[gap] = c[key][gap]
+        if rows is None:
+            raise IncompleteError("no agent wrote its log")
+        data[key] = rows
+        for _, c, _ in copies[1:]:
+            both = np.isfinite(c[key]) & np.isfinite(copies[0][1][key])
+            d = np.abs(c[key] - copies[0][1][key])[both]
+            spread[key] = max(spread.get(key, 0.0), float(d.max()) if d.size else 0.0)
+    agents = []
+    for i in range(n):
+        f = parts / f"agent-{i}.json"
+        agents.append(json.loads(f.read_text()) if f.is_file() else {"arm": i, "log": None})
+    lost = [f"agent {a['arm']}" for a in info["meta"].get("agents_lost", [])]
+    figures = {
+        "network": info["net"],
+        "agents": agents,
+        "replica_spread_max": max(spread.values()) if spread else 0.0,
+        "replica_spread": spread,
+        "lost_agents": lost,
+        "lost": info["meta"].get("agents_lost", []),
+        "injected": info["meta"].get("agents_injected", []),
+        "drivers": info["meta"].get("drivers", []),
+        "exchange": "arm_state",
+    }
+    return RunLog(data, info["meta"]), figures
