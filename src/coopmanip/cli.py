@@ -132,7 +132,11 @@ def run(
 
 
 def _scenario_overrides(
-    set_: list[str], case: str | None, adaptive: bool | None, plant: str | None, gains: str | None,
+    set_: list[str],
+    case: str | None,
+    adaptive: bool | None,
+    plant: str | None,
+    gains: str | None,
     scenario: str,
 ) -> list[str]:
     """The --set overrides with run's shorthand options folded in (run and agents share them)."""
@@ -151,8 +155,14 @@ def _scenario_overrides(
 
 
 def _agent_settings(
-    timing: str, watchdog_s: float, reaction: str, rate: float, lockstep_timeout_s: float,
-    start_timeout_s: float, kill: list[str], stop: list[str],
+    timing: str,
+    watchdog_s: float,
+    reaction: str,
+    rate: float,
+    lockstep_timeout_s: float,
+    start_timeout_s: float,
+    kill: list[str],
+    stop: list[str],
 ) -> Any:
     from .agents.setup import AgentSettings, parse_arm_at
 
@@ -165,7 +175,7 @@ def _agent_settings(
     )  # fmt: skip
 
 
-_TIMING = typer.Option("lockstep", "--timing", help="lockstep (a barrier per period) or realtime")
+_TIMING = typer.Option("lockstep", "--timing", help="lockstep: a barrier per period")
 _WATCHDOG = typer.Option(0.02, "--watchdog-s", help="a driver's hold before its reaction [s]")
 _REACTION = typer.Option("brake", "--reaction", help="a lost agent's arm: brake or float")
 _RATE = typer.Option(
@@ -286,9 +296,9 @@ def plant_server(
         typer.echo(f"listening on {ep}")
 
     res = serve(sc, settings, listen, ready=ready, echo=typer.echo)
-    import numpy as np
+    from .runlog import RunLog
 
-    np.savez(out_dir / "plant.npz", **res.data)
+    RunLog(res.data, res.meta).save(out_dir / "plant.npz")
     write_json_atomic(out_dir / "plant-server.json", {"meta": res.meta, "net": res.net})
     typer.echo(f"plant log: {out_dir / 'plant.npz'}")
 
@@ -802,6 +812,9 @@ def _discarded(n: int) -> None:
     )
 
 
+EXIT_CTRL_C = 130  # typer's code for a KeyboardInterrupt (128 + SIGINT)
+
+
 def main() -> None:
     """The command line, with its exit codes: 0 done, 2 bad input (the message names the field,
     its value and what is allowed), 3 a run diverged (``run``: not scored), 4 incomplete
@@ -811,6 +824,8 @@ def main() -> None:
     announce_compiles(lambda text: typer.secho(text, fg=typer.colors.CYAN, err=True))
     try:
         rc = app(standalone_mode=False)  # returns a command's typer.Exit code
+        if rc == EXIT_CTRL_C:  # (typer turns Ctrl-C into this code)
+            raise KeyboardInterrupt
         if isinstance(rc, int) and rc != 0:
             sys.exit(rc)
     except IncompleteError as exc:
@@ -831,6 +846,13 @@ def main() -> None:
         typer.secho(f"incomplete: {where}{exc.strerror or exc}", fg=typer.colors.RED, err=True)
         sys.exit(EXIT_INCOMPLETE)
     except typer.Exit as exc:
+        if exc.exit_code == EXIT_CTRL_C:  # (typer turns Ctrl-C into Exit(130))
+            typer.secho(
+                "interrupted: finished runs are kept; the same command resumes",
+                fg=typer.colors.RED,
+                err=True,
+            )
+            sys.exit(EXIT_INCOMPLETE)
         sys.exit(exc.exit_code)
     except ClickException as exc:  # usage errors: typer's own message, its exit code (2)
         exc.show()

@@ -97,6 +97,7 @@ class ArmAgent:
         shapes = log_shapes(self.controller)
         self.log = {k: np.full((periods, *shapes[k]), np.nan) for k in CONTROLLER_SERIES}
         self.log["tau_agent"] = np.full((periods, self.sl.stop - self.sl.start), np.nan)
+        self.log["t"] = np.full(periods, np.nan)  # the periods this agent updated
         self.limits = np.asarray(self.team.torque_limits[self.sl], float)
         self.last_tau: Array | None = None
         self.last_period = -1
@@ -122,7 +123,9 @@ class ArmAgent:
         k = own.period
         dt = self.dt * (k - self.last_period if self.last_period >= 0 else 1)
         cmd, q = controller_period(self.controller, s, t, dt)
-        log_controller_row(self.log, k, s, q, cmd, self.team.torque_limits, self.controller.integral_size)
+        log_controller_row(
+            self.log, k, s, q, cmd, self.team.torque_limits, self.controller.integral_size
+        )
         tau = np.clip(cmd.tau[self.sl], -self.limits, self.limits)
         if not np.array_equal(tau, cmd.tau[self.sl]):
             self.torque_limited += 1
@@ -135,6 +138,7 @@ class ArmAgent:
             tau = cut
         self.last_tau, self.last_period = tau, k
         self.log["tau_agent"][k] = tau
+        self.log["t"][k] = t
         return tau
 
     def _team_state(self, own: OwnMeasurement, peers: dict[int, PeerState]) -> TeamState:

@@ -119,7 +119,7 @@ def run_agents(
             raise _child_error("plant server", slog)
         info = json.loads((parts / "plant-server.json").read_text())
         lost = {int(x["arm"]) for x in info["meta"].get("agents_lost", [])}
-        for i, (name, p, log) in enumerate(procs[1:]):
+        for i, (name, p, _) in enumerate(procs[1:]):
             if i in lost and p.poll() is None:
                 p.kill()  # (a lost agent is out of the run, a frozen one too)
                 p.wait(timeout=10)
@@ -168,15 +168,17 @@ def merge(parts: Path, n: int) -> tuple[RunLog, dict[str, Any]]:
     the team law: each row from the first agent that computed it), and the network figures,
     with the spread between the agents' copies (zero when they stay equal)."""
     info = json.loads((parts / "plant-server.json").read_text())
-    with np.load(parts / "plant.npz") as z:
-        data = {k: z[k] for k in z.files}
+    data = dict(RunLog.load(parts / "plant.npz").data)  # (read through the log's guard)
     K = len(data["t"])
     copies: list[tuple[int, dict[str, Array], dict[str, Any]]] = []
     for i in range(n):
         f = parts / f"agent-{i}.npz"
         if f.is_file():
-            with np.load(f) as z:
-                copies.append((i, {k: z[k][:K] for k in z.files}, {}))
+            alog = RunLog.load(f)
+            missing = [k for k in CONTROLLER_SERIES if k not in alog.data]
+            if missing:
+                raise IncompleteError(f"{f}: an agent log without {missing}")
+            copies.append((i, {k: v[:K] for k, v in alog.data.items()}, alog.meta))
     spread: dict[str, float] = {}
     for key in CONTROLLER_SERIES:
         rows = None

@@ -3,7 +3,7 @@
 Handshake: HELLO (the run hash, the process id, a nonce) to the plant server, which answers
 START, or STOP with the reason it refuses the agent. Then, per period k: the driver's
 MEASUREMENT of k arrives; the agent publishes its ARM_STATE of k; once it has every live peer's
-ARM_STATE of k (lockstep), or at the period's end with the newest it has (realtime), it
+ARM_STATE of k (lockstep: a barrier per period), it
 updates and sends its COMMAND of k. A LOST from the plant stops the team: the agent hands its
 arm to its driver (sends nothing more). STOP ends the run; the agent writes its log.
 """
@@ -21,10 +21,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, CoopmanipError, DivergenceError
+from ..errors import ConfigError, DivergenceError
+from ..runlog import RunLog
 from .agent import ArmAgent, OwnMeasurement, PeerState
 from .messages import Kind, MessageError, decode, encode, hash_payload, run_id
-from .server import STOP_REASONS, STOP_DONE, STOP_TEAM, STOP_DIVERGED
+from .server import STOP_REASONS
 from .setup import AgentSettings, Layout, pre_start_size, run_hash
 from .transport import Bus
 
@@ -52,6 +53,10 @@ def run_agent(
     """Run arm ``arm``'s agent against the plant server at ``connect`` until the run ends."""
     agent = ArmAgent(arm)
     agent.configure(sc, settings)
+    # before connecting: a compile holds the GIL for seconds, in which zenoh's threads could
+    # not answer, and the router would end the session at its lease
+    expected = expected_layout(sc, agent)
+    agent.warm_up(expected)
     hexd = run_hash(sc, settings)
     rid = run_id(hexd)
     n = agent.team.n
@@ -70,7 +75,10 @@ def run_agent(
             inbox, rid, settings, agent,
             lambda: bus.put_global("hello", encode(Kind.HELLO, arm, -1, rid, hello)),
         )  # fmt: skip
-        agent.warm_up(layout)
+        if layout != expected:
+            raise ConfigError(
+                "plant", f"sensors {layout}", f"the scenario's sensors {expected} (another plant?)"
+            )
         agent.activate(layout, K)
         meta = _periods(agent, bus, inbox, rid, layout, settings, n, K)
         agent.deactivate()
@@ -78,9 +86,16 @@ def run_agent(
     finally:
         bus.close()
     meta.update(arm=arm, pid=os.getpid())
-    if log_path is not None:
-        np.savez(Path(log_path), **agent.log)
+    if log_path is not None:  # (atomically: a killed agent leaves no half-written log)
+        RunLog(agent.log, meta).save(Path(log_path))
     return AgentResult(agent.log, meta)
+
+
+def expected_layout(sc: Any, agent: ArmAgent) -> Layout:
+    """The sensors the scenario's plant has (the MuJoCo plant's joint torque sensors always,
+    its wrist sensors where the scenario fits them); the plant's START must agree."""
+    dofs = tuple(sl.stop - sl.start for sl in agent.team.arm_slices)
+    return Layout(dofs, True, bool(getattr(sc.plant, "wrist_force_torque", False)))
 
 
 HELLO_EVERY_S = 0.25  # an agent repeats its HELLO until answered (a fresh session may drop it)
@@ -104,21 +119,28 @@ def _wait_start(
             if time.monotonic() < deadline:
                 continue
             raise ConfigError(
-                "--connect", "", f"a plant server that starts the run within {settings.start_timeout_s:g} s"
+                "--connect",
+                "",
+                f"a plant server that starts the run within {settings.start_timeout_s:g} s",
             ) from None
-        try:
-            m = decode(raw, rid, pre_start_size)
+        try:  # (any run id: a refusal of another run's agent carries the plant's)
+            m = decode(raw, None, pre_start_size)
         except MessageError:
             continue
         if m.kind == Kind.STOP:
             code = int(m.payload[0])
-            raise AgentRefused("--arm", agent.arm, f"refused by the plant server: {STOP_REASONS.get(code, code)}")
+            raise AgentRefused(
+                "--arm", agent.arm, f"refused by the plant server: {STOP_REASONS.get(code, code)}"
+            )
         if m.kind == Kind.START and m.period == -2:
             accepted = True  # (the reply to this agent's HELLO)
             continue
         if m.kind == Kind.START and m.period == -1 and accepted:
             dofs = tuple(sl.stop - sl.start for sl in agent.team.arm_slices)
             return Layout(dofs, bool(m.payload[0]), bool(m.payload[1]))
+
+
+RESEND_S = 0.05  # a message not answered within this is sent again (receivers drop repeats)
 
 
 def _periods(
@@ -131,78 +153,74 @@ def _periods(
     n: int,
     K: int,
 ) -> dict[str, Any]:
+    """The lockstep periods (module docstring). Delivery is at least once: while an agent
+    waits for its peers it sends its ARM_STATE again every RESEND_S, and it answers a repeated
+    MEASUREMENT with its COMMAND again (a fresh zenoh session may drop the first samples on a
+    key before it has learnt who subscribes to it)."""
     arm = agent.arm
     dt = agent.dt
     own: dict[int, OwnMeasurement] = {}
     peers: dict[int, dict[int, PeerState]] = {}
-    newest_peer: dict[int, PeerState] = {}
     live = set(range(n))
     sent_bytes = 0
+    resent = 0
     refused: list[str] = []
     peer_latency: list[float] = []
     update_s: list[float] = []
-    peer_age: list[int] = []
     stop_code: int | None = None
     handed_over = False
     k = 0
-    realtime = settings.timing == "realtime"
+    last_state: bytes | None = None
+    last_command: bytes | None = None
     timeout = settings.lockstep_timeout_s * 3 + 1.0
     deadline = time.monotonic() + timeout
     while stop_code is None:
         try:
-            raw = _get(inbox, deadline)
+            raw = _get(inbox, min(deadline, time.monotonic() + RESEND_S))
         except queue.Empty:
-            if realtime and k in own and not handed_over:
-                raw = None  # the period's end: update with the newest peers
-            else:
-                raise ConfigError("--connect", "", f"a plant server that sends within {timeout:g} s") from None
-        if raw is not None:
-            try:
-                m = decode(raw, rid, layout.size)
-            except MessageError as exc:
-                refused.append(str(exc))
+            if time.monotonic() >= deadline:
+                raise ConfigError(
+                    "--connect", "", f"a plant server that sends within {timeout:g} s"
+                ) from None
+            if k in own and last_state is not None and not handed_over:
+                bus.put(f"state/{arm}", last_state)
+                resent += 1
+            continue
+        try:
+            m = decode(raw, rid, layout.size)
+        except MessageError as exc:
+            refused.append(str(exc))
+            continue
+        if m.kind == Kind.STOP:
+            stop_code = int(m.payload[0])
+            break
+        if m.kind == Kind.LOST:
+            live.discard(int(m.payload[0]))
+            handed_over = True  # the team stops: the drivers brake
+            continue
+        if m.kind == Kind.MEASUREMENT and m.arm == arm:
+            if m.period == k - 1 and last_command is not None:
+                bus.put("plant", last_command)  # (the plant did not get it: again)
+                resent += 1
                 continue
-            if m.kind == Kind.STOP:
-                stop_code = int(m.payload[0])
-                break
-            if m.kind == Kind.LOST:
-                live.discard(int(m.payload[0]))
-                handed_over = True  # the team stops: the drivers brake
+            if m.period != k or k in own:
                 continue
-            if m.kind == Kind.MEASUREMENT and m.arm == arm:
-                meas = OwnMeasurement(m.period, m.payload[: layout.arm_state(arm)], m.payload[layout.arm_state(arm):])
-                if realtime:
-                    own = {m.period: meas}  # only the newest counts
-                    k = m.period
-                    deadline = time.monotonic() + 0.8 * dt
-                else:
-                    own[m.period] = meas
-                if not handed_over:
-                    data = encode(Kind.ARM_STATE, arm, m.period, rid, agent.exchange(meas))
-                    bus.put(f"state/{arm}", data)
-                    sent_bytes += len(data)
-            elif m.kind == Kind.ARM_STATE and m.arm != arm:
-                ps = PeerState(m.arm, m.period, m.payload)
-                peers.setdefault(m.period, {})[m.arm] = ps
-                if m.arm not in newest_peer or newest_peer[m.arm].period < m.period:
-                    newest_peer[m.arm] = ps
+            d = layout.arm_state(arm)
+            own[k] = OwnMeasurement(k, m.payload[:d], m.payload[d:])
+            if not handed_over:
+                last_state = encode(Kind.ARM_STATE, arm, k, rid, agent.exchange(own[k]))
+                bus.put(f"state/{arm}", last_state)
+                sent_bytes += len(last_state)
+        elif m.kind == Kind.ARM_STATE and m.arm != arm and m.period >= k:
+            if m.arm not in peers.setdefault(m.period, {}):
+                peers[m.period][m.arm] = PeerState(m.arm, m.period, m.payload)
                 peer_latency.append(time.time() - m.sent_s)
         if handed_over or k not in own:
-            if not realtime:
-                deadline = time.monotonic() + timeout
+            deadline = time.monotonic() + timeout
             continue
         have = peers.get(k, {})
-        others = live - {arm}
-        if not realtime and not others <= set(have):
+        if not (live - {arm}) <= set(have):
             continue
-        if realtime:
-            if raw is not None and not others <= set(have):
-                continue  # wait for the peers until the period's end
-            have = {j: newest_peer[j] for j in others if j in newest_peer}
-            if set(have) != others:
-                own.pop(k)
-                continue  # a peer never heard from: no team state
-            peer_age.extend(k - have[j].period for j in others)
         t0 = time.perf_counter()
         try:
             tau = agent.update(k * dt, own[k], have)
@@ -212,13 +230,11 @@ def _periods(
             handed_over = True
             continue
         update_s.append(time.perf_counter() - t0)
-        data = encode(Kind.COMMAND, arm, k, rid, tau)
-        bus.put("plant", data)
-        sent_bytes += len(data)
+        last_command = encode(Kind.COMMAND, arm, k, rid, tau)
+        bus.put("plant", last_command)
+        sent_bytes += len(last_command)
         own.pop(k)
         peers.pop(k, None)
-        for old in [p for p in peers if p < k]:
-            peers.pop(old)
         k += 1
         deadline = time.monotonic() + timeout
     up = np.asarray(update_s) * 1e6
@@ -228,11 +244,13 @@ def _periods(
         "periods_updated": len(update_s),
         "sent_bytes": sent_bytes,
         "sent_bytes_per_period": sent_bytes / max(len(update_s), 1),
+        "resent_messages": resent,
         "update_p50_us": float(np.median(up)) if up.size else None,
         "update_p99_us": float(np.percentile(up, 99)) if up.size else None,
         "peer_latency_p50_us": float(np.median(peer_latency) * 1e6) if peer_latency else None,
-        "peer_latency_p99_us": float(np.percentile(peer_latency, 99) * 1e6) if peer_latency else None,
-        "peer_age_max_periods": int(max(peer_age)) if peer_age else 0,
+        "peer_latency_p99_us": (
+            float(np.percentile(peer_latency, 99) * 1e6) if peer_latency else None
+        ),
         "rate_limited_periods": agent.rate_limited,
         "torque_limited_periods": agent.torque_limited,
         "refused_messages": refused[:20],

@@ -32,6 +32,7 @@ from .messages import Kind, MessageError, decode, encode, payload_hash, run_id
 from .setup import REACTION_CODE, AgentSettings, Layout, pre_start_size, run_hash
 from .transport import Bus
 
+RESEND_S = 0.05  # a measurement not answered within this is sent again (at least once)
 TEAM_HOLD_S = 1.0  # how long the plant runs on with the team stopped before the run ends [s]
 
 #: the STOP payload's codes (an agent's exit reason)
@@ -269,8 +270,6 @@ def _periods(
     stopped_at: int | None = None
     injected: list[dict[str, Any]] = []
     killed_at: dict[int, float] = {}
-    realtime = settings.timing == "realtime"
-    wall0 = time.monotonic()
     k = 0
     stop_code = STOP_DONE
 
@@ -285,7 +284,10 @@ def _periods(
         live.discard(arm)
         if stopped_at is None:
             stopped_at = k
-            bus.put("team", encode(Kind.LOST, arm, k, rid, np.array([arm, REACTION_CODE[settings.reaction]])))
+            bus.put(
+                "team",
+                encode(Kind.LOST, arm, k, rid, np.array([arm, REACTION_CODE[settings.reaction]])),
+            )
             for j in list(live):
                 drivers[j].stop(k)
 
@@ -297,8 +299,6 @@ def _periods(
                 os.kill(pids[arm], sig)
                 killed_at[arm] = time.monotonic()
                 injected.append({"arm": arm, "t_s": t, "signal": signal.Signals(sig).name})
-            if k == 1:
-                wall0 = time.monotonic() - dt  # (realtime: the clock starts after period 0)
             if stopped_at is not None and k - stopped_at > int(round(TEAM_HOLD_S / dt)):
                 stop_code = STOP_TEAM
                 break
@@ -306,6 +306,7 @@ def _periods(
             track = np.concatenate([s.p_L, s.eta_L, s.v_L])
             sent_at = time.monotonic()
             waiting = set(live) if stopped_at is None else set()
+            measurements: dict[int, bytes] = {}
             for i in waiting:
                 sl = team.arm_slices[i]
                 parts = [s.q[sl], s.dq[sl]]
@@ -314,20 +315,26 @@ def _periods(
                 if layout.wrist:
                     parts.append(s.h_sensed[6 * i : 6 * i + 6])
                 parts.append(track)
-                bus.put(f"agent/{i}", encode(Kind.MEASUREMENT, i, k, rid, np.concatenate(parts)))
+                measurements[i] = encode(Kind.MEASUREMENT, i, k, rid, np.concatenate(parts))
+                bus.put(f"agent/{i}", measurements[i])
             got: dict[int, Array] = {}
             stated: set[int] = set()  # the agents whose ARM_STATE of k arrived
             # (period 0 waits as long as the start: the agents load their kernels first)
             wait_s = settings.start_timeout_s if k == 0 else settings.lockstep_timeout_s
-            deadline = wall0 + (k + 1) * dt if realtime and k > 0 else sent_at + wait_s
-            while waiting or realtime:
+            deadline = sent_at + wait_s
+            resend = sent_at + RESEND_S
+            while waiting:
                 try:
-                    item = _get(inbox, deadline)
+                    item = _get(inbox, min(deadline, resend))
                 except queue.Empty:
-                    if not realtime:
-                        # the silent one: no state of k either (the others wait for it)
-                        silent = sorted(waiting - stated) or sorted(waiting)
-                        lose(silent[0], k, f"silent for {wait_s:g} s")
+                    if time.monotonic() < deadline:  # (at least once: again, to the silent)
+                        for i in waiting:
+                            bus.put(f"agent/{i}", measurements[i])
+                        resend = time.monotonic() + RESEND_S
+                        continue
+                    # the silent one: no state of k either (the others wait for it)
+                    silent = sorted(waiting - stated) or sorted(waiting)
+                    lose(silent[0], k, f"silent for {wait_s:g} s")
                     break
                 if isinstance(item, tuple):
                     _, arm, alive = item
@@ -352,8 +359,7 @@ def _periods(
                     waiting.discard(m.arm)
                     net.latency_s.append(time.monotonic() - sent_at)
                 elif m.period < k:
-                    net.late[m.arm] = net.late.get(m.arm, 0) + 1
-                    got.setdefault(m.arm, m.payload)
+                    net.late[m.arm] = net.late.get(m.arm, 0) + 1  # (a repeat: dropped)
             tau = np.zeros(team.N)
             for dr in drivers:
                 if dr.arm not in got and dr.reacting is None:
@@ -388,7 +394,11 @@ def _periods(
         agents_lost=list(lost.values()),
         agents_injected=injected,
         drivers=[
-            {"arm": d.arm, "reaction": d.reacting, "at_s": None if d.reacted_at is None else d.reacted_at * dt}
+            {
+                "arm": d.arm,
+                "reaction": d.reacting,
+                "at_s": None if d.reacted_at is None else d.reacted_at * dt,
+            }
             for d in drivers
         ],
         agent_pids={str(a): p for a, p in pids.items()},

@@ -14,7 +14,7 @@ from ..errors import ConfigError
 from ..geometry import Array
 from .messages import Kind
 
-TIMINGS = ("lockstep", "realtime")
+TIMINGS = ("lockstep",)  # realtime (the plant on the wall clock) is not built yet
 REACTIONS = ("brake", "float")
 REACTION_CODE = {"brake": 1.0, "float": 2.0}
 
@@ -24,8 +24,8 @@ class AgentSettings:
     """The runtime's settings (the CLI's options of ``coopmanip agents``).
 
     Attributes:
-        timing: "lockstep" (the plant steps once every live agent's command of the period has
-            arrived) or "realtime" (the plant steps on the wall clock; a late command is late).
+        timing: "lockstep": the plant steps once every live agent's command of the period has
+            arrived (deterministic; "realtime", the plant on the wall clock, is not built).
         watchdog_s: how long a driver holds an arm's last command without a new one before it
             applies its reaction [s] (simulated time).
         reaction: what a driver does with an arm whose commands stopped: "brake" (its joints

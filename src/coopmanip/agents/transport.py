@@ -49,7 +49,9 @@ def check_listen(endpoint: str, field: str) -> None:
         try:
             s.bind((host, port))
         except OSError as exc:
-            raise ConfigError(field, endpoint, f"a free port on this host ({exc.strerror})") from None
+            raise ConfigError(
+                field, endpoint, f"a free port on this host ({exc.strerror})"
+            ) from None
 
 
 def session_config(mode: str, listen: str | None = None, connect: str | None = None) -> Any:

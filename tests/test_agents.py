@@ -1,0 +1,402 @@
+"""The team as agents (coopmanip.agents): the message guard, the partition without a plant
+(each agent's torques from its own arm and the others' messages equal the centralized command),
+and through the real command line, with the processes really separate and talking over zenoh on
+loopback: lockstep runs equal to the in-process Python loop, a killed and a frozen agent, no
+orphan process, and bad input refused with one line."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from coopmanip.agents.agent import ArmAgent, OwnMeasurement, PeerState
+from coopmanip.agents.messages import Kind, MessageError, decode, encode, run_id
+from coopmanip.agents.setup import AgentSettings, Layout
+from coopmanip.runlog import RunLog
+from coopmanip.scenario.schema import load_scenario
+from coopmanip.sim.build import build_controller_side, build_team
+from coopmanip.sim.runner import controller_period
+
+CLI = [sys.executable, "-m", "coopmanip.cli"]
+SHORT = ["--set", "disturbances=[]", "--set", "windows={}", "--set", "loop=python"]
+
+# -- the message guard -----------------------------------------------------------------
+
+
+def test_messages_round_trip_and_guard():
+    rid = run_id("ab" * 32)
+    lay = Layout((6, 7), True, False)
+    x = np.arange(lay.size(Kind.ARM_STATE, 1), dtype=float) * 0.1
+    raw = encode(Kind.ARM_STATE, 1, 42, rid, x)
+    m = decode(raw, rid, lay.size)
+    assert (m.kind, m.arm, m.period) == (Kind.ARM_STATE, 1, 42)
+    assert np.array_equal(m.payload, x)  # bit-exact
+    assert abs(m.sent_s - time.time()) < 60
+    bad = {
+        "magic": b"XXXX" + raw[4:],
+        "layout": raw[:4] + bytes([9]) + raw[5:],
+        "another run": raw[:24] + b"\0" * 8 + raw[32:],
+        "unknown message kind": raw[:5] + bytes([99]) + raw[6:],
+        "values": raw[:-8],
+        "header alone": raw[:10],
+    }
+    for _what, r in bad.items():
+        with pytest.raises(MessageError):
+            decode(r, rid, lay.size)
+    # an arm the team does not have: no payload fits
+    with pytest.raises(MessageError, match="layout has -1"):
+        decode(encode(Kind.COMMAND, 5, 0, rid, np.zeros(6)), rid, lay.size)
+
+
+# -- the partition, without a plant ------------------------------------------------------
+
+PARTITION_CASES = [
+    ("paper", ["controller.kind=framework", "controller.case=a"]),
+    ("paper", ["controller.kind=framework", "controller.case=b"]),
+    ("paper", ["controller.kind=rigid_chain"]),
+    ("paper", ["controller.kind=rigid_chain", "controller.allocation=sensed"]),
+    ("trio", ["controller.kind=rigid_chain", "controller.allocation=sensed"]),
+    ("paper", ["controller.kind=rigid_chain", "controller.allocation=observed"]),
+    ("paper", ["controller.kind=decentralized"]),
+    ("paper", ["controller.kind=traditional"]),
+    ("paper", ["controller.kind=pd"]),
+]
+
+
+@pytest.mark.parametrize("scene,sets", PARTITION_CASES, ids=lambda v: str(v))
+def test_agents_torques_equal_the_centralized_command(scene, sets):
+    """On random team states (three periods, so that the state of each law and of the
+    allocation is exercised), every agent's torques, from its own arm's measurement and the
+    others' ARM_STATE messages only, equal the centralized command's slice exactly."""
+    sc = load_scenario(scene, ["disturbances=[]", "windows={}", *sets])
+    team, ik = build_team(sc)
+    central = build_controller_side(sc, team, ik)
+    settings = AgentSettings(torque_rate_limit_nm_per_s=float("inf"))
+    lay = Layout(tuple(sl.stop - sl.start for sl in team.arm_slices), True, False)
+    agents = []
+    for i in range(team.n):
+        a = ArmAgent(i)
+        a.configure(sc, settings)
+        a.activate(lay, 3)
+        agents.append(a)
+    rng = np.random.default_rng(7)
+    from coopmanip.model.team import TeamState
+
+    x0 = np.concatenate([team.spec.load_position0_m, team.spec.load_rpy0_rad])
+    for k in range(3):
+        s = TeamState(
+            q=ik.q + 0.02 * rng.standard_normal(team.N), dq=0.1 * rng.standard_normal(team.N),
+            p_L=x0[:3] + 1e-3 * rng.standard_normal(3),
+            eta_L=x0[3:] + 1e-3 * rng.standard_normal(3),
+            v_L=0.01 * rng.standard_normal(6), tau_sensed=rng.standard_normal(team.N),
+        )  # fmt: skip
+        t = k * sc.control_period_s
+        cmd, _ = controller_period(central, s, t, sc.control_period_s)
+        tau_c = np.clip(cmd.tau, -team.torque_limits, team.torque_limits)
+        states = {}
+        for i, sl in enumerate(team.arm_slices):
+            states[i] = np.concatenate([s.q[sl], s.dq[sl], s.tau_sensed[sl]])
+        tracker = np.concatenate([s.p_L, s.eta_L, s.v_L])
+        for i, a in enumerate(agents):
+            own = OwnMeasurement(k, a.exchange(OwnMeasurement(k, states[i], tracker)), tracker)
+            peers = {j: PeerState(j, k, states[j]) for j in states if j != i}
+            tau = a.update(t, own, peers)
+            sl = team.arm_slices[i]
+            assert np.array_equal(tau, tau_c[sl]), (k, i, np.abs(tau - tau_c[sl]).max())
+
+
+def test_an_agent_reads_only_its_own_arm_and_messages():
+    """The agent's inputs are typed: its update takes its own measurement and PeerState
+    messages; a peer missing from the messages is an error, not a read of the plant."""
+    sc = load_scenario("paper", ["disturbances=[]", "windows={}"])
+    a = ArmAgent(0)
+    a.configure(sc, AgentSettings())
+    lay = Layout(tuple(sl.stop - sl.start for sl in a.team.arm_slices), True, False)
+    a.activate(lay, 1)
+    x = np.zeros(lay.arm_state(0))
+    with pytest.raises(KeyError):
+        a.update(0.0, OwnMeasurement(0, x, np.zeros(12)), {})
+    import inspect
+
+    params = list(inspect.signature(ArmAgent.update).parameters)
+    assert params == ["self", "t", "own", "peers"]
+
+
+def test_agent_torque_rate_limit_is_applied_before_sending():
+    sc = load_scenario("paper", ["disturbances=[]", "windows={}"])
+    team, ik = build_team(sc)
+    a = ArmAgent(0)
+    a.configure(sc, AgentSettings(torque_rate_limit_nm_per_s=100.0))
+    lay = Layout(tuple(sl.stop - sl.start for sl in team.arm_slices), True, False)
+    a.activate(lay, 2)
+    x0 = np.concatenate([team.spec.load_position0_m, team.spec.load_rpy0_rad])
+    tr = np.concatenate([x0, np.zeros(6)])
+    st = {
+        i: np.concatenate([ik.q[sl], np.zeros(2 * (sl.stop - sl.start))])
+        for i, sl in enumerate(team.arm_slices)
+    }
+    tau0 = a.update(0.0, OwnMeasurement(0, st[0], tr), {1: PeerState(1, 0, st[1])})
+    st[0] = st[0].copy()
+    st[0][:6] += 0.05  # a jump of the state: the law's torque jumps by more than 0.1 N m
+    tau1 = a.update(0.001, OwnMeasurement(1, st[0], tr), {1: PeerState(1, 1, st[1])})
+    assert np.abs(tau1 - tau0).max() <= 100.0 * 0.001 + 1e-12
+    assert a.rate_limited == 1
+
+
+# -- end to end: real processes over zenoh ------------------------------------------------
+
+
+def _cli(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [*CLI, *args], capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL
+    )
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie is dead
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+LOCKSTEP_CASES = [
+    ("paper", ["--set", "controller.kind=framework"]),
+    ("paper", ["--set", "controller.kind=rigid_chain", "--set", "controller.allocation=sensed"]),
+    ("trio", ["--set", "controller.kind=rigid_chain", "--set", "controller.allocation=sensed"]),
+]
+
+
+@pytest.mark.parametrize(
+    "scene,sets", LOCKSTEP_CASES, ids=["paper-case-a", "paper-rc-sensed", "trio-rc-sensed"]
+)
+def test_lockstep_agents_equal_the_in_process_loop(tmp_path, scene, sets):
+    """Lockstep, exact arms, the plant's load measurement: every logged series of the agents
+    run equals the in-process Python loop's to 1e-9 (relative to the series' size); the
+    processes are distinct and the copies of the team law stay equal."""
+    common = [*SHORT, "--set", "duration_s=0.25", *sets]
+    r = _cli("run", scene, "--out", str(tmp_path / "in"), *common)
+    assert r.returncode == 0, r.stderr
+    r = _cli("agents", scene, "--out", str(tmp_path / "ag"), *common, "--torque-rate-limit", "inf")
+    assert r.returncode == 0, r.stdout + r.stderr
+    a, b = RunLog.load(tmp_path / "in" / "log.npz"), RunLog.load(tmp_path / "ag" / "log.npz")
+    assert set(a.data) == set(b.data)
+    for key in a.data:
+        x, y = a[key], b[key]
+        assert x.shape == y.shape, key
+        assert np.array_equal(np.isfinite(x), np.isfinite(y)), key
+        m = np.isfinite(x)
+        scale = max(float(np.abs(x[m]).max()) if m.any() else 0.0, 1e-300)
+        assert float(np.abs(x[m] - y[m]).max() if m.any() else 0.0) <= 1e-9 * scale, key
+    met = json.loads((tmp_path / "ag" / "metrics.json").read_text())
+    ag = met["agents"]
+    pids = {int(p) for p in b.meta["agent_pids"].values()}
+    assert len(pids) == len(ag["agents"]) and b.meta["server_pid"] not in pids
+    assert os.getpid() not in pids
+    assert ag["replica_spread_max"] == 0.0
+    assert all(x["sent_bytes_per_period"] > 0 for x in ag["agents"])
+    assert ag["network"]["missed_periods"] == {}
+    assert not any(_alive(p) for p in pids | {b.meta["server_pid"]})
+
+
+def test_a_killed_agent_stops_the_team_and_the_drivers_hold(tmp_path):
+    r = _cli(
+        "agents", "paper", "--out", str(tmp_path), *SHORT, "--set", "duration_s=1.0",
+        "--set", "controller.kind=rigid_chain", "--kill-agent", "1@0.3",
+    )  # fmt: skip
+    assert r.returncode == 5, r.stdout + r.stderr
+    assert "team stopped at t = 0.300 s: agent 1 lost" in r.stdout
+    met = json.loads((tmp_path / "metrics.json").read_text())
+    assert met["team_stopped"]["arm"] == 1 and met["windows"] == {}
+    lost = met["agents"]["lost"]
+    assert [x["arm"] for x in lost] == [1]
+    assert lost[0]["detected_after_wall_s"] < 2.0
+    drivers = {d["arm"]: d for d in met["agents"]["drivers"]}
+    # the lost arm's driver holds its last command for the watchdog, then brakes
+    assert drivers[1]["reaction"] == "brake" and drivers[1]["at_s"] == pytest.approx(0.32)
+    assert drivers[0]["reaction"] == "brake" and drivers[0]["at_s"] == pytest.approx(0.3)
+    log = RunLog.load(tmp_path / "log.npz")
+    t, dq = log["t"], log["dq"]
+    assert np.abs(dq[t > t[-1] - 0.1]).max() < 1e-3  # at rest, held
+    assert not any(_alive(int(p)) for p in log.meta["agent_pids"].values())
+
+
+def test_a_frozen_agent_is_found_silent(tmp_path):
+    r = _cli(
+        "agents", "paper", "--out", str(tmp_path), *SHORT, "--set", "duration_s=0.8",
+        "--stop-agent", "0@0.2", "--lockstep-timeout-s", "0.5", "--reaction", "float",
+    )  # fmt: skip
+    assert r.returncode == 5, r.stdout + r.stderr
+    met = json.loads((tmp_path / "metrics.json").read_text())
+    lost = met["agents"]["lost"]
+    assert [x["arm"] for x in lost] == [0] and "silent" in lost[0]["why"]
+    drivers = {d["arm"]: d for d in met["agents"]["drivers"]}
+    assert drivers[0]["reaction"] == "float" and drivers[1]["reaction"] == "brake"
+    log = RunLog.load(tmp_path / "log.npz")
+    assert not any(_alive(int(p)) for p in log.meta["agent_pids"].values())
+
+
+def _children(pid: int) -> list[int]:
+    out = subprocess.run(["ps", "-o", "pid=", "--ppid", str(pid)], capture_output=True, text=True)
+    return [int(x) for x in out.stdout.split()]
+
+
+def test_no_orphan_when_the_parent_is_killed(tmp_path):
+    p = subprocess.Popen(
+        [*CLI, "agents", "paper", "--out", str(tmp_path), *SHORT, "--set", "duration_s=5"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        kids: list[int] = []
+        while time.monotonic() < deadline and len(kids) < 3:
+            time.sleep(0.2)
+            kids = _children(p.pid)
+        assert len(kids) == 3, kids  # the plant server and two agents
+        p.send_signal(signal.SIGKILL)
+        p.wait(timeout=10)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and any(_alive(k) for k in kids):
+            time.sleep(0.1)
+        assert not any(_alive(k) for k in kids)
+    finally:
+        if p.poll() is None:
+            p.kill()
+
+
+def test_ctrl_c_stops_every_process(tmp_path):
+    p = subprocess.Popen(
+        [*CLI, "agents", "paper", "--out", str(tmp_path), *SHORT, "--set", "duration_s=5"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        kids: list[int] = []
+        while time.monotonic() < deadline and len(kids) < 3:
+            time.sleep(0.2)
+            kids = _children(p.pid)
+        assert len(kids) == 3
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=30)
+        assert p.returncode == 4 and "interrupted" in err and "Traceback" not in err
+        time.sleep(0.5)
+        assert not any(_alive(k) for k in kids)
+    finally:
+        if p.poll() is None:
+            p.kill()
+
+
+# -- bad input ---------------------------------------------------------------------------
+
+
+def _one_line_error(r: subprocess.CompletedProcess, *words: str) -> None:
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr
+    for w in words:
+        assert w in r.stderr, r.stderr
+
+
+def test_plant_server_port_in_use(tmp_path):
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        r = _cli(
+            "plant-server",
+            "paper",
+            "--listen",
+            f"tcp/127.0.0.1:{port}",
+            "--out",
+            str(tmp_path),
+            timeout=60,
+        )
+    _one_line_error(r, "--listen", "a free port")
+
+
+def test_agent_bad_arm_endpoint_and_unreachable():
+    _one_line_error(
+        _cli("agent", "paper", "--arm", "2", "--connect", "tcp/127.0.0.1:9", timeout=60),
+        "--arm",
+        "0..1",
+    )
+    _one_line_error(
+        _cli("agent", "paper", "--arm", "0", "--connect", "udp:nothing", timeout=60), "--connect"
+    )
+    _one_line_error(
+        _cli("agent", "paper", "--arm", "0", "--connect", "tcp/127.0.0.1:9", timeout=120),
+        "--connect",
+    )
+
+
+def test_agents_bad_options():
+    _one_line_error(_cli("agents", "paper", "--timing", "fast", timeout=60), "--timing")
+    _one_line_error(
+        _cli("agents", "paper", "--kill-agent", "7@1", timeout=60), "--kill-agent", "0..1"
+    )
+    _one_line_error(
+        _cli("agents", "paper", "--kill-agent", "1", timeout=60), "--kill-agent", "ARM@T"
+    )
+    _one_line_error(_cli("agents", "paper", "--plant", "ideal", timeout=60), "plant.kind")
+
+
+def test_the_plant_refuses_a_second_agent_and_another_model(tmp_path):
+    """Two agents for one arm, and an agent whose model or settings differ (the run hash of
+    its HELLO): each refused with its reason; the run goes on with the right agents."""
+    port = socket.socket()
+    port.bind(("127.0.0.1", 0))
+    ep = f"tcp/127.0.0.1:{port.getsockname()[1]}"
+    port.close()
+    common = [*SHORT, "--set", "duration_s=0.1"]
+    server = subprocess.Popen(
+        [*CLI, "plant-server", "paper", "--listen", ep, "--out", str(tmp_path), *common,
+         "--start-timeout-s", "120"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
+    )  # fmt: skip
+    procs = []
+    try:
+        deadline = time.monotonic() + 120
+        while not (tmp_path / "ready").is_file() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        first = subprocess.Popen(
+            [*CLI, "agent", "paper", "--arm", "0", "--connect", ep, *common],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        procs.append(first)
+        time.sleep(3.0)  # (its HELLO first)
+        second = _cli("agent", "paper", "--arm", "0", "--connect", ep, *common, timeout=120)
+        _one_line_error(second, "another agent already drives this arm")
+        other = _cli(
+            "agent",
+            "paper",
+            "--arm",
+            "1",
+            "--connect",
+            ep,
+            *SHORT,
+            "--set",
+            "duration_s=0.2",
+            timeout=120,
+        )
+        _one_line_error(other, "another model, reference or settings")
+        good = _cli("agent", "paper", "--arm", "1", "--connect", ep, *common, timeout=120)
+        assert good.returncode == 0, good.stderr
+        assert first.wait(timeout=60) == 0
+        assert server.wait(timeout=60) == 0
+    finally:
+        for p in [server, *procs]:
+            if p.poll() is None:
+                p.kill()
