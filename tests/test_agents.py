@@ -209,6 +209,36 @@ def test_lockstep_agents_equal_the_in_process_loop(tmp_path, scene, sets):
     assert all(x["sent_bytes_per_period"] > 0 for x in ag["agents"])
     assert ag["network"]["missed_periods"] == {}
     assert not any(_alive(p) for p in pids | {b.meta["server_pid"]})
+    # the MCAP log: every period on every topic, JSON that parses
+    from mcap.reader import make_reader
+
+    counts: dict[str, int] = {}
+    with open(tmp_path / "ag" / "agents.mcap", "rb") as f:
+        for _, ch, msg in make_reader(f).iter_messages():
+            counts[ch.topic] = counts.get(ch.topic, 0) + 1
+            json.loads(msg.data)
+    K = len(b["t"])
+    n = len(ag["agents"])
+    assert counts["/load/pose"] == K and counts["/team/estimate"] == K
+    assert all(counts[f"/arm{i}/joints"] == K == counts[f"/arm{i}/command"] for i in range(n))
+
+
+def test_mcap_pose_quaternion_is_the_attitude():
+    from coopmanip.agents.mcap_log import quaternion_xyzw
+    from coopmanip.geometry import rpy_to_matrix
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        rpy = rng.uniform(-1.2, 1.2, 3)
+        x, y, z, w = quaternion_xyzw(rpy)
+        R = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+            ]
+        )
+        assert np.abs(R - rpy_to_matrix(rpy)).max() < 1e-12
 
 
 def test_a_killed_agent_stops_the_team_and_the_drivers_hold(tmp_path):

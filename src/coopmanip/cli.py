@@ -154,25 +154,17 @@ def _scenario_overrides(
     return overrides
 
 
-def _agent_settings(
-    timing: str,
-    watchdog_s: float,
-    reaction: str,
-    rate: float,
-    lockstep_timeout_s: float,
-    start_timeout_s: float,
-    kill: list[str],
-    stop: list[str],
-) -> Any:
+def _agent_settings(kill: list[str], stop: list[str], **opts: Any) -> Any:
+    """The runtime's settings from the commands' options (their names are the fields')."""
     from .agents.setup import AgentSettings, parse_arm_at
 
+    rate = opts.pop("torque_rate_limit")
     return AgentSettings(
-        timing=timing, watchdog_s=watchdog_s, reaction=reaction,
-        torque_rate_limit_nm_per_s=rate, lockstep_timeout_s=lockstep_timeout_s,
-        start_timeout_s=start_timeout_s,
+        torque_rate_limit_nm_per_s=rate,
         kill_agent=tuple(parse_arm_at(x, "--kill-agent") for x in kill),
         stop_agent=tuple(parse_arm_at(x, "--stop-agent") for x in stop),
-    )  # fmt: skip
+        **opts,
+    )
 
 
 _TIMING = typer.Option("lockstep", "--timing", help="lockstep: a barrier per period")
@@ -182,11 +174,14 @@ _RATE = typer.Option(
     1000.0, "--torque-rate-limit", help="an agent's torque-rate limit [N m/s] (inf: none)"
 )
 _LOCKSTEP_TIMEOUT = typer.Option(
-    5.0, "--lockstep-timeout-s", help="lockstep: wall time before a silent agent is lost [s]"
+    60.0, "--lockstep-timeout-s", help="lockstep: wall time before a silent agent is lost [s]"
 )
 _START_TIMEOUT = typer.Option(
     300.0, "--start-timeout-s", help="wall time for every process to connect [s]"
 )
+_DELAY = typer.Option(0, "--delay-periods", help="the exchanged data is this many periods old")
+_LOSS = typer.Option(0.0, "--loss", help="probability that a message is lost (seeded)")
+_LOSS_SEED = typer.Option(0, "--loss-seed", help="the seed of the losses")
 
 
 @app.command()
@@ -204,6 +199,9 @@ def agents(
     torque_rate_limit: float = _RATE,
     lockstep_timeout_s: float = _LOCKSTEP_TIMEOUT,
     start_timeout_s: float = _START_TIMEOUT,
+    delay_periods: int = _DELAY,
+    loss: float = _LOSS,
+    loss_seed: int = _LOSS_SEED,
     kill_agent: list[str] = typer.Option([], "--kill-agent", help="ARM@T: SIGKILL at T [s]"),
     stop_agent: list[str] = typer.Option([], "--stop-agent", help="ARM@T: SIGSTOP at T [s]"),
 ) -> None:
@@ -216,8 +214,10 @@ def agents(
 
     sc = load_scenario(scenario, _scenario_overrides(set_, case, adaptive, plant, gains, scenario))
     settings = _agent_settings(
-        timing, watchdog_s, reaction, torque_rate_limit, lockstep_timeout_s, start_timeout_s,
-        kill_agent, stop_agent,
+        kill_agent, stop_agent, timing=timing, watchdog_s=watchdog_s, reaction=reaction,
+        torque_rate_limit=torque_rate_limit, lockstep_timeout_s=lockstep_timeout_s,
+        start_timeout_s=start_timeout_s, delay_periods=delay_periods, loss=loss,
+        loss_seed=loss_seed,
     )  # fmt: skip
     settings.check(len(sc.team.arms), sc.duration_s)
     if sc.plant.kind != "mujoco":
@@ -273,6 +273,9 @@ def plant_server(
     torque_rate_limit: float = _RATE,
     lockstep_timeout_s: float = _LOCKSTEP_TIMEOUT,
     start_timeout_s: float = _START_TIMEOUT,
+    delay_periods: int = _DELAY,
+    loss: float = _LOSS,
+    loss_seed: int = _LOSS_SEED,
     kill_agent: list[str] = typer.Option([], "--kill-agent", help="ARM@T: SIGKILL at T [s]"),
     stop_agent: list[str] = typer.Option([], "--stop-agent", help="ARM@T: SIGSTOP at T [s]"),
 ) -> None:
@@ -284,8 +287,10 @@ def plant_server(
 
     sc = load_scenario(scenario, list(set_))
     settings = _agent_settings(
-        timing, watchdog_s, reaction, torque_rate_limit, lockstep_timeout_s, start_timeout_s,
-        kill_agent, stop_agent,
+        kill_agent, stop_agent, timing=timing, watchdog_s=watchdog_s, reaction=reaction,
+        torque_rate_limit=torque_rate_limit, lockstep_timeout_s=lockstep_timeout_s,
+        start_timeout_s=start_timeout_s, delay_periods=delay_periods, loss=loss,
+        loss_seed=loss_seed,
     )  # fmt: skip
     settings.check(len(sc.team.arms), sc.duration_s)
     check_listen(listen, "--listen")
@@ -316,6 +321,9 @@ def agent(
     torque_rate_limit: float = _RATE,
     lockstep_timeout_s: float = _LOCKSTEP_TIMEOUT,
     start_timeout_s: float = _START_TIMEOUT,
+    delay_periods: int = _DELAY,
+    loss: float = _LOSS,
+    loss_seed: int = _LOSS_SEED,
 ) -> None:
     """One arm's agent: connects to a plant server and drives arm ARM until the run ends."""
     from .agents.runtime import run_agent
@@ -325,8 +333,10 @@ def agent(
 
     sc = load_scenario(scenario, list(set_))
     settings = _agent_settings(
-        timing, watchdog_s, reaction, torque_rate_limit, lockstep_timeout_s, start_timeout_s,
-        [], [],
+        [], [], timing=timing, watchdog_s=watchdog_s, reaction=reaction,
+        torque_rate_limit=torque_rate_limit, lockstep_timeout_s=lockstep_timeout_s,
+        start_timeout_s=start_timeout_s, delay_periods=delay_periods, loss=loss,
+        loss_seed=loss_seed,
     )  # fmt: skip
     settings.check(len(sc.team.arms), sc.duration_s)
     if not 0 <= arm < len(sc.team.arms):

@@ -98,6 +98,7 @@ class ArmAgent:
         self.log = {k: np.full((periods, *shapes[k]), np.nan) for k in CONTROLLER_SERIES}
         self.log["tau_agent"] = np.full((periods, self.sl.stop - self.sl.start), np.nan)
         self.log["t"] = np.full(periods, np.nan)  # the periods this agent updated
+        self.log["tau_team"] = np.full((periods, self.team.N), np.nan)  # its copy's command
         self.limits = np.asarray(self.team.torque_limits[self.sl], float)
         self.last_tau: Array | None = None
         self.last_period = -1
@@ -126,6 +127,7 @@ class ArmAgent:
         log_controller_row(
             self.log, k, s, q, cmd, self.team.torque_limits, self.controller.integral_size
         )
+        self.log["tau_team"][k] = cmd.tau
         tau = np.clip(cmd.tau[self.sl], -self.limits, self.limits)
         if not np.array_equal(tau, cmd.tau[self.sl]):
             self.torque_limited += 1

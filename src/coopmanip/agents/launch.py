@@ -32,6 +32,7 @@ from .setup import AgentSettings
 from .transport import free_endpoint
 
 PARTS = "agents"  # the folder under --out with the processes' own files
+MCAP_NAME = "agents.mcap"  # the run for Foxglove (coopmanip.agents.mcap_log)
 PR_SET_PDEATHSIG = 1
 
 
@@ -46,7 +47,8 @@ def settings_options(s: AgentSettings) -> list[str]:
         "--timing", s.timing, "--watchdog-s", repr(s.watchdog_s), "--reaction", s.reaction,
         "--torque-rate-limit", repr(s.torque_rate_limit_nm_per_s),
         "--lockstep-timeout-s", repr(s.lockstep_timeout_s),
-        "--start-timeout-s", repr(s.start_timeout_s),
+        "--start-timeout-s", repr(s.start_timeout_s), "--delay-periods", str(s.delay_periods),
+        "--loss", repr(s.loss), "--loss-seed", str(s.loss_seed),
     ]  # fmt: skip
     return out
 
@@ -134,7 +136,7 @@ def run_agents(
                 p.kill()
                 p.wait(timeout=10)
     wall = time.perf_counter() - t0
-    log, figures = merge(parts, n)
+    log, figures, latency = merge(parts, n, b.team)
     failed = [
         (name, p.returncode)
         for name, p, _ in procs[1:]
@@ -143,6 +145,11 @@ def run_agents(
     if failed:
         name = failed[0][0]
         raise _child_error(name, parts / f"agent-{name.split()[-1]}.log")
+    from .mcap_log import write_mcap
+    from .messages import HEADER_SIZE
+
+    starts = [sl.start for sl in b.team.arm_slices]
+    figures["mcap"] = str(write_mcap(out_dir / MCAP_NAME, log.data, starts, latency, HEADER_SIZE))
     return finish_run(log, b, sc, out_dir, wall, True, extra={"agents": figures})
 
 
@@ -163,12 +170,14 @@ def _wait_ready(flag: Path, server: subprocess.Popen, log: Path, timeout: float)
         time.sleep(0.05)
 
 
-def merge(parts: Path, n: int) -> tuple[RunLog, dict[str, Any]]:
+def merge(parts: Path, n: int, team: Any) -> tuple[RunLog, dict[str, Any], Array | None]:
     """The run's log from the plant server's (plant side) and the agents' (each agent's copy of
     the team law: each row from the first agent that computed it), and the network figures,
-    with the spread between the agents' copies (zero when they stay equal)."""
+    with the spread between the agents' copies (zero when they stay equal) and the net wrench
+    their inconsistency leaks onto the load (:func:`leaked_wrench`)."""
     info = json.loads((parts / "plant-server.json").read_text())
     data = dict(RunLog.load(parts / "plant.npz").data)  # (read through the log's guard)
+    latency = data.pop("cmd_latency_s", None)
     K = len(data["t"])
     copies: list[tuple[int, dict[str, Array], dict[str, Any]]] = []
     for i in range(n):
@@ -195,6 +204,7 @@ def merge(parts: Path, n: int) -> tuple[RunLog, dict[str, Any]]:
             both = np.isfinite(c[key]) & np.isfinite(copies[0][1][key])
             d = np.abs(c[key] - copies[0][1][key])[both]
             spread[key] = max(spread.get(key, 0.0), float(d.max()) if d.size else 0.0)
+    leak = leaked_wrench(data, copies, team) if figures_spread(spread) else np.zeros((0, 6))
     agents = []
     for i in range(n):
         f = parts / f"agent-{i}.json"
@@ -210,5 +220,42 @@ def merge(parts: Path, n: int) -> tuple[RunLog, dict[str, Any]]:
         "injected": info["meta"].get("agents_injected", []),
         "drivers": info["meta"].get("drivers", []),
         "exchange": "arm_state",
+        "leaked_force_peak_n": float(np.abs(leak[:, :3]).max()) if leak.size else 0.0,
+        "leaked_moment_peak_nm": float(np.abs(leak[:, 3:]).max()) if leak.size else 0.0,
+        "leaked_force_rms_n": float(np.sqrt(np.mean(leak[:, :3] ** 2))) if leak.size else 0.0,
     }
-    return RunLog(data, info["meta"]), figures
+    return RunLog(data, info["meta"]), figures, latency
+
+
+def figures_spread(spread: dict[str, float]) -> bool:
+    return any(v > 0 for v in spread.values())
+
+
+def leaked_wrench(
+    data: dict[str, Array], copies: list[tuple[int, dict[str, Array], dict[str, Any]]], team: Any
+) -> Array:
+    """Per row, the net wrench on the load [force; moment] (K, 6) that the agents' copies'
+    disagreement puts there: sum_i G_i J_i^-T (tau_i of agent i's copy - tau_i of the first
+    agent's copy), at the logged state (J_i^T's pseudo-inverse for a redundant arm). Zero while
+    every agent solves on the same data (SPEC 16)."""
+    from ..model.team import TeamState
+
+    ref = copies[0][1]["tau_team"]
+    K = len(data["t"])
+    out = np.zeros((K, 6))
+    for k in range(K):
+        d = np.zeros(team.N)
+        for i, c, _ in copies:
+            sl = team.arm_slices[i]
+            d[sl] = c["tau_team"][k, sl] - ref[k, sl]
+        if not np.isfinite(d).all() or not d.any():
+            continue
+        x = data["x_L"][k]
+        s = TeamState(q=data["q"][k], dq=data["dq"][k], p_L=x[:3], eta_L=x[3:], v_L=np.zeros(6))
+        q = team.update(s)
+        h = np.zeros(6 * team.n)
+        for i, sl in enumerate(team.arm_slices):
+            Ji = q.J[6 * i : 6 * i + 6, sl]
+            h[6 * i : 6 * i + 6] = np.linalg.pinv(Ji.T) @ d[sl]
+        out[k] = q.G @ h
+    return out

@@ -10,6 +10,7 @@ arm to its driver (sends nothing more). STOP ends the run; the agent writes its 
 
 from __future__ import annotations
 
+import math
 import os
 import queue
 import secrets
@@ -26,7 +27,7 @@ from ..runlog import RunLog
 from .agent import ArmAgent, OwnMeasurement, PeerState
 from .messages import Kind, MessageError, decode, encode, hash_payload, run_id
 from .server import STOP_REASONS
-from .setup import AgentSettings, Layout, pre_start_size, run_hash
+from .setup import AgentSettings, Layout, lost_message, pre_start_size, run_hash
 from .transport import Bus
 
 
@@ -141,6 +142,8 @@ def _wait_start(
 
 
 RESEND_S = 0.05  # a message not answered within this is sent again (receivers drop repeats)
+RT_PEER_WAIT = 0.5  # realtime: how long after its measurement an agent waits for its peers
+# before it updates with the newest states it has [control periods]
 
 
 def _periods(
@@ -160,7 +163,7 @@ def _periods(
     arm = agent.arm
     dt = agent.dt
     own: dict[int, OwnMeasurement] = {}
-    peers: dict[int, dict[int, PeerState]] = {}
+    peers: dict[int, dict[int, PeerState | None]] = {}  # period -> sender -> state (None: lost)
     live = set(range(n))
     sent_bytes = 0
     resent = 0
@@ -170,35 +173,65 @@ def _periods(
     stop_code: int | None = None
     handed_over = False
     k = 0
+    D = settings.delay_periods
+    newest: dict[int, PeerState] = {}  # each peer's newest state used
+    ages: list[int] = []  # the age of each peer state used [periods]
+    dropped = 0
     last_state: bytes | None = None
     last_command: bytes | None = None
     timeout = settings.lockstep_timeout_s * 3 + 1.0
     deadline = time.monotonic() + timeout
+    realtime = settings.timing == "realtime"
+    compute_by = math.inf  # realtime: when this period's update goes with the newest peers
+    skipped = 0  # realtime: measurements replaced by a newer one before this agent used them
     while stop_code is None:
+        wake = min(deadline, time.monotonic() + RESEND_S)
+        if realtime and k in own:
+            wake = min(deadline, compute_by)
         try:
-            raw = _get(inbox, min(deadline, time.monotonic() + RESEND_S))
+            raw = _get(inbox, wake)
         except queue.Empty:
             if time.monotonic() >= deadline:
                 raise ConfigError(
                     "--connect", "", f"a plant server that sends within {timeout:g} s"
                 ) from None
-            if k in own and last_state is not None and not handed_over:
-                bus.put(f"state/{arm}", last_state)
-                resent += 1
-            continue
-        try:
-            m = decode(raw, rid, layout.size)
-        except MessageError as exc:
-            refused.append(str(exc))
-            continue
-        if m.kind == Kind.STOP:
+            if realtime:
+                raw = None  # (the period's moment to update has come)
+            else:
+                if k in own and last_state is not None and not handed_over:
+                    bus.put(f"state/{arm}", last_state)
+                    resent += 1
+                continue
+        m = None
+        if raw is not None:
+            try:
+                m = decode(raw, rid, layout.size)
+            except MessageError as exc:
+                refused.append(str(exc))
+                continue
+        if m is None:
+            pass
+        elif m.kind == Kind.STOP:
             stop_code = int(m.payload[0])
             break
-        if m.kind == Kind.LOST:
+        elif m.kind == Kind.LOST:
             live.discard(int(m.payload[0]))
             handed_over = True  # the team stops: the drivers brake
             continue
-        if m.kind == Kind.MEASUREMENT and m.arm == arm:
+        elif m.kind == Kind.MEASUREMENT and m.arm == arm and realtime:
+            if m.period < k or m.period in own:
+                continue  # (older than the one in hand: late)
+            skipped += len(own)
+            own.clear()  # only the newest measurement counts
+            k = m.period
+            d = layout.arm_state(arm)
+            own[k] = OwnMeasurement(k, m.payload[:d], m.payload[d:])
+            compute_by = time.monotonic() + RT_PEER_WAIT * dt
+            if not handed_over:
+                last_state = encode(Kind.ARM_STATE, arm, k, rid, agent.exchange(own[k]))
+                bus.put(f"state/{arm}", last_state)
+                sent_bytes += len(last_state)
+        elif m.kind == Kind.MEASUREMENT and m.arm == arm:
             if m.period == k - 1 and last_command is not None:
                 bus.put("plant", last_command)  # (the plant did not get it: again)
                 resent += 1
@@ -211,15 +244,38 @@ def _periods(
                 last_state = encode(Kind.ARM_STATE, arm, k, rid, agent.exchange(own[k]))
                 bus.put(f"state/{arm}", last_state)
                 sent_bytes += len(last_state)
-        elif m.kind == Kind.ARM_STATE and m.arm != arm and m.period >= k:
+        elif m.kind == Kind.ARM_STATE and m.arm != arm and m.period >= k - D:
             if m.arm not in peers.setdefault(m.period, {}):
-                peers[m.period][m.arm] = PeerState(m.arm, m.period, m.payload)
-                peer_latency.append(time.time() - m.sent_s)
+                if lost_message(settings, arm, m.arm, m.period):
+                    peers[m.period][m.arm] = None  # (lost: known here, the draw is ours)
+                    dropped += 1
+                else:
+                    peers[m.period][m.arm] = PeerState(m.arm, m.period, m.payload)
+                    peer_latency.append(time.time() - m.sent_s)
         if handed_over or k not in own:
             deadline = time.monotonic() + timeout
             continue
-        have = peers.get(k, {})
-        if not (live - {arm}) <= set(have):
+        target = max(k - D, 0)  # the period of the exchanged data this period uses
+        complete = (live - {arm}) <= set(peers.get(target, {}))
+        if not complete and not (realtime and time.monotonic() >= compute_by):
+            continue
+        have: dict[int, PeerState] = {}
+        for j in live - {arm}:
+            if complete:
+                ps = peers[target][j]
+            else:  # realtime, late peers: the newest state of each up to the target period
+                seen = [p for p in peers if p <= target and peers[p].get(j) is not None]
+                ps = peers[max(seen)][j] if seen else None
+            if ps is None:
+                ps = newest.get(j)  # the sender's newest older state (lost: age + 1)
+            else:
+                newest[j] = ps
+            if ps is None:
+                break  # (realtime: nothing of this peer yet; wait for it)
+            have[j] = ps
+            ages.append(k - ps.period)
+        if len(have) < len(live - {arm}):
+            compute_by = time.monotonic() + RT_PEER_WAIT * dt
             continue
         t0 = time.perf_counter()
         try:
@@ -234,8 +290,10 @@ def _periods(
         bus.put("plant", last_command)
         sent_bytes += len(last_command)
         own.pop(k)
-        peers.pop(k, None)
+        for old in [p for p in peers if p <= k - D]:
+            peers.pop(old)
         k += 1
+        compute_by = math.inf
         deadline = time.monotonic() + timeout
     up = np.asarray(update_s) * 1e6
     return {
@@ -251,6 +309,10 @@ def _periods(
         "peer_latency_p99_us": (
             float(np.percentile(peer_latency, 99) * 1e6) if peer_latency else None
         ),
+        "peer_age_mean_periods": float(np.mean(ages)) if ages else 0.0,
+        "peer_age_max_periods": int(max(ages)) if ages else 0,
+        "lost_peer_messages": dropped,
+        "skipped_measurements": skipped,
         "rate_limited_periods": agent.rate_limited,
         "torque_limited_periods": agent.torque_limited,
         "refused_messages": refused[:20],

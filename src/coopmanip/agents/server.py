@@ -29,7 +29,7 @@ from ..plant.base import PlantInput
 from ..sim.loop import log_shapes, run_meta, substeps
 from ..sim.runner import CONTROLLER_SERIES, log_plant_row
 from .messages import Kind, MessageError, decode, encode, payload_hash, run_id
-from .setup import REACTION_CODE, AgentSettings, Layout, pre_start_size, run_hash
+from .setup import REACTION_CODE, AgentSettings, Layout, lost_message, pre_start_size, run_hash
 from .transport import Bus
 
 RESEND_S = 0.05  # a measurement not answered within this is sent again (at least once)
@@ -87,6 +87,7 @@ class NetStats:
     late: dict[int, int] = field(default_factory=dict)  # arm -> commands of a past period
     refused: list[str] = field(default_factory=list)  # messages refused by the guard
     bytes_in: dict[int, int] = field(default_factory=dict)  # arm -> bytes of its commands
+    lost: dict[int, int] = field(default_factory=dict)  # arm -> its commands lost (--loss)
 
     def summary(self, periods: int) -> dict[str, Any]:
         lat = np.asarray(self.latency_s) * 1e6
@@ -97,6 +98,7 @@ class NetStats:
             "command_latency_max_us": float(lat.max()) if lat.size else None,
             "missed_periods": {str(a): v for a, v in sorted(self.missed.items())},
             "late_commands": {str(a): v for a, v in sorted(self.late.items())},
+            "lost_commands": {str(a): v for a, v in sorted(self.lost.items())},
             "refused_messages": self.refused[:20],
             "command_bytes_per_period": {
                 str(a): v / max(periods, 1) for a, v in sorted(self.bytes_in.items())
@@ -255,6 +257,7 @@ def _periods(
     team, plant = b.team, b.plant
     shapes = log_shapes(b.controller)
     data = {k: np.full((K, *sh), np.nan) for k, sh in shapes.items() if k not in CONTROLLER_SERIES}
+    latency = np.full((K, team.n), np.nan)  # each period's command latency [s] (wall clock)
     meta = run_meta(dt, plant.timestep_s, K, "agents")
     wd = max(1, int(round(settings.watchdog_s / dt)))
     drivers = [Driver(i, sl, wd, settings.reaction) for i, sl in enumerate(team.arm_slices)]
@@ -269,6 +272,9 @@ def _periods(
     lost: dict[int, dict[str, Any]] = {}
     stopped_at: int | None = None
     injected: list[dict[str, Any]] = []
+    realtime = settings.timing == "realtime"
+    tick0 = time.monotonic()
+    overruns = 0
     killed_at: dict[int, float] = {}
     k = 0
     stop_code = STOP_DONE
@@ -302,6 +308,12 @@ def _periods(
             if stopped_at is not None and k - stopped_at > int(round(TEAM_HOLD_S / dt)):
                 stop_code = STOP_TEAM
                 break
+            if realtime and k > 0:  # (the tick of period k on the wall clock)
+                left = tick0 + k * dt - time.monotonic()
+                if left > 0:
+                    time.sleep(left)
+                else:
+                    overruns += 1  # the plant itself behind its clock
             s = plant.measure()
             track = np.concatenate([s.p_L, s.eta_L, s.v_L])
             sent_at = time.monotonic()
@@ -322,11 +334,17 @@ def _periods(
             # (period 0 waits as long as the start: the agents load their kernels first)
             wait_s = settings.start_timeout_s if k == 0 else settings.lockstep_timeout_s
             deadline = sent_at + wait_s
+            if realtime and k > 0:  # a command is due before the next tick, as on hardware
+                deadline = tick0 + (k + 1) * dt
             resend = sent_at + RESEND_S
             while waiting:
                 try:
                     item = _get(inbox, min(deadline, resend))
                 except queue.Empty:
+                    if realtime and k > 0:
+                        if time.monotonic() >= deadline:
+                            break  # missed: the drivers hold (and their watchdogs count)
+                        continue
                     if time.monotonic() < deadline:  # (at least once: again, to the silent)
                         for i in waiting:
                             bus.put(f"agent/{i}", measurements[i])
@@ -354,17 +372,26 @@ def _periods(
                 if m.kind != Kind.COMMAND or m.arm not in live:
                     continue
                 net.bytes_in[m.arm] = net.bytes_in.get(m.arm, 0) + len(item)
+                if m.period == k and lost_message(settings, -1, m.arm, k):
+                    waiting.discard(m.arm)  # (lost on its way: the driver holds the last)
+                    net.lost[m.arm] = net.lost.get(m.arm, 0) + 1
+                    continue
                 if m.period == k:
                     got[m.arm] = m.payload
                     waiting.discard(m.arm)
                     net.latency_s.append(time.monotonic() - sent_at)
+                    latency[k, m.arm] = net.latency_s[-1]
                 elif m.period < k:
                     net.late[m.arm] = net.late.get(m.arm, 0) + 1  # (a repeat: dropped)
+            if k == 0:
+                tick0 = time.monotonic()  # (realtime: the wall clock starts after period 0)
             tau = np.zeros(team.N)
             for dr in drivers:
                 if dr.arm not in got and dr.reacting is None:
                     net.missed[dr.arm] = net.missed.get(dr.arm, 0) + 1
                 dr.command(k, got.get(dr.arm))
+                if realtime and dr.reacting is not None and dr.arm in live and stopped_at is None:
+                    lose(dr.arm, k, f"no command for {settings.watchdog_s:g} s (its watchdog)")
                 if dr.reacting is None:
                     tau[dr.sl] = dr.held
                 elif dr.reacting == "brake":
@@ -389,6 +416,7 @@ def _periods(
         meta.update(diverged=True, diverged_at_s=exc.time_s, diverged_where=exc.where)
         stop_code = STOP_DIVERGED
     bus.put("team", encode(Kind.STOP, 0, k, rid, np.array([stop_code], float)))
+    data["cmd_latency_s"] = latency
     data = {key: v[:k] for key, v in data.items()}
     meta.update(
         agents_lost=list(lost.values()),
@@ -404,6 +432,7 @@ def _periods(
         agent_pids={str(a): p for a, p in pids.items()},
         server_pid=os.getpid(),
         timing=settings.timing,
+        plant_overruns=overruns,
     )
     if stopped_at is not None:
         meta["team_stopped"] = {

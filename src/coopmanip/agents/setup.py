@@ -14,7 +14,7 @@ from ..errors import ConfigError
 from ..geometry import Array
 from .messages import Kind
 
-TIMINGS = ("lockstep",)  # realtime (the plant on the wall clock) is not built yet
+TIMINGS = ("lockstep", "realtime")
 REACTIONS = ("brake", "float")
 REACTION_CODE = {"brake": 1.0, "float": 2.0}
 
@@ -25,7 +25,9 @@ class AgentSettings:
 
     Attributes:
         timing: "lockstep": the plant steps once every live agent's command of the period has
-            arrived (deterministic; "realtime", the plant on the wall clock, is not built).
+            arrived (deterministic); "realtime": the plant steps on the wall clock at the
+            control rate and applies the commands of the period that arrived before the next
+            tick (a late command is late, as on hardware; a driver holds the last one).
         watchdog_s: how long a driver holds an arm's last command without a new one before it
             applies its reaction [s] (simulated time).
         reaction: what a driver does with an arm whose commands stopped: "brake" (its joints
@@ -33,9 +35,20 @@ class AgentSettings:
         torque_rate_limit_nm_per_s: an agent never sends a command that changes a joint's
             torque faster than this (inf: no limit) [N m/s].
         lockstep_timeout_s: lockstep: wall time the plant waits for an agent's command before
-            it counts the agent lost (a frozen process keeps its connection) [s].
+            it counts the agent lost (a frozen process keeps its connection) [s]; long by
+            default: lockstep has no deadline, and an agent's first call of a kernel may
+            compile it for seconds, in which its peers wait.
         start_timeout_s: wall time the plant waits for every agent's HELLO, and an agent for
             the START, before giving up [s].
+        delay_periods: the exchanged data an agent uses is this many periods old: in period k
+            it uses its peers' ARM_STATE of period k - D (of period 0 while k < D); its own
+            measurement is the current one.
+        loss: the probability that a message between processes is lost (ARM_STATE at its
+            receiver, COMMAND at the plant), drawn per (receiver, sender, period) from
+            ``loss_seed``: the same losses in every run of the same seed. A lost ARM_STATE
+            leaves the receiver with the sender's newest older one; a lost COMMAND, the
+            driver holding the last one. Period 0's messages are never lost (every agent
+            needs one state of each peer to start from).
         kill_agent, stop_agent: (arm, t [s]) pairs: the plant server sends the agent's process
             SIGKILL or SIGSTOP when the simulated time reaches t (fault injection, one host).
     """
@@ -44,8 +57,11 @@ class AgentSettings:
     watchdog_s: float = 0.02
     reaction: str = "brake"
     torque_rate_limit_nm_per_s: float = 1000.0
-    lockstep_timeout_s: float = 5.0
+    lockstep_timeout_s: float = 60.0
     start_timeout_s: float = 300.0
+    delay_periods: int = 0
+    loss: float = 0.0
+    loss_seed: int = 0
     kill_agent: tuple[tuple[int, float], ...] = field(default_factory=tuple)
     stop_agent: tuple[tuple[int, float], ...] = field(default_factory=tuple)
 
@@ -66,6 +82,14 @@ class AgentSettings:
             raise ConfigError(
                 "--torque-rate-limit", self.torque_rate_limit_nm_per_s, "a positive rate [N m/s]"
             )
+        if not (isinstance(self.delay_periods, int) and 0 <= self.delay_periods <= 1000):
+            raise ConfigError("--delay-periods", self.delay_periods, "a whole number 0..1000")
+        if not (math.isfinite(self.loss) and 0.0 <= self.loss < 1.0):
+            raise ConfigError("--loss", self.loss, "a probability in [0, 1)")
+        if not 0 <= self.loss_seed < 2**63:
+            raise ConfigError("--loss-seed", self.loss_seed, "a whole number 0..2^63-1")
+        if self.loss_seed != 0 and self.loss == 0.0:
+            raise ConfigError("--loss-seed", self.loss_seed, "applies with --loss > 0 only")
         seen: set[int] = set()
         for name, pairs in (("--kill-agent", self.kill_agent), ("--stop-agent", self.stop_agent)):
             for arm, t in pairs:
@@ -157,3 +181,14 @@ def split_arm_state(layout: Layout, i: int, x: Array) -> dict[str, Array | None]
     if layout.wrist:
         out["h"] = x[o : o + 6]
     return out
+
+
+def lost_message(settings: AgentSettings, receiver: int, sender: int, period: int) -> bool:
+    """Whether the message of ``sender``'s period ``period`` to ``receiver`` is lost (receiver
+    -1: the plant), the same in every run of one seed and in any order of arrival."""
+    if settings.loss == 0.0 or period == 0:  # (period 0's exchange is the handshake's: kept)
+        return False
+    import numpy as np
+
+    rng = np.random.default_rng([settings.loss_seed, receiver + 1, sender, period])
+    return bool(rng.random() < settings.loss)

@@ -22,6 +22,7 @@ from ..errors import ConfigError
 
 LOOPBACK = "127.0.0.1"
 KEY_ROOT = "coopmanip"
+LEASE_MS = 120_000
 
 
 def free_endpoint() -> str:
@@ -65,6 +66,11 @@ def session_config(mode: str, listen: str | None = None, connect: str | None = N
     c.insert_json5("scouting/gossip/enabled", "false")
     c.insert_json5("listen/endpoints", json.dumps([listen] if listen else []))
     c.insert_json5("connect/endpoints", json.dumps([connect] if connect else []))
+    # a process whose thread holds the GIL for seconds (numba compiling a kernel at its first
+    # call) cannot run zenoh's callbacks; a long lease keeps its session alive meanwhile. A
+    # killed process is seen at once (its connection closes), a frozen one by the lockstep
+    # timeout or the drivers' watchdog, not by the lease.
+    c.insert_json5("transport/link/tx/lease", str(LEASE_MS))
     return c
 
 
