@@ -43,6 +43,7 @@ nav:
       - Arms that differ from their model: realism.md
       - Faults without torque sensors: faults-without-sensors.md
       - Redundant arms: redundant-arms.md
+      - The team as agents: agents.md
   - Speed: speed.md
   - Design notes: design.md
   - Results:
@@ -62,5 +63,6 @@ nav:
       - "Targets: redundant arms": targets/redundant/summary.md
       - "Targets: redundant arms, held out": targets/redundant-heldout/summary.md
       - "Campaign: panda-faults": campaigns/panda-faults/summary.md
+      - "The team as agents": agents/summary.md
   - API reference: api.md
   - Changelog: changelog.md

@@ -370,7 +370,58 @@ def test_agent_bad_arm_endpoint_and_unreachable():
     )
 
 
+def test_losses_are_seeded_order_free_and_at_their_rate():
+    from coopmanip.agents.setup import lost_message
+
+    st = AgentSettings(loss=0.2, loss_seed=5)
+    draws = [lost_message(st, 0, 1, k) for k in range(1, 5001)]
+    assert draws == [lost_message(st, 0, 1, k) for k in range(1, 5001)]  # the same every run
+    assert abs(np.mean(draws) - 0.2) < 4 * np.sqrt(0.2 * 0.8 / 5000)  # 4 sigma
+    other = [lost_message(AgentSettings(loss=0.2, loss_seed=6), 0, 1, k) for k in range(1, 5001)]
+    assert draws != other
+    assert not any(lost_message(st, r, s_, 0) for r in range(-1, 3) for s_ in range(3))
+    assert not lost_message(AgentSettings(), 0, 1, 7)
+
+
+def test_delay_and_loss_runs_are_deterministic_and_leak_a_wrench(tmp_path):
+    """Delayed and lossy exchanged data: two runs of one seed give the same log; the agents'
+    copies then disagree, and the wrench their disagreement leaks onto the load is logged
+    (zero in lockstep without either: test_lockstep_agents_equal_the_in_process_loop)."""
+    args = [*SHORT, "--set", "duration_s=0.3", "--set", "controller.kind=rigid_chain"]
+    args += ["--delay-periods", "2", "--loss", "0.1", "--loss-seed", "1"]
+    for name in ("a", "b"):
+        r = _cli("agents", "paper", "--out", str(tmp_path / name), *args)
+        assert r.returncode == 0, r.stdout + r.stderr
+    a, b = RunLog.load(tmp_path / "a" / "log.npz"), RunLog.load(tmp_path / "b" / "log.npz")
+    for key in a.data:
+        assert np.array_equal(a[key], b[key], equal_nan=True), key
+    ag = json.loads((tmp_path / "a" / "metrics.json").read_text())["agents"]
+    assert ag["replica_spread_max"] > 0 and ag["leaked_force_peak_n"] > 0
+    assert sum(x["lost_peer_messages"] for x in ag["agents"]) > 0
+    assert sum(ag["network"]["lost_commands"].values()) > 0
+    assert all(x["peer_age_mean_periods"] >= 2 for x in ag["agents"])
+
+
+def test_realtime_runs_on_the_wall_clock(tmp_path):
+    """Realtime: the plant on the wall clock; late commands are late. The figures are the
+    machine's (2 shared cores here): the test asks only that they are reported, with a
+    watchdog long enough that a loaded machine does not stop the team."""
+    r = _cli(
+        "agents", "paper", "--out", str(tmp_path), *SHORT, "--set", "duration_s=0.3",
+        "--set", "control_period_s=0.004", "--timing", "realtime", "--watchdog-s", "0.25",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
+    met = json.loads((tmp_path / "metrics.json").read_text())
+    net = met["agents"]["network"]
+    assert net["command_latency_p50_us"] > 0 and net["periods"] == 75
+    log = RunLog.load(tmp_path / "log.npz")
+    assert log.meta["timing"] == "realtime" and log.meta["plant_overruns"] >= 0
+
+
 def test_agents_bad_options():
+    _one_line_error(_cli("agents", "paper", "--loss", "1.5", timeout=60), "--loss")
+    _one_line_error(_cli("agents", "paper", "--loss-seed", "3", timeout=60), "--loss-seed")
+    _one_line_error(_cli("agents", "paper", "--delay-periods", "-1", timeout=60), "--delay")
     _one_line_error(_cli("agents", "paper", "--timing", "fast", timeout=60), "--timing")
     _one_line_error(
         _cli("agents", "paper", "--kill-agent", "7@1", timeout=60), "--kill-agent", "0..1"

@@ -243,10 +243,7 @@ def agents(
         )
     else:
         for name, m in metrics["windows"].items():
-            typer.echo(
-                f"{name:>8}: RMS pos {m['rms_pos_error_m'] * 1e3:.3f} mm, "
-                f"RMS att {m['rms_att_error_rad'] * 1e3:.3f} mrad"
-            )
+            typer.echo(f"{name:>8}: {_rms_line(m)}")
     per = [f"{x.get('sent_bytes_per_period', 0):.0f}" for x in a["agents"]]
     typer.echo(
         f"network: command latency p50 {net['command_latency_p50_us'] or 0:.0f} us, "
@@ -259,6 +256,13 @@ def agents(
         raise typer.Exit(EXIT_TEAM_STOPPED)
     if metrics["diverged"]:
         raise typer.Exit(EXIT_DIVERGED)
+
+
+def _rms_line(m: dict[str, Any]) -> str:
+    pos, att = m.get("rms_pos_error_m"), m.get("rms_att_error_rad")
+    if pos is None or att is None:
+        return "RMS not defined (no period in the window)"
+    return f"RMS pos {pos * 1e3:.3f} mm, RMS att {att * 1e3:.3f} mrad"
 
 
 @app.command("plant-server")

@@ -136,7 +136,9 @@ def run_agents(
                 p.kill()
                 p.wait(timeout=10)
     wall = time.perf_counter() - t0
-    log, figures, latency = merge(parts, n, b.team)
+    from ..sim.build import reference_of
+
+    log, figures, latency = merge(parts, n, b.team, reference_of(sc, b.team))
     failed = [
         (name, p.returncode)
         for name, p, _ in procs[1:]
@@ -170,11 +172,16 @@ def _wait_ready(flag: Path, server: subprocess.Popen, log: Path, timeout: float)
         time.sleep(0.05)
 
 
-def merge(parts: Path, n: int, team: Any) -> tuple[RunLog, dict[str, Any], Array | None]:
+def merge(
+    parts: Path, n: int, team: Any, reference: Any = None
+) -> tuple[RunLog, dict[str, Any], Array | None]:
     """The run's log from the plant server's (plant side) and the agents' (each agent's copy of
     the team law: each row from the first agent that computed it), and the network figures,
     with the spread between the agents' copies (zero when they stay equal) and the net wrench
-    their inconsistency leaks onto the load (:func:`leaked_wrench`)."""
+    their inconsistency leaks onto the load (:func:`leaked_wrench`). A period no agent updated
+    (realtime: each skips to its newest measurement) has no controller row; its reference
+    x_r, dx_r is filled in from ``reference`` (a function of time), so that the load's
+    tracking error is scored on every period the plant ran."""
     info = json.loads((parts / "plant-server.json").read_text())
     data = dict(RunLog.load(parts / "plant.npz").data)  # (read through the log's guard)
     latency = data.pop("cmd_latency_s", None)
@@ -204,6 +211,10 @@ def merge(parts: Path, n: int, team: Any) -> tuple[RunLog, dict[str, Any], Array
             both = np.isfinite(c[key]) & np.isfinite(copies[0][1][key])
             d = np.abs(c[key] - copies[0][1][key])[both]
             spread[key] = max(spread.get(key, 0.0), float(d.max()) if d.size else 0.0)
+    if reference is not None:
+        for k in np.flatnonzero(np.isnan(data["x_r"]).any(axis=1)):
+            x, dx, _ = reference(float(data["t"][k]))
+            data["x_r"][k], data["dx_r"][k] = x, dx
     leak = leaked_wrench(data, copies, team) if figures_spread(spread) else np.zeros((0, 6))
     agents = []
     for i in range(n):
@@ -237,7 +248,7 @@ def leaked_wrench(
     """Per row, the net wrench on the load [force; moment] (K, 6) that the agents' copies'
     disagreement puts there: sum_i G_i J_i^-T (tau_i of agent i's copy - tau_i of the first
     agent's copy), at the logged state (J_i^T's pseudo-inverse for a redundant arm). Zero while
-    every agent solves on the same data (SPEC 16)."""
+    every agent solves on the same data (theory §16)."""
     from ..model.team import TeamState
 
     ref = copies[0][1]["tau_team"]
