@@ -173,21 +173,32 @@ def _alive(pid: int) -> bool:
 
 
 LOCKSTEP_CASES = [
-    ("paper", ["--set", "controller.kind=framework"]),
+    ("paper", ["--set", "controller.kind=framework", "--exchange=arm_state"]),
     ("paper", ["--set", "controller.kind=rigid_chain", "--set", "controller.allocation=sensed"]),
     ("trio", ["--set", "controller.kind=rigid_chain", "--set", "controller.allocation=sensed"]),
+    # case A split by arm (theory §16): the 6-vector s only, and nothing for the base law
+    ("paper", ["--set", "controller.kind=framework"]),
+    ("trio", ["--set", "controller.kind=framework", "--no-adaptive"]),
 ]
 
 
 @pytest.mark.parametrize(
-    "scene,sets", LOCKSTEP_CASES, ids=["paper-case-a", "paper-rc-sensed", "trio-rc-sensed"]
+    "scene,sets",
+    LOCKSTEP_CASES,
+    ids=[
+        "paper-case-a",
+        "paper-rc-sensed",
+        "trio-rc-sensed",
+        "paper-case-a-split",
+        "trio-case-a-base-split",
+    ],
 )
 def test_lockstep_agents_equal_the_in_process_loop(tmp_path, scene, sets):
     """Lockstep, exact arms, the plant's load measurement: every logged series of the agents
     run equals the in-process Python loop's to 1e-9 (relative to the series' size); the
     processes are distinct and the copies of the team law stay equal."""
     common = [*SHORT, "--set", "duration_s=0.25", *sets]
-    r = _cli("run", scene, "--out", str(tmp_path / "in"), *common)
+    r = _cli("run", scene, "--out", str(tmp_path / "in"), *[x for x in common if "--ex" not in x])
     assert r.returncode == 0, r.stderr
     r = _cli("agents", scene, "--out", str(tmp_path / "ag"), *common, "--torque-rate-limit", "inf")
     assert r.returncode == 0, r.stdout + r.stderr
@@ -199,14 +210,26 @@ def test_lockstep_agents_equal_the_in_process_loop(tmp_path, scene, sets):
         assert np.array_equal(np.isfinite(x), np.isfinite(y)), key
         m = np.isfinite(x)
         scale = max(float(np.abs(x[m]).max()) if m.any() else 0.0, 1e-300)
-        assert float(np.abs(x[m] - y[m]).max() if m.any() else 0.0) <= 1e-9 * scale, key
+        # (1e-12 in the series' unit: a series that is zero to rounding, P_G h_c, has no scale)
+        gap = float(np.abs(x[m] - y[m]).max() if m.any() else 0.0)
+        assert gap <= 1e-9 * scale + 1e-12, (key, gap, scale)
     met = json.loads((tmp_path / "ag" / "metrics.json").read_text())
     ag = met["agents"]
     pids = {int(p) for p in b.meta["agent_pids"].values()}
     assert len(pids) == len(ag["agents"]) and b.meta["server_pid"] not in pids
     assert os.getpid() not in pids
     assert ag["replica_spread_max"] == 0.0
-    assert all(x["sent_bytes_per_period"] > 0 for x in ag["agents"])
+    # what each agent sent per period: its COMMAND (32 + 8 d_i bytes) and its exchange
+    from coopmanip.agents.messages import HEADER_SIZE
+
+    exchange = {"--no-adaptive": "none"}.get(sets[-1], "case_a_s")
+    if "--exchange=arm_state" in sets or "controller.kind=rigid_chain" in sets:
+        exchange = "arm_state"
+    assert ag["exchange"] == exchange
+    dofs = [sl.stop - sl.start for sl in build_team(load_scenario(scene))[0].arm_slices]
+    for x, d in zip(ag["agents"], dofs, strict=True):
+        extra = {"none": 0, "case_a_s": HEADER_SIZE + 48, "arm_state": HEADER_SIZE + 8 * 3 * d}
+        assert x["sent_bytes_per_period"] == HEADER_SIZE + 8 * d + extra[exchange]
     assert ag["network"]["missed_periods"] == {}
     assert not any(_alive(p) for p in pids | {b.meta["server_pid"]})
     # the MCAP log: every period on every topic, JSON that parses
@@ -481,3 +504,73 @@ def test_the_plant_refuses_a_second_agent_and_another_model(tmp_path):
         for p in [server, *procs]:
             if p.poll() is None:
                 p.kill()
+
+
+# -- the partition of case A (theory §16) -------------------------------------------------
+
+SHARE_CASES = [
+    ("paper", []),
+    ("paper", ["controller.feedforward=paper"]),
+    ("paper", ["controller.adaptive=false"]),
+    ("paper", ["controller.disturbance_map=identity"]),
+    ("paper", ["controller.null_space_damping=2.0"]),
+    ("trio", []),
+    ("mixed", []),
+    ("panda", []),
+]
+
+
+@pytest.mark.parametrize("scene,sets", SHARE_CASES, ids=lambda v: str(v))
+def test_case_a_split_by_arm_equals_the_centralized_law(scene, sets):
+    """On random team states and random controller states, each agent's share of case A, from
+    its own arm, the load state, the reference and s = sum_j G_j d^_j (the one exchange),
+    gives the centralized law's torques, grasp wrenches, estimate rates and error rows."""
+    from coopmanip.agents.partition import CaseAShare, ShareState
+    from coopmanip.control.base import ControllerInternal
+    from coopmanip.model.team import TeamState
+
+    sc = load_scenario(scene, ["disturbances=[]", "windows={}", "controller.kind=framework",
+                               "controller.case=a", *sets])  # fmt: skip
+    team, ik = build_team(sc)
+    central = build_controller_side(sc, team, ik)
+    shares = [CaseAShare(central, i) for i in range(team.n)]
+    rng = np.random.default_rng(11)
+    x0 = np.concatenate([team.spec.load_position0_m, team.spec.load_rpy0_rad])
+    n, N, S = team.n, team.N, 6 + 3 * team.n
+    for trial in range(4):
+        s = TeamState(
+            q=ik.q + 0.05 * rng.standard_normal(N), dq=0.2 * rng.standard_normal(N),
+            p_L=x0[:3] + 1e-2 * rng.standard_normal(3),
+            eta_L=x0[3:] + 1e-2 * rng.standard_normal(3), v_L=0.05 * rng.standard_normal(6),
+        )  # fmt: skip
+        internal = ControllerInternal(
+            1e-3 * rng.standard_normal(S), 0.5 * rng.standard_normal(6 * n + N)
+        )
+        t = 0.3 + trial
+        cmd, de_I, du = central.evaluate(s, t, internal)
+        tracker = np.concatenate([s.p_L, s.eta_L, s.v_L])
+        states, qqs = [], []
+        for i, sh in enumerate(shares):
+            sl = team.arm_slices[i]
+            u = internal.u_hat
+            states.append(ShareState(
+                internal.e_I[:6].copy(), internal.e_I[6 + 3 * i : 9 + 3 * i].copy(),
+                u[6 * i : 6 * i + 6].copy(), u[6 * n + sl.start : 6 * n + sl.stop].copy(),
+            ))  # fmt: skip
+            qqs.append(sh.quantities(s.q[sl], s.dq[sl], tracker))
+        total = sum(sh.contribution(qq, st) for sh, qq, st in zip(shares, qqs, states, strict=True))
+        scale = max(1.0, float(np.abs(cmd.tau).max()))
+        for i, sh in enumerate(shares):
+            sl = team.arm_slices[i]
+            out = sh.output(qqs[i], s.dq[sl], tracker, t, states[i], total)
+            assert np.abs(out.tau - cmd.tau[sl]).max() <= 1e-11 * scale, (trial, i)
+            assert np.allclose(out.h, cmd.h_c[6 * i : 6 * i + 6], rtol=0, atol=1e-10 * scale)
+            assert np.allclose(out.de_I_L, de_I[:6], rtol=0, atol=1e-13)
+            assert np.allclose(out.de_I_p, de_I[6 + 3 * i : 9 + 3 * i], rtol=0, atol=1e-13)
+            dscale = max(1.0, float(np.abs(du).max()))
+            assert np.abs(out.dd_hat - du[6 * i : 6 * i + 6]).max() <= 1e-11 * dscale
+            assert (
+                np.abs(out.ddelta_hat - du[6 * n + sl.start : 6 * n + sl.stop]).max()
+                <= 1e-11 * dscale
+            )
+        assert shares[0].exchanges == (central.adaptive and not central.pd_identity)

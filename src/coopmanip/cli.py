@@ -182,6 +182,9 @@ _START_TIMEOUT = typer.Option(
 _DELAY = typer.Option(0, "--delay-periods", help="the exchanged data is this many periods old")
 _LOSS = typer.Option(0.0, "--loss", help="probability that a message is lost (seeded)")
 _LOSS_SEED = typer.Option(0, "--loss-seed", help="the seed of the losses")
+_EXCHANGE = typer.Option(
+    "auto", "--exchange", help="auto (the smallest the law allows) or arm_state (replicated)"
+)
 
 
 @app.command()
@@ -202,6 +205,7 @@ def agents(
     delay_periods: int = _DELAY,
     loss: float = _LOSS,
     loss_seed: int = _LOSS_SEED,
+    exchange: str = _EXCHANGE,
     kill_agent: list[str] = typer.Option([], "--kill-agent", help="ARM@T: SIGKILL at T [s]"),
     stop_agent: list[str] = typer.Option([], "--stop-agent", help="ARM@T: SIGSTOP at T [s]"),
 ) -> None:
@@ -217,7 +221,7 @@ def agents(
         kill_agent, stop_agent, timing=timing, watchdog_s=watchdog_s, reaction=reaction,
         torque_rate_limit=torque_rate_limit, lockstep_timeout_s=lockstep_timeout_s,
         start_timeout_s=start_timeout_s, delay_periods=delay_periods, loss=loss,
-        loss_seed=loss_seed,
+        loss_seed=loss_seed, exchange=exchange,
     )  # fmt: skip
     settings.check(len(sc.team.arms), sc.duration_s)
     if sc.plant.kind != "mujoco":
@@ -280,6 +284,7 @@ def plant_server(
     delay_periods: int = _DELAY,
     loss: float = _LOSS,
     loss_seed: int = _LOSS_SEED,
+    exchange: str = _EXCHANGE,
     kill_agent: list[str] = typer.Option([], "--kill-agent", help="ARM@T: SIGKILL at T [s]"),
     stop_agent: list[str] = typer.Option([], "--stop-agent", help="ARM@T: SIGSTOP at T [s]"),
 ) -> None:
@@ -294,7 +299,7 @@ def plant_server(
         kill_agent, stop_agent, timing=timing, watchdog_s=watchdog_s, reaction=reaction,
         torque_rate_limit=torque_rate_limit, lockstep_timeout_s=lockstep_timeout_s,
         start_timeout_s=start_timeout_s, delay_periods=delay_periods, loss=loss,
-        loss_seed=loss_seed,
+        loss_seed=loss_seed, exchange=exchange,
     )  # fmt: skip
     settings.check(len(sc.team.arms), sc.duration_s)
     check_listen(listen, "--listen")
@@ -328,6 +333,7 @@ def agent(
     delay_periods: int = _DELAY,
     loss: float = _LOSS,
     loss_seed: int = _LOSS_SEED,
+    exchange: str = _EXCHANGE,
 ) -> None:
     """One arm's agent: connects to a plant server and drives arm ARM until the run ends."""
     from .agents.runtime import run_agent
@@ -340,7 +346,7 @@ def agent(
         [], [], timing=timing, watchdog_s=watchdog_s, reaction=reaction,
         torque_rate_limit=torque_rate_limit, lockstep_timeout_s=lockstep_timeout_s,
         start_timeout_s=start_timeout_s, delay_periods=delay_periods, loss=loss,
-        loss_seed=loss_seed,
+        loss_seed=loss_seed, exchange=exchange,
     )  # fmt: skip
     settings.check(len(sc.team.arms), sc.duration_s)
     if not 0 <= arm < len(sc.team.arms):

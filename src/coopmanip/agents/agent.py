@@ -28,7 +28,25 @@ from ..geometry import Array
 from ..model.team import TeamState
 from ..sim.loop import log_shapes
 from ..sim.runner import CONTROLLER_SERIES, controller_period, log_controller_row
+from .partition import CaseAShare
 from .setup import AgentSettings, Layout, split_arm_state
+
+EXCHANGES = ("auto", "arm_state")
+
+
+def exchange_kind(controller: Any, settings: AgentSettings) -> str:
+    """What the agents of ``controller`` exchange: "case_a_s" (case A adaptive: the 6-vector
+    s of theory §16), "none" (case A base or with the identity disturbance map: nothing), or
+    "arm_state" (every other law and mode, and when ``settings.exchange`` asks: each arm's
+    measurement, the team law replicated)."""
+    from ..control.framework.case_a import CaseA
+
+    case = getattr(controller, "case", None)
+    if settings.exchange == "arm_state" or not isinstance(case, CaseA):
+        return "arm_state"
+    if getattr(controller, "update_map", "ideal") != "ideal":
+        return "arm_state"
+    return "case_a_s" if controller.adaptive and not controller.pd_identity else "none"
 
 
 @dataclass(frozen=True)
@@ -75,6 +93,10 @@ class ArmAgent:
         self.sl = team.arm_slices[self.arm]
         self.dt = scenario.control_period_s
         self._ik = ik
+        self.exchange_kind = exchange_kind(self.controller, settings)
+        self.share = (
+            CaseAShare(self.controller, self.arm) if self.exchange_kind != "arm_state" else None
+        )
         self.state = "inactive"
 
     def warm_up(self, layout: Layout) -> None:
@@ -100,6 +122,9 @@ class ArmAgent:
         self.log["t"] = np.full(periods, np.nan)  # the periods this agent updated
         self.log["tau_team"] = np.full((periods, self.team.N), np.nan)  # its copy's command
         self.limits = np.asarray(self.team.torque_limits[self.sl], float)
+        if self.share is not None:
+            self.share_state = self.share.initial_state()
+            self._qq: Any = None
         self.last_tau: Array | None = None
         self.last_period = -1
         self.state = "active"
@@ -111,25 +136,37 @@ class ArmAgent:
         self.state = "finalized"
 
     # -- each period -----------------------------------------------------------------------
-    def exchange(self, own: OwnMeasurement) -> Array:
-        """What this agent sends the others in period k: its arm's state payload."""
-        return own.arm_state
+    def exchange(self, own: OwnMeasurement) -> Array | None:
+        """What this agent sends the others in period k (None: nothing): its arm's state
+        ("arm_state"), or its term G_i d^_i of case A's s ("case_a_s")."""
+        if self.exchange_kind == "arm_state":
+            return own.arm_state
+        assert self.share is not None
+        d = self.sl.stop - self.sl.start
+        self._qq = self.share.quantities(own.arm_state[:d], own.arm_state[d : 2 * d], own.tracker)
+        if self.exchange_kind == "none":
+            return None
+        return self.share.contribution(self._qq, self.share_state)
 
     def update(self, t: float, own: OwnMeasurement, peers: dict[int, PeerState]) -> Array:
         """Arm i's torques (d_i,) [N m] for period k from its own measurement and the others'
         messages of that period; within the torque and torque-rate limits."""
         if self.state != "active":
             raise RuntimeError(f"update in state {self.state}")
-        s = self._team_state(own, peers)
         k = own.period
         dt = self.dt * (k - self.last_period if self.last_period >= 0 else 1)
-        cmd, q = controller_period(self.controller, s, t, dt)
-        log_controller_row(
-            self.log, k, s, q, cmd, self.team.torque_limits, self.controller.integral_size
-        )
-        self.log["tau_team"][k] = cmd.tau
-        tau = np.clip(cmd.tau[self.sl], -self.limits, self.limits)
-        if not np.array_equal(tau, cmd.tau[self.sl]):
+        if self.share is not None:
+            raw = self._update_share(t, own, peers, dt)
+        else:
+            s = self._team_state(own, peers)
+            cmd, q = controller_period(self.controller, s, t, dt)
+            log_controller_row(
+                self.log, k, s, q, cmd, self.team.torque_limits, self.controller.integral_size
+            )
+            self.log["tau_team"][k] = cmd.tau
+            raw = cmd.tau[self.sl]
+        tau = np.clip(raw, -self.limits, self.limits)
+        if not np.array_equal(tau, raw):
             self.torque_limited += 1
         rate = self.settings.torque_rate_limit_nm_per_s
         if self.last_tau is not None and math.isfinite(rate):
@@ -142,6 +179,63 @@ class ArmAgent:
         self.log["tau_agent"][k] = tau
         self.log["t"][k] = t
         return tau
+
+    def _update_share(
+        self, t: float, own: OwnMeasurement, peers: dict[int, PeerState], dt: float
+    ) -> Array:
+        """Case A's share (coopmanip.agents.partition): its torques, its rows of the log, its
+        state advanced by forward Euler over dt (as the in-process loop advances e_I and u^)."""
+        from ..errors import DivergenceError
+        from ..sim.loop import ESTIMATE_BOUND
+
+        sh, st, k, i, sl = self.share, self.share_state, own.period, self.arm, self.sl
+        assert sh is not None
+        d = sl.stop - sl.start
+        qq = (
+            self._qq
+            if self._qq is not None
+            else sh.quantities(own.arm_state[:d], own.arm_state[d : 2 * d], own.tracker)
+        )
+        s = sh.contribution(qq, st)
+        for ps in peers.values():
+            s = s + ps.arm_state
+        out = sh.output(qq, own.arm_state[d : 2 * d], own.tracker, t, st, s)
+        peak = max(float(np.abs(out.tau).max()), float(np.abs(out.h).max()))
+        rates = float(out.dd_hat.sum() + out.ddelta_hat.sum())
+        if not (peak <= ESTIMATE_BOUND and math.isfinite(rates)):
+            raise DivergenceError(
+                t, f"agent {i}: controller output or estimate rate not finite or unbounded"
+            )
+        L, n = self.log, self.team.n
+        x_r, dx_r, _ = sh.reference(t)
+        rows = sh.rows
+        L["x_r"][k], L["dx_r"][k] = x_r, dx_r
+        L["dx_L"][k, :3], L["dx_L"][k, 3:] = own.tracker[6:9], qq.deta
+        L["e_P"][k, rows], L["e_D"][k, rows] = out.e_P, out.e_D
+        L["tau_cmd"][k, sl] = out.tau
+        L["tau_lo"][k, sl], L["tau_hi"][k, sl] = -self.limits, self.limits
+        L["alloc_status"][k], L["alloc_slack"][k] = 0, 0.0
+        L["fault_estimate"][k, sl] = 0.0
+        L["h_c"][k, 6 * i : 6 * i + 6] = out.h
+        adapt = sh.adaptive
+        L["u_hat"][k, 6 * i : 6 * i + 6] = st.d_hat if adapt else 0.0
+        L["u_hat"][k, 6 * n + sl.start : 6 * n + sl.stop] = st.delta_hat if adapt else 0.0
+        e_I = np.concatenate([st.e_I_L, st.e_I_p])
+        own_rows = slice(0 if i == 0 else 6, 9)  # the load rows are counted by agent 0 alone
+        L["V"][k] = (
+            0.5 * float(e_I[own_rows] @ e_I[own_rows]),
+            0.5 * float(out.z1[own_rows] @ out.z1[own_rows]),
+            0.5 * float(out.z2[own_rows] @ out.z2[own_rows]),
+            0.0,
+        )
+        L["p"][k, 3 * i : 3 * i + 3] = qq.p[3 * i : 3 * i + 3]
+        L["tau_team"][k, sl] = out.tau
+        st.e_I_L = st.e_I_L + dt * out.de_I_L
+        st.e_I_p = st.e_I_p + dt * out.de_I_p
+        st.d_hat = st.d_hat + dt * out.dd_hat
+        st.delta_hat = st.delta_hat + dt * out.ddelta_hat
+        self._qq = None
+        return out.tau
 
     def _team_state(self, own: OwnMeasurement, peers: dict[int, PeerState]) -> TeamState:
         """The team's measurement: this arm's own and each peer's message, stacked."""

@@ -48,7 +48,7 @@ def settings_options(s: AgentSettings) -> list[str]:
         "--torque-rate-limit", repr(s.torque_rate_limit_nm_per_s),
         "--lockstep-timeout-s", repr(s.lockstep_timeout_s),
         "--start-timeout-s", repr(s.start_timeout_s), "--delay-periods", str(s.delay_periods),
-        "--loss", repr(s.loss), "--loss-seed", str(s.loss_seed),
+        "--loss", repr(s.loss), "--loss-seed", str(s.loss_seed), "--exchange", s.exchange,
     ]  # fmt: skip
     return out
 
@@ -196,21 +196,29 @@ def merge(
                 raise IncompleteError(f"{f}: an agent log without {missing}")
             copies.append((i, {k: v[:K] for k, v in alog.data.items()}, alog.meta))
     spread: dict[str, float] = {}
+    exchange = str(copies[0][2].get("exchange", "arm_state")) if copies else "arm_state"
+    shared = exchange != "arm_state"  # each agent logs its own rows of the law only
     for key in CONTROLLER_SERIES:
         rows = None
         for _, c, _ in copies:
             if rows is None:
                 rows = c[key].copy()
+            elif shared and key == "V":  # (each agent's share of V: its rows' squares)
+                rows = rows + np.nan_to_num(c[key]) * np.isfinite(rows)
             else:
-                gap = np.isnan(rows).reshape(K, -1).any(axis=1)
+                gap = np.isnan(rows)
                 rows[gap] = c[key][gap]
         if rows is None:
             raise IncompleteError("no agent wrote its log")
         data[key] = rows
+        if shared and key == "V":
+            continue
         for _, c, _ in copies[1:]:
             both = np.isfinite(c[key]) & np.isfinite(copies[0][1][key])
             d = np.abs(c[key] - copies[0][1][key])[both]
             spread[key] = max(spread.get(key, 0.0), float(d.max()) if d.size else 0.0)
+    if shared:
+        fill_internal_wrench(data, team)
     if reference is not None:
         for k in np.flatnonzero(np.isnan(data["x_r"]).any(axis=1)):
             x, dx, _ = reference(float(data["t"][k]))
@@ -230,7 +238,7 @@ def merge(
         "lost": info["meta"].get("agents_lost", []),
         "injected": info["meta"].get("agents_injected", []),
         "drivers": info["meta"].get("drivers", []),
-        "exchange": "arm_state",
+        "exchange": exchange,
         "leaked_force_peak_n": float(np.abs(leak[:, :3]).max()) if leak.size else 0.0,
         "leaked_moment_peak_nm": float(np.abs(leak[:, 3:]).max()) if leak.size else 0.0,
         "leaked_force_rms_n": float(np.sqrt(np.mean(leak[:, :3] ** 2))) if leak.size else 0.0,
@@ -270,3 +278,18 @@ def leaked_wrench(
             h[6 * i : 6 * i + 6] = np.linalg.pinv(Ji.T) @ d[sl]
         out[k] = q.G @ h
     return out
+
+
+def fill_internal_wrench(data: dict[str, Array], team: Any) -> None:
+    """h_int_cmd = h_c - G^+ G h_c per row, from the agents' grasp wrenches stacked (an agent
+    of a split law knows its own h_i only); G from the logged load pose."""
+    from ..model.team import TeamState
+
+    q0 = np.asarray(team.q_nominal, float)
+    for k in np.flatnonzero(np.isnan(data["h_int_cmd"]).any(axis=1)):
+        h, x = data["h_c"][k], data["x_L"][k]
+        if not (np.isfinite(h).all() and np.isfinite(x).all()):
+            continue
+        s = TeamState(q=q0, dq=np.zeros(team.N), p_L=x[:3], eta_L=x[3:], v_L=np.zeros(6))
+        q = team.update(s)
+        data["h_int_cmd"][k] = h - q.G_pinv @ (q.G @ h)

@@ -27,7 +27,14 @@ from ..runlog import RunLog
 from .agent import ArmAgent, OwnMeasurement, PeerState
 from .messages import Kind, MessageError, decode, encode, hash_payload, run_id
 from .server import STOP_REASONS
-from .setup import AgentSettings, Layout, lost_message, pre_start_size, run_hash
+from .setup import (
+    EXCHANGE_CODES,
+    AgentSettings,
+    Layout,
+    lost_message,
+    pre_start_size,
+    run_hash,
+)
 from .transport import Bus
 
 
@@ -96,7 +103,8 @@ def expected_layout(sc: Any, agent: ArmAgent) -> Layout:
     """The sensors the scenario's plant has (the MuJoCo plant's joint torque sensors always,
     its wrist sensors where the scenario fits them); the plant's START must agree."""
     dofs = tuple(sl.stop - sl.start for sl in agent.team.arm_slices)
-    return Layout(dofs, True, bool(getattr(sc.plant, "wrist_force_torque", False)))
+    wrist = bool(getattr(sc.plant, "wrist_force_torque", False))
+    return Layout(dofs, True, wrist, agent.exchange_kind)
 
 
 HELLO_EVERY_S = 0.25  # an agent repeats its HELLO until answered (a fresh session may drop it)
@@ -138,7 +146,9 @@ def _wait_start(
             continue
         if m.kind == Kind.START and m.period == -1 and accepted:
             dofs = tuple(sl.stop - sl.start for sl in agent.team.arm_slices)
-            return Layout(dofs, bool(m.payload[0]), bool(m.payload[1]))
+            kinds = {v: k for k, v in EXCHANGE_CODES.items()}
+            ex = kinds.get(float(m.payload[2]), "?")
+            return Layout(dofs, bool(m.payload[0]), bool(m.payload[1]), ex)
 
 
 RESEND_S = 0.05  # a message not answered within this is sent again (receivers drop repeats)
@@ -227,8 +237,9 @@ def _periods(
             d = layout.arm_state(arm)
             own[k] = OwnMeasurement(k, m.payload[:d], m.payload[d:])
             compute_by = time.monotonic() + RT_PEER_WAIT * dt
-            if not handed_over:
-                last_state = encode(Kind.ARM_STATE, arm, k, rid, agent.exchange(own[k]))
+            payload = agent.exchange(own[k]) if not handed_over else None
+            if payload is not None:
+                last_state = encode(Kind.ARM_STATE, arm, k, rid, payload)
                 bus.put(f"state/{arm}", last_state)
                 sent_bytes += len(last_state)
         elif m.kind == Kind.MEASUREMENT and m.arm == arm:
@@ -240,8 +251,9 @@ def _periods(
                 continue
             d = layout.arm_state(arm)
             own[k] = OwnMeasurement(k, m.payload[:d], m.payload[d:])
-            if not handed_over:
-                last_state = encode(Kind.ARM_STATE, arm, k, rid, agent.exchange(own[k]))
+            payload = agent.exchange(own[k]) if not handed_over else None
+            if payload is not None:
+                last_state = encode(Kind.ARM_STATE, arm, k, rid, payload)
                 bus.put(f"state/{arm}", last_state)
                 sent_bytes += len(last_state)
         elif m.kind == Kind.ARM_STATE and m.arm != arm and m.period >= k - D:
@@ -256,11 +268,12 @@ def _periods(
             deadline = time.monotonic() + timeout
             continue
         target = max(k - D, 0)  # the period of the exchanged data this period uses
-        complete = (live - {arm}) <= set(peers.get(target, {}))
+        others = set() if agent.exchange_kind == "none" else live - {arm}
+        complete = others <= set(peers.get(target, {}))
         if not complete and not (realtime and time.monotonic() >= compute_by):
             continue
         have: dict[int, PeerState] = {}
-        for j in live - {arm}:
+        for j in others:
             if complete:
                 ps = peers[target][j]
             else:  # realtime, late peers: the newest state of each up to the target period
@@ -274,7 +287,7 @@ def _periods(
                 break  # (realtime: nothing of this peer yet; wait for it)
             have[j] = ps
             ages.append(k - ps.period)
-        if len(have) < len(live - {arm}):
+        if len(have) < len(others):
             compute_by = time.monotonic() + RT_PEER_WAIT * dt
             continue
         t0 = time.perf_counter()
@@ -317,4 +330,5 @@ def _periods(
         "torque_limited_periods": agent.torque_limited,
         "refused_messages": refused[:20],
         "handed_over": handed_over,
+        "exchange": agent.exchange_kind,
     }

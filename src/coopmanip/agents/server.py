@@ -29,7 +29,15 @@ from ..plant.base import PlantInput
 from ..sim.loop import log_shapes, run_meta, substeps
 from ..sim.runner import CONTROLLER_SERIES, log_plant_row
 from .messages import Kind, MessageError, decode, encode, payload_hash, run_id
-from .setup import REACTION_CODE, AgentSettings, Layout, lost_message, pre_start_size, run_hash
+from .setup import (
+    EXCHANGE_CODES,
+    REACTION_CODE,
+    AgentSettings,
+    Layout,
+    lost_message,
+    pre_start_size,
+    run_hash,
+)
 from .transport import Bus
 
 RESEND_S = 0.05  # a measurement not answered within this is sent again (at least once)
@@ -120,6 +128,11 @@ def _get(q: queue.Queue, deadline: float) -> Any:
     return q.get(timeout=left)
 
 
+def start_payload(layout: Layout) -> Array:
+    """START's payload: the plant's sensors (joint torque, wrist) and the exchange's code."""
+    return np.array([layout.tau, layout.wrist, EXCHANGE_CODES[layout.exchange]], float)
+
+
 def build_plant(sc: Any) -> Any:
     """The scenario's objects, the MuJoCo plant with a brake on every joint (its drivers')."""
     from ..disturbances import plant_requirements
@@ -159,10 +172,13 @@ def serve(
     hexd = run_hash(sc, settings)
     rid = run_id(hexd)
     s0 = plant.measure()
+    from .agent import exchange_kind
+
     layout = Layout(
         tuple(sl.stop - sl.start for sl in team.arm_slices),
         s0.tau_sensed is not None,
         s0.h_sensed is not None,
+        exchange_kind(b.controller, settings),
     )
     plant.reset()  # (the probe above drew the sensors' noise once: start them afresh)
     bus = Bus(hexd, "router", listen, None)
@@ -180,7 +196,7 @@ def serve(
         if ready is not None:
             ready(listen)
         pids = _handshake(bus, inbox, rid, hexd, team.n, settings, net, echo)
-        bus.put("team", encode(Kind.START, 0, -1, rid, np.array([layout.tau, layout.wrist], float)))
+        bus.put("team", encode(Kind.START, 0, -1, rid, start_payload(layout)))
         return _periods(b, settings, bus, inbox, rid, layout, pids, net, K, dt, nsub)
     finally:
         bus.close()
@@ -222,7 +238,7 @@ def _handshake(
             continue
         nonce = int(m.payload[5])
         if nonces.get(m.arm) == nonce:  # (a repeated HELLO: answer again)
-            bus.put_global(f"reply/{nonce}", encode(Kind.START, m.arm, -2, rid, np.zeros(2)))
+            bus.put_global(f"reply/{nonce}", encode(Kind.START, m.arm, -2, rid, np.zeros(3)))
             continue
         code = None
         if payload_hash(m.payload[:4]) != want:
@@ -237,7 +253,7 @@ def _handshake(
             continue
         pids[m.arm] = int(m.payload[4])
         nonces[m.arm] = nonce
-        bus.put_global(f"reply/{nonce}", encode(Kind.START, m.arm, -2, rid, np.zeros(2)))
+        bus.put_global(f"reply/{nonce}", encode(Kind.START, m.arm, -2, rid, np.zeros(3)))
     return pids
 
 

@@ -49,6 +49,9 @@ class AgentSettings:
             leaves the receiver with the sender's newest older one; a lost COMMAND, the
             driver holding the last one. Period 0's messages are never lost (every agent
             needs one state of each peer to start from).
+        exchange: "auto" (the smallest exchange the law allows: case A's 6-vector s, or
+            nothing for its base law; each arm's measurement for every other law) or
+            "arm_state" (each arm's measurement, the team law replicated, for every law).
         kill_agent, stop_agent: (arm, t [s]) pairs: the plant server sends the agent's process
             SIGKILL or SIGSTOP when the simulated time reaches t (fault injection, one host).
     """
@@ -62,6 +65,7 @@ class AgentSettings:
     delay_periods: int = 0
     loss: float = 0.0
     loss_seed: int = 0
+    exchange: str = "auto"
     kill_agent: tuple[tuple[int, float], ...] = field(default_factory=tuple)
     stop_agent: tuple[tuple[int, float], ...] = field(default_factory=tuple)
 
@@ -82,6 +86,8 @@ class AgentSettings:
             raise ConfigError(
                 "--torque-rate-limit", self.torque_rate_limit_nm_per_s, "a positive rate [N m/s]"
             )
+        if self.exchange not in ("auto", "arm_state"):
+            raise ConfigError("--exchange", self.exchange, "auto or arm_state")
         if not (isinstance(self.delay_periods, int) and 0 <= self.delay_periods <= 1000):
             raise ConfigError("--delay-periods", self.delay_periods, "a whole number 0..1000")
         if not (math.isfinite(self.loss) and 0.0 <= self.loss < 1.0):
@@ -140,11 +146,13 @@ class Layout:
 
     dofs: each arm's joint count. tau: the plant has joint torque sensors. wrist: it has wrist
     force/torque sensors. An arm's state is [q_i, dq_i, tau_sensed_i (tau), h_i (wrist)]; the
-    plant's measurement for arm i is that and the load tracker [p_L, eta_L, v_L] (12)."""
+    plant's measurement for arm i is that and the load tracker [p_L, eta_L, v_L] (12). With
+    ``exchange`` "case_a_s" an ARM_STATE carries the 6 numbers of the agent's term of s."""
 
     dofs: tuple[int, ...]
     tau: bool
     wrist: bool
+    exchange: str = "arm_state"  # what an ARM_STATE carries (coopmanip.agents.agent)
 
     def arm_state(self, i: int) -> int:
         d = self.dofs[i]
@@ -158,8 +166,10 @@ class Layout:
                 return -1
             if kind == Kind.COMMAND:
                 return self.dofs[arm]
+            if kind == Kind.ARM_STATE and self.exchange != "arm_state":
+                return 6  # case A's term G_i d^_i of s
             return self.arm_state(arm) + (12 if kind == Kind.MEASUREMENT else 0)
-        return {Kind.HELLO: HELLO_SIZE, Kind.START: 2, Kind.STOP: 1, Kind.LOST: 2}.get(kind, 1)
+        return {Kind.HELLO: HELLO_SIZE, Kind.START: 3, Kind.STOP: 1, Kind.LOST: 2}.get(kind, 1)
 
 
 HELLO_SIZE = 6  # the run hash (32 bytes as 4 float64), the process id and a nonce
@@ -167,7 +177,7 @@ HELLO_SIZE = 6  # the run hash (32 bytes as 4 float64), the process id and a non
 
 def pre_start_size(kind: Kind, arm: int) -> int:
     """Payload sizes of what can arrive before the layout is known (HELLO, START, STOP)."""
-    return {Kind.HELLO: HELLO_SIZE, Kind.START: 2, Kind.STOP: 1}.get(kind, -1)
+    return {Kind.HELLO: HELLO_SIZE, Kind.START: 3, Kind.STOP: 1}.get(kind, -1)
 
 
 def split_arm_state(layout: Layout, i: int, x: Array) -> dict[str, Array | None]:
@@ -192,3 +202,6 @@ def lost_message(settings: AgentSettings, receiver: int, sender: int, period: in
 
     rng = np.random.default_rng([settings.loss_seed, receiver + 1, sender, period])
     return bool(rng.random() < settings.loss)
+
+
+EXCHANGE_CODES = {"arm_state": 0.0, "case_a_s": 1.0, "none": 2.0}
