@@ -85,14 +85,15 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="docs/agents")
     ap.add_argument("--only", choices=["equality", "delay", "loss", "lost"], action="append")
+    ap.add_argument("--work", help="keep the runs' folders here (default: a temporary one)")
     a = ap.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     f = out / "costs.json"
     saved: dict[str, Any] = json.loads(f.read_text()) if f.is_file() else {}
     sets = a.only or ["equality", "delay", "loss", "lost"]
-    with tempfile.TemporaryDirectory() as tmp:
-        work = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="agents-costs-") as tmp:
+        work = Path(a.work or tmp)  # (--work keeps every run's folder, for a failed one)
         if "equality" in sets:
             rows = []
             cases = [

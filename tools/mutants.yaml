@@ -521,3 +521,27 @@
   edits:
     - {file: control/rigid_chain/controller.py, old: "X = mm(Jbars[a0:a1], GiT)", new: "X = mm(Jbars[: a1 - a0], GiT)"}
   tests: ["tests/test_rigid_chain.py::test_the_command_has_the_load_effect_asked_for"]
+- id: agents-split-drops-s
+  kind: omitted term
+  why: case A split by arm forgets the exchanged s = sum_j G_j d^_j in its grasp wrench and torque
+  edits:
+    - {file: agents/partition.py, old: "h = Gp_i @ (load - (s if self.exchanges else np.zeros(6)))", new: "h = Gp_i @ load"}
+  tests: ["tests/test_agents.py::test_case_a_split_by_arm_equals_the_centralized_law"]
+- id: agents-split-update-sign
+  kind: sign flip
+  why: the split update law's grasp-point term of dd^_i/dt flipped (the transpose of Lambda_d's -J_p B^-1 J^T)
+  edits:
+    - {file: agents/partition.py, old: "- J_i @ Binv_Jpt_zp", new: "+ J_i @ Binv_Jpt_zp"}
+  tests: ["tests/test_agents.py::test_case_a_split_by_arm_equals_the_centralized_law"]
+- id: agents-guard-any-run
+  kind: missing check
+  why: the message guard reads a message of another run as data
+  edits:
+    - {file: agents/messages.py, old: "if rid is not None and got_rid != rid", new: "if False and got_rid != rid"}
+  tests: ["tests/test_agents.py::test_messages_round_trip_and_guard"]
+- id: agents-loss-rate-inverted
+  kind: inverted comparison
+  why: a message is lost with probability 1 - p instead of p
+  edits:
+    - {file: agents/setup.py, old: "return bool(rng.random() < settings.loss)", new: "return bool(rng.random() >= settings.loss)"}
+  tests: ["tests/test_agents.py::test_losses_are_seeded_order_free_and_at_their_rate"]
