@@ -574,3 +574,50 @@ def test_case_a_split_by_arm_equals_the_centralized_law(scene, sets):
                 <= 1e-11 * dscale
             )
         assert shares[0].exchanges == (central.adaptive and not central.pd_identity)
+
+
+def test_the_load_state_from_an_arms_own_kinematics_is_the_plants():
+    """Under the welds an arm's forward kinematics and grasp offset give the load's state: on
+    exact arms within the welds' compliance of the plant's load (1e-6 m here)."""
+    from coopmanip.plant.base import PlantInput
+    from coopmanip.sim.build import build
+
+    sc = load_scenario("trio", ["disturbances=[]", "windows={}"])
+    b = build(sc)
+    agents = [ArmAgent(i) for i in range(b.team.n)]
+    for a in agents:
+        a.configure(sc, AgentSettings())
+    worst = np.zeros(4)
+    for k in range(200):
+        s = b.plant.measure()
+        cmd = b.controller.step(s, k * sc.control_period_s, sc.control_period_s)
+        b.plant.step(PlantInput(tau=cmd.tau), 1)
+        tr = np.concatenate([s.p_L, s.eta_L, s.v_L])
+        for a in agents:
+            e = np.abs(a.load_from_kinematics(np.concatenate([s.q[a.sl], s.dq[a.sl]])) - tr)
+            worst = np.maximum(worst, [e[:3].max(), e[3:6].max(), e[6:9].max(), e[9:].max()])
+    assert worst[0] < 5e-6 and worst[1] < 5e-5, worst  # [m], [rad]
+    assert worst[2] < 1e-3 and worst[3] < 1e-2, worst  # [m/s], [rad/s] (the welds settling)
+    assert worst[0] > 0  # (the welds' compliance: not the plant's own value)
+
+
+def test_case_a_base_with_no_message_at_all(tmp_path):
+    """Case A base, each agent's load state from its own kinematics: the agents send each
+    other nothing, and the load tracks as in-process (RMS within 1.05x)."""
+    common = [*SHORT, "--set", "duration_s=1.0", "--set", "controller.kind=framework",
+              "--no-adaptive"]  # fmt: skip
+    r = _cli("run", "paper", "--out", str(tmp_path / "in"), *common)
+    assert r.returncode == 0, r.stderr
+    r = _cli(
+        "agents", "paper", "--out", str(tmp_path / "ag"), *common, "--load-source", "kinematics"
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    a = json.loads((tmp_path / "in" / "metrics.json").read_text())
+    b = json.loads((tmp_path / "ag" / "metrics.json").read_text())
+    assert b["agents"]["exchange"] == "none"
+    from coopmanip.agents.messages import HEADER_SIZE
+
+    for x in b["agents"]["agents"]:
+        assert x["sent_bytes_per_period"] == HEADER_SIZE + 8 * 6  # its commands only
+    ra, rb = a["windows"]["all"]["rms_pos_error_m"], b["windows"]["all"]["rms_pos_error_m"]
+    assert rb <= 1.05 * ra and rb >= ra / 1.05, (ra, rb)

@@ -182,6 +182,9 @@ _START_TIMEOUT = typer.Option(
 _DELAY = typer.Option(0, "--delay-periods", help="the exchanged data is this many periods old")
 _LOSS = typer.Option(0.0, "--loss", help="probability that a message is lost (seeded)")
 _LOSS_SEED = typer.Option(0, "--loss-seed", help="the seed of the losses")
+_LOAD_SOURCE = typer.Option(
+    "tracker", "--load-source", help="tracker (the plant's) or kinematics (each agent's arm)"
+)
 _EXCHANGE = typer.Option(
     "auto", "--exchange", help="auto (the smallest the law allows) or arm_state (replicated)"
 )
@@ -206,6 +209,7 @@ def agents(
     loss: float = _LOSS,
     loss_seed: int = _LOSS_SEED,
     exchange: str = _EXCHANGE,
+    load_source: str = _LOAD_SOURCE,
     kill_agent: list[str] = typer.Option([], "--kill-agent", help="ARM@T: SIGKILL at T [s]"),
     stop_agent: list[str] = typer.Option([], "--stop-agent", help="ARM@T: SIGSTOP at T [s]"),
 ) -> None:
@@ -221,7 +225,7 @@ def agents(
         kill_agent, stop_agent, timing=timing, watchdog_s=watchdog_s, reaction=reaction,
         torque_rate_limit=torque_rate_limit, lockstep_timeout_s=lockstep_timeout_s,
         start_timeout_s=start_timeout_s, delay_periods=delay_periods, loss=loss,
-        loss_seed=loss_seed, exchange=exchange,
+        loss_seed=loss_seed, exchange=exchange, load_source=load_source,
     )  # fmt: skip
     settings.check(len(sc.team.arms), sc.duration_s)
     if sc.plant.kind != "mujoco":
@@ -285,6 +289,7 @@ def plant_server(
     loss: float = _LOSS,
     loss_seed: int = _LOSS_SEED,
     exchange: str = _EXCHANGE,
+    load_source: str = _LOAD_SOURCE,
     kill_agent: list[str] = typer.Option([], "--kill-agent", help="ARM@T: SIGKILL at T [s]"),
     stop_agent: list[str] = typer.Option([], "--stop-agent", help="ARM@T: SIGSTOP at T [s]"),
 ) -> None:
@@ -299,7 +304,7 @@ def plant_server(
         kill_agent, stop_agent, timing=timing, watchdog_s=watchdog_s, reaction=reaction,
         torque_rate_limit=torque_rate_limit, lockstep_timeout_s=lockstep_timeout_s,
         start_timeout_s=start_timeout_s, delay_periods=delay_periods, loss=loss,
-        loss_seed=loss_seed, exchange=exchange,
+        loss_seed=loss_seed, exchange=exchange, load_source=load_source,
     )  # fmt: skip
     settings.check(len(sc.team.arms), sc.duration_s)
     check_listen(listen, "--listen")
@@ -334,6 +339,7 @@ def agent(
     loss: float = _LOSS,
     loss_seed: int = _LOSS_SEED,
     exchange: str = _EXCHANGE,
+    load_source: str = _LOAD_SOURCE,
 ) -> None:
     """One arm's agent: connects to a plant server and drives arm ARM until the run ends."""
     from .agents.runtime import run_agent
@@ -346,7 +352,7 @@ def agent(
         [], [], timing=timing, watchdog_s=watchdog_s, reaction=reaction,
         torque_rate_limit=torque_rate_limit, lockstep_timeout_s=lockstep_timeout_s,
         start_timeout_s=start_timeout_s, delay_periods=delay_periods, loss=loss,
-        loss_seed=loss_seed, exchange=exchange,
+        loss_seed=loss_seed, exchange=exchange, load_source=load_source,
     )  # fmt: skip
     settings.check(len(sc.team.arms), sc.duration_s)
     if not 0 <= arm < len(sc.team.arms):

@@ -237,6 +237,30 @@ class ArmAgent:
         self._qq = None
         return out.tau
 
+    def load_from_kinematics(self, arm_state: Array) -> Array:
+        """The load state [p_L (3), eta_L (3), v_L (6)] from this arm's own joints under a rigid
+        grasp (theory §16): the grasp frame's pose from forward kinematics, moved by the grasp
+        offset, and v_L from J_i dgamma_i = G_i^T v_L. What the agent reads with
+        ``--load-source kinematics`` in place of the plant's tracker."""
+        from ..geometry import matrix_to_rpy, skew
+
+        team, i, sl = self.team, self.arm, self.sl
+        d = sl.stop - sl.start
+        q = np.asarray(team.q_nominal, float).copy()
+        dq = np.zeros(team.N)
+        q[sl], dq[sl] = arm_state[:d], arm_state[d : 2 * d]
+        x0 = np.concatenate([team.spec.load_position0_m, team.spec.load_rpy0_rad])
+        # (the load pose enters only the load terms, which this does not read)
+        qq = team.update(TeamState(q=q, dq=dq, p_L=x0[:3], eta_L=x0[3:], v_L=np.zeros(6)))
+        g = team.spec.grasps[i]
+        R_L = qq.R_grasp[i] @ np.asarray(g.R_load_grasp, float).T
+        r_i = R_L @ np.asarray(g.r_b_m, float)
+        p_L = qq.p[3 * i : 3 * i + 3] - r_i
+        twist = qq.J[6 * i : 6 * i + 6, sl] @ dq[sl]  # [dp_i; omega], world
+        omega = twist[3:]
+        v = twist[:3] - skew(omega) @ r_i
+        return np.concatenate([p_L, matrix_to_rpy(R_L), v, omega])
+
     def _team_state(self, own: OwnMeasurement, peers: dict[int, PeerState]) -> TeamState:
         """The team's measurement: this arm's own and each peer's message, stacked."""
         team, lay = self.team, self.layout

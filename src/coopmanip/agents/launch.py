@@ -49,6 +49,7 @@ def settings_options(s: AgentSettings) -> list[str]:
         "--lockstep-timeout-s", repr(s.lockstep_timeout_s),
         "--start-timeout-s", repr(s.start_timeout_s), "--delay-periods", str(s.delay_periods),
         "--loss", repr(s.loss), "--loss-seed", str(s.loss_seed), "--exchange", s.exchange,
+        "--load-source", s.load_source,
     ]  # fmt: skip
     return out
 

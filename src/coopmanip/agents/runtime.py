@@ -151,6 +151,17 @@ def _wait_start(
             return Layout(dofs, bool(m.payload[0]), bool(m.payload[1]), ex)
 
 
+def measurement(
+    agent: ArmAgent, settings: AgentSettings, k: int, payload: Any, d: int
+) -> OwnMeasurement:
+    """Period k's own measurement: the arm's state and the load state, the plant's tracker or
+    (``--load-source kinematics``) the agent's own arm's forward kinematics."""
+    arm_state = payload[:d]
+    if settings.load_source == "kinematics":
+        return OwnMeasurement(k, arm_state, agent.load_from_kinematics(arm_state))
+    return OwnMeasurement(k, arm_state, payload[d:])
+
+
 RESEND_S = 0.05  # a message not answered within this is sent again (receivers drop repeats)
 RT_PEER_WAIT = 0.5  # realtime: how long after its measurement an agent waits for its peers
 # before it updates with the newest states it has [control periods]
@@ -235,7 +246,7 @@ def _periods(
             own.clear()  # only the newest measurement counts
             k = m.period
             d = layout.arm_state(arm)
-            own[k] = OwnMeasurement(k, m.payload[:d], m.payload[d:])
+            own[k] = measurement(agent, settings, k, m.payload, d)
             compute_by = time.monotonic() + RT_PEER_WAIT * dt
             payload = agent.exchange(own[k]) if not handed_over else None
             if payload is not None:
@@ -250,7 +261,7 @@ def _periods(
             if m.period != k or k in own:
                 continue
             d = layout.arm_state(arm)
-            own[k] = OwnMeasurement(k, m.payload[:d], m.payload[d:])
+            own[k] = measurement(agent, settings, k, m.payload, d)
             payload = agent.exchange(own[k]) if not handed_over else None
             if payload is not None:
                 last_state = encode(Kind.ARM_STATE, arm, k, rid, payload)

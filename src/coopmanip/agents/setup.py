@@ -16,6 +16,7 @@ from .messages import Kind
 
 TIMINGS = ("lockstep", "realtime")
 REACTIONS = ("brake", "float")
+LOAD_SOURCES = ("tracker", "kinematics")
 REACTION_CODE = {"brake": 1.0, "float": 2.0}
 
 
@@ -52,6 +53,9 @@ class AgentSettings:
         exchange: "auto" (the smallest exchange the law allows: case A's 6-vector s, or
             nothing for its base law; each arm's measurement for every other law) or
             "arm_state" (each arm's measurement, the team law replicated, for every law).
+        load_source: where an agent's load state comes from: "tracker" (the plant's load
+            measurement, as in-process) or "kinematics" (its own arm's forward kinematics
+            under the rigid grasp: no shared sensor).
         kill_agent, stop_agent: (arm, t [s]) pairs: the plant server sends the agent's process
             SIGKILL or SIGSTOP when the simulated time reaches t (fault injection, one host).
     """
@@ -66,6 +70,7 @@ class AgentSettings:
     loss: float = 0.0
     loss_seed: int = 0
     exchange: str = "auto"
+    load_source: str = "tracker"
     kill_agent: tuple[tuple[int, float], ...] = field(default_factory=tuple)
     stop_agent: tuple[tuple[int, float], ...] = field(default_factory=tuple)
 
@@ -86,6 +91,8 @@ class AgentSettings:
             raise ConfigError(
                 "--torque-rate-limit", self.torque_rate_limit_nm_per_s, "a positive rate [N m/s]"
             )
+        if self.load_source not in LOAD_SOURCES:
+            raise ConfigError("--load-source", self.load_source, f"one of {LOAD_SOURCES}")
         if self.exchange not in ("auto", "arm_state"):
             raise ConfigError("--exchange", self.exchange, "auto or arm_state")
         if not (isinstance(self.delay_periods, int) and 0 <= self.delay_periods <= 1000):
