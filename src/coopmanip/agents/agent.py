@@ -7,13 +7,14 @@ others) and :meth:`~ArmAgent.update` (its arm's torques), :meth:`~ArmAgent.deact
 ``error`` when a period fails. Its inputs are typed: its own arm's :class:`OwnMeasurement`
 (from its driver) and the others' :class:`PeerState` messages; nothing else reaches it.
 
-What it exchanges (theory §16): every controller kind and allocation mode runs here as a
-*replicated* team law: each agent broadcasts its arm's measurement (``ARM_STATE``: q_i, dq_i and
-the arm's torque and wrist sensors where fitted: 2 d_i + d_i + 6 numbers), assembles the team's
-measurement from its own and the received ones, runs the whole law (the same code as the
-in-process loop, :func:`coopmanip.sim.runner.controller_period`) and sends only its own slice.
-In lockstep the copies stay equal (the same inputs); their spread is measured. The smaller
-exchanges theory §16 works out per law are not built yet.
+What it exchanges (theory §16, :func:`exchange_kind`): case A runs split by arm
+(:class:`~coopmanip.agents.partition.CaseAShare`: each agent sends its term G_i d^_i of s, 6
+numbers, or nothing for the base law). Every other controller kind and allocation mode runs as
+a *replicated* team law: each agent broadcasts its arm's measurement (``ARM_STATE``: q_i, dq_i
+and the arm's torque and wrist sensors where fitted), assembles the team's measurement from its
+own and the received ones, runs the whole law (the same code as the in-process loop,
+:func:`coopmanip.sim.runner.controller_period`) and sends only its own slice. In lockstep the
+copies stay equal (the same inputs); their spread is measured.
 """
 
 from __future__ import annotations
