@@ -620,6 +620,12 @@ def test_bench_writes_the_promised_keys(monkeypatch):
     assert res["closed_loop"]["simulated_s"] == pytest.approx(0.2)
     assert "cpu" in res["machine"] and "mujoco" in res["versions"]
     assert "controller_step_compiled" in bench.format_table(res)
+    # the team as agents (three processes over zenoh): lockstep and realtime figures
+    assert res["realtime_factor_agents"] > 0 and res["agents_update_p50_us"] > 0
+    assert res["agents_update_p50_us"] <= res["agents_update_p99_us"]
+    assert res["agents_latency_p50_us"] > 0
+    assert 0 <= res["agents_missed_periods"] <= res["agents_realtime_periods"]
+    assert "as agents" in bench.format_table(res)
 
 
 def test_bench_cli_rejects_bad_team_sizes():

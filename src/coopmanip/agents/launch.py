@@ -240,6 +240,14 @@ def merge(
         "injected": info["meta"].get("agents_injected", []),
         "drivers": info["meta"].get("drivers", []),
         "exchange": exchange,
+        "loop_wall_s": info["meta"].get("loop_wall_s"),
+        "realtime_factor_loop": (
+            info["meta"]["loop_periods"]
+            * float(info["meta"]["control_period_s"])
+            / info["meta"]["loop_wall_s"]
+            if info["meta"].get("loop_wall_s")
+            else None
+        ),
         "leaked_force_peak_n": float(np.abs(leak[:, :3]).max()) if leak.size else 0.0,
         "leaked_moment_peak_nm": float(np.abs(leak[:, 3:]).max()) if leak.size else 0.0,
         "leaked_force_rms_n": float(np.sqrt(np.mean(leak[:, :3] ** 2))) if leak.size else 0.0,

@@ -400,7 +400,8 @@ def _periods(
                 elif m.period < k:
                     net.late[m.arm] = net.late.get(m.arm, 0) + 1  # (a repeat: dropped)
             if k == 0:
-                tick0 = time.monotonic()  # (realtime: the wall clock starts after period 0)
+                tick0 = time.monotonic()  # (realtime: the wall clock starts after period 0;
+                # the loop's wall time too: period 0 waits for the agents' first kernels)
             tau = np.zeros(team.N)
             for dr in drivers:
                 if dr.arm not in got and dr.reacting is None:
@@ -449,6 +450,9 @@ def _periods(
         server_pid=os.getpid(),
         timing=settings.timing,
         plant_overruns=overruns,
+        # periods 1.. per wall second of the loop (period 0 waits for every agent's start)
+        loop_wall_s=time.monotonic() - tick0,
+        loop_periods=max(k - 1, 0),
     )
     if stopped_at is not None:
         meta["team_stopped"] = {

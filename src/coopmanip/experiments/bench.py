@@ -121,6 +121,59 @@ def _bench_team(
     return _time_interleaved(benches, reps, warmup)
 
 
+def agents_figures(duration_s: float = 10.0) -> dict[str, Any]:
+    """The paper's scene run as agents (``coopmanip agents``: the plant server and two agents,
+    three processes over zenoh on loopback) beside the same run in-process, in one sitting:
+    lockstep's realtime factor (periods per wall second of the plant's loop; its processes'
+    start not counted), each agent's update median and p99 beside the in-process compiled
+    loop's time per period, and realtime's missed periods and state-to-command latency. A
+    process is started for each (the agents live above this layer: no import)."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+
+    from ..scenario.schema import dump_scenario
+
+    sc = _paper(duration_s)
+    out: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory(prefix="coopmanip-bench-agents-") as tmp:
+        scen = f"{tmp}/paper.yaml"  # (the scene as the in-process runs below have it)
+        with open(scen, "w") as f:
+            f.write(dump_scenario(sc))
+        for timing in ("lockstep", "realtime"):
+            d = f"{tmp}/{timing}"
+            cmd = [sys.executable, "-m", "coopmanip.cli", "agents", scen]
+            r = subprocess.run(
+                [*cmd, "--timing", timing, "--out", d], capture_output=True, text=True
+            )
+            if r.returncode not in (0, 5):  # (realtime on a slow machine may stop the team)
+                raise RuntimeError(f"coopmanip agents --timing {timing}: {r.stderr.strip()}")
+            with open(f"{d}/metrics.json") as f:
+                a = json.load(f)["agents"]
+            net = a["network"]
+            ups = [x for x in a["agents"] if x.get("update_p50_us") is not None]
+            if timing == "lockstep":
+                out["realtime_factor_agents"] = a["realtime_factor_loop"]
+                out["agents_update_p50_us"] = float(np.median([x["update_p50_us"] for x in ups]))
+                out["agents_update_p99_us"] = float(max(x["update_p99_us"] for x in ups))
+                out["agents_lockstep_latency_p50_us"] = net["command_latency_p50_us"]
+                out["agents_lockstep_latency_p99_us"] = net["command_latency_p99_us"]
+                out["agents_bytes_per_period"] = [x["sent_bytes_per_period"] for x in ups]
+            else:
+                out["agents_latency_p50_us"] = net["command_latency_p50_us"]
+                out["agents_latency_p99_us"] = net["command_latency_p99_us"]
+                out["agents_missed_periods"] = sum(net["missed_periods"].values())
+                out["agents_realtime_periods"] = net["periods"]
+                out["agents_realtime_team_stopped"] = r.returncode == 5
+    w, n, _ = _timed_run(sc, "compiled")
+    out["agents_in_process_realtime_factor"] = n * sc.control_period_s / w
+    out["agents_in_process_us_per_period"] = w / n * 1e6
+    wp, npy, _ = _timed_run(sc, "python")
+    out["agents_in_process_python_realtime_factor"] = npy * sc.control_period_s / wp
+    return out
+
+
 def run_benchmarks(
     arms: tuple[int, ...] = (2, 3, 4, 8),
     reps: int = 2000,
@@ -142,6 +195,7 @@ def run_benchmarks(
         s = plant.measure()
         results += _bench_team(tm, plant, ref, s, n, reps, warmup)
     closed = closed_loop_paper(closed_loop_s, repeats)
+    closed.update(agents_figures(closed_loop_s))
     closed["closed_loop_by_n"] = [
         {"n_arms": n, "scenario": name, "realtime_factor": closed_loop_rtf(name, by_n_s, repeats)}
         for n, name in ((2, "paper-nominal"), (3, "trio"), (4, "quad"))
@@ -332,4 +386,15 @@ def format_table(res: dict[str, Any]) -> str:
     )
     if by_n:
         lines.append(f"real-time factor by team size: {by_n}")
+    if "realtime_factor_agents" in res:
+        lines.append(
+            f"as agents (3 processes, zenoh on loopback): lockstep real-time factor "
+            f"{res['realtime_factor_agents']:.2f} (in-process: compiled "
+            f"{res['agents_in_process_realtime_factor']:.1f}, Python "
+            f"{res['agents_in_process_python_realtime_factor']:.2f}); an agent's update "
+            f"{res['agents_update_p50_us']:.0f} us median, {res['agents_update_p99_us']:.0f} "
+            f"p99; realtime: {res['agents_missed_periods']} of "
+            f"{res['agents_realtime_periods']} periods missed, state-to-command latency "
+            f"{res['agents_latency_p50_us']:.0f} us median, {res['agents_latency_p99_us']:.0f} p99"
+        )
     return "\n".join(lines)
