@@ -621,3 +621,40 @@ def test_case_a_base_with_no_message_at_all(tmp_path):
         assert x["sent_bytes_per_period"] == HEADER_SIZE + 8 * 6  # its commands only
     ra, rb = a["windows"]["all"]["rms_pos_error_m"], b["windows"]["all"]["rms_pos_error_m"]
     assert rb <= 1.05 * ra and rb >= ra / 1.05, (ra, rb)
+
+
+def test_agents_stop_when_the_plant_server_dies(tmp_path):
+    """The plant server killed mid-run: each agent sees its liveliness token go and exits 4
+    with one line, within seconds (no agent waits out its timeouts)."""
+    with socket.socket() as s_:
+        s_.bind(("127.0.0.1", 0))
+        ep = f"tcp/127.0.0.1:{s_.getsockname()[1]}"
+    common = [*SHORT, "--set", "duration_s=30"]
+    server = subprocess.Popen(
+        [*CLI, "plant-server", "paper", "--listen", ep, "--out", str(tmp_path), *common],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+    )  # fmt: skip
+    agents = []
+    try:
+        deadline = time.monotonic() + 120
+        while not (tmp_path / "ready").is_file() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        for i in range(2):
+            agents.append(subprocess.Popen(
+                [*CLI, "agent", "paper", "--arm", str(i), "--connect", ep, *common],
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                stdin=subprocess.DEVNULL,
+            ))  # fmt: skip
+        time.sleep(12.0)  # (both started and running)
+        assert all(a.poll() is None for a in agents)
+        server.kill()
+        t0 = time.monotonic()
+        for a in agents:
+            _, err = a.communicate(timeout=60)
+            assert a.returncode == 4, err
+            assert "plant server's connection closed" in err and "Traceback" not in err
+        assert time.monotonic() - t0 < 30
+    finally:
+        for p in [server, *agents]:
+            if p.poll() is None:
+                p.kill()

@@ -126,6 +126,7 @@ def main() -> int:
                     }
                 )
             saved["equality"] = rows
+            _save(f, saved)
         base = ["paper", *RC_SENSED]
         if "delay" in sets or "loss" in sets:
             ip = _run(["run", *base], work / "in-process")
@@ -138,12 +139,14 @@ def main() -> int:
                 m = _run(["agents", *base, "--delay-periods", str(d)], work / f"delay-{d}")
                 rows.append(_net_row(m, delay_periods=d))
             saved["delay"] = rows
+            _save(f, saved)
         if "loss" in sets:
             rows = []
             for p in (0.01, 0.05, 0.2):
                 args = ["agents", *base, "--loss", str(p), "--loss-seed", "1"]
                 rows.append(_net_row(_run(args, work / f"loss-{p}"), loss=p))
             saved["loss"] = rows
+            _save(f, saved)
         if "lost" in sets:
             rows = []
             for scene in ("trio", "quad"):
@@ -153,7 +156,7 @@ def main() -> int:
                         args = [
                             "agents", scene, *RC_SENSED, "--set", "duration_s=4",
                             "--set", "windows={}", f"--{fault}-agent", "1@2.0",
-                            "--reaction", reaction, "--lockstep-timeout-s", "1",
+                            "--reaction", reaction, "--lockstep-timeout-s", "10",
                         ]  # fmt: skip
                         m = _run(args, d, expect=(5,))
                         lost = m["agents"]["lost"][0]
@@ -170,14 +173,19 @@ def main() -> int:
                             }
                         )
             saved["lost"] = rows
-    saved["command"] = "python tools/agents_costs.py --out docs/agents"
-    from coopmanip.provenance import dependency_versions
-
-    saved["versions"] = dependency_versions()
-    f.write_text(json.dumps(saved, indent=1, sort_keys=True) + "\n")
+    _save(f, saved)
     (out / "summary.md").write_text(summary(saved))
     print(summary(saved))
     return 0
+
+
+def _save(f: Path, saved: dict[str, Any]) -> None:
+    """costs.json as it stands (after each set: an interrupted run keeps what it finished)."""
+    from coopmanip.provenance import dependency_versions
+
+    saved["command"] = "python tools/agents_costs.py --out docs/agents"
+    saved["versions"] = dependency_versions()
+    f.write_text(json.dumps(saved, indent=1, sort_keys=True) + "\n")
 
 
 def _net_row(m: dict[str, Any], **what: Any) -> dict[str, Any]:

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, DivergenceError
+from ..errors import ConfigError, DivergenceError, IncompleteError
 from ..runlog import RunLog
 from .agent import ArmAgent, OwnMeasurement, PeerState
 from .messages import Kind, MessageError, decode, encode, hash_payload, run_id
@@ -78,6 +78,12 @@ def run_agent(
         bus.subscribe("state/*", inbox)
         bus.subscribe("team", inbox)
         token = bus.alive(f"alive/{arm}")
+
+        def on_plant(key: str, alive: bool) -> None:
+            if not alive:
+                inbox.put(PLANT_GONE)
+
+        bus.watch_alive("alive/plant", on_plant)
         hello = np.concatenate([hash_payload(hexd), [float(os.getpid()), float(nonce)]])
         layout = _wait_start(
             inbox, rid, settings, agent,
@@ -107,6 +113,7 @@ def expected_layout(sc: Any, agent: ArmAgent) -> Layout:
     return Layout(dofs, True, wrist, agent.exchange_kind)
 
 
+PLANT_GONE = b"plant-gone"  # (put into an agent's inbox when the plant's token vanishes)
 HELLO_EVERY_S = 0.25  # an agent repeats its HELLO until answered (a fresh session may drop it)
 
 
@@ -132,6 +139,8 @@ def _wait_start(
                 "",
                 f"a plant server that starts the run within {settings.start_timeout_s:g} s",
             ) from None
+        if raw is PLANT_GONE:
+            raise IncompleteError("the plant server's connection closed before the run started")
         try:  # (any run id: a refusal of another run's agent carries the plant's)
             m = decode(raw, None, pre_start_size)
         except MessageError:
@@ -200,7 +209,9 @@ def _periods(
     dropped = 0
     last_state: bytes | None = None
     last_command: bytes | None = None
-    timeout = settings.lockstep_timeout_s * 3 + 1.0
+    # (the plant server tells a silent agent, and its own loss is seen by its liveliness
+    # token: this is only the last resort; a peer may take seconds in a first-call compile)
+    timeout = settings.start_timeout_s + settings.lockstep_timeout_s
     deadline = time.monotonic() + timeout
     realtime = settings.timing == "realtime"
     compute_by = math.inf  # realtime: when this period's update goes with the newest peers
@@ -223,6 +234,8 @@ def _periods(
                     bus.put(f"state/{arm}", last_state)
                     resent += 1
                 continue
+        if raw is PLANT_GONE:
+            raise IncompleteError("the plant server's connection closed before the run ended")
         m = None
         if raw is not None:
             try:

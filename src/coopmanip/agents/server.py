@@ -188,9 +188,12 @@ def serve(
     bus.subscribe_global("hello", inbox)
 
     def on_alive(key: str, alive: bool) -> None:
-        inbox.put(("alive", int(key.rsplit("/", 1)[1]), alive))
+        who = key.rsplit("/", 1)[1]
+        if who.isdigit():
+            inbox.put(("alive", int(who), alive))
 
     bus.watch_alive("alive/*", on_alive)
+    plant_token = bus.alive("alive/plant")  # (the agents see the plant server go)
     net = NetStats()
     try:
         if ready is not None:
@@ -199,6 +202,7 @@ def serve(
         bus.put("team", encode(Kind.START, 0, -1, rid, start_payload(layout)))
         return _periods(b, settings, bus, inbox, rid, layout, pids, net, K, dt, nsub)
     finally:
+        del plant_token
         bus.close()
 
 
