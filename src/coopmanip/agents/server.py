@@ -198,9 +198,11 @@ def serve(
     try:
         if ready is not None:
             ready(listen)
-        pids = _handshake(bus, inbox, rid, hexd, team.n, settings, net, echo)
-        bus.put("team", encode(Kind.START, 0, -1, rid, start_payload(layout)))
-        return _periods(b, settings, bus, inbox, rid, layout, pids, net, K, dt, nsub)
+        pids, nonces = _handshake(bus, inbox, rid, hexd, team.n, settings, net, echo)
+        start = encode(Kind.START, 0, -1, rid, start_payload(layout))
+        bus.put("team", start)
+        hello = (start, nonces)
+        return _periods(b, settings, bus, inbox, rid, layout, pids, hello, net, K, dt, nsub)
     finally:
         del plant_token
         bus.close()
@@ -215,8 +217,9 @@ def _handshake(
     settings: AgentSettings,
     net: NetStats,
     echo: Callable[[str], None],
-) -> dict[int, int]:
-    """Wait for one HELLO per arm with this run's hash; refuse the others (each told why)."""
+) -> tuple[dict[int, int], dict[int, int]]:
+    """Wait for one HELLO per arm with this run's hash; refuse the others (each told why).
+    Returns each arm's agent's process id and nonce."""
     pids: dict[int, int] = {}
     nonces: dict[int, int] = {}
     want = payload_hash(np.frombuffer(bytes.fromhex(hexd[:64]), dtype="<f8"))
@@ -258,7 +261,7 @@ def _handshake(
         pids[m.arm] = int(m.payload[4])
         nonces[m.arm] = nonce
         bus.put_global(f"reply/{nonce}", encode(Kind.START, m.arm, -2, rid, np.zeros(3)))
-    return pids
+    return pids, nonces
 
 
 def _periods(
@@ -269,11 +272,15 @@ def _periods(
     rid: bytes,
     layout: Layout,
     pids: dict[int, int],
+    hello: tuple[bytes, dict[int, int]],
     net: NetStats,
     K: int,
     dt: float,
     nsub: int,
 ) -> ServerResult:
+    """The periods (module docstring). ``hello``: the START message and each arm's agent's
+    nonce, for an agent whose START, or the answer to its HELLO, was lost: sent again."""
+    start, nonces = hello
     team, plant = b.team, b.plant
     shapes = log_shapes(b.controller)
     data = {k: np.full((K, *sh), np.nan) for k, sh in shapes.items() if k not in CONTROLLER_SERIES}
@@ -366,6 +373,8 @@ def _periods(
                             break  # missed: the drivers hold (and their watchdogs count)
                         continue
                     if time.monotonic() < deadline:  # (at least once: again, to the silent)
+                        if k == 0:
+                            bus.put("team", start)
                         for i in waiting:
                             bus.put(f"agent/{i}", measurements[i])
                         resend = time.monotonic() + RESEND_S
@@ -384,6 +393,12 @@ def _periods(
                     m = decode(item, rid, layout.size)
                 except MessageError as exc:
                     net.refused.append(str(exc))
+                    continue
+                if m.kind == Kind.HELLO and nonces.get(m.arm) == int(m.payload[5]):
+                    # (its answer was lost: again, and the START)
+                    reply = encode(Kind.START, m.arm, -2, rid, np.zeros(3))
+                    bus.put_global(f"reply/{nonces[m.arm]}", reply)
+                    bus.put("team", start)
                     continue
                 if m.kind == Kind.ERROR:
                     raise DivergenceError(m.period * dt, f"agent {m.arm}: controller diverged")
