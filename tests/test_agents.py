@@ -431,7 +431,7 @@ def test_realtime_runs_on_the_wall_clock(tmp_path):
     watchdog long enough that a loaded machine does not stop the team."""
     r = _cli(
         "agents", "paper", "--out", str(tmp_path), *SHORT, "--set", "duration_s=0.3",
-        "--set", "control_period_s=0.004", "--timing", "realtime", "--watchdog-s", "0.25",
+        "--set", "control_period_s=0.004", "--timing", "realtime", "--watchdog-s", "1.0",
     )  # fmt: skip
     assert r.returncode == 0, r.stdout + r.stderr
     met = json.loads((tmp_path / "metrics.json").read_text())

@@ -49,6 +49,10 @@ def _run(args: list[str], out: Path, expect: tuple[int, ...] = (0,)) -> dict[str
 
 
 def _rel_diff(a: Path, b: Path) -> float:
+    """The largest difference between two logs' series, relative to each series' size; a
+    series that is zero to rounding (its size under 1e-9 in its unit, P_G h_c without the
+    allocation) is held to 1e-12 absolute instead, as tests/test_agents.py does, and counts
+    here as its difference over 1e-3 (so that 1e-12 reads as 1e-9)."""
     from coopmanip.runlog import RunLog
 
     x, y = RunLog.load(a), RunLog.load(b)
@@ -57,8 +61,9 @@ def _rel_diff(a: Path, b: Path) -> float:
         v = y[key]
         m = np.isfinite(u) & np.isfinite(v)
         if m.any():
-            scale = max(float(np.abs(u[m]).max()), 1e-300)
-            worst = max(worst, float(np.abs(u[m] - v[m]).max()) / scale)
+            scale = float(np.abs(u[m]).max())
+            gap = float(np.abs(u[m] - v[m]).max())
+            worst = max(worst, gap / scale if scale > 1e-9 else gap / 1e-3)
     return worst
 
 

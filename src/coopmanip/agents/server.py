@@ -264,6 +264,25 @@ def _handshake(
     return pids, nonces
 
 
+LEAVE_S = 5.0  # how long the plant waits for the agents to leave after its STOP [s]
+
+
+def _stop_team(bus: Bus, inbox: queue.Queue, stop: bytes, live: set[int]) -> None:
+    """Send STOP until every live agent has left (its liveliness token gone), for at most
+    LEAVE_S: the plant's session stays open until then, so that no agent sees the plant go
+    before it has read the STOP (and a lost STOP is sent again)."""
+    left = set(live)
+    deadline = time.monotonic() + LEAVE_S
+    while left and time.monotonic() < deadline:
+        bus.put("team", stop)
+        try:
+            item = _get(inbox, min(deadline, time.monotonic() + 0.25))
+        except queue.Empty:
+            continue
+        if isinstance(item, tuple) and not item[2]:
+            left.discard(item[1])
+
+
 def _periods(
     b: Any,
     settings: AgentSettings,
@@ -451,7 +470,7 @@ def _periods(
     except DivergenceError as exc:
         meta.update(diverged=True, diverged_at_s=exc.time_s, diverged_where=exc.where)
         stop_code = STOP_DIVERGED
-    bus.put("team", encode(Kind.STOP, 0, k, rid, np.array([stop_code], float)))
+    _stop_team(bus, inbox, encode(Kind.STOP, 0, k, rid, np.array([stop_code], float)), live)
     data["cmd_latency_s"] = latency
     data = {key: v[:k] for key, v in data.items()}
     meta.update(
