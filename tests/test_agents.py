@@ -79,7 +79,8 @@ def test_agents_torques_equal_the_centralized_command(scene, sets):
     sc = load_scenario(scene, ["disturbances=[]", "windows={}", *sets])
     team, ik = build_team(sc)
     central = build_controller_side(sc, team, ik)
-    settings = AgentSettings(torque_rate_limit_nm_per_s=float("inf"))
+    # (the replicated law for every kind: case A's split has its own test below)
+    settings = AgentSettings(torque_rate_limit_nm_per_s=float("inf"), exchange="arm_state")
     lay = Layout(tuple(sl.stop - sl.start for sl in team.arm_slices), True, False)
     agents = []
     for i in range(team.n):
@@ -118,7 +119,7 @@ def test_an_agent_reads_only_its_own_arm_and_messages():
     messages; a peer missing from the messages is an error, not a read of the plant."""
     sc = load_scenario("paper", ["disturbances=[]", "windows={}"])
     a = ArmAgent(0)
-    a.configure(sc, AgentSettings())
+    a.configure(sc, AgentSettings(exchange="arm_state"))
     lay = Layout(tuple(sl.stop - sl.start for sl in a.team.arm_slices), True, False)
     a.activate(lay, 1)
     x = np.zeros(lay.arm_state(0))
@@ -134,7 +135,7 @@ def test_agent_torque_rate_limit_is_applied_before_sending():
     sc = load_scenario("paper", ["disturbances=[]", "windows={}"])
     team, ik = build_team(sc)
     a = ArmAgent(0)
-    a.configure(sc, AgentSettings(torque_rate_limit_nm_per_s=100.0))
+    a.configure(sc, AgentSettings(torque_rate_limit_nm_per_s=100.0, exchange="arm_state"))
     lay = Layout(tuple(sl.stop - sl.start for sl in team.arm_slices), True, False)
     a.activate(lay, 2)
     x0 = np.concatenate([team.spec.load_position0_m, team.spec.load_rpy0_rad])
