@@ -49,9 +49,12 @@ class AgentResult:
 
 
 def _get(q: queue.Queue, deadline: float) -> Any:
+    """The next item by ``deadline`` (monotonic clock); queue.Empty after it. One already
+    queued is returned even past the deadline (a loop whose deadline has passed still reads
+    what came: a STOP is never left unread)."""
     left = deadline - time.monotonic()
     if left <= 0:
-        raise queue.Empty
+        return q.get_nowait()
     return q.get(timeout=left)
 
 
@@ -251,6 +254,7 @@ def _periods(
         elif m.kind == Kind.LOST:
             live.discard(int(m.payload[0]))
             handed_over = True  # the team stops: the drivers brake
+            own.clear()  # (nothing more to update: wait for the STOP)
             continue
         elif m.kind == Kind.MEASUREMENT and m.arm == arm and realtime:
             if m.period < k or m.period in own:

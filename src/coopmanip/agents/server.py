@@ -122,9 +122,12 @@ class ServerResult:
 
 
 def _get(q: queue.Queue, deadline: float) -> Any:
+    """The next item by ``deadline`` (monotonic clock); queue.Empty after it. One already
+    queued is returned even past the deadline (a loop whose deadline has passed still reads
+    what came: a STOP is never left unread)."""
     left = deadline - time.monotonic()
     if left <= 0:
-        raise queue.Empty
+        return q.get_nowait()
     return q.get(timeout=left)
 
 
