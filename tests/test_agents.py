@@ -28,6 +28,24 @@ from coopmanip.sim.runner import controller_period
 CLI = [sys.executable, "-m", "coopmanip.cli"]
 SHORT = ["--set", "disturbances=[]", "--set", "windows={}", "--set", "loop=python"]
 
+
+@pytest.fixture(scope="module", autouse=True)
+def _kernels_compiled():
+    """Compile (or load) the kernels the agents' runs below use, once, in this process: on a
+    cold cache every process of a run would otherwise compile them at once (minutes on 2
+    cores, against the start's timeout)."""
+    from coopmanip.experiments.job import run_scenario
+
+    for scene, sets in (
+        ("paper", ["controller.kind=framework"]),
+        ("paper", ["controller.kind=rigid_chain"]),
+        ("paper", ["controller.kind=rigid_chain", "controller.allocation=sensed"]),
+        ("trio", ["controller.kind=rigid_chain", "controller.allocation=sensed"]),
+    ):
+        over = ["disturbances=[]", "windows={}", "loop=python", "duration_s=0.02", *sets]
+        run_scenario(load_scenario(scene, over), None, figure=False)
+
+
 # -- the message guard -----------------------------------------------------------------
 
 
