@@ -102,9 +102,12 @@ class Bus:
 
         pub = self._pubs.get(name)
         if pub is None:
+            # DROP, not BLOCK: a put that blocks on a full queue while this thread holds the
+            # GIL stalls the callbacks that would drain the other way (a hang seen under load
+            # on 2 cores); the protocol sends again what is not answered (at least once)
             pub = self.session.declare_publisher(
                 self.key(name),
-                congestion_control=zenoh.CongestionControl.BLOCK,
+                congestion_control=zenoh.CongestionControl.DROP,
                 reliability=zenoh.Reliability.RELIABLE,
                 express=True,
             )
@@ -114,7 +117,11 @@ class Bus:
     def put_global(self, name: str, data: bytes) -> None:
         """Publish on ``coopmanip/<name>``, outside the run's keys (the handshake: an agent of
         another run must hear why it is refused)."""
-        self.session.put(f"{KEY_ROOT}/{name}", data)
+        import zenoh
+
+        self.session.put(
+            f"{KEY_ROOT}/{name}", data, congestion_control=zenoh.CongestionControl.DROP
+        )
 
     def subscribe_global(self, name: str, into: queue.Queue | None = None) -> queue.Queue:
         """As :meth:`subscribe`, on ``coopmanip/<name>`` (the handshake's keys)."""
