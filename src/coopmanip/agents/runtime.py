@@ -211,6 +211,9 @@ def _periods(
     ages: list[int] = []  # the age of each peer state used [periods]
     dropped = 0
     last_state: bytes | None = None
+    # its ARM_STATEs of the last D + 1 periods: a peer that waits for one of them (the data
+    # D periods old) gets them again, not only the newest
+    recent: dict[int, bytes] = {}
     last_command: bytes | None = None
     # (the plant server tells a silent agent, and its own loss is seen by its liveliness
     # token: this is only the last resort; a peer may take seconds in a first-call compile)
@@ -233,8 +236,9 @@ def _periods(
             if realtime:
                 raw = None  # (the period's moment to update has come)
             else:
-                if k in own and last_state is not None and not handed_over:
-                    bus.put(f"state/{arm}", last_state)
+                if k in own and recent and not handed_over:
+                    for data in recent.values():
+                        bus.put(f"state/{arm}", data)
                     resent += 1
                 continue
         if raw is PLANT_GONE:
@@ -268,6 +272,9 @@ def _periods(
             payload = agent.exchange(own[k]) if not handed_over else None
             if payload is not None:
                 last_state = encode(Kind.ARM_STATE, arm, k, rid, payload)
+                recent[k] = last_state
+                for old in [p for p in recent if p < k - D]:
+                    recent.pop(old)
                 bus.put(f"state/{arm}", last_state)
                 sent_bytes += len(last_state)
         elif m.kind == Kind.MEASUREMENT and m.arm == arm:
@@ -282,6 +289,9 @@ def _periods(
             payload = agent.exchange(own[k]) if not handed_over else None
             if payload is not None:
                 last_state = encode(Kind.ARM_STATE, arm, k, rid, payload)
+                recent[k] = last_state
+                for old in [p for p in recent if p < k - D]:
+                    recent.pop(old)
                 bus.put(f"state/{arm}", last_state)
                 sent_bytes += len(last_state)
         elif m.kind == Kind.ARM_STATE and m.arm != arm and m.period >= k - D:
