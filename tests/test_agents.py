@@ -170,6 +170,68 @@ def test_agent_torque_rate_limit_is_applied_before_sending():
     assert a.rate_limited == 1
 
 
+class _RecordingBus:
+    """A bus that records what an agent publishes (the loop's only output) and delivers
+    nothing: the test plays the plant server and the peer by putting into the inbox."""
+
+    def __init__(self) -> None:
+        self.sent: list[tuple[str, float, bytes]] = []
+
+    def put(self, name: str, data: bytes) -> None:
+        self.sent.append((name, time.monotonic(), data))
+
+
+def test_a_state_lost_before_the_peer_subscribed_is_sent_again():
+    """Agent 1 gets its measurement of period 0 and its peer's state, sends its command, and
+    waits for period 1's measurement; its peer lost agent 1's state of period 0 (a first sample
+    zenoh drops before the subscription reaches the router). Agent 1 must send that state again
+    while it waits, on the clock, though the plant keeps it busy with repeated measurements
+    (the run that hung in CI: agent 1 resent only while it waited for a peer itself)."""
+    import queue
+    import threading
+
+    from coopmanip.agents.runtime import RESEND_S, _periods
+    from coopmanip.agents.server import STOP_DONE
+
+    sc = load_scenario("paper", ["disturbances=[]", "windows={}"])
+    team, ik = build_team(sc)
+    settings = AgentSettings(exchange="arm_state", torque_rate_limit_nm_per_s=float("inf"))
+    lay = Layout(tuple(sl.stop - sl.start for sl in team.arm_slices), True, False, "arm_state")
+    a = ArmAgent(1)
+    a.configure(sc, settings)
+    a.activate(lay, 5)
+    rid = b"testrun1"
+    x0 = np.concatenate([team.spec.load_position0_m, team.spec.load_rpy0_rad, np.zeros(6)])
+    st = {i: np.concatenate([ik.q[sl], np.zeros(2 * (sl.stop - sl.start))])
+          for i, sl in enumerate(team.arm_slices)}  # fmt: skip
+    inbox: queue.Queue = queue.Queue()
+    bus = _RecordingBus()
+    out: dict = {}
+    th = threading.Thread(
+        target=lambda: out.update(_periods(a, bus, inbox, rid, lay, settings, 2, 5)), daemon=True
+    )
+    th.start()
+    inbox.put(encode(Kind.MEASUREMENT, 1, 0, rid, np.concatenate([st[1], x0])))
+    inbox.put(encode(Kind.ARM_STATE, 0, 0, rid, st[0]))
+    deadline = time.monotonic() + 30
+    while not any(n == "plant" for n, _, _ in bus.sent) and time.monotonic() < deadline:
+        time.sleep(0.005)
+    commanded = next(t for n, t, _ in bus.sent if n == "plant")
+    # the plant, waiting for agent 0's command, repeats period 0's measurement every 20 ms
+    # (faster than RESEND_S: a timer restarted by each message would never fire)
+    until = commanded + 10 * RESEND_S
+    while time.monotonic() < until:
+        inbox.put(encode(Kind.MEASUREMENT, 1, 0, rid, np.concatenate([st[1], x0])))
+        time.sleep(0.02)
+    inbox.put(encode(Kind.STOP, 1, 1, rid, np.array([float(STOP_DONE)])))
+    th.join(timeout=30)
+    assert not th.is_alive()
+    again = [decode(d, rid, lay.size) for n, t, d in bus.sent if n == "state/1" and t > commanded]
+    assert len(again) >= 5, len(again)  # about one every RESEND_S over 10 of them
+    assert all(m.kind == Kind.ARM_STATE and m.period == 0 for m in again)
+    assert out["periods_updated"] == 1 and out["stop"] is not None
+
+
 # -- end to end: real processes over zenoh ------------------------------------------------
 
 
@@ -482,10 +544,13 @@ def test_the_plant_refuses_a_second_agent_and_another_model(tmp_path):
     ep = f"tcp/127.0.0.1:{port.getsockname()[1]}"
     port.close()
     common = [*SHORT, "--set", "duration_s=0.1"]
+    # (the long-lived processes write to files, not to pipes nobody reads while they run)
+    server_err = open(tmp_path / "server.err", "w")  # noqa: SIM115
+    first_err = open(tmp_path / "first.err", "w")  # noqa: SIM115
     server = subprocess.Popen(
         [*CLI, "plant-server", "paper", "--listen", ep, "--out", str(tmp_path), *common,
          "--start-timeout-s", "120"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL, stderr=server_err, stdin=subprocess.DEVNULL,
     )  # fmt: skip
     procs = []
     try:
@@ -494,10 +559,8 @@ def test_the_plant_refuses_a_second_agent_and_another_model(tmp_path):
             time.sleep(0.1)
         first = subprocess.Popen(
             [*CLI, "agent", "paper", "--arm", "0", "--connect", ep, *common],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
+            stdout=subprocess.DEVNULL, stderr=first_err, stdin=subprocess.DEVNULL,
+        )  # fmt: skip
         procs.append(first)
         time.sleep(3.0)  # (its HELLO first)
         second = _cli("agent", "paper", "--arm", "0", "--connect", ep, *common, timeout=120)
@@ -517,12 +580,14 @@ def test_the_plant_refuses_a_second_agent_and_another_model(tmp_path):
         _one_line_error(other, "another model, reference or settings")
         good = _cli("agent", "paper", "--arm", "1", "--connect", ep, *common, timeout=120)
         assert good.returncode == 0, good.stderr
-        assert first.wait(timeout=60) == 0
-        assert server.wait(timeout=60) == 0
+        assert first.wait(timeout=60) == 0, (tmp_path / "first.err").read_text()
+        assert server.wait(timeout=60) == 0, (tmp_path / "server.err").read_text()
     finally:
         for p in [server, *procs]:
             if p.poll() is None:
                 p.kill()
+        server_err.close()
+        first_err.close()
 
 
 # -- the partition of case A (theory §16) -------------------------------------------------

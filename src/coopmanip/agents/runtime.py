@@ -222,10 +222,23 @@ def _periods(
     realtime = settings.timing == "realtime"
     compute_by = math.inf  # realtime: when this period's update goes with the newest peers
     skipped = 0  # realtime: measurements replaced by a newer one before this agent used them
+    # lockstep: the states a peer may still wait for go again every RESEND_S on the clock,
+    # whatever else arrives, also once this agent has sent its command and waits for the next
+    # measurement (an agent that resent only while it waited itself left a peer that had lost
+    # its state of period 0 waiting for good: a hung run in a clean-clone CI)
+    resend_at = time.monotonic() + RESEND_S
     while stop_code is None:
-        wake = min(deadline, time.monotonic() + RESEND_S)
-        if realtime and k in own:
-            wake = min(deadline, compute_by)
+        now = time.monotonic()
+        if not realtime and now >= resend_at:
+            if recent and not handed_over:
+                for data in recent.values():
+                    bus.put(f"state/{arm}", data)
+                resent += 1
+            resend_at = now + RESEND_S
+        if realtime:
+            wake = min(deadline, compute_by if k in own else now + RESEND_S)
+        else:
+            wake = min(deadline, resend_at)
         try:
             raw = _get(inbox, wake)
         except queue.Empty:
@@ -233,14 +246,9 @@ def _periods(
                 raise ConfigError(
                     "--connect", "", f"a plant server that sends within {timeout:g} s"
                 ) from None
-            if realtime:
-                raw = None  # (the period's moment to update has come)
-            else:
-                if k in own and recent and not handed_over:
-                    for data in recent.values():
-                        bus.put(f"state/{arm}", data)
-                    resent += 1
+            if not realtime:
                 continue
+            raw = None  # (the period's moment to update has come)
         if raw is PLANT_GONE:
             raise IncompleteError("the plant server's connection closed before the run ended")
         m = None

@@ -386,20 +386,24 @@ def _periods(
             if realtime and k > 0:  # a command is due before the next tick, as on hardware
                 deadline = tick0 + (k + 1) * dt
             resend = sent_at + RESEND_S
+            lockstep = not (realtime and k > 0)
             while waiting:
+                now = time.monotonic()
+                if lockstep and resend <= now < deadline:
+                    # (at least once: again, to the silent, on the clock whatever else comes)
+                    if k == 0:
+                        bus.put("team", start)
+                    for i in waiting:
+                        bus.put(f"agent/{i}", measurements[i])
+                    resend = now + RESEND_S
                 try:
-                    item = _get(inbox, min(deadline, resend))
+                    item = _get(inbox, min(deadline, resend) if lockstep else deadline)
                 except queue.Empty:
-                    if realtime and k > 0:
+                    if not lockstep:
                         if time.monotonic() >= deadline:
                             break  # missed: the drivers hold (and their watchdogs count)
                         continue
-                    if time.monotonic() < deadline:  # (at least once: again, to the silent)
-                        if k == 0:
-                            bus.put("team", start)
-                        for i in waiting:
-                            bus.put(f"agent/{i}", measurements[i])
-                        resend = time.monotonic() + RESEND_S
+                    if time.monotonic() < deadline:
                         continue
                     # the silent one: no state of k either (the others wait for it)
                     silent = sorted(waiting - stated) or sorted(waiting)
