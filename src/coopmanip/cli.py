@@ -421,11 +421,13 @@ def plot(
     run_dir: Path = typer.Argument(..., help="a folder written by `run` or `reproduce`"),
 ) -> None:
     """Redraw the figures from saved logs, without simulating again."""
-    from .analysis.figures import run_figure
-    from .runlog import RunLog
+    from .analysis.figures import FIGURE_SERIES, run_figure
+    from .analysis.metrics import ERROR_SERIES
+    from .analysis.runfolder import read_run
 
     if (run_dir / "log.npz").is_file():
-        path = run_figure(RunLog.load(run_dir / "log.npz"), run_dir / "run.png")
+        run = read_run(run_dir, (*ERROR_SERIES, *FIGURE_SERIES), "plot")
+        path = run_figure(run.log, run_dir / "run.png")
         typer.echo(f"figure: {path}")
         return
     if (run_dir / "paper").is_dir():
@@ -587,8 +589,8 @@ def campaign(
     c = load_campaign(name)
     update: dict[str, object] = {"overrides": [*c.overrides, *set_]}
     if seed is not None:
-        if seed < 0:
-            raise ConfigError("--seed", seed, "a non-negative integer")
+        if not 0 <= seed < 2**63:
+            raise ConfigError("--seed", seed, "an integer in [0, 2^63) (the table's int64)")
         update["seed"] = seed
     c = c.model_copy(update=update)
     _jobs(jobs)
@@ -686,8 +688,9 @@ def identify_friction(
     the --set lines that give any controller the compensation."""
     from .experiments.friction import FRICTION_FILE, identify_friction, set_lines, write_friction
 
+    target = ensure_output_file(out or folder / FRICTION_FILE)  # (checked before the fit)
     res = identify_friction(folder)
-    path = write_friction(res, out or folder / FRICTION_FILE)
+    path = write_friction(res, target)
     typer.echo(
         f"{res['rows']} steps; the fit leaves {res['residual_rms']:.3g} of the estimate's "
         f"{res['estimate_rms']:.3g} (RMS, N and N m)"

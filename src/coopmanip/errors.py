@@ -45,6 +45,11 @@ class DivergenceError(CoopmanipError):
         super().__init__(msg + (f" ({detail})" if detail else ""))
 
 
+class SavedFileError(CoopmanipError):
+    """A saved file cannot be used: missing, cut, corrupted, foreign, without what its reader
+    needs, or inconsistent with the files beside it (the message names the file and the fault)."""
+
+
 class IncompleteError(CoopmanipError):
     """The work asked for could not be finished or there is nothing finished to report (exit
     code 4); whatever was finished is kept."""

@@ -17,14 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from .errors import CoopmanipError
+from .errors import SavedFileError
 from .geometry import Array
 from .io import atomic_output
 
 META_KEY = "__meta_json__"
 
 
-class LogError(CoopmanipError):
+class LogError(SavedFileError):
     """A saved run log cannot be read (missing, truncated, corrupted, or not a run log)."""
 
 
@@ -78,4 +78,38 @@ class RunLog:
             raise LogError(f"{path}: cannot be read as a run log ({exc})") from None
         if not isinstance(meta, dict):
             raise LogError(f"{path}: its meta is not a mapping")
-        return RunLog(data, meta)
+        log = RunLog(data, meta)
+        log.check(path)
+        return log
+
+    def check(self, path: str | Path) -> None:
+        """LogError unless the series agree with each other and with meta: ``t`` is 1-D and
+        increasing, every series has one row per step, and the per-joint and per-arm series are
+        as wide as meta's n_joints and n_arms say (a log cut or mixed from two runs)."""
+        t = self.data["t"]
+        if t.ndim != 1 or (len(t) > 1 and not np.all(np.diff(t) > 0)):
+            raise LogError(f"{path}: its time series t is not one increasing column")
+        for k, v in self.data.items():
+            if v.ndim == 0 or v.shape[0] != len(t):
+                raise LogError(
+                    f"{path}: series {k!r} has {v.shape[0] if v.ndim else 0} rows for "
+                    f"{len(t)} steps (a log cut or mixed from two runs)"
+                )
+        widths = {"n_joints": ("q", "dq", "tau_cmd", "tau_applied"), "n_arms": ("p",)}
+        per = {"n_joints": 1, "n_arms": 3}
+        for key, series in widths.items():
+            n = self.meta.get(key)
+            if not isinstance(n, int):
+                continue
+            for k in series:
+                if k in self.data and self.data[k].shape[1:] != (per[key] * n,):
+                    raise LogError(
+                        f"{path}: series {k!r} is {self.data[k].shape[1:]} wide, its meta "
+                        f"says {key} = {n}"
+                    )
+
+    def require(self, names: tuple[str, ...] | list[str], reader: str, path: str | Path) -> None:
+        """LogError unless every named series is in the log (what ``reader`` draws from)."""
+        missing = [k for k in dict.fromkeys(names) if k not in self.data]
+        if missing:
+            raise LogError(f"{path}: has no series {', '.join(missing)} ({reader} needs them)")

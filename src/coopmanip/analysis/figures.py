@@ -49,6 +49,10 @@ def run_title(meta: dict[str, Any]) -> str:
     return title
 
 
+#: the series run_figure reads beside error_series's (a saved log is asked for them)
+FIGURE_SERIES = ("tau_cmd", "tau_sent", "tau_applied", "u_hat")
+
+
 def run_figure(log: Any, path: str | Path) -> Path:
     """One run: load position and attitude errors, the estimates the controller declares
     (Controller.estimate_groups; no panel when it estimates nothing), and the torque of the

@@ -56,6 +56,11 @@ def internal_wrench_norms(R: Array, r_b: Array, h: Array) -> Array:
     return out
 
 
+#: the series error_series reads (a reader of a saved log asks for them: analysis.runfolder)
+ERROR_SERIES = ("t", "x_L", "x_r", "p", "tau_applied", "h_c", "h_meas", "weld_pos_m",
+                "weld_ang_rad")  # fmt: skip
+
+
 def error_series(log: Any) -> dict[str, Array]:
     """Per-step scalars: load position error [m], attitude error (geodesic angle) [rad],
     worst grasp-point error [m], joint torque norm [N m], internal wrench norms |P_G h|

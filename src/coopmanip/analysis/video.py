@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, CoopmanipError
+from ..errors import ConfigError, CoopmanipError, SavedFileError
 from ..io import atomic_output
 
 
@@ -28,9 +28,8 @@ def render_run(
     from PIL import Image, ImageDraw
 
     from ..plant.render import render_states
-    from ..runlog import RunLog
-    from ..scenario.schema import load_scenario
     from ..sim.build import build
+    from .runfolder import read_run
 
     run = Path(run_dir)
     out = Path(out_path) if out_path is not None else run / "run.gif"
@@ -46,8 +45,8 @@ def render_run(
     ):
         if not ok:
             raise ConfigError(name, v, "fps in (0, 120], speed in (0, 100], sizes 16-4096 px")
-    log = RunLog.load(log_path)
-    sc = load_scenario(sc_path)
+    saved = read_run(run, ("t", "q", "x_L", "x_r"), "video", scenario=True)
+    log, sc = saved.log, saved.scenario
     if sc.plant.kind != "mujoco":
         raise ConfigError("plant.kind", sc.plant.kind, "mujoco (the ideal plant has no geometry)")
     t = log["t"]
@@ -56,6 +55,11 @@ def render_run(
     step = max(1, int(round(speed / (fps * float(log.meta.get("control_period_s", 0.001))))))
     idx = np.arange(0, len(t), step)
     b = build(sc)
+    if log["q"].shape[1] != b.team.N:
+        raise SavedFileError(
+            f"{log_path}: its joint positions are {log['q'].shape[1]} wide, the team of "
+            f"{sc_path} has {b.team.N} joints (files of two runs)"
+        )
     joints = [(d.index(b.team), d.t_start_s, d.t_end_s) for d in b.disturbances
               if hasattr(d, "index")]  # fmt: skip
     faulted = np.full(len(idx), -1)

@@ -6,10 +6,10 @@ comes from ``numpy.random.default_rng([seed, i])``: a fault kind, an arm and a j
 an onset and a duration (uniform in their ranges), a level (uniform, as a fraction of that
 joint's undisturbed peak demand under that controller: the saturation limit, or the size of a
 bias of random sign), a payload scale and a base-radius jitter; on the MuJoCo plant draw i is
-also a set of arms (``plant.model_error_seed = i``: it matters off exact arms, ``--set
-plant.realism=lab``, coopmanip.plant.realism). Every controller runs every
-draw (paired comparison), so a row is (draw, controller) and any row can be re-run alone from
-its seed and index (:func:`run_one`).
+also a set of arms (``plant.model_error_seed = s + i``, s the base scenario's seed, 0 unless
+given: it matters off exact arms, ``--set plant.realism=lab``, coopmanip.plant.realism).
+Every controller runs every draw (paired comparison), so a row is (draw, controller) and any
+row can be re-run alone from its seed and index (:func:`run_one`).
 
 Every finished run is saved at once as ``runs/<run key>.json`` (atomically), keyed as every
 resumable experiment here (coopmanip.experiments.resume): a kill loses at most the runs in
@@ -40,6 +40,7 @@ from ..config import Strict
 from ..errors import ConfigError
 from ..io import write_json_atomic, write_text_atomic
 from ..provenance import describe, versions_hash
+from ..saved import NUM_OR_NONE, read_parquet
 from ..scenario.schema import load_scenario
 from .files import builtin_names, load_model_file
 from .resume import clean_partials, code_version
@@ -91,7 +92,7 @@ class Campaign(Strict):
     controllers: dict[str, list[str]] = Field(min_length=1)
     faults: FaultDistribution = FaultDistribution()
     success_rms_m: float = Field(0.001, gt=0)
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, lt=2**63, description="the draws' seed (a 64-bit integer)")
 
 
 def check(c: Campaign) -> dict[str, Any]:
@@ -114,7 +115,54 @@ def check(c: Campaign) -> dict[str, Any]:
                 f"onsets before the end of the run (duration_s = {sc.duration_s} s)",
             )
         resolved[name] = sc.model_dump(mode="json")
+        _check_draws(c, name)
     return resolved
+
+
+#: which campaign field a refused draw's scenario field comes from
+_DRAW_FIELDS = (("t_start_s", "faults.onset_s"), ("t_end_s", "faults.duration_s"),
+                ("limit_nm", "faults.level"), ("bias_nm", "faults.level"),
+                ("mass_scale", "faults.payload_scale"), ("inertia_scale", "faults.payload_scale"),
+                ("base_radius_m", "faults.base_jitter_m"))  # fmt: skip
+
+
+def _corner_draws(c: Campaign) -> list[dict[str, Any]]:
+    """Draws at the corners of the fault ranges (each range at its low end, then one at a time
+    at its high end), for every fault kind: what a constraint on one draw is checked on before
+    any simulation (the constraints are bounds, met at the ends of the ranges if anywhere)."""
+    f = c.faults
+    low = {"onset_s": f.onset_s[0], "duration_s": f.duration_s[0], "level": f.level[0],
+           "payload_scale": f.payload_scale[0], "base_jitter_m": -f.base_jitter_m}  # fmt: skip
+    high = {"onset_s": f.onset_s[1], "duration_s": f.duration_s[1], "level": f.level[1],
+            "payload_scale": f.payload_scale[1], "base_jitter_m": f.base_jitter_m}  # fmt: skip
+    out = []
+    for kind in f.kinds:
+        for vary in (None, *high):
+            d = dict(low, **({vary: high[vary]} if vary else {}))
+            out.append({"draw": 0, "kind": kind, "arm": 0, "joint": 0, "sign": 1.0, **d})
+    return out
+
+
+def _check_draws(c: Campaign, controller: str) -> None:
+    """ConfigError naming the campaign's field when a draw at a corner of the fault ranges
+    makes a scenario that is refused (a fault inside the allocation's calibration, a limit the
+    scenario does not allow...): before any simulation, not after the first runs. The peak
+    demand is taken as 1 N m on every joint here (the levels' zero and sign are kept)."""
+    peak = [1.0] * sum(_joints(c))
+    for d in _corner_draws(c):
+        try:
+            load_scenario(c.scenario, run_spec(c, d, controller, peak))
+        except ConfigError as exc:
+            field = next((f for key, f in _DRAW_FIELDS if str(exc.field).endswith(key)),
+                         f"controllers.{controller}")  # fmt: skip
+            value = getattr(c.faults, field.split(".", 1)[1], None) if field != (
+                f"controllers.{controller}") else c.controllers[controller]  # fmt: skip
+            raise ConfigError(
+                field,
+                list(value) if isinstance(value, tuple) else value,
+                f"a {d['kind']} draw of controller {controller!r} at onset {d['onset_s']:g} s "
+                f"is refused by its scenario ({exc.field}: {exc.allowed})",
+            ) from None
 
 
 def builtin_campaigns() -> list[str]:
@@ -181,8 +229,9 @@ def run_spec(c: Campaign, d: dict[str, Any], controller: str, peak: list[float])
             f"windows={{score: {{t0: {t0}, t1: {T}}}}}"]  # fmt: skip
     if d["base_jitter_m"]:
         over.append(f"team.base_radius_m={sc0.team.base_radius_m + d['base_jitter_m']}")
-    if sc0.plant.kind == "mujoco":  # each draw its own arms (only off exact arms: realism)
-        over.append(f"plant.model_error_seed={d['draw']}")
+    if sc0.plant.kind == "mujoco":  # each draw its own arms (only off exact arms: realism):
+        # draw i on the arms of seed (the base's plant.model_error_seed, 0 unless given) + i
+        over.append(f"plant.model_error_seed={sc0.plant.model_error_seed + d['draw']}")
     return over
 
 
@@ -418,6 +467,16 @@ def bootstrap_ci(success: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[
     rng = np.random.default_rng(seed)
     means = rng.choice(success, size=(reps, len(success)), replace=True).mean(axis=1)
     return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
+
+
+#: what every reader of a campaign's results.parquet takes from each row
+RESULT_COLUMNS = {"controller": str, "kind": str, "success": bool, "rms_pos_m": NUM_OR_NONE}
+
+
+def read_results(path: str | Path, columns: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """A campaign's results.parquet through its guard (coopmanip.saved): readable, at least one
+    row, and RESULT_COLUMNS (plus ``columns``) of their types in every row."""
+    return read_parquet(path, {**RESULT_COLUMNS, **(columns or {})}, "a campaign's results")
 
 
 def statistics(rows: list[dict[str, Any]], controllers: list[str], kinds: list[str]) -> list[dict]:

@@ -29,13 +29,12 @@ import numpy as np
 import yaml
 from scipy.optimize import nnls
 
+from ..analysis.runfolder import read_run
 from ..errors import ConfigError
 from ..geometry import rpy_rate_matrix
 from ..io import write_text_atomic
 from ..model.rigid_chain import rigid_chain
 from ..model.team import TeamState
-from ..runlog import RunLog
-from ..scenario.schema import load_scenario
 from ..sim.build import build_team
 
 FRICTION_FILE = "friction.yaml"
@@ -50,16 +49,19 @@ def identify_friction(run_dir: str | Path, stride: int = 5, skip_s: float = 1.0)
     for name in ("log.npz", "scenario.yaml"):
         if not (run / name).is_file():
             raise ConfigError("identify-friction", str(run), f"a run folder with {name}")
-    sc = load_scenario(str(run / "scenario.yaml"))
+    saved = read_run(run, ("t", "q", "dq", "x_L", "dx_L", "u_hat"), "identify-friction",
+                     scenario=True)  # fmt: skip
+    sc, log = saved.scenario, saved.log
     ctrl = sc.controller
     if ctrl.kind != "rigid_chain" or not getattr(ctrl, "adaptive", False):
         raise ConfigError(
             "identify-friction", str(run), "a run of the adaptive rigid-chain law (its w^)"
         )
-    log = RunLog.load(run / "log.npz")
     if log.meta.get("diverged"):
         raise ConfigError("identify-friction", str(run), "a run that did not diverge")
     team, _ = build_team(sc)
+    if log["q"].shape[1] != team.N or log["u_hat"].shape[1] < 6:
+        raise ConfigError("identify-friction", str(run), "a log of its scenario's team")
     eps = float(getattr(ctrl, "friction_smoothing_rad_s", 0.05))
     t = np.asarray(log["t"])
     ks = np.arange(int(np.searchsorted(t, skip_s)), len(t), max(1, int(stride)))

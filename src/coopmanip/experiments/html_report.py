@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import csv
 import html
-import json
 from pathlib import Path
 from typing import Any
 
@@ -24,8 +23,18 @@ import numpy as np
 
 from ..errors import CoopmanipError
 from ..io import write_text_atomic
+from ..saved import BOOL_OR_NONE, NUM, NUM_OR_NONE, read_csv, read_json
 
 KINDS = ("run", "reproduction", "comparison", "campaign", "targets")
+#: what each section reads of its saved files (coopmanip.saved shapes)
+RUN_SERIES = ("tau_cmd", "tau_sent", "tau_lo", "tau_hi", "u_hat", "load_wrench_ext")
+COMPARISON_COLUMNS = ("team", "controller", "disturbance", "diverged", "rms_pos_during_m")
+TARGETS_SHAPE = {
+    "name": str, "held": int, "scored": int,
+    "cells": [{"row": str, "scene": str, "holds": BOOL_OR_NONE, "worst_ratio": NUM_OR_NONE,
+               "max_ratio": NUM}],
+}  # fmt: skip
+CLAIMS_SHAPE = {"claims": [{"id": str, "statement": str, "holds": bool, "values": dict}]}
 
 
 def folder_kind(folder: Path) -> str:
@@ -99,11 +108,11 @@ def run_sections(folder: Path) -> tuple[str, list[str]]:
     from plotly.subplots import make_subplots
 
     from ..analysis.figures import joint_label, run_title
-    from ..analysis.metrics import error_series
-    from ..runlog import RunLog
+    from ..analysis.metrics import ERROR_SERIES, error_series
+    from ..analysis.runfolder import read_run
 
-    log = RunLog.load(folder / "log.npz")
-    metrics = json.loads((folder / "metrics.json").read_text())
+    run = read_run(folder, (*ERROR_SERIES, *RUN_SERIES), "the run report", metrics=True)
+    log, metrics = run.log, run.metrics or {}
     m, t = log.meta, log["t"]
     es = error_series(log)
     windows = [tuple(w) for w in m.get("disturbance_windows", [])]
@@ -209,11 +218,10 @@ def run_sections(folder: Path) -> tuple[str, list[str]]:
 
 def campaign_sections(folder: Path) -> tuple[str, list[str]]:
     import plotly.graph_objects as go
-    import pyarrow.parquet as pq
 
-    from .campaign import statistics
+    from .campaign import read_results, statistics
 
-    rows = pq.read_table(folder / "results.parquet").to_pylist()
+    rows = read_results(folder / "results.parquet")
     ctrls = list(dict.fromkeys(r["controller"] for r in rows))
     kinds = list(dict.fromkeys(r["kind"] for r in rows))
     fig = go.Figure()
@@ -291,8 +299,7 @@ def campaign_sections(folder: Path) -> tuple[str, list[str]]:
 def comparison_sections(folder: Path) -> tuple[str, list[str]]:
     import plotly.graph_objects as go
 
-    with open(folder / "results.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = read_csv(folder / "results.csv", COMPARISON_COLUMNS, "a comparison's results")
     teams = list(dict.fromkeys(r["team"] for r in rows))
     out = []
     for team in teams:
@@ -327,7 +334,7 @@ def comparison_sections(folder: Path) -> tuple[str, list[str]]:
 
 
 def targets_sections(folder: Path) -> tuple[str, list[str]]:
-    t = json.loads((folder / "targets.json").read_text())
+    t = read_json(folder / "targets.json", TARGETS_SHAPE, "a targets file's results")
     rows = []
     for c in t["cells"]:
         worst = c.get("worst_ratio")
@@ -347,7 +354,7 @@ def targets_sections(folder: Path) -> tuple[str, list[str]]:
 
 
 def reproduction_sections(folder: Path) -> tuple[str, list[str]]:
-    d = json.loads((folder / "claims.json").read_text())
+    d = read_json(folder / "claims.json", CLAIMS_SHAPE, "a reproduction's claims")
     rows = []
     for c in d["claims"]:
         vals = "; ".join(f"{k} = {_num(v, 1e3)}e-3" for k, v in c.get("values", {}).items())

@@ -14,8 +14,6 @@ cites. A block whose NAME has no renderer is an error.
 
 from __future__ import annotations
 
-import csv
-import json
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -23,10 +21,41 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, SavedFileError
 from ..io import write_text_atomic
+from ..saved import FLOAT_TEXT, FLOAT_TEXT_OR_EMPTY, NUM, read_csv, read_json, read_text
+from .campaign import read_results
 
 BLOCK = re.compile(r"<!-- published: ([\w:.,-]+) -->(.*?)<!-- /published -->", re.S)
+#: what the renderers read of each saved file (coopmanip.saved shapes)
+TARGETS = {"name": str, "held": int, "scored": int, "cells": [{"row": str, "ratios": dict}]}
+FEASIBILITY = {"scenario": str, "window_s": [NUM], "rows": [{"joint": (int, type(None)),
+               "peak_load_factor": NUM, "allowed": bool}]}  # fmt: skip
+COMPARISON = {
+    "team": str,
+    "controller": str,
+    "disturbance": str,
+    "diverged": str,
+    "rms_pos_during_m": FLOAT_TEXT_OR_EMPTY,
+    "rms_att_during_rad": FLOAT_TEXT_OR_EMPTY,
+}
+
+
+def _whole_blocks(text: str, path: Path) -> None:
+    """SavedFileError unless every block opened is closed before the next opens (an open block
+    would be left as it is, and --check pass, without a word)."""
+    opens = [m.start() for m in re.finditer(r"<!-- published:", text)]
+    closes = [m.start() for m in re.finditer(r"<!-- /published -->", text)]
+    for i, at in enumerate(opens):
+        nxt = opens[i + 1] if i + 1 < len(opens) else len(text)
+        if not any(at < c < nxt for c in closes):
+            line = text.count("\n", 0, at) + 1
+            raise SavedFileError(
+                f"{path}: line {line}: a published block opened and never closed (each "
+                "'<!-- published: NAME -->' ends with '<!-- /published -->')"
+            )
+    if len(closes) > len(opens):
+        raise SavedFileError(f"{path}: a '<!-- /published -->' without its opening")
 
 
 def _saved(path: Path, block: str) -> Path:
@@ -54,7 +83,7 @@ def _rng(vals: list[float], scale: float = 1e3, digits: int = 2) -> str:
 def _targets(docs: Path, name: str) -> dict[str, Any]:
     path = docs / "targets" / name / "targets.json"
     _saved(path, f"targets:{name}")
-    out: dict[str, Any] = json.loads(path.read_text())
+    out: dict[str, Any] = read_json(path, TARGETS, "a targets file's results")
     return out
 
 
@@ -116,13 +145,12 @@ def targets_cut(docs: Path, name: str, link: str = "") -> str:
 def campaign_table(docs: Path, name: str, link: str = "docs/") -> str:
     """Per controller: the share of runs survived with its 95 % bootstrap interval and the
     median RMS load position error, from results.parquet (coopmanip.experiments.campaign)."""
-    import pyarrow.parquet as pq
 
     from .campaign import statistics
 
     path = docs / "campaigns" / name / "results.parquet"
     _saved(path, f"campaign:{name}")
-    rows = pq.read_table(path).to_pylist()
+    rows = read_results(path)
     ctrls = list(dict.fromkeys(r["controller"] for r in rows))
     st = [s for s in statistics(rows, ctrls, []) if s["kind"] == "all"]
     st.sort(key=lambda s: (-s["success_rate"], s["median_rms_pos_m"]))
@@ -146,7 +174,6 @@ def campaign_table(docs: Path, name: str, link: str = "docs/") -> str:
 def campaign_pair(docs: Path, names: str, link: str = "docs/") -> str:
     """Two campaigns side by side ("exact,lab" folder names): per controller, the share of
     faults survived in each (95 % CI), from their results.parquet."""
-    import pyarrow.parquet as pq
 
     from .campaign import statistics
 
@@ -157,7 +184,7 @@ def campaign_pair(docs: Path, names: str, link: str = "docs/") -> str:
     for name in pair:
         path = docs / "campaigns" / name / "results.parquet"
         _saved(path, f"campaign-pair:{name}")
-        rows = pq.read_table(path).to_pylist()
+        rows = read_results(path)
         ctrls = list(dict.fromkeys(r["controller"] for r in rows))
         stats.append(
             {s["controller"]: s for s in statistics(rows, ctrls, []) if s["kind"] == "all"}
@@ -187,13 +214,12 @@ def campaign_detection(docs: Path, name: str, link: str = "docs/") -> str:
     and from the fault's first effect, the median
     estimate error, the share of runs with a false alarm), from its results.parquet
     (coopmanip.experiments.campaign.detection_statistics)."""
-    import pyarrow.parquet as pq
 
     from .campaign import detection_statistics
 
     path = docs / "campaigns" / name / "results.parquet"
     _saved(path, f"campaign-detection:{name}")
-    rows = pq.read_table(path).to_pylist()
+    rows = read_results(path)
     if "detected" not in rows[0]:
         raise ConfigError(
             "published block", f"campaign-detection:{name}", "a campaign saved with detections"
@@ -238,13 +264,12 @@ def _comparison(
     path = docs / folder / "results.csv"
     _saved(path, folder)
     runs: dict[tuple[str, str, str], dict[str, list[float]]] = {}
-    with open(path, newline="") as f:
-        for r in csv.DictReader(f):
-            div = r["diverged"] == "True"
-            cell = runs.setdefault((r["team"], r["controller"], r["disturbance"]),
-                                   {"pos": [], "att": []})  # fmt: skip
-            cell["pos"].append(float("inf") if div else float(r["rms_pos_during_m"]))
-            cell["att"].append(float("inf") if div else float(r["rms_att_during_rad"]))
+    for r in read_csv(path, COMPARISON, "a comparison's results"):
+        div = r["diverged"] == "True"
+        cell = runs.setdefault((r["team"], r["controller"], r["disturbance"]),
+                               {"pos": [], "att": []})  # fmt: skip
+        cell["pos"].append(float("inf") if div else float(r["rms_pos_during_m"]))
+        cell["att"].append(float("inf") if div else float(r["rms_att_during_rad"]))
     return {k: {q: float(np.median(v)) for q, v in c.items()} for k, c in runs.items()}
 
 
@@ -262,8 +287,8 @@ def realism_table(docs: Path, folders: str = "comparison-lab", link: str = "docs
     dists = [d for d in ("none", "saturation", "joint-free", "torque-bias", "wrench")
              if (team, "A-base", d) in lab]  # fmt: skip
     ctrls = list(dict.fromkeys(k[1] for k in lab if k[0] == team))
-    with open(docs / folder / "results.csv", newline="") as f:
-        seeds = len({r["seed"] for r in csv.DictReader(f)})
+    rows = read_csv(docs / folder / "results.csv", {**COMPARISON, "seed": str}, "a comparison")
+    seeds = len({r["seed"] for r in rows})
     what = "exact / lab / lab compensated" if comp else "exact / lab"
     head = " | ".join(f"{d}: {what}" for d in dists)
     extra = (
@@ -362,8 +387,9 @@ def saturation_sweep(docs: Path, name: str, link: str = "") -> str:
     and the smallest limit from which the error during is that of the largest limit."""
     path = docs / "sweeps" / name / "results.csv"
     _saved(path, f"sweep:{name}")
-    with open(path, newline="") as f:
-        rows = sorted(csv.DictReader(f), key=lambda r: float(r["disturbances.0.limit_nm"]))
+    cols = ("disturbances.0.limit_nm", "rms_pos_during_m", "rms_pos_before_m")
+    rows = read_csv(path, dict.fromkeys(cols, FLOAT_TEXT), "a saturation-limit sweep")
+    rows.sort(key=lambda r: float(r["disturbances.0.limit_nm"]))
     lim = [float(r["disturbances.0.limit_nm"]) for r in rows]
     during = [float(r["rms_pos_during_m"]) for r in rows]
     before = [float(r["rms_pos_before_m"]) for r in rows]
@@ -396,7 +422,7 @@ def feasibility_summary(docs: Path, names: str, link: str = "docs/") -> str:
     ]
     for name in (n.strip() for n in names.split(",")):
         path = _saved(docs / "feasibility" / name / "feasibility.json", f"feasibility:{name}")
-        doc = json.loads(path.read_text())
+        doc = read_json(path, FEASIBILITY, "a saved feasibility LP")
         rows = doc["rows"]
         healthy = next(r for r in rows if r["joint"] is None)
         dead = [r for r in rows if r["joint"] is not None]
@@ -443,12 +469,21 @@ def publish(path: str | Path, check: bool = False) -> list[str]:
     in_docs = p.parent.name == "docs"
     docs = p.parent if in_docs else p.parent / "docs"  # a page of docs/, or the README
     link = "" if in_docs else "docs/"
-    text = p.read_text()
+    text = read_text(p, "a Markdown page")
+    _whole_blocks(text, p)
     changed: list[str] = []
 
     def sub(m: re.Match[str]) -> str:
         name, old = m.group(1), m.group(2)
-        body = render(name, docs, link)
+        try:
+            body = render(name, docs, link)
+        except (KeyError, IndexError, StopIteration, ValueError, ZeroDivisionError) as exc:
+            if isinstance(exc, ConfigError):
+                raise
+            raise SavedFileError(
+                f"{p}: the block {name!r} cannot be rendered from the saved results under "
+                f"{docs}: they lack what it reads ({type(exc).__name__}: {exc})"
+            ) from None
         new = f"\n{body}\n" if "\n" in old else body
         if new != old:
             changed.append(name)

@@ -9,17 +9,18 @@ the saved outputs only (``coopmanip reproduce --report-only`` redoes just that).
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
 from ..analysis.claims import evaluate_claims
+from ..analysis.metrics import ERROR_SERIES
 from ..analysis.report import render_report
+from ..analysis.runfolder import METRICS, read_run
 from ..errors import IncompleteError
 from ..io import write_json_atomic, write_text_atomic
-from ..runlog import RunLog
+from ..saved import read_json
 from ..scenario.schema import Scenario, load_scenario
 from .job import METRICS_NAME, finished, run_scenario
 from .resume import clean_partials, run_key
@@ -106,13 +107,17 @@ def reproduce(
     return summarize(out, matrix)
 
 
+#: what fig3 draws of each log (beside error_series's)
+FIG3_SERIES = (*ERROR_SERIES, "u_hat", "tau_cmd")
+
+
 def _current(m: dict[str, Any] | None, sc: Scenario) -> dict[str, Any] | None:
     return m if m is not None and m.get("run_key") == run_key(sc) else None
 
 
 def _metrics(path: Path) -> dict[str, Any] | None:
     f = path / METRICS_NAME
-    return json.loads(f.read_text()) if f.is_file() else None
+    return read_json(f, METRICS, "a reproduction run's metrics") if f.is_file() else None
 
 
 def summarize(out: Path, matrix: list[tuple[str, Scenario]] | None = None) -> dict[str, Path]:
@@ -147,9 +152,8 @@ def summarize(out: Path, matrix: list[tuple[str, Scenario]] | None = None) -> di
         logs = {}
         for c in "ab":
             for mode, key in (("base", f"paper/{c}-base"), ("adaptive", f"paper/{c}-{suffix}")):
-                f = out / key / "log.npz"
-                if f.is_file():
-                    logs[f"{c}-{mode}"] = RunLog.load(f)
+                if (out / key / "log.npz").is_file():
+                    logs[f"{c}-{mode}"] = read_run(out / key, FIG3_SERIES, "fig3").log
         name = "fig3.png" if reading == "literal" else "fig3-inverse.png"
         if logs:
             paths[name] = fig3(logs, out / name)
@@ -187,7 +191,7 @@ def _saturation_facts(out: Path, sc: Scenario) -> dict[str, Any]:
         f = out / f"paper-nominal/{c}-base/log.npz"
         if not f.is_file():
             continue
-        log = RunLog.load(f)
+        log = read_run(f.parent, ("t", "tau_cmd"), "the saturation facts").log
         k = log.meta["arm_starts"][d.arm] + d.joint  # the saturated joint, in gamma
         t = log["t"]
         m = (t >= d.t_start_s) & (t < d.t_end_s)
