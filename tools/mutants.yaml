@@ -545,3 +545,45 @@
   edits:
     - {file: agents/setup.py, old: "return bool(rng.random() < settings.loss)", new: "return bool(rng.random() >= settings.loss)"}
   tests: ["tests/test_agents.py::test_losses_are_seeded_order_free_and_at_their_rate"]
+- id: saved-bool-taken-for-number
+  kind: missing check
+  why: a saved file's true/false is read as a number (JSON's true is Python's 1)
+  edits:
+    - {file: saved.py, old: "        return bool in types\n", new: "        return True\n"}
+  tests: ["tests/test_saved_files.py::test_check_shape_names_the_entry_and_refuses_a_bool_for_a_number"]
+- id: runlog-rows-unchecked
+  kind: missing check
+  why: a log whose series have other numbers of rows than its time is read as whole
+  edits:
+    - {file: runlog.py, old: "if v.ndim == 0 or v.shape[0] != len(t):", new: "if v.ndim == 0:"}
+  tests: ["tests/test_saved_files.py::test_a_log_whose_series_disagree_is_refused"]
+- id: stall-share-inverted
+  kind: inverted comparison
+  why: a load that follows its reference is taken for a stalled plant and a frozen one is scored
+  edits:
+    - {file: experiments/job.py, old: "load < STALL_SHARE * ref", new: "load > STALL_SHARE * ref"}
+  tests: ["tests/test_options_apply.py::test_a_plant_that_does_not_follow_a_moving_reference_is_stalled"]
+- id: campaign-seed-overwritten
+  kind: wrong value
+  why: a campaign draw's arms seed overwrites the user's plant.model_error_seed instead of adding to it
+  edits:
+    - {file: experiments/campaign.py, old: "{sc0.plant.model_error_seed + d['draw']}", new: "{d['draw']}"}
+  tests: ["tests/test_options_apply.py::test_a_campaign_draw_runs_on_the_users_arms_seed_plus_its_index"]
+- id: allocation-setting-applies-anywhere
+  kind: missing check
+  why: an allocation setting under a mode that does not read it is ignored without a word
+  edits:
+    - {file: control/allocation/settings.py, old: "if self.allocation not in modes and", new: "if False and"}
+  tests: ["tests/test_options_apply.py::test_an_allocation_setting_under_a_mode_that_does_not_read_it_is_refused"]
+- id: overrides-unordered
+  kind: wrong order
+  why: a block's kind applied after the options given beside it clears them without a word
+  edits:
+    - {file: scenario/schema.py, old: "for o in ordered_overrides(overrides):", new: "for o in overrides:"}
+  tests: ["tests/test_options_apply.py::test_a_block_kind_is_applied_before_the_options_given_beside_it"]
+- id: agents-resend-only-while-waiting
+  kind: missing case
+  why: an agent that has sent its command stops resending its state, which a peer that lost it waits for
+  edits:
+    - {file: agents/runtime.py, old: "            if recent and not handed_over:\n", new: "            if k in own and recent and not handed_over:\n"}
+  tests: ["tests/test_agents.py::test_a_state_lost_before_the_peer_subscribed_is_sent_again"]

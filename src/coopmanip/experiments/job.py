@@ -33,6 +33,29 @@ def default_windows(sc: Scenario) -> dict[str, tuple[float, float]]:
     return {"all": (0.0, sc.duration_s)}
 
 
+#: a reference that moves the load at least this far [m] / turns it this much [rad] ...
+STALL_MIN_PATH = (0.02, 0.05)
+#: ... along which the load moves less than this share of it: a stalled plant
+STALL_SHARE = 0.1
+
+
+def stalled(log: RunLog) -> dict[str, Any] | None:
+    """The path of the load and of its reference (position [m] or attitude [rad], ``unit``)
+    when the load did not follow a
+    reference that moved (less than STALL_SHARE of its path), else None: a frozen plant is not
+    a run that tracks (its error is the reference's own motion, not the controller's)."""
+    x, xr = log["x_L"], log["x_r"]
+    if len(x) < 2:
+        return None
+    for sl, floor, unit in ((slice(0, 3), STALL_MIN_PATH[0], "m"),
+                            (slice(3, 6), STALL_MIN_PATH[1], "rad")):  # fmt: skip
+        ref = float(np.linalg.norm(np.diff(xr[:, sl], axis=0), axis=1).sum())
+        load = float(np.linalg.norm(np.diff(x[:, sl], axis=0), axis=1).sum())
+        if ref >= floor and load < STALL_SHARE * ref:
+            return {"load_path": load, "reference_path": ref, "unit": unit}
+    return None
+
+
 def metrics_from_log(log: RunLog, sc: Scenario) -> dict[str, Any]:
     meta = log.meta
     out: dict[str, Any] = {
@@ -60,6 +83,14 @@ def metrics_from_log(log: RunLog, sc: Scenario) -> dict[str, Any]:
     ]
     out["fault_diagnosis"] = fault_diagnosis(log, out["fault_detections"], faults)
     stopped = meta.get("team_stopped")
+    stall = stalled(log)
+    if stall and not out["diverged"]:
+        # arms that cannot move (a friction or a lock beyond what the controller can drive):
+        # not tracking, so not scored; a diverged run in every table
+        out.update(diverged=True, diverged_at_s=float(log["t"][-1]), stalled=stall,
+                   diverged_where=f"the plant stalled: the load moved {stall['load_path']:.3g} "
+                   f"{stall['unit']} along a reference of {stall['reference_path']:.3g} "
+                   f"{stall['unit']}")  # fmt: skip
     if stopped:
         # the team stopped on a lost agent (coopmanip.agents): held, not tracking; not scored
         out.update(team_stopped=stopped, windows={})

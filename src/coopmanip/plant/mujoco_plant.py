@@ -92,26 +92,45 @@ class MujocoSettings(Strict):
     model_error_seed: int = Field(
         0, ge=0, description="seed of the arms' errors (masses, inertias, CoMs, sensor offsets)"
     )
-    mass_error: float | None = _realism("link masses: bound of the fractional error")
-    inertia_error: float | None = _realism("link inertias: bound of the fractional error")
-    com_error_m: float | None = _realism("link centres of mass: radius of the shift [m]")
+    mass_error: float | None = _realism(
+        "link masses: bound of the fractional error (at most 0.9: every link keeps a positive "
+        "mass)",
+        le=0.9,
+    )
+    inertia_error: float | None = _realism(
+        "link inertias: bound of the fractional error (at most 0.9: positive inertias)", le=0.9
+    )
+    com_error_m: float | None = _realism(
+        "link centres of mass: radius of the shift [m] (at most 0.2: inside an arm's link)",
+        le=0.2,
+    )
     friction_coulomb_frac: float | None = _realism(
         "joint Coulomb friction as a fraction of the effort limit", le=1.0
     )
-    friction_viscous_nms: float | None = _realism("joint viscous friction [N m s/rad]")
-    armature_kgm2: float | None = _realism("rotor inertia reflected to each joint [kg m^2]")
+    friction_viscous_nms: float | None = _realism(
+        "joint viscous friction [N m s/rad] (at most 20: at 1 rad/s a quarter of a Franka "
+        "joint's 87 N m; harmonic drives have 0.1-1)",
+        le=20.0,
+    )
+    armature_kgm2: float | None = _realism(
+        "rotor inertia reflected to each joint [kg m^2] (at most 1; arms have 0.01-0.3)", le=1.0
+    )
     actuator_lag_s: float | None = _realism("first-order lag of the motors' torque [s]", le=0.1)
     loop_delay_periods: int | None = Field(
         None, ge=0, le=10, description="control periods between a command and its application"
     )
     encoder_resolution_rad: float | None = _realism("joint encoders' quantisation [rad]", le=0.1)
-    rate_noise_rad_s: float | None = _realism("measured joint rates: noise std [rad/s]")
-    torque_noise_nm: float | None = _realism("joint torque sensors: noise std [N m]")
+    rate_noise_rad_s: float | None = _realism(
+        "measured joint rates: noise std [rad/s] (at most 1)", le=1.0
+    )
+    torque_noise_nm: float | None = _realism(
+        "joint torque sensors: noise std [N m] (at most 10)", le=10.0
+    )
     torque_offset_nm: float | None = _realism(
-        "joint torque sensors: bound of each one's offset [N m]"
+        "joint torque sensors: bound of each one's offset [N m] (at most 20)", le=20.0
     )
     torque_drift_nm_per_s: float | None = _realism(
-        "joint torque sensors: bound of each one's drift rate [N m/s]"
+        "joint torque sensors: bound of each one's drift rate [N m/s] (at most 1)", le=1.0
     )
     torque_scale_error: float | None = _realism(
         "joint torque sensors: bound of each one's scale error (fraction)", le=0.5
@@ -120,8 +139,12 @@ class MujocoSettings(Strict):
         0.0, allow_inf_nan=False, description="joint torque sensors: a bias common to all [N m]"
     )
     torque_sensor_seed: int = Field(0, ge=0, description="seed of the sensors' noise")
-    twist_noise_m_s: float | None = _realism("measured load twist: linear noise std [m/s]")
-    twist_noise_rad_s: float | None = _realism("measured load twist: angular noise std [rad/s]")
+    twist_noise_m_s: float | None = _realism(
+        "measured load twist: linear noise std [m/s] (at most 0.1)", le=0.1
+    )
+    twist_noise_rad_s: float | None = _realism(
+        "measured load twist: angular noise std [rad/s] (at most 1)", le=1.0
+    )
     twist_sensor_seed: int = Field(1, ge=0, description="seed of the twist's noise")
     rate_sensor_seed: int = Field(2, ge=0, description="seed of the joint rates' noise")
     wrist_force_torque: bool = Field(
@@ -130,8 +153,12 @@ class MujocoSettings(Strict):
         "controller measures the wrench each arm applies to the load (the allocation's fused "
         "mode needs it)",
     )
-    wrench_noise_n: float | None = _realism("wrist force/torque sensors: force noise std [N]")
-    wrench_noise_nm: float | None = _realism("wrist force/torque sensors: moment noise std [N m]")
+    wrench_noise_n: float | None = _realism(
+        "wrist force/torque sensors: force noise std [N] (at most 50)", le=50.0
+    )
+    wrench_noise_nm: float | None = _realism(
+        "wrist force/torque sensors: moment noise std [N m] (at most 5)", le=5.0
+    )
     wrench_sensor_seed: int = Field(4, ge=0, description="seed of the wrist wrenches' noise")
 
     def realism_values(self) -> Realism:
@@ -145,6 +172,20 @@ class MujocoSettings(Strict):
                 f"plant.weld_timeconst_s: must be at least twice the time step "
                 f"({2 * self.timestep_s} s), else MuJoCo's constraint is unstable"
             )
+        return self
+
+    @model_validator(mode="after")
+    def _wrist_settings_need_wrist_sensors(self) -> MujocoSettings:
+        """The wrist sensors' noise (other than none) and seed without the sensors would be
+        ignored: an error."""
+        if not self.wrist_force_torque:
+            defaults = type(self).model_fields
+            for name in ("wrench_noise_n", "wrench_noise_nm", "wrench_sensor_seed"):
+                if getattr(self, name) not in (defaults[name].default, 0.0):
+                    raise ValueError(
+                        f"{name} = {getattr(self, name)!r} does not apply without wrist "
+                        "sensors: it is read with plant.wrist_force_torque: true only"
+                    )
         return self
 
     def build(self, team: TeamModel, q0: Array, requirements: dict[str, Any]) -> MujocoPlant:

@@ -72,6 +72,20 @@ def _default(field: Any) -> str:
     return "(required)"
 
 
+def bounds_of(field: Any) -> str:
+    """The field's bounds as its validator enforces them ("> 0, <= 0.9"; "" when it has none),
+    read off pydantic's constraint metadata (the one definition)."""
+    parts = []
+    for c in field.metadata:
+        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+            v = getattr(c, attr, None)
+            if v is not None:
+                parts.append(f"{sym} {v:g}" if isinstance(v, (int, float)) else f"{sym} {v}")
+        if getattr(c, "min_length", None):
+            parts.append(f"at least {c.min_length} items")
+    return ", ".join(parts)
+
+
 def section_models(section: str | None) -> list[type[BaseModel]]:
     """The models of a dotted section of the scenario (None: the scenario itself)."""
     from .schema import Scenario
@@ -96,7 +110,7 @@ def section_models(section: str | None) -> list[type[BaseModel]]:
 
 
 def describe(section: str | None = None, kind: str | None = None) -> str:
-    """A table of every field of the section: name, type, default, unit, description; one
+    """A table of every field of the section: name, type, default, unit, bounds, description; one
     table per kind where the section is a registry (controller, plant, disturbances, ...)."""
     models = section_models(section)
     if kind is not None:
@@ -111,8 +125,8 @@ def describe(section: str | None = None, kind: str | None = None) -> str:
         title = section or "scenario"
         if _kind(m):
             title += f" (kind: {_kind(m)})"
-        out += [f"## {title}", "", "| field | type | default | unit | description |",
-                "|---|---|---|---|---|"]  # fmt: skip
+        out += [f"## {title}", "", "| field | type | default | unit | bounds | description |",
+                "|---|---|---|---|---|---|"]  # fmt: skip
         for name, f in m.model_fields.items():
             desc = (f.description or "").replace("\n", " ").replace("|", "/")
             sub = _models(f.annotation)
@@ -123,7 +137,9 @@ def describe(section: str | None = None, kind: str | None = None) -> str:
                 default = "(required)" if f.is_required() else f"`coopmanip schema {where}`"
             else:
                 typ, default = _type_name(f.annotation), _default(f)
-            out.append(f"| {name} | {typ} | {default} | {unit_of(name)} | {desc} |")
+            out.append(
+                f"| {name} | {typ} | {default} | {unit_of(name)} | {bounds_of(f)} | {desc} |"
+            )
         out.append("")
     return "\n".join(out)
 

@@ -331,9 +331,23 @@ def load_scenario(
 ) -> Scenario:
     """A built-in scenario by name, or a YAML file by path, with ``key=value`` overrides."""
     data = _raw(name_or_path)
-    for o in overrides:
+    for o in ordered_overrides(overrides):
         apply_override(data, o)
     return parse_scenario(data, source=str(name_or_path))
+
+
+def ordered_overrides(overrides: list[str] | tuple[str, ...]) -> list[str]:
+    """The overrides in the order they are applied: a whole block before the fields inside
+    it, and a block's ``kind`` before its other fields (stable otherwise). A kind that starts
+    its block afresh (apply_override) then clears only what the scenario file had there, never
+    an option given beside it (``--set plant.x=... --plant ideal``: plant.x is kept, and refused
+    by the new kind if it is not one of its options, rather than dropped without a word)."""
+
+    def key(o: str) -> tuple[int, int]:
+        path = o.split("=", 1)[0].strip().split(".")
+        return (len(path), 0 if path[-1] == "kind" else 1)
+
+    return sorted(overrides, key=key)
 
 
 def dump_scenario(sc: Scenario) -> str:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator, model_validator
 
 from ...config import Strict
 from ...errors import ConfigError
@@ -19,6 +19,22 @@ from ...geometry import Array
 ALLOCATION_MODES = ("none", "limits", "sensed", "observed", "fused")
 
 MODE_CODES = {"none": 0, "limits": 1, "sensed": 2, "observed": 3, "fused": 4}
+
+
+#: the allocation modes that read each of the layer's settings (the layer's step, layer.py)
+_TESTED = ("sensed", "observed", "fused")
+APPLIES_TO: dict[str, tuple[str, ...]] = {
+    "allocation_detect_nm": _TESTED,
+    "allocation_recover_nm_per_s": _TESTED,
+    "allocation_calibration_s": _TESTED,
+    "allocation_n_sigma": _TESTED,
+    "allocation_track_s": ("sensed",),
+    "allocation_window_s": ("observed", "fused"),
+    "allocation_baseline_s": ("observed", "fused"),
+    "allocation_isolation_margin": ("observed", "fused"),
+    "allocation_observer_gain_per_s": ("fused",),
+    "allocation_friction_frac": ("fused",),
+}
 
 
 class WithAllocation(Strict):
@@ -112,6 +128,30 @@ class WithAllocation(Strict):
     friction_smoothing_rad_s: float = Field(
         0.05, gt=0, allow_inf_nan=False, description="joint rate of the tanh that smooths sign"
     )
+
+    @model_validator(mode="after")
+    def _applies(self) -> WithAllocation:
+        """An allocation setting given another value than its default under a mode that does
+        not read it is an error (it would be ignored without a word)."""
+        for name, modes in APPLIES_TO.items():
+            f = type(self).model_fields[name]
+            if self.allocation not in modes and getattr(self, name) != f.default:
+                raise ValueError(
+                    f"{name} = {getattr(self, name)!r} does not apply under allocation "
+                    f"{self.allocation!r}: it is read by allocation {' / '.join(modes)} only"
+                )
+        return self
+
+    @field_validator("friction_coulomb_nm", "friction_viscous_nms")
+    @classmethod
+    def _friction_physical(cls, v: float | list[float]) -> float | list[float]:
+        vals = v if isinstance(v, list) else [v]
+        if not all(np.isfinite(x) and x >= 0 for x in vals):
+            raise ValueError(
+                "finite values >= 0 (friction opposes motion: a negative compensation would "
+                "push the joints along it)"
+            )
+        return v
 
     def allocation_settings(self) -> AllocationSettings:
         return AllocationSettings(
