@@ -179,3 +179,14 @@ def test_read_json_and_read_csv_guard_their_files(tmp_path):
     with pytest.raises(SavedFileError, match="row 1 column 'b' = 'x': expected a number"):
         read_csv(c, {"a": "a number", "b": "a number"})
     assert read_csv(c, ["a", "b"]) == [{"a": "1", "b": "x"}]
+
+
+@pytest.mark.parametrize(
+    "args", [["run", "{f}", "--out", "{o}"], ["campaign", "{f}", "--runs", "1", "--out", "{o}"],
+             ["run", "paper", "--gains", "{f}", "--out", "{o}"]],
+)  # fmt: skip
+def test_a_yaml_file_that_is_not_utf8_is_refused(tmp_path, args):
+    f = tmp_path / "x.yaml"
+    f.write_bytes(b"name: x\n\xff\xfe\n")
+    res = cli(*[a.format(f=f, o=tmp_path / "out") for a in args])
+    _refused(res, 2, "x.yaml", "not UTF-8")

@@ -13,6 +13,7 @@ from pydantic import BaseModel, ValidationError
 from ..config import config_error
 from ..errors import ConfigError
 from ..io import load_yaml
+from ..saved import read_text
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -30,7 +31,7 @@ def load_model_file(kind: str, name_or_path: str, folder: str, model: type[M]) -
     if p.suffix in (".yaml", ".yml") or p.exists():
         if not p.is_file():
             raise ConfigError(kind, name_or_path, "no such file")
-        text = p.read_text()
+        text = read_text(p, "a YAML file")
     else:
         res = resources.files(__package__).joinpath(folder, f"{name_or_path}.yaml")
         if not res.is_file():

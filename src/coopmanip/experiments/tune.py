@@ -27,6 +27,7 @@ from pydantic import Field, ValidationError
 from ..config import Strict, config_error
 from ..errors import ConfigError
 from ..io import load_yaml, write_text_atomic
+from ..saved import read_text
 from ..scenario.schema import load_scenario
 
 #: the default search space per controller (dotted field: (low, high, log))
@@ -345,7 +346,7 @@ def load_gains(path: str | Path) -> GainsFile:
     if not p.is_file():
         raise ConfigError("--gains", str(path), "a best_gains.yaml written by coopmanip tune")
     try:
-        data = load_yaml(p.read_text())
+        data = load_yaml(read_text(p, "a best_gains.yaml"))
     except yaml.YAMLError as exc:
         raise ConfigError("--gains", str(path), f"valid YAML ({exc})") from None
     if not isinstance(data, dict):

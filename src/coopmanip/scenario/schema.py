@@ -22,6 +22,7 @@ from ..model.arms import builtin_arm, movable_joint_count
 from ..plant.base import EULER_PITCH_LIMIT_RAD  # where the integrating plants stop
 from ..plant.mujoco_plant import MujocoSettings
 from ..plant.registry import PlantConfig
+from ..saved import read_text
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Vec6 = Annotated[list[float], Field(min_length=6, max_length=6)]
@@ -252,7 +253,7 @@ def _raw(name_or_path: str | Path) -> dict[str, Any]:
     if p.suffix in (".yaml", ".yml") or p.exists():
         if not p.is_file():
             raise ConfigError("scenario", str(name_or_path), "no such file")
-        text = p.read_text()
+        text = read_text(p, "a scenario file")
     else:
         res = resources.files(__package__).joinpath("builtin", f"{name_or_path}.yaml")
         if not res.is_file():
