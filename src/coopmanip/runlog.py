@@ -84,10 +84,12 @@ class RunLog:
 
     def check(self, path: str | Path) -> None:
         """LogError unless the series agree with each other and with meta: ``t`` is 1-D and
-        increasing, every series has one row per step, and the per-joint and per-arm series are
-        as wide as meta's n_joints and n_arms say (a log cut or mixed from two runs)."""
+        increasing where it is finite (an agent's log has NaN rows), every series has one row
+        per step, and the per-joint and per-arm series are as wide as meta's n_joints and
+        n_arms say (a log cut or mixed from two runs)."""
         t = self.data["t"]
-        if t.ndim != 1 or (len(t) > 1 and not np.all(np.diff(t) > 0)):
+        kept = t[np.isfinite(t)] if t.ndim == 1 else t  # (NaN: a period an agent skipped)
+        if t.ndim != 1 or (len(kept) > 1 and not np.all(np.diff(kept) > 0)):
             raise LogError(f"{path}: its time series t is not one increasing column")
         for k, v in self.data.items():
             if v.ndim == 0 or v.shape[0] != len(t):
