@@ -64,6 +64,12 @@ def _progress_bar(total_s: float):  # type: ignore[no-untyped-def]
     return prog
 
 
+_DURATION = typer.Option(
+    None, "--duration", help="run for T s: the disturbances and result windows past T clipped "
+    "(each change noted), unlike --set duration_s=T, which refuses them",
+)  # fmt: skip
+
+
 @app.command()
 def run(
     scenario: str = typer.Argument(
@@ -75,23 +81,14 @@ def run(
     plant: str | None = typer.Option(None, help="mujoco, ideal or rigid_chain"),
     set_: list[str] = typer.Option([], "--set", help="override a field: key.sub=value"),
     gains: str | None = typer.Option(None, "--gains", help="a best_gains.yaml of coopmanip tune"),
+    duration: float | None = _DURATION,
 ) -> None:
     """One simulation: log.npz, metrics.json, scenario.yaml and run.png in OUT."""
     from .experiments.job import run_scenario
-    from .scenario.schema import load_scenario
 
-    overrides = list(set_)
-    if gains is not None:
-        from .experiments.tune import gains_overrides
-
-        overrides = gains_overrides(gains, scenario, overrides)
-    if case is not None:
-        overrides.append(f"controller.case={case}")
-    if adaptive is not None:
-        overrides.append(f"controller.adaptive={str(adaptive).lower()}")
-    if plant is not None:
-        overrides.append(f"plant.kind={plant}")
-    sc = load_scenario(scenario, overrides)
+    sc = _load(
+        scenario, _scenario_overrides(set_, case, adaptive, plant, gains, scenario), duration
+    )
     out_dir = ensure_output_dir(out)
     _teams_reachable([sc])  # an unreachable grasp is bad input, before the progress bar
     prog = _progress_bar(sc.duration_s)
@@ -129,6 +126,20 @@ def run(
     )
     if metrics["diverged"]:
         raise typer.Exit(EXIT_DIVERGED)
+
+
+def _load(scenario: str, overrides: list[str], duration: float | None) -> Any:
+    """The scenario with its overrides, clipped to ``duration`` when given (notes printed)."""
+    from .scenario.schema import load_scenario, load_scenario_clipped
+
+    if duration is None:
+        return load_scenario(scenario, overrides)
+    if any(o.split("=", 1)[0].strip() == "duration_s" for o in overrides):
+        raise ConfigError("--duration", duration, "either --duration or --set duration_s, not both")
+    sc, notes = load_scenario_clipped(scenario, overrides, duration)
+    for line in notes:
+        typer.secho(f"note: {line}", fg=typer.colors.YELLOW, err=True)
+    return sc
 
 
 def _scenario_overrides(
@@ -212,15 +223,17 @@ def agents(
     load_source: str = _LOAD_SOURCE,
     kill_agent: list[str] = typer.Option([], "--kill-agent", help="ARM@T: SIGKILL at T [s]"),
     stop_agent: list[str] = typer.Option([], "--stop-agent", help="ARM@T: SIGSTOP at T [s]"),
+    duration: float | None = _DURATION,
 ) -> None:
     """The team as agents: the plant server and one process per arm on this machine, over
     zenoh on loopback; writes what run writes plus the network's figures (metrics.json's
     "agents")."""
     from .agents.launch import run_agents
     from .errors import EXIT_TEAM_STOPPED
-    from .scenario.schema import load_scenario
 
-    sc = load_scenario(scenario, _scenario_overrides(set_, case, adaptive, plant, gains, scenario))
+    sc = _load(
+        scenario, _scenario_overrides(set_, case, adaptive, plant, gains, scenario), duration
+    )
     settings = _agent_settings(
         kill_agent, stop_agent, timing=timing, watchdog_s=watchdog_s, reaction=reaction,
         torque_rate_limit=torque_rate_limit, lockstep_timeout_s=lockstep_timeout_s,
@@ -574,8 +587,13 @@ def sweep(
 
 @app.command()
 def campaign(
-    name: str = typer.Argument(..., help="built-in campaign (paper-faults) or a YAML path"),
-    runs: int = typer.Option(..., "--runs", help="fault draws, each under every controller"),
+    name: str | None = typer.Argument(
+        None, help="a built-in campaign (`coopmanip campaign --list`) or a YAML path"
+    ),
+    runs: int | None = typer.Option(
+        None, "--runs", help="fault draws, each under every controller"
+    ),
+    list_: bool = typer.Option(False, "--list", help="list the built-in campaigns and exit"),
     out: str = typer.Option("out/campaign", "--out", help="output folder"),
     jobs: int = typer.Option(max(1, os.cpu_count() or 1), help="local parallel runs"),
     dask: str | None = typer.Option(None, "--dask", help="address of a Dask scheduler"),
@@ -583,9 +601,15 @@ def campaign(
     seed: int | None = typer.Option(None, "--seed", help="seed of the draws (default: the file's)"),
 ) -> None:
     """Monte Carlo fault campaign: results.parquet (a row per run), summary.md, figures."""
+    from .experiments.campaign import builtin_campaigns, check, load_campaign
     from .experiments.campaign import campaign as _campaign
-    from .experiments.campaign import check, load_campaign
 
+    if _listed(list_, builtin_campaigns, load_campaign, name=name, **{"--runs": runs}):
+        return
+    if name is None:
+        raise ConfigError("NAME", name, "a built-in campaign or a YAML path (or --list)")
+    if runs is None:
+        raise ConfigError("--runs", runs, "the number of fault draws, at least 1")
     c = load_campaign(name)
     update: dict[str, object] = {"overrides": [*c.overrides, *set_]}
     if seed is not None:
@@ -607,15 +631,22 @@ def campaign(
 
 @app.command()
 def targets(
-    name: str = typer.Argument(..., help="built-in targets file (rigid-chain) or a YAML path"),
+    name: str | None = typer.Argument(
+        None, help="a built-in targets file (`coopmanip targets --list`) or a YAML path"
+    ),
+    list_: bool = typer.Option(False, "--list", help="list the built-in targets files and exit"),
     out: str = typer.Option("out/targets", "--out", help="output folder"),
     set_: list[str] = typer.Option([], "--set", help="override a field of every run"),
     jobs: int = typer.Option(max(1, os.cpu_count() or 1), help="local parallel runs"),
 ) -> None:
     """A controller against its other version, scene by scene: results.csv, summary.md."""
-    from .experiments.targets import load_targets, plan
+    from .experiments.targets import builtin_targets, load_targets, plan
     from .experiments.targets import targets as _targets
 
+    if _listed(list_, builtin_targets, load_targets, name=name, **{"--set": set_ or None}):
+        return
+    if name is None:
+        raise ConfigError("NAME", name, "a built-in targets file or a YAML path (or --list)")
     t = load_targets(name)
     t = t.model_copy(update={"overrides": [*t.overrides, *set_]})
     _jobs(jobs)
@@ -795,6 +826,20 @@ def demo(out: str = typer.Option("out/demo", "--out", help="output folder")) -> 
         set_=[],
         set_saturated=[],
     )
+
+
+def _listed(list_: bool, names: Any, load: Any, **others: Any) -> bool:
+    """``--list``: print each built-in file's name and the first line of its description;
+    any other argument given beside it does not apply (an error)."""
+    if not list_:
+        return False
+    for field, value in others.items():
+        if value is not None:
+            raise ConfigError(field, value, "nothing beside --list (it lists and exits)")
+    for n in names():
+        desc = (getattr(load(n), "description", "") or "").strip().splitlines()
+        typer.echo(f"{n:<28} {desc[0] if desc else ''}")
+    return True
 
 
 def _margin_line(sc: Any) -> str:

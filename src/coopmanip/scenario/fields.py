@@ -20,6 +20,7 @@ from ..errors import ConfigError
 #: name suffix -> unit, longest first
 UNITS = (
     ("_nm_per_s", "N m/s"),
+    ("_per_s", "1/s"),
     ("_nms", "N m s/rad"),
     ("_kgm2", "kg m^2"),
     ("_rad_s", "rad/s"),

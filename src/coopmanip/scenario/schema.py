@@ -166,7 +166,8 @@ class Scenario(Strict):
             if d.t_end_s > self.duration_s:
                 raise ValueError(
                     f"disturbances.{i}: window [{d.t_start_s}, {d.t_end_s}] s ends after the "
-                    f"run (duration_s = {self.duration_s})"
+                    f"run (duration_s = {self.duration_s}; `run --duration T` clips the "
+                    "disturbances and windows to a shorter run)"
                 )
             if getattr(d, "arm", 0) >= len(self.team.arms):
                 raise ValueError(
@@ -232,7 +233,10 @@ class Scenario(Strict):
             )
         for name, w in self.windows.items():
             if not (w.t0 < w.t1 <= self.duration_s + 1e-12):
-                raise ValueError(f"windows.{name}: need t0 < t1 <= duration_s")
+                raise ValueError(
+                    f"windows.{name}: need t0 < t1 <= duration_s (`run --duration T` clips "
+                    "the windows and disturbances to a shorter run)"
+                )
         return self
 
 
@@ -335,6 +339,54 @@ def load_scenario(
     for o in ordered_overrides(overrides):
         apply_override(data, o)
     return parse_scenario(data, source=str(name_or_path))
+
+
+def load_scenario_clipped(
+    name_or_path: str | Path, overrides: list[str] | tuple[str, ...], duration_s: float
+) -> tuple[Scenario, list[str]]:
+    """The scenario run for ``duration_s`` (``run --duration``): its disturbances that start at
+    or after the end dropped, the others ended by it, its result windows likewise; returns the
+    scenario and one note per change (a short run refused for its windows is the usual
+    stumble)."""
+    import math
+
+    if not (math.isfinite(duration_s) and duration_s > 0):
+        raise ConfigError("--duration", duration_s, "a positive number of seconds")
+    data = _raw(name_or_path)
+    for o in ordered_overrides(overrides):
+        apply_override(data, o)
+    notes: list[str] = []
+    T = float(duration_s)
+    data["duration_s"] = T
+    kept = []
+    for i, d in enumerate(data.get("disturbances") or []):
+        t0 = float(d.get("t_start_s", 0.0)) if isinstance(d, dict) else 0.0
+        t1 = float(d.get("t_end_s", math.inf)) if isinstance(d, dict) else math.inf
+        kind = d.get("kind", "?") if isinstance(d, dict) else "?"
+        if isinstance(d, dict) and "t_start_s" in d and t0 >= T:
+            notes.append(
+                f"disturbances.{i} ({kind}, from {t0:g} s) dropped: it starts after the end"
+            )
+            continue
+        if isinstance(d, dict) and "t_end_s" in d and t1 > T:
+            d = {**d, "t_end_s": T}
+            notes.append(f"disturbances.{i} ({kind}) ended at {T:g} s instead of {t1:g} s")
+        kept.append(d)
+    if "disturbances" in data:
+        data["disturbances"] = kept
+    wins = {}
+    for name, w in (data.get("windows") or {}).items():
+        t0, t1 = float(w.get("t0", 0.0)), float(w.get("t1", math.inf))
+        if t0 >= T:
+            notes.append(f"windows.{name} [{t0:g}, {t1:g}) dropped: it starts after the end")
+            continue
+        if t1 > T:
+            notes.append(f"windows.{name} ends at {T:g} s instead of {t1:g} s")
+            w = {**w, "t1": T}
+        wins[name] = w
+    if "windows" in data:
+        data["windows"] = wins
+    return parse_scenario(data, source=str(name_or_path)), notes
 
 
 def ordered_overrides(overrides: list[str] | tuple[str, ...]) -> list[str]:
