@@ -655,7 +655,8 @@ def test_every_controller_kind_and_allocation_mode_runs_alike_in_both_loops(kind
     """Generated from the registries (a new kind or mode is in the table the day it is added):
     the paper's saturation moved to [0.2, 0.45) s, 0.5 s, both loops log the same run."""
     over = [
-        f"controller={{kind: {kind}, allocation: {allocation}, allocation_calibration_s: 0}}",
+        f"controller={{kind: {kind}, allocation: {allocation}"
+        + ("}" if allocation in ("none", "limits") else ", allocation_calibration_s: 0}"),
         "disturbances.0.t_start_s=0.2",
         "disturbances.0.t_end_s=0.45",
         "plant.wrist_force_torque=true",

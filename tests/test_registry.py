@@ -54,7 +54,7 @@ def _shrunk_windows(name):
                 f"disturbances.{i}.t_start_s={d.t_start_s * scale}",
                 f"disturbances.{i}.t_end_s={d.t_end_s * scale}",
             ]
-    if getattr(full.controller, "allocation", "none") != "none":  # (a fault in the calibration)
+    if getattr(full.controller, "allocation", "none") not in ("none", "limits"):  # (a fault in it)
         out.append("controller.allocation_calibration_s=0")
     return out
 
@@ -72,7 +72,8 @@ def test_every_controller_kind_runs(kind, allocation):
         [
             *_shrunk_windows("paper"),
             # (a fault early in a short run: exact sensors trusted from the start)
-            f"controller={{kind: {kind}, allocation: {allocation}, allocation_calibration_s: 0}}",
+            f"controller={{kind: {kind}, allocation: {allocation}"
+            + (", allocation_calibration_s: 0}" if allocation != "none" else "}"),
         ],
     )
     assert log.meta["loop"] in ("compiled", "python")

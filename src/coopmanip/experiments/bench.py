@@ -217,21 +217,24 @@ def run_benchmarks(
 
 def _paper(duration_s: float, scene: str = "paper") -> Any:
     """The scene (the paper's, or another with one fault over [4, 6) s) shortened to
-    duration_s, its fault moved into it; an allocation layer calibrates before it (the field
-    every controller has: no effect without a layer, the default 0.5 s for 10-s runs)."""
+    duration_s, its fault moved into it; an allocation layer that learns its sensors
+    calibrates before it (the default 0.5 s for 10-s runs; the field is refused without one)."""
+    from ..control.allocation.settings import APPLIES_TO
     from ..scenario.schema import load_scenario
 
     start = min(4.0, duration_s / 2)
-    return load_scenario(
-        scene,
-        [
-            f"duration_s={duration_s}",
-            "windows={}",
-            f"disturbances.0.t_end_s={min(6.0, duration_s)}",
-            f"disturbances.0.t_start_s={start}",
-            f"controller.allocation_calibration_s={min(0.5, start)}",
-        ],
-    )
+    over = [
+        f"duration_s={duration_s}",
+        "windows={}",
+        f"disturbances.0.t_end_s={min(6.0, duration_s)}",
+        f"disturbances.0.t_start_s={start}",
+    ]
+    if (
+        getattr(load_scenario(scene).controller, "allocation", "none")
+        in APPLIES_TO["allocation_calibration_s"]
+    ):
+        over.append(f"controller.allocation_calibration_s={min(0.5, start)}")
+    return load_scenario(scene, over)
 
 
 def _with_controller(sc: Any, controller: dict[str, Any], **plant: Any) -> Any:
@@ -250,10 +253,16 @@ def _on_lab_arms(sc: Any) -> Any:
 
 
 def load_scenario_copy(sc: Any, allocation: str) -> Any:
-    """sc with the controller's allocation layer set (a validated copy)."""
-    return sc.model_copy(
-        update={"controller": sc.controller.model_copy(update={"allocation": allocation})}
-    )
+    """sc with the controller's allocation layer set, its calibration ending before the
+    first disturbance (as _paper's; validated)."""
+    from ..scenario.schema import parse_scenario
+
+    data = sc.model_dump(mode="json")
+    data["controller"]["allocation"] = allocation
+    if sc.disturbances and allocation in ("sensed", "observed", "fused"):
+        start = getattr(sc.disturbances[0], "t_start_s", 0.5)
+        data["controller"]["allocation_calibration_s"] = min(0.5, start)
+    return parse_scenario(data, "bench")
 
 
 def _timed_run(sc: Any, loop: str) -> tuple[float, int, bool]:
