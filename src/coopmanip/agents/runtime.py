@@ -189,10 +189,10 @@ def _periods(
     n: int,
     K: int,
 ) -> dict[str, Any]:
-    """The lockstep periods (module docstring). Delivery is at least once: while an agent
-    waits for its peers it sends its ARM_STATE again every RESEND_S, and it answers a repeated
-    MEASUREMENT with its COMMAND again (a fresh zenoh session may drop the first samples on a
-    key before it has learnt who subscribes to it)."""
+    """The lockstep periods (module docstring). Delivery is at least once: until the next
+    period's measurement comes, an agent sends its recent ARM_STATEs again every RESEND_S on
+    the clock, and it answers a repeated MEASUREMENT with its COMMAND again (a fresh zenoh
+    session may drop the first samples on a key before it has learnt who subscribes to it)."""
     arm = agent.arm
     dt = agent.dt
     own: dict[int, OwnMeasurement] = {}
