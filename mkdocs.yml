@@ -64,5 +64,6 @@ nav:
       - "Targets: redundant arms, held out": targets/redundant-heldout/summary.md
       - "Campaign: panda-faults": campaigns/panda-faults/summary.md
       - "The team as agents": agents/summary.md
+  - Scenario reference: scenario-reference.md
   - API reference: api.md
   - Changelog: changelog.md

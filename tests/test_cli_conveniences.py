@@ -54,3 +54,18 @@ def test_list_names_the_built_in_files():
     _refused(cli("campaign", "--list", "--runs", "3"), 2, "--runs", "beside --list")
     _refused(cli("campaign", "paper-faults"), 2, "--runs")
     _refused(cli("targets"), 2, "NAME", "--list")
+
+
+def test_the_scenario_reference_has_every_section_and_kind():
+    """The manual's scenario reference (a published block, so tests/test_published.py holds
+    the page to the schema) lists every registry kind and every field of each model."""
+    from coopmanip.control.registry import CONTROLLER_KINDS
+    from coopmanip.scenario.fields import reference, section_models, sections
+
+    text = reference()
+    for kind in CONTROLLER_KINDS:
+        assert f"## controller (kind: {kind})" in text
+    for sec in sections():
+        for m in section_models(sec):
+            for name in m.model_fields:
+                assert f"\n| {name} |" in text, (sec, name)

@@ -437,7 +437,16 @@ def feasibility_summary(docs: Path, names: str, link: str = "docs/") -> str:
     return "\n".join(lines)
 
 
+def scenario_reference(docs: Path) -> str:
+    """Every field of a scenario, section by section (coopmanip.scenario.fields.reference):
+    generated from the schema, so the manual's page is never behind it."""
+    from ..scenario.fields import reference
+
+    return reference()
+
+
 RENDERERS: dict[str, Callable[[Path, str, str], str]] = {
+    "schema": lambda docs, _, __: scenario_reference(docs),
     "feasibility": feasibility_summary,
     "mutants": lambda docs, _, __: mutant_count(docs),
     "targets": targets_table,

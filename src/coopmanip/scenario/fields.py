@@ -145,6 +145,25 @@ def describe(section: str | None = None, kind: str | None = None) -> str:
     return "\n".join(out)
 
 
+def sections(section: str | None = None) -> list[str | None]:
+    """Every section of the scenario reachable from ``section`` (None: the scenario itself),
+    depth first in field order: the sections ``coopmanip schema`` can list."""
+    out: list[str | None] = [section]
+    for m in section_models(section):
+        for name, f in m.model_fields.items():
+            if _models(f.annotation):
+                child = f"{section}.{name}" if section else name
+                if child not in out:
+                    out += [c for c in sections(child) if c not in out]
+    return list(dict.fromkeys(out))
+
+
+def reference() -> str:
+    """The whole scenario reference: every section's tables (``describe``), as the manual's
+    scenario-reference page publishes it (coopmanip.experiments.publish, block ``schema``)."""
+    return "\n".join(describe(sec) for sec in sections()).strip()
+
+
 def allowed_at(loc: tuple[Any, ...], data: Any) -> list[str]:
     """The field names the scenario allows where loc (a pydantic error location without its
     last part) points, the kind of each registry block read from data."""
