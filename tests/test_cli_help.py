@@ -18,6 +18,9 @@ from .test_cli_errors import _refused, cli
 def test_version():
     res = cli("--version")
     assert res.returncode == 0 and res.stdout.strip() == f"coopmanip {__version__}"
+    from importlib.metadata import version
+
+    assert __version__ == version("coopmanip")  # the package metadata's, defined once
 
 
 def test_schema_lists_every_field_with_its_default_and_unit():

@@ -64,7 +64,19 @@ _LAZY = {
 }
 
 __all__ = ["CoopmanipError", "ConfigError", "DivergenceError", "IKError", "ModelError", *_LAZY]
-__version__ = "0.2.0"
+
+
+def _installed_version() -> str:
+    """The version of the installed distribution (pyproject.toml's, the one definition)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("coopmanip")
+    except PackageNotFoundError:  # (the sources on PYTHONPATH without an install)
+        return "0+unknown"
+
+
+__version__ = _installed_version()
 
 
 def __getattr__(name: str) -> Any:
