@@ -18,6 +18,10 @@ The sets:
 - lost agents: the trio and the quad (rigid-chain + sensed), an agent killed (SIGKILL) or
   frozen (SIGSTOP) at 2 s, each reaction: detection, the drivers' reactions, the load's
   motion and the internal wrench after the loss.
+- lab: the laws whose agents need no load measurement (case A base, the decentralized
+  baseline, case A adaptive with its 6-vector), each agent's load state from its own arm's
+  noisy encoders, on lab arms (the paper's scene), against the same run in-process with the
+  plant's load measurement: RMS per window.
 """
 
 from __future__ import annotations
@@ -35,6 +39,13 @@ import numpy as np
 
 CLI = [sys.executable, "-m", "coopmanip.cli"]
 RC_SENSED = ["--set", "controller.kind=rigid_chain", "--set", "controller.allocation=sensed"]
+SETS = ("equality", "delay", "loss", "lost", "lab")
+#: the laws whose agents need no load measurement from the plant (theory §16)
+OWN_KINEMATICS = [
+    ("case A base", ["--set", "controller.adaptive=false"]),
+    ("decentralized", ["--set", "controller.kind=decentralized"]),
+    ("case A adaptive", ["--set", "controller.adaptive=true"]),
+]
 
 
 def _run(args: list[str], out: Path, expect: tuple[int, ...] = (0,)) -> dict[str, Any]:
@@ -89,14 +100,14 @@ def _after_loss(log_path: Path, t_loss: float) -> dict[str, float]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="docs/agents")
-    ap.add_argument("--only", choices=["equality", "delay", "loss", "lost"], action="append")
+    ap.add_argument("--only", choices=[*SETS], action="append")
     ap.add_argument("--work", help="keep the runs' folders here (default: a temporary one)")
     a = ap.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     f = out / "costs.json"
     saved: dict[str, Any] = json.loads(f.read_text()) if f.is_file() else {}
-    sets = a.only or ["equality", "delay", "loss", "lost"]
+    sets = a.only or list(SETS)
     with tempfile.TemporaryDirectory(prefix="agents-costs-") as tmp:
         work = Path(a.work or tmp)  # (--work keeps every run's folder, for a failed one)
         if "equality" in sets:
@@ -178,6 +189,31 @@ def main() -> int:
                             }
                         )
             saved["lost"] = rows
+            _save(f, saved)
+        if "lab" in sets:
+            rows = []
+            for label, sets_ in OWN_KINEMATICS:
+                common = ["paper", "--set", "plant.realism=lab", *sets_]
+                tag = label.replace(" ", "-")
+                ip = _run(["run", *common], work / f"lab-{tag}-in")
+                ag = _run(["agents", *common, "--load-source", "kinematics"],
+                          work / f"lab-{tag}-ag")  # fmt: skip
+                rows.append(
+                    {
+                        "controller": label,
+                        "windows": {
+                            w: {
+                                q: [ip["windows"][w][q], ag["windows"][w][q]]
+                                for q in ("rms_pos_error_m", "rms_att_error_rad")
+                            }
+                            for w in ip["windows"]
+                        },
+                        "bytes_per_period": [
+                            x["sent_bytes_per_period"] for x in ag["agents"]["agents"]
+                        ],
+                    }
+                )
+            saved["lab"] = rows
     _save(f, saved)
     (out / "summary.md").write_text(summary(saved))
     print(summary(saved))
@@ -273,6 +309,26 @@ def summary(s: dict[str, Any]) -> str:
                 f"{r['grasp_force_peak_after_n']:.1f} | {r['load_motion_after_mm']:.2f} | "
                 f"{r['joint_speed_end_rad_s']:.1e} |"
             )
+        lines.append("")
+    if "lab" in s:
+        lines += [
+            "## Each agent's load state from its own arm, on lab arms (the paper's scene)",
+            "",
+            "In-process with the plant's load measurement / agents, each from its own noisy "
+            "encoders; RMS position [mm] and attitude [mrad] per window, and the ratio.",
+            "",
+            "| controller | window | position [mm] | ratio | attitude [mrad] | ratio | "
+            "bytes per period per agent |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for r in s["lab"]:
+            for w, v in r["windows"].items():
+                (pa, pb), (qa, qb) = v["rms_pos_error_m"], v["rms_att_error_rad"]
+                lines.append(
+                    f"| {r['controller']} | {w} | {pa * 1e3:.3f} / {pb * 1e3:.3f} | "
+                    f"{pb / pa:.3f} | {qa * 1e3:.2f} / {qb * 1e3:.2f} | {qb / qa:.3f} | "
+                    f"{', '.join(f'{b:.0f}' for b in r['bytes_per_period'])} |"
+                )
         lines.append("")
     return "\n".join(lines)
 
