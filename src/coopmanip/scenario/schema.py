@@ -335,10 +335,15 @@ def load_scenario(
     name_or_path: str | Path, overrides: list[str] | tuple[str, ...] = ()
 ) -> Scenario:
     """A built-in scenario by name, or a YAML file by path, with ``key=value`` overrides."""
+    return parse_scenario(_with_overrides(name_or_path, overrides), source=str(name_or_path))
+
+
+def _with_overrides(name_or_path: str | Path, overrides: list[str] | tuple[str, ...]) -> Any:
+    """The scenario's raw data with the overrides applied (ordered_overrides), unvalidated."""
     data = _raw(name_or_path)
     for o in ordered_overrides(overrides):
         apply_override(data, o)
-    return parse_scenario(data, source=str(name_or_path))
+    return data
 
 
 def load_scenario_clipped(
@@ -352,9 +357,7 @@ def load_scenario_clipped(
 
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise ConfigError("--duration", duration_s, "a positive number of seconds")
-    data = _raw(name_or_path)
-    for o in ordered_overrides(overrides):
-        apply_override(data, o)
+    data = _with_overrides(name_or_path, overrides)
     notes: list[str] = []
     T = float(duration_s)
     data["duration_s"] = T
