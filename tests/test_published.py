@@ -69,3 +69,41 @@ def test_the_mathematics_the_code_cites_is_in_the_repository():
         cited_l |= set(re.findall(r"theory \((\d+[a-z]?)\)", text))
     assert cited_s and cited_s <= sections, sorted(cited_s - sections)
     assert cited_l and cited_l <= labels, sorted(cited_l - labels)
+
+
+def _floats(x, path=""):
+    """Every float of a JSON document with its path (the claims' measured values)."""
+    if isinstance(x, dict):
+        for k, v in x.items():
+            yield from _floats(v, f"{path}.{k}")
+    elif isinstance(x, list):
+        for i, v in enumerate(x):
+            yield from _floats(v, f"{path}[{i}]")
+    elif isinstance(x, float):
+        yield path, x
+
+
+def test_the_saved_reproduction_is_the_codes_today(tmp_path):
+    """A fresh `coopmanip reproduce` equals docs/reproduction/claims.json to 1e-9 (relative)
+    and in every verdict: a change of the code that moves a published result fails here
+    until the saved reproduction is made again (docs/results.md gives its command)."""
+    import json
+    import subprocess
+    import sys
+
+    res = subprocess.run(
+        [sys.executable, "-m", "coopmanip.cli", "reproduce", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    saved = json.loads((ROOT / "docs" / "reproduction" / "claims.json").read_text())
+    fresh = json.loads((tmp_path / "claims.json").read_text())
+    a, b = dict(_floats(saved)), dict(_floats(fresh))
+    assert a.keys() == b.keys()
+    diffs = [(abs(a[k] - b[k]) / max(abs(a[k]), 1e-300), k) for k in a]
+    worst = max(diffs, default=(0.0, ""))
+    assert worst[0] <= 1e-9, worst
+    verdicts = [(c["id"], c["holds"]) for key in ("claims", "claims_with_allocation")
+                for c in saved[key]]  # fmt: skip
+    assert verdicts == [(c["id"], c["holds"]) for key in ("claims", "claims_with_allocation")
+                        for c in fresh[key]]  # fmt: skip
