@@ -255,11 +255,12 @@ def _on_lab_arms(sc: Any) -> Any:
 def load_scenario_copy(sc: Any, allocation: str) -> Any:
     """sc with the controller's allocation layer set, its calibration ending before the
     first disturbance (as _paper's; validated)."""
+    from ..control.allocation.settings import APPLIES_TO
     from ..scenario.schema import parse_scenario
 
     data = sc.model_dump(mode="json")
     data["controller"]["allocation"] = allocation
-    if sc.disturbances and allocation in ("sensed", "observed", "fused"):
+    if sc.disturbances and allocation in APPLIES_TO["allocation_calibration_s"]:
         start = getattr(sc.disturbances[0], "t_start_s", 0.5)
         data["controller"]["allocation_calibration_s"] = min(0.5, start)
     return parse_scenario(data, "bench")

@@ -153,10 +153,11 @@ def _check_draws(c: Campaign, controller: str) -> None:
         try:
             load_scenario(c.scenario, run_spec(c, d, controller, peak))
         except ConfigError as exc:
-            field = next((f for key, f in _DRAW_FIELDS if str(exc.field).endswith(key)),
-                         f"controllers.{controller}")  # fmt: skip
-            value = getattr(c.faults, field.split(".", 1)[1], None) if field != (
-                f"controllers.{controller}") else c.controllers[controller]  # fmt: skip
+            field = next((f for key, f in _DRAW_FIELDS if str(exc.field).endswith(key)), None)
+            if field is None:  # (not a drawn field: the controller's own overrides)
+                field, value = f"controllers.{controller}", c.controllers[controller]
+            else:
+                value = getattr(c.faults, field.removeprefix("faults."))
             raise ConfigError(
                 field,
                 list(value) if isinstance(value, tuple) else value,
