@@ -222,14 +222,14 @@ def _periods(
     realtime = settings.timing == "realtime"
     compute_by = math.inf  # realtime: when this period's update goes with the newest peers
     skipped = 0  # realtime: measurements replaced by a newer one before this agent used them
-    # lockstep: the states a peer may still wait for go again every RESEND_S on the clock,
+    # the states a peer may still wait for go again every RESEND_S on the clock,
     # whatever else arrives, also once this agent has sent its command and waits for the next
     # measurement (an agent that resent only while it waited itself left a peer that had lost
     # its state of period 0 waiting for good: a hung run in a clean-clone CI)
     resend_at = time.monotonic() + RESEND_S
     while stop_code is None:
         now = time.monotonic()
-        if not realtime and now >= resend_at:
+        if now >= resend_at:  # (realtime too: period 0's states can be lost the same way)
             if recent and not handed_over:
                 for data in recent.values():
                     bus.put(f"state/{arm}", data)
