@@ -13,7 +13,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from coopmanip.errors import SavedFileError
-from coopmanip.runlog import RunLog
+from coopmanip.runlog import LogError, RunLog
 from coopmanip.saved import NUM, NUM_OR_NONE, check_shape, read_csv, read_json
 
 from .test_cli_errors import SHORT, _refused, cli
@@ -86,6 +86,29 @@ def test_a_bit_flipped_log_is_refused(runs, tmp_path):
     raw[len(raw) // 2] ^= 0xFF
     (d / "log.npz").write_bytes(bytes(raw))
     _refused(cli("plot", d), 2, "log.npz", "cannot be read as a run log")
+
+
+def test_a_flipped_byte_anywhere_in_a_log_is_refused_or_harmless(runs, tmp_path):
+    """A byte flipped at 300 places across the file: each read either refuses with LogError
+    or gives back the very same log (a flip in a zip field nobody reads). Another exception
+    class (zlib.error was one, at 10 of 400 places) would reach the user as a traceback."""
+    source = runs / "paper-nominal" / "log.npz"
+    raw0, orig = source.read_bytes(), RunLog.load(source)
+    path, outcomes = tmp_path / "log.npz", {"refused": 0, "same": 0}
+    for pos in np.linspace(0, len(raw0) - 1, 300).astype(int):
+        raw = bytearray(raw0)
+        raw[pos] ^= 0xFF
+        path.write_bytes(bytes(raw))
+        try:
+            log = RunLog.load(path)
+        except LogError:
+            outcomes["refused"] += 1
+            continue
+        assert log.meta == orig.meta and set(log.data) == set(orig.data), pos
+        for k, v in orig.data.items():
+            assert np.array_equal(log.data[k], v, equal_nan=True), (pos, k)
+        outcomes["same"] += 1
+    assert outcomes["refused"] > 250, outcomes
 
 
 def test_metrics_of_another_run_beside_a_log_are_refused(runs, tmp_path):
@@ -190,3 +213,26 @@ def test_a_yaml_file_that_is_not_utf8_is_refused(tmp_path, args):
     f.write_bytes(b"name: x\n\xff\xfe\n")
     res = cli(*[a.format(f=f, o=tmp_path / "out") for a in args])
     _refused(res, 2, "x.yaml", "not UTF-8")
+
+
+def test_a_flipped_byte_anywhere_in_a_campaign_table_is_refused_or_harmless(tmp_path):
+    """campaign.table writes page checksums and read_results verifies them: without them
+    (pyarrow's default) 1917 of 3736 flips read back as other numbers, silently."""
+    from coopmanip.experiments.campaign import read_results, table
+
+    rng = np.random.default_rng(0)
+    rows = [
+        {"controller": f"c{i % 3}", "kind": "bias", "success": bool(x > 0.5), "rms_pos_m": x}
+        for i, x in enumerate(rng.random(120))
+    ]
+    source = table(rows, tmp_path / "results.parquet")
+    raw0, path, refused = source.read_bytes(), tmp_path / "flipped.parquet", 0
+    for pos in np.linspace(0, len(raw0) - 1, 400).astype(int):
+        raw = bytearray(raw0)
+        raw[pos] ^= 0xFF
+        path.write_bytes(bytes(raw))
+        try:
+            assert read_results(path) == rows, pos
+        except SavedFileError:
+            refused += 1
+    assert refused > 300, refused

@@ -10,7 +10,6 @@ naming the file, never a zip, CRC or pickle error.
 from __future__ import annotations
 
 import json
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -74,7 +73,9 @@ class RunLog:
                 meta = json.loads(str(z[META_KEY]))
         except LogError:
             raise
-        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        except Exception as exc:  # noqa: BLE001 - the block only decodes the file's bytes
+            # A flipped byte surfaces as BadZipFile, zlib.error, a header's SyntaxError or
+            # TokenError, ValueError, KeyError... (tests/test_saved_files.py flips 300 places).
             raise LogError(f"{path}: cannot be read as a run log ({exc})") from None
         if not isinstance(meta, dict):
             raise LogError(f"{path}: its meta is not a mapping")

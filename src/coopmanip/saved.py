@@ -108,15 +108,18 @@ def _rows(rows: list[dict[str, Any]], p: Path, shape: Mapping[str, Any], what: s
 def read_parquet(
     path: str | Path, shape: Mapping[str, Any], what: str = "a saved results table"
 ) -> list[dict[str, Any]]:
-    """The rows of a Parquet table (at least one), each column of shape[column] present."""
+    """The rows of a Parquet table (at least one), each column of shape[column] present.
+    Page checksums are verified where the writer stored them (campaign tables do): without
+    them a flipped byte in a page reads back as another number."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     p = Path(path)
     _exists(p, what)
     try:
-        rows: list[dict[str, Any]] = pq.read_table(p).to_pylist()
-    except (pa.ArrowException, OSError) as exc:
+        table = pq.read_table(p, page_checksum_verification=True)
+        rows: list[dict[str, Any]] = table.to_pylist()
+    except (pa.ArrowException, OSError, UnicodeDecodeError) as exc:
         raise SavedFileError(f"{p}: not a readable Parquet table ({exc}); {what}") from None
     _rows(rows, p, shape, what)
     return rows

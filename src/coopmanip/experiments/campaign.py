@@ -455,7 +455,7 @@ def table(rows: list[dict[str, Any]], path: Path) -> Path:
     cols = list(rows[0])
     data = {k: [r.get(k) for r in rows] for k in cols}
     tmp = path.with_suffix(".parquet.part")
-    pq.write_table(pa.table(data), tmp)
+    pq.write_table(pa.table(data), tmp, write_page_checksum=True)  # (read_parquet checks it)
     tmp.replace(path)
     return path
 
