@@ -387,6 +387,20 @@ def _children(pid: int) -> list[int]:
     return [int(x) for x in out.stdout.split()]
 
 
+def test_a_child_whose_parent_died_before_it_held_on_exits():
+    """lifeline.hold_on in a child: with the pid of a process that is not its parent (the
+    parent died between the fork and the prctl) it exits 1 at once; with its parent's pid it
+    runs on (and the parent-death signal is set: the killed-parent test below)."""
+    from coopmanip.agents.lifeline import PARENT_ENV
+
+    code = "from coopmanip.agents.lifeline import hold_on; hold_on(); print('alive')"
+    for parent, rc, out in ((1, 1, ""), (os.getpid(), 0, "alive\n")):
+        env = dict(os.environ, **{PARENT_ENV: str(parent)})
+        r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                           text=True, timeout=60)  # fmt: skip
+        assert (r.returncode, r.stdout) == (rc, out), r.stderr
+
+
 def test_no_orphan_when_the_parent_is_killed(tmp_path):
     p = subprocess.Popen(
         [*CLI, "agents", "paper", "--out", str(tmp_path), *SHORT, "--set", "duration_s=5"],

@@ -893,8 +893,10 @@ def main() -> None:
     """The command line, with its exit codes: 0 done, 2 bad input (the message names the field,
     its value and what is allowed), 3 a run diverged (``run``: not scored), 4 incomplete
     (interrupted, a full disk, or nothing finished to report; what was finished is kept)."""
+    from .agents.lifeline import hold_on
     from .kernelcache import announce_compiles
 
+    hold_on()  # (a child of `coopmanip agents` dies with it)
     announce_compiles(lambda text: typer.secho(text, fg=typer.colors.CYAN, err=True))
     try:
         rc = app(standalone_mode=False)  # returns a command's typer.Exit code

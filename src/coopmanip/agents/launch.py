@@ -3,16 +3,15 @@ over zenoh on a free loopback port; their logs merged into what ``run`` writes.
 
 Every child runs ``coopmanip plant-server`` or ``coopmanip agent`` (the commands a user starts
 on separate computers), in its own session (a terminal's Ctrl-C reaches this process, which
-stops them) and with the kernel's parent-death signal set, so that no child outlives this
-process, even killed with SIGKILL. Every wait has a timeout.
+stops them) and told to die with this process (coopmanip.agents.lifeline: the kernel's
+parent-death signal), so that no child outlives it, even killed with SIGKILL. Every wait has a
+timeout.
 """
 
 from __future__ import annotations
 
-import ctypes
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -28,17 +27,12 @@ from ..io import write_text_atomic
 from ..runlog import RunLog
 from ..scenario.schema import dump_scenario
 from ..sim.runner import CONTROLLER_SERIES
+from .lifeline import child_env
 from .setup import AgentSettings
 from .transport import free_endpoint
 
 PARTS = "agents"  # the folder under --out with the processes' own files
 MCAP_NAME = "agents.mcap"  # the run for Foxglove (coopmanip.agents.mcap_log)
-PR_SET_PDEATHSIG = 1
-
-
-def _die_with_parent() -> None:  # (runs in the child between fork and exec)
-    libc = ctypes.CDLL("libc.so.6", use_errno=True)
-    libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
 
 
 def settings_options(s: AgentSettings) -> list[str]:
@@ -55,7 +49,7 @@ def settings_options(s: AgentSettings) -> list[str]:
 
 
 def _spawn(args: list[str], log: Path) -> subprocess.Popen:
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    env = child_env(dict(os.environ, PYTHONUNBUFFERED="1"))  # (it dies with this process)
     with open(log, "wb") as f:
         return subprocess.Popen(
             [sys.executable, "-m", "coopmanip.cli", *args],
@@ -64,7 +58,6 @@ def _spawn(args: list[str], log: Path) -> subprocess.Popen:
             stdin=subprocess.DEVNULL,
             env=env,
             start_new_session=True,
-            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None,
         )
 
 
