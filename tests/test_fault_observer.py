@@ -435,3 +435,69 @@ def test_the_diagnosis_scores_detections_against_the_fault():
     assert d["detection_delay_effect_s"] == pytest.approx(0.1)
     d = fault_diagnosis(log, [], [("torque_saturation", 0, 0.2, 0.8)])  # never acts, undetected
     assert d["first_effect_s"] is None and d["detection_delay_effect_s"] is None
+
+
+def test_the_strike_rule_at_its_thresholds():
+    """strike() on each side of each of its thresholds (a threshold moved tenfold, or a
+    comparison turned, fails here): the joint's limit + thr for BY_FORCE; EXPLAINED of the
+    window's energy, the onset at the window's start and not steady for BY_MOTION; quiet
+    hypotheses strike nothing; a team struck by force is not re-struck by motion."""
+    from coopmanip.control.allocation.fault_observer import (
+        BY_FORCE, BY_MOTION, EXPLAINED, NOT_STRUCK, strike,
+    )  # fmt: skip
+
+    W, lim, thr = 20, 30.0, 2.0
+    assert strike(NOT_STRUCK, True, 32.1, lim, thr, 3, W, 9.0, 10.0, True) == BY_FORCE
+    assert strike(NOT_STRUCK, True, -32.1, lim, thr, 3, W, 9.0, 10.0, True) == BY_FORCE
+    assert strike(NOT_STRUCK, True, 31.9, lim, thr, 3, W, 9.0, 10.0, True) == NOT_STRUCK
+    assert strike(NOT_STRUCK, False, 40.0, lim, thr, 3, W, 9.0, 10.0, True) == NOT_STRUCK
+    e0 = 10.0
+    below, above = 0.9 * EXPLAINED * e0, 1.1 * EXPLAINED * e0
+    assert strike(NOT_STRUCK, True, 5.0, lim, thr, W, W, below, e0, False) == BY_MOTION
+    assert strike(NOT_STRUCK, True, 5.0, lim, thr, W, W, above, e0, False) == NOT_STRUCK
+    assert strike(NOT_STRUCK, True, 5.0, lim, thr, W, W, below, e0, True) == NOT_STRUCK  # steady
+    assert strike(NOT_STRUCK, True, 5.0, lim, thr, W - 1, W, below, e0, False) == NOT_STRUCK
+    assert strike(NOT_STRUCK, False, 5.0, lim, thr, W, W, below, e0, False) == NOT_STRUCK
+    assert strike(BY_FORCE, True, 5.0, lim, thr, W, W, below, e0, False) == NOT_STRUCK
+    assert strike(BY_MOTION, True, 32.1, lim, thr, W, W, below, e0, False) == BY_FORCE
+    assert 0.3 < EXPLAINED < 0.9  # (measured: faults 0.947-0.992, collisions 0.07-0.59)
+
+
+def test_a_steady_residual_at_its_threshold():
+    """is_steady: the spread about the window's mean within STEADY W n_sigma^2 s_1^2, and not
+    at 1.1 times that (STEADY, W, n_sigma and the noise each scale it)."""
+    from coopmanip.control.allocation.fault_observer import STEADY, is_steady
+
+    W, n_sigma, noise_sum, seen = 20, 4.0, 3.0, 6.0
+    bar = STEADY * W * n_sigma**2 * noise_sum / seen
+    assert is_steady(0.99 * bar, W, n_sigma, noise_sum, seen)
+    assert not is_steady(1.01 * bar, W, n_sigma, noise_sum, seen)
+    assert bar == pytest.approx(6.0 * 20 * 16.0 * 0.5)  # STEADY is 6: a tenfold change fails
+
+
+def test_the_diagnosis_window_edges():
+    """A detection counts as the fault's from its onset t0 (inclusive) to its end t1
+    (exclusive): one step before the onset is a false alarm and no detection, and it is not
+    the fault's first detection when one follows; after t1, a detection within the grace is
+    not a false alarm, one after it is."""
+    from coopmanip.analysis.metrics import FALSE_ALARM_GRACE_S, fault_diagnosis
+    from coopmanip.runlog import RunLog
+
+    t = np.arange(100) * 0.01
+    log = RunLog({"t": t}, {})
+    fault = [("joint_failure", 1, 0.4, 0.8)]
+    early = {"t_s": 0.39, "joint": 1}
+    d = fault_diagnosis(log, [early], fault)
+    assert d["detected"] is False and d["false_alarm"] is True and d["wrong_detections"] == 1
+    d = fault_diagnosis(log, [early, {"t_s": 0.45, "joint": 1}], fault)
+    assert d["detected"] and d["detection_delay_s"] == pytest.approx(0.05)  # not -0.01
+    d = fault_diagnosis(log, [{"t_s": 0.4, "joint": 1}], fault)
+    assert d["detected"] and d["detection_delay_s"] == 0.0 and d["false_alarm"] is False
+    d = fault_diagnosis(log, [{"t_s": 0.8, "joint": 1}], fault)
+    assert d["detected"] is False and d["false_alarm"] is False
+    late = 0.8 + FALSE_ALARM_GRACE_S
+    d = fault_diagnosis(log, [{"t_s": late - 0.01, "joint": 1}], fault)
+    assert d["false_alarm"] is False
+    d = fault_diagnosis(log, [{"t_s": late + 0.01, "joint": 1}], fault)
+    assert d["false_alarm"] is True
+    assert 0.02 <= FALSE_ALARM_GRACE_S <= 0.5

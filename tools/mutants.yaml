@@ -257,7 +257,7 @@
   kind: off-by-one window
   why: a surplus is isolated the first period the bank finds it, not after W periods running (a weld's rebound is taken for a torque added)
   edits:
-    - {file: control/allocation/fault_observer.py, old: "            if head[15] < W:\n", new: "            if head[15] < 1:\n"}
+    - {file: control/allocation/fault_observer.py, old: "            if head[SURPLUS_RUN] < W:\n", new: "            if head[SURPLUS_RUN] < 1:\n"}
   tests: ["tests/test_fault_observer.py::test_the_bank_takes_a_shortfall_at_once_and_a_surplus_after_a_window"]
 - id: observer-released-still-reported
   kind: dropped statement
@@ -275,26 +275,26 @@
   kind: dropped term
   why: a loud residual whose best hypothesis needs more than its joint's effort limit (a force on the links) strikes nothing; the bank goes on testing
   edits:
-    - {file: control/allocation/fault_observer.py, old: "        head[12], head[13] = 1.0, 0.0  # no joint delivers that", new: "        pass  # no joint delivers that"}
+    - {file: control/allocation/fault_observer.py, old: "        return BY_FORCE  # no joint delivers that", new: "        return NOT_STRUCK  # no joint delivers that"}
   tests: ["tests/test_fault_observer.py::test_a_force_no_joint_can_deliver_strikes_the_team"]
 - id: observer-unexplained-ignored
   kind: dropped term
   why: a loud residual over the whole window that no joint explains (a push within the limits) strikes nothing; the bank goes on testing and takes what follows for a joint fault
   edits:
-    - {file: control/allocation/fault_observer.py, old: "and best_E < EXPLAINED * E0 and not steady", new: "and best_E < 0.0 * E0 and not steady"}
+    - {file: control/allocation/fault_observer.py, old: "onset == W and explained < EXPLAINED * energy:", new: "onset == W and explained < 0.0 * energy:"}
   tests: ["tests/test_fault_observer.py::test_a_moving_residual_no_joint_explains_strikes_the_team"]
 - id: observer-steady-strikes
   kind: dropped term
   why: a steady residual no joint explains (a constant wrench, a payload error) strikes the team and is never released while it lasts, so no fault under it is found
   edits:
-    - {file: control/allocation/fault_observer.py, old: "EXPLAINED * E0 and not steady", new: "EXPLAINED * E0 and True"}
-    - {file: control/allocation/fault_observer.py, old: "(head[12] == 2.0 and (steady or isolable))", new: "(head[12] == 2.0 and isolable)"}
+    - {file: control/allocation/fault_observer.py, old: "        if not steady:\n            return BY_MOTION", new: "        if True:\n            return BY_MOTION"}
+    - {file: control/allocation/fault_observer.py, old: "(head[STRUCK_BY] == BY_MOTION and (steady or isolable))", new: "(head[STRUCK_BY] == BY_MOTION and isolable)"}
   tests: ["tests/test_fault_observer.py::test_a_steady_wrench_does_not_hide_a_joint_fault"]
 - id: observer-struck-not-released-when-isolable
   kind: dropped term
   why: a team struck by a moving residual is released only when the residual is quiet or steady, so a fault that follows a push with no quiet between (or a dead joint's own residual at a near-zero command) is never found
   edits:
-    - {file: control/allocation/fault_observer.py, old: "(head[12] == 2.0 and (steady or isolable))", new: "(head[12] == 2.0 and steady)"}
+    - {file: control/allocation/fault_observer.py, old: "(head[STRUCK_BY] == BY_MOTION and (steady or isolable))", new: "(head[STRUCK_BY] == BY_MOTION and steady)"}
   tests: ["tests/test_fault_observer.py::test_a_moving_residual_no_joint_explains_strikes_the_team"]
 - id: observer-no-floor
   kind: dropped term
@@ -306,7 +306,7 @@
   kind: wrong condition
   why: a struck team is never released, so a real fault after a collision is never found
   edits:
-    - {file: control/allocation/fault_observer.py, old: "        if head[13] >= W:\n", new: "        if head[13] >= 10 * W * W * W:\n"}
+    - {file: control/allocation/fault_observer.py, old: "        if head[QUIET] >= W:\n", new: "        if head[QUIET] >= 10 * W * W * W:\n"}
   tests: ["tests/test_fault_observer.py::test_a_force_no_joint_can_deliver_strikes_the_team"]
 - id: rigid-chain-terms-no-arm-inertia
   kind: dropped term
@@ -587,3 +587,28 @@
   edits:
     - {file: agents/runtime.py, old: "            if recent and not handed_over:\n", new: "            if k in own and recent and not handed_over:\n"}
   tests: ["tests/test_agents.py::test_a_state_lost_before_the_peer_subscribed_is_sent_again"]
+- id: observer-strike-limit-tenfold
+  kind: changed threshold
+  why: the strike rule's force test needs ten times the joint's effort limit (a threshold moved tenfold passed every fault test before its piece had a test of its own)
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "    if loud and abs(delivered) > limit + thr:", new: "    if loud and abs(delivered) > 10.0 * limit + thr:"}
+  tests: ["tests/test_fault_observer.py::test_the_strike_rule_at_its_thresholds"]
+- id: observer-explained-tenfold
+  kind: changed threshold
+  why: the share of the window's energy below which a moving residual strikes the team, 0.5 -> 0.05
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "EXPLAINED = 0.5  #", new: "EXPLAINED = 0.05  #"}
+  tests: ["tests/test_fault_observer.py::test_the_strike_rule_at_its_thresholds"]
+- id: observer-steady-tenfold
+  kind: changed threshold
+  why: the steady residual's spread bound 6 -> 60 (W n_sigma^2 s_1^2)
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "STEADY = 6.0  #", new: "STEADY = 60.0  #"}
+  tests: ["tests/test_fault_observer.py::test_a_steady_residual_at_its_threshold"]
+- id: diagnosis-window-before-onset
+  kind: moved window edge
+  why: a detection up to 20 ms before the fault's onset counts as its detection (and as no false alarm)
+  edits:
+    - {file: analysis/metrics.py, old: "inside = [d for d in detections if t0 <= d[\"t_s\"] < t1]", new: "inside = [d for d in detections if t0 - 0.02 <= d[\"t_s\"] < t1]"}
+    - {file: analysis/metrics.py, old: "return t0 <= d[\"t_s\"] < t1 + FALSE_ALARM_GRACE_S", new: "return t0 - 0.02 <= d[\"t_s\"] < t1 + FALSE_ALARM_GRACE_S"}
+  tests: ["tests/test_fault_observer.py::test_the_diagnosis_window_edges"]

@@ -51,8 +51,11 @@ import numpy as np
 from numba import njit
 
 from ..control.allocation import (
+    AC_MODE,
+    AC_WINDOW,
     ACONST_HEAD,
     DAQP_OPTIMAL,
+    MODE_NONE,
     STATUS_CORRECTED,
     STATUS_LEAST_VIOLATION,
     WarmQP,
@@ -162,7 +165,7 @@ def allocation_arrays(controller: Controller, S: int, U: int) -> tuple[Array, Ar
             limits if cap is None else cap,
             np.zeros(N),
             [0.0],
-            np.zeros(layer_state_size(N, int(head[7]))) if cal is None else cal,
+            np.zeros(layer_state_size(N, int(head[AC_WINDOW]))) if cal is None else cal,
         ]
     )
     scratch = np.zeros(N + S + U + 3 * n + N * allocation_columns(team.arm_offsets))
@@ -287,7 +290,7 @@ def _views(consts, ints):
 @njit(cache=True)
 def ASTATE_SIZE(N, W):  # noqa: N802  (a layout's size)
     """The allocation layer's state (allocation_arrays): capacity, last sent, flag, the layer's
-    state (W: the fault estimator's window, aconst[7])."""
+    state (W: the fault estimator's window, aconst[AC_WINDOW])."""
     return 2 * N + 1 + layer_state_size(N, W)
 
 
@@ -322,7 +325,7 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     r_b, inertia_b, frame_t, q_nom, offs, frame_parent, _, _ = _unpack(fp, ip)
     aconst, lo = _views(consts, ints)
     N, S, U = ip[1], ip[2], ip[3]
-    W = int(aconst[7])
+    W = int(aconst[AC_WINDOW])
     state, astate, scratch = _work(work, S, U, N, W)
     lyap_dq = ip[5] != 0
     q0, q1, d0, d1, la_q, la_v = ip[6], ip[7], ip[8], ip[9], ip[10], ip[11]
@@ -428,7 +431,7 @@ def finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, wo
     N, S, U, integrates = ints[1], ints[2], ints[3], ints[4] != 0
     Tc = consts[3]
     aconst, lo = _views(consts, ints)
-    W = int(aconst[7])
+    W = int(aconst[AC_WINDOW])
     state, astate, _ = _work(work, S, U, N, W)
     row = log[k]
     _put(row, lo, F_TAU_SENT, tau)  # (logged and kept before the rules change tau in place)
@@ -465,7 +468,7 @@ def allocation_problem(work, consts, ints, H, upper, lower):
     place; the same problem as solve_allocation's."""
     n, N, S, U = ints[0], ints[1], ints[2], ints[3]
     aconst = _views(consts, ints)[0]
-    _, astate, scratch = _work(work, S, U, N, int(aconst[7]))
+    _, astate, scratch = _work(work, S, U, N, int(aconst[AC_WINDOW]))
     m = H.shape[0]
     o = N + S + U + 3 * n
     D = scratch[o : o + N * m].reshape((N, m))
@@ -482,7 +485,7 @@ def finish_allocation(k, t, z, status, slack, ctrl, consts, ints, rules, work, r
     coopmanip.control.allocation.AllocationResult)."""
     n, N, S, U = ints[0], ints[1], ints[2], ints[3]
     aconst, lo = _views(consts, ints)
-    _, _, scratch = _work(work, S, U, N, int(aconst[7]))
+    _, _, scratch = _work(work, S, U, N, int(aconst[AC_WINDOW]))
     m = z.shape[0]
     o = N + S + U
     r = scratch[o : o + 3 * n].reshape((n, 3))
@@ -599,7 +602,9 @@ class CompiledLoop:
         self.work = np.concatenate([state, astate, scratch]).astype(float)
         N = team.N
         # views of work (what control_step and finish_step advance in place), in _work's layout
-        self.state, self.astate, self.scratch = _work.py_func(self.work, S, U, N, int(aconst[7]))
+        self.state, self.astate, self.scratch = _work.py_func(
+            self.work, S, U, N, int(aconst[AC_WINDOW])
+        )
         q0, q1, d0, d1 = (int(v) for v in self.mv.index[:4])
         mv, pv = self.mv, self.pv
         realism = plant.realism
@@ -645,7 +650,7 @@ class CompiledLoop:
             finish_allocation, (0, 0.0, self._f, 0, 0.0, *self.finish_args)
         )
         self.limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
-        if aconst[0] == 0:  # no allocation layer: the bounds in force are the limits
+        if aconst[AC_MODE] == MODE_NONE:  # no allocation layer: the bounds in force are the limits
             a, b = int(self.lo[F_TAU_LO]), int(self.lo[F_TAU_HI])
             self.log[:, a : a + N] = -self.limits
             self.log[:, b : b + N] = self.limits

@@ -61,6 +61,8 @@ exactly the commanded load-space effect and nothing needs to be frozen.
 """
 
 from .capacity import (
+    AC_MODE,
+    AC_WINDOW,
     ACONST_HEAD,
     CALIBRATION_SETTLE,
     CONFIRM,
@@ -118,6 +120,11 @@ from .qp import (
 from .settings import (
     ALLOCATION_MODES,
     MODE_CODES,
+    MODE_FUSED,
+    MODE_LIMITS,
+    MODE_NONE,
+    MODE_OBSERVED,
+    MODE_SENSED,
     AllocationSettings,
     WithAllocation,
     _per_joint,
@@ -131,6 +138,11 @@ from .step import (
 __all__ = [
     "ALLOCATION_MODES",
     "MODE_CODES",
+    "MODE_NONE",
+    "MODE_LIMITS",
+    "MODE_SENSED",
+    "MODE_OBSERVED",
+    "MODE_FUSED",
     "WithAllocation",
     "_per_joint",
     "AllocationSettings",
@@ -151,6 +163,8 @@ __all__ = [
     "accommodate",
     "breaks_bounds",
     "ACONST_HEAD",
+    "AC_MODE",
+    "AC_WINDOW",
     "RESPONSE_DELAYS",
     "RESPONSE_LAGS_S",
     "RESPONSES",

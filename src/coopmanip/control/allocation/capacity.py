@@ -24,6 +24,11 @@ from .fault_observer import (
 )
 from .joint_residual import advance_joint_residual, joint_residual_state_size
 from .settings import (
+    MODE_FUSED,
+    MODE_LIMITS,
+    MODE_NONE,
+    MODE_OBSERVED,
+    MODE_SENSED,
     AllocationSettings,
 )
 from .step import accommodate, friction_compensation
@@ -31,11 +36,21 @@ from .step import accommodate, friction_compensation
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
 
-ACONST_HEAD = 12  # the layer's constants before the limits: mode, detect, recover, calibration
-#                 steps, n_sigma, track_s, friction smoothing (0: no compensation), the fault
-#                 estimator's window [steps], isolation margin and baseline [steps], the joint
-#                 residual's gain, its friction allowance (AllocatedController.
-#                 compiled_allocation); after the limits: Coulomb (N), viscous (N)
+# The layer's constants in the compiled loop (aconst), by name: written by AllocatedController.
+# compiled_allocation, after them the limits (N), Coulomb (N) and viscous (N) coefficients.
+AC_MODE = 0  # the mode's code (settings.MODE_CODES)
+AC_DETECT = 1  # detect_nm [N m]
+AC_RECOVER = 2  # recover_nm_per_s [N m/s]
+AC_CALIB_STEPS = 3  # the calibration [control periods]
+AC_N_SIGMA = 4  # n_sigma
+AC_TRACK_S = 5  # track_s [s]
+AC_FRICTION_SMOOTHING = 6  # the friction compensation's smoothing [rad/s] (0: no compensation)
+AC_WINDOW = 7  # the fault estimator's window W [control periods]
+AC_MARGIN = 8  # the isolation margin
+AC_BASELINE = 9  # the baseline's time constant [control periods] (0: off)
+AC_OBSERVER_GAIN = 10  # the joint residual's gain [1/s]
+AC_FRICTION_FRAC = 11  # the joint residual's friction allowance
+ACONST_HEAD = 12  # the constants before the limits
 
 # The actuators' responses the layer chooses among (module docstring): a delay of whole control
 # periods and a first-order lag, every pair of these; index 0 is the ideal actuator.
@@ -353,8 +368,8 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
     before = cap_s.copy()
     allow = np.empty(N)
     friction_allowance(fric, limits, dq, friction_frac, dt, allow)
-    best = update_capacity(cap_s, limits, sent_prev, delivered, detect, rate, dt, 2, sens,
-                           calib_steps, n_sigma, RESIDUAL_TRACK_S, allow)  # fmt: skip
+    best = update_capacity(cap_s, limits, sent_prev, delivered, detect, rate, dt, MODE_SENSED,
+                           sens, calib_steps, n_sigma, RESIDUAL_TRACK_S, allow)  # fmt: skip
     off, sig, count, _, pred, _, _ = _sensor_views(sens, N)
     calibrated = count[0] >= calib_steps
     settled = 5.0 / (gain * dt)  # periods for the residual's filter to settle within 1 %
@@ -492,11 +507,11 @@ def update_capacity(capacity, limits, sent_prev, sensed, detect, rate, dt, mode,
     responses and their errors) in place (module docstring); return the index of the response
     in use (0: the ideal actuator).
 
-    mode 1 (limits): c = limits. mode 2 (sensed): sent_prev (N,) is what the layer sent during
+    MODE_LIMITS: c = limits. MODE_SENSED: sent_prev (N,) is what the layer sent during
     the last period, sensed (N,) what the sensors measured over it; allow (N,) widens each
     joint's threshold (the fused mode's friction allowance; zeros for torque sensors)."""
     N = capacity.shape[0]
-    if mode != 2:
+    if mode != MODE_SENSED:
         capacity[:] = limits
         return 0
     off, sig, count, hist, pred, err, init = _sensor_views(sens, N)
@@ -557,9 +572,10 @@ def update_capacity(capacity, limits, sent_prev, sensed, detect, rate, dt, mode,
 # -- the layer in the compiled loop, around any law's kernel ---------------------------------
 @njit(cache=True)
 def compensate(tau, dq, aconst):
-    """The friction compensation (AllocationSettings' coulomb / viscous, smoothed by aconst[6];
-    0: none) added to the law's tau (N,) in place, at the measured rates dq."""
-    eps = aconst[6]
+    """The friction compensation (AllocationSettings' coulomb / viscous, smoothed by
+    aconst[AC_FRICTION_SMOOTHING]; 0: none) added to the law's tau (N,) in place, at the
+    measured rates dq."""
+    eps = aconst[AC_FRICTION_SMOOTHING]
     if eps > 0:
         N = tau.shape[0]
         a = ACONST_HEAD + N
@@ -572,8 +588,8 @@ def layer_terms(aconst, offs, mass, I_w, b_L, G, J, dJ, B, b_R, r, v_L, dq):
     at the measured state when the layer's mode needs them (observed, fused), else A (6, 0) and
     empty M_t, b_t (coopmanip.control.compiled_law.no_terms): the compiled loop computes them once
     per step, before the law, into the model record that the law and layer_bounds both read."""
-    mode = int(aconst[0])
-    if mode == 3 or mode == 4:
+    mode = int(aconst[AC_MODE])
+    if mode == MODE_OBSERVED or mode == MODE_FUSED:
         return rigid_chain_terms(offs, load_inertia(mass, I_w), b_L, G, J, dJ, B, b_R, r, v_L, dq)
     return no_terms()
 
@@ -581,42 +597,45 @@ def layer_terms(aconst, offs, mass, I_w, b_L, G, J, dJ, B, b_R, r, v_L, dq):
 @njit(cache=True)
 def layer_bounds(m, tau, aconst, astate, sensed, h, dt, est):
     """One control period of the layer in the compiled loop: each joint's capacity (the bounds
-    of the mode aconst[0], in astate[:N]) from the torque sensors' reading ``sensed`` (N,), the
-    model record m (coopmanip.control.compiled_law.ModelQuantities) and the wrist wrenches
+    of the mode aconst[AC_MODE], in astate[:N]) from the torque sensors' reading ``sensed``
+    (N,), the model record m (coopmanip.control.compiled_law.ModelQuantities) and the wrist wrenches
     measured over the last period h (6n,) (m carries the rigid-chain terms in the observed and
     fused modes: layer_terms); the accommodation of an isolated bias on tau (N,),
     in place; the fault estimate in est (N,). Returns False when there is no layer (mode 0:
     the bounds are the limits, which the loop logs once), True otherwise."""
-    mode = int(aconst[0])
-    if mode == 0:
+    mode = int(aconst[AC_MODE])
+    if mode == MODE_NONE:
         return False
     N = tau.shape[0]
-    W = int(aconst[7])
+    W = int(aconst[AC_WINDOW])
     limits = aconst[ACONST_HEAD : ACONST_HEAD + N]
     cap = astate[:N]
     layer = astate[2 * N + 1 :]  # the modes' states (layer_views)
-    if mode == 2 and astate[2 * N] > 0:
+    detect, rate = aconst[AC_DETECT], aconst[AC_RECOVER]
+    calib, n_sigma = aconst[AC_CALIB_STEPS], aconst[AC_N_SIGMA]
+    sent = astate[N : 2 * N]
+    if mode == MODE_SENSED and astate[2 * N] > 0:
         update_capacity(
-            cap, limits, astate[N : 2 * N], sensed, aconst[1], aconst[2], dt, 2,
-            layer_views(layer, N, W)[0], aconst[3], aconst[4], aconst[5], np.zeros(N),
+            cap, limits, sent, sensed, detect, rate, dt, MODE_SENSED, layer_views(layer, N, W)[0],
+            calib, n_sigma, aconst[AC_TRACK_S], np.zeros(N),
         )  # fmt: skip
-    elif mode == 3 or mode == 4:  # the fault estimator on the load's motion (fault_observer)
+    elif mode == MODE_OBSERVED or mode == MODE_FUSED:  # the estimator on the load's motion
         M = load_inertia(m.mass, m.I_w)
         A, Mt, bt = m.A, m.Mt, m.bt  # (layer_terms: computed before the law, which reads them)
-        if mode == 3:
+        margin, baseline = aconst[AC_MARGIN], aconst[AC_BASELINE]
+        if mode == MODE_OBSERVED:
             kf, cancel = observe_capacity(
-                cap, limits, layer_views(layer, N, W)[1], W, A, Mt, bt, m.v_L,
-                astate[N : 2 * N], M, aconst[1], aconst[2], dt, aconst[3], aconst[4], aconst[8],
-                aconst[9], est,
+                cap, limits, layer_views(layer, N, W)[1], W, A, Mt, bt, m.v_L, sent, M, detect,
+                rate, dt, calib, n_sigma, margin, baseline, est,
             )  # fmt: skip
         else:  # and the joint residual from the wrist sensors (joint_residual)
             kf, cancel = fuse_capacity(
-                cap, limits, layer, W, A, Mt, bt, m.v_L, astate[N : 2 * N], M, m.B, m.b_R, m.J,
-                m.dq, h, aconst[1], aconst[2], dt, aconst[3], aconst[4], aconst[8], aconst[9],
-                aconst[10], aconst[11], est,
+                cap, limits, layer, W, A, Mt, bt, m.v_L, sent, M, m.B, m.b_R, m.J, m.dq, h,
+                detect, rate, dt, calib, n_sigma, margin, baseline, aconst[AC_OBSERVER_GAIN],
+                aconst[AC_FRICTION_FRAC], est,
             )  # fmt: skip
         if cancel:  # accommodation (the command of the joint, less what it adds)
             tau[kf] = accommodate(tau[kf], est[kf], limits[kf])  # (tau_cmd logged: without)
-    elif mode == 1:
+    elif mode == MODE_LIMITS:
         cap[:] = limits
     return True

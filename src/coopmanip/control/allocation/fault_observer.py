@@ -137,7 +137,27 @@ from numba import njit
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
-HEAD = 16  # the state's scalars (observer_views); a zero state is a fresh one
+# -- the estimator's state: the head's scalars by name (observer_views), and their values ----
+SEEN = 0  # 1 once a step has been taken (the next step has a period's residual)
+FILLED = 1  # samples in the ring, at most W
+NEXT = 2  # the ring's next slot
+CALIBRATED = 3  # calibration steps taken
+ACCOMMODATED_AT = 4  # SINCE_ONSET when the accommodation began
+ISOLATED = 5  # the isolated joint + 1 (0: none)
+SINCE_ONSET = 6  # samples since the isolated fault's onset
+NOISE_SAMPLES = 7  # calibration samples in the noise sums
+DETECTIONS = 8  # isolations so far
+ADDS = 9  # the isolated fault adds a torque (1: accommodated) or bounds the joint (0)
+ONSET_TO_ISOLATION = 10  # SINCE_ONSET at the isolation
+F_AT_ISOLATION = 11  # f^ at the isolation [N m]
+STRUCK_BY = 12  # NOT_STRUCK, BY_FORCE or BY_MOTION
+QUIET = 13  # samples running the struck team's residual has been free (quiet, or steady...)
+SURPLUS_JOINT = 14  # the joint + 1 of the surplus the bank found last (0: none)
+SURPLUS_RUN = 15  # the periods running the bank has found it
+HEAD = 16  # the head's size; a zero state is a fresh one
+NOT_STRUCK = 0.0
+BY_FORCE = 1.0  # a hypothesis that needs more than its joint's limit: a force on the links
+BY_MOTION = 2.0  # a loud, moving residual over the window that no joint explains
 KEEPS = 0.7  # an added torque keeps at least this share of its size when the command moves
 BOUNDED = 0.5  # slope of delivered on sent below which a fault bounds the joint
 FOLLOW_SAMPLES = 4  # samples either test needs (after SETTLE)
@@ -150,6 +170,10 @@ EXPLAINED = 0.5  # a loud residual over the whole window that no joint explains 
 SETTLE = 3  # periods after the bound's jump left out of that slope (the grasp's compliance:
 #             measured on MuJoCo's welds, the residual of the 2-3 periods after a jump of the
 #             command does not yet show the new torque)
+ACCOMMODATION_SETTLE = 2 * SETTLE  # the same after the accommodation's jump (it takes longer)
+STEADY = 6.0  # a residual whose spread about the window's mean is within STEADY W n_sigma^2
+#               s_1^2 is steady (a constant wrench); no noise reaches it
+MOVED = 0.5  # the offset test needs the command moved by this share of the fault found
 
 
 @njit(cache=True)
@@ -163,15 +187,8 @@ def observer_views(obs, N, W):
     """(head (HEAD,), A (6, N), M_t (6, 6), b_t (6,), v_L (6,) of the previous step, the
     baseline (6,), the statistic's noise sums (W,: per onset m, the sum over the calibration's
     samples of the joints' mean z_k(m)^2), ring (W, 3N + 7) of [c (N), g (N), sent (N), e, the
-    weighted residual (6)] per sample): views of the state. head = [has previous, samples in
-    the ring, next slot, calibration steps seen, samples since the onset when the
-    accommodation began, isolated joint + 1 (0: none),
-    samples since the onset, calibration samples in the noise sums, detection count, the
-    isolated fault adds torque (1) or bounds it (0), samples from the onset to the
-    isolation, f^ at the isolation, the team is struck (1: by a force no joint delivers, 2: by
-    a moving residual no joint explains; 0: not; see
-    observe_faults), quiet samples since it was, the joint + 1 of the surplus the bank found
-    last (0: none), the periods running it has found it]."""
+    weighted residual (6)] per sample): views of the state. The head's scalars are named
+    above (SEEN ... SURPLUS_RUN): read and written only through those names."""
     o = HEAD
     A = obs[o : o + 6 * N].reshape((6, N))
     o += 6 * N
@@ -194,14 +211,14 @@ def newly_isolated(obs, N, W, k):
     """Whether joint k was isolated at the step just taken (its samples since the onset are
     still those it was isolated with)."""
     head = observer_views(obs, N, W)[0]
-    return head[5] == k + 1.0 and head[6] == head[10]
+    return head[ISOLATED] == k + 1.0 and head[SINCE_ONSET] == head[ONSET_TO_ISOLATION]
 
 
 @njit(cache=True)
 def samples_since_onset(obs, N, W):
     """Samples since the isolated fault's onset (0 when none is isolated)."""
     head = observer_views(obs, N, W)[0]
-    return head[6] if head[5] > 0 else 0.0
+    return head[SINCE_ONSET] if head[ISOLATED] > 0 else 0.0
 
 
 @njit(cache=True)
@@ -223,7 +240,7 @@ def _window_sums(ring, head, N, W, m):
     G = np.zeros(N)
     D = np.zeros(N)
     E0 = 0.0
-    slot = int(head[2])
+    slot = int(head[NEXT])
     for i in range(m):
         row = ring[(slot - 1 - i) % W]
         for k in range(N):
@@ -251,7 +268,7 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     N = A.shape[1]
     head, Ap, Mp, bp, vp, base, zs, ring = observer_views(obs, N, W)
     none = (-1, 0.0, 0.0, 0.0, False)
-    if head[0] > 0.0:  # the residual of the period that just ended
+    if head[SEEN] > 0.0:  # the residual of the period that just ended
         dv = np.empty(6)
         for e in range(6):
             dv[e] = (v_L[e] - vp[e]) / Tc
@@ -263,8 +280,8 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
             for k in range(N):
                 acc -= Ap[a, k] * sent_prev[k]
             rho[a] = weights[a] * acc
-        row = ring[int(head[2])]
-        if baseline_steps > 0 and head[1] >= W and head[5] == 0.0:
+        row = ring[int(head[NEXT])]
+        if baseline_steps > 0 and head[FILLED] >= W and head[ISOLATED] == 0.0:
             # the sample leaving the window joins the baseline (the model's slowly varying
             # error); while a joint is isolated the baseline holds
             beta = 1.0 / baseline_steps
@@ -284,23 +301,23 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
                 g += ak * ak
             row[k], row[N + k], row[2 * N + k] = c, g, sent_prev[k]
         row[3 * N] = ee
-        head[2] = (head[2] + 1.0) % W
-        head[1] = min(head[1] + 1.0, float(W))
-        if head[5] > 0.0:
-            head[6] += 1.0
+        head[NEXT] = (head[NEXT] + 1.0) % W
+        head[FILLED] = min(head[FILLED] + 1.0, float(W))
+        if head[ISOLATED] > 0.0:
+            head[SINCE_ONSET] += 1.0
     Ap[:, :] = A
     Mp[:, :] = Mt
     bp[:] = bt
     vp[:] = v_L
-    head[0] = 1.0
-    count = int(head[1])
+    head[SEEN] = 1.0
+    count = int(head[FILLED])
     if count == 0:
         return none
-    if head[3] < calib_steps:  # learning the statistic's noise (the team healthy)
-        head[3] += 1.0
-        if head[3] > settle and count == W:
+    if head[CALIBRATED] < calib_steps:  # learning the statistic's noise (the team healthy)
+        head[CALIBRATED] += 1.0
+        if head[CALIBRATED] > settle and count == W:
             C, G = np.zeros(N), np.zeros(N)
-            slot = int(head[2])
+            slot = int(head[NEXT])
             for i in range(W):  # per onset m = i + 1: the mean of z_k(m)^2 over the joints
                 row = ring[(slot - 1 - i) % W]
                 acc = 0.0
@@ -309,37 +326,42 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
                     G[k] += row[N + k]
                     acc += C[k] * C[k] / max(G[k], 1e-300)
                 zs[i] += acc / N
-            head[7] += 1.0
+            head[NOISE_SAMPLES] += 1.0
         return none
-    seen = max(head[7], 1.0)
-    k_iso = int(head[5]) - 1
+    seen = max(head[NOISE_SAMPLES], 1.0)
+    k_iso = int(head[ISOLATED]) - 1
     if k_iso >= 0:  # the virtual sensor of the isolated joint
-        m = int(min(head[6], float(count)))
+        m = int(min(head[SINCE_ONSET], float(count)))
         m = max(m, 1)
         C, G, _, D = _window_sums(ring, head, N, W, m)
         g = max(G[k_iso], 1e-300)
         d_hat = D[k_iso] / g
         thr = detect + n_sigma * math.sqrt(zs[m - 1] / seen / g)
         f_mean = C[k_iso] / g
-        if head[9] == 0.0:
-            post = int(head[6] - head[10])  # samples since the isolation
+        if head[ADDS] == 0.0:
+            post = int(head[SINCE_ONSET] - head[ONSET_TO_ISOLATION])  # samples since the isolation
             if post <= W and (
-                _keeps_offset(ring, head, N, W, post, k_iso, head[11])
+                _keeps_offset(ring, head, N, W, post, k_iso, head[F_AT_ISOLATION])
                 or _reverses(ring, head, N, W, post, k_iso, thr)
             ):
                 # its fault stayed while its command moved, or it delivers the other sign than
                 # it is sent (no dead or saturated joint does): it adds a torque
-                head[9] = 1.0
-                head[4] = head[6]
-        elif _follows_command(ring, head, N, W, int(head[6] - head[4]), k_iso, abs(f_mean)) == -1:
-            head[9] = 0.0  # accommodated, it still does not deliver what it is sent: a bound
-        if head[9] > 0.0:
+                head[ADDS] = 1.0
+                head[ACCOMMODATED_AT] = head[SINCE_ONSET]
+        elif (
+            _follows_command(
+                ring, head, N, W, int(head[SINCE_ONSET] - head[ACCOMMODATED_AT]), k_iso, abs(f_mean)
+            )
+            == -1
+        ):
+            head[ADDS] = 0.0  # accommodated, it still does not deliver what it is sent: a bound
+        if head[ADDS] > 0.0:
             return k_iso, d_hat, thr, f_mean, True
         return k_iso, d_hat, thr, d_hat - sent_prev[k_iso], False
     # the bank: the onset m whose best hypothesis exceeds its noise threshold the most
     best_x, best_m, best_k = -math.inf, 1, 0
     C, G = np.zeros(N), np.zeros(N)
-    slot = int(head[2])
+    slot = int(head[NEXT])
     e0_all = 0.0
     rs, spread = np.zeros(6), 0.0  # the weighted residual's sum and sum of squares (stored
     #                                samples, before the baseline: a shift does not change it)
@@ -371,19 +393,16 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     # steady residual is a constant wrench, whatever its size: a payload error, a steady push)
     for a in range(6):
         spread -= rs[a] * rs[a] / count
-    steady = spread <= 6.0 * W * n_sigma * n_sigma * zs[0] / seen
-    if best_x > 0.0 and abs(d_hat) > limits[best_k] + thr:
-        head[12], head[13] = 1.0, 0.0  # no joint delivers that: a force on the team's links
-    elif (
-        head[12] == 0.0 and best_x > 0.0 and best_m == W and best_E < EXPLAINED * E0 and not steady
-    ):
-        head[12], head[13] = 2.0, 0.0  # no joint explains it, and it moves: a force too
-    if head[12] > 0.0:  # struck: nothing is tested until the residual is quiet W samples
-        # (struck by a moving residual: or steady, or one joint's to isolate)
-        free = best_x <= 0.0 or (head[12] == 2.0 and (steady or isolable))
-        head[13] = head[13] + 1.0 if free else 0.0
-        if head[13] >= W:
-            head[12], head[13] = 0.0, 0.0
+    steady = is_steady(spread, W, n_sigma, zs[0], seen)
+    loud = best_x > 0.0
+    hit = strike(head[STRUCK_BY], loud, d_hat, limits[best_k], thr, best_m, W, best_E, E0, steady)
+    if hit != NOT_STRUCK:
+        head[STRUCK_BY], head[QUIET] = hit, 0.0
+    if head[STRUCK_BY] != NOT_STRUCK:  # struck: nothing is tested until the residual is free
+        free = not loud or (head[STRUCK_BY] == BY_MOTION and (steady or isolable))
+        head[QUIET] = head[QUIET] + 1.0 if free else 0.0
+        if head[QUIET] >= W:
+            head[STRUCK_BY], head[QUIET] = NOT_STRUCK, 0.0
         return none
     second = 0.0
     for k in range(N):
@@ -395,26 +414,50 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     if best_x > 0.0 and abs(f_hat) > floor and E0 - second >= margin * (E0 - best_E):
         adds = abs(tau_k + f_hat) >= abs(tau_k)  # more than it is sent: a torque added
         if adds:  # found W periods running on the same joint
-            if head[14] == best_k + 1.0:
-                head[15] += 1.0
+            if head[SURPLUS_JOINT] == best_k + 1.0:
+                head[SURPLUS_RUN] += 1.0
             else:
-                head[14], head[15] = best_k + 1.0, 1.0
-            if head[15] < W:
+                head[SURPLUS_JOINT], head[SURPLUS_RUN] = best_k + 1.0, 1.0
+            if head[SURPLUS_RUN] < W:
                 return none
-        head[14], head[15] = 0.0, 0.0
-        head[5] = float(best_k + 1)
-        head[6] = float(best_m)
-        head[10] = float(best_m)
-        head[8] += 1.0
-        head[11] = f_hat
+        head[SURPLUS_JOINT], head[SURPLUS_RUN] = 0.0, 0.0
+        head[ISOLATED] = float(best_k + 1)
+        head[SINCE_ONSET] = float(best_m)
+        head[ONSET_TO_ISOLATION] = float(best_m)
+        head[DETECTIONS] += 1.0
+        head[F_AT_ISOLATION] = f_hat
         if adds:
-            head[9] = 1.0
-            head[4] = head[6]
+            head[ADDS] = 1.0
+            head[ACCOMMODATED_AT] = head[SINCE_ONSET]
             return best_k, d_hat, thr, f_hat, True
-        head[9] = 0.0
+        head[ADDS] = 0.0
         return best_k, d_hat, thr, d_hat - tau_k, False
-    head[14], head[15] = 0.0, 0.0
+    head[SURPLUS_JOINT], head[SURPLUS_RUN] = 0.0, 0.0
     return none
+
+
+@njit(cache=True)
+def is_steady(spread, W, n_sigma, noise_sum, seen):
+    """Whether the window's residual is steady (a constant wrench: a payload error, a steady
+    push): its spread about the window's mean, sum_j |rho_j - mean|^2, within STEADY W n_sigma^2
+    s_1^2 (s_1^2 = noise_sum / seen, the one-sample statistic's learned noise)."""
+    return spread <= STEADY * W * n_sigma * n_sigma * noise_sum / seen
+
+
+@njit(cache=True)
+def strike(struck, loud, delivered, limit, thr, onset, W, explained, energy, steady):
+    """What strikes the team at this step (module docstring, "A force no joint can deliver"):
+    BY_FORCE when the best hypothesis is loud and its joint would deliver |d^| = |delivered|
+    more than its limit + thr [N m]; BY_MOTION when the team is not struck (``struck``) and
+    the loud best hypothesis, its onset at the window's start (onset == W), explains less than
+    EXPLAINED of the window's energy (explained < EXPLAINED energy) and the residual is not
+    steady; NOT_STRUCK otherwise (the team keeps the state it had)."""
+    if loud and abs(delivered) > limit + thr:
+        return BY_FORCE  # no joint delivers that: a force on the team's links
+    if struck == NOT_STRUCK and loud and onset == W and explained < EXPLAINED * energy:
+        if not steady:
+            return BY_MOTION  # no joint explains it, and it moves: a force within the limits
+    return NOT_STRUCK
 
 
 @njit(cache=True)
@@ -426,20 +469,20 @@ def _keeps_offset(ring, head, N, W, post, k, f0):
     command comes down to what it delivers (and on MuJoCo's soft welds, the residual of a
     dead joint decays with the grasp's stored torque, with the bound following it: a slope of
     delivered on sent cannot tell the two apart, the offset can)."""
-    slot = int(head[2])
-    m = min(post - SETTLE, int(head[1]))
+    slot = int(head[NEXT])
+    m = min(post - SETTLE, int(head[FILLED]))
     if m < FOLLOW_SAMPLES or f0 == 0.0:
         return False
     c_sum, g_sum = 0.0, 0.0
     lo, hi = math.inf, -math.inf
-    for i in range(min(post, int(head[1]))):
+    for i in range(min(post, int(head[FILLED]))):
         row = ring[(slot - 1 - i) % W]
         sent = row[2 * N + k]
         lo, hi = min(lo, sent), max(hi, sent)
         if i < m:
             c_sum += row[k]
             g_sum += row[N + k]
-    if g_sum <= 0.0 or hi - lo < 0.5 * abs(f0):
+    if g_sum <= 0.0 or hi - lo < MOVED * abs(f0):
         return False
     f = c_sum / g_sum
     return f * f0 > 0.0 and abs(f) >= KEEPS * abs(f0)
@@ -449,7 +492,7 @@ def _keeps_offset(ring, head, N, W, post, k, f0):
 def _sent_and_delivered(ring, head, N, W, m, k):
     """Over the newest m samples of the ring, joint k's sums (sum g, sum g sent, sum g
     delivered) and the smallest and largest torque sent (g = |a_k|^2, the sample's weight)."""
-    slot = int(head[2])
+    slot = int(head[NEXT])
     sw, ss, sd = 0.0, 0.0, 0.0
     lo, hi = math.inf, -math.inf
     for i in range(m):
@@ -478,7 +521,7 @@ def _reverses(ring, head, N, W, post, k, thr):
     added torques (the weld's rebound after the bound's jump shows the other sign at a few %
     of the fault, 0.21 N m of 3.6 on the paper team's joint 3 of arm 2, just above |sent| +
     thr: 4-9 target scenes, up to 115 mm)."""
-    m = min(post - SETTLE, int(head[1]))
+    m = min(post - SETTLE, int(head[FILLED]))
     if m < FOLLOW_SAMPLES:
         return False
     sw, ss, sd, _, _ = _sent_and_delivered(ring, head, N, W, m, k)
@@ -488,7 +531,7 @@ def _reverses(ring, head, N, W, post, k, thr):
     return (
         s_bar * d_bar < 0.0
         and abs(d_bar) > abs(s_bar) + thr
-        and abs(d_bar) >= REVERSAL_SHARE * abs(head[11])
+        and abs(d_bar) >= REVERSAL_SHARE * abs(head[F_AT_ISOLATION])
     )
 
 
@@ -504,8 +547,8 @@ def _follows_command(ring, head, N, W, post, k, spread):
     them (the grasp's compliance: after the accommodation's jump of the command the residual
     takes longer to show the torque the joint delivers), at most the ring's; at least
     FOLLOW_SAMPLES."""
-    slot = int(head[2])
-    m = min(post - 2 * SETTLE, int(head[1]))
+    slot = int(head[NEXT])
+    m = min(post - ACCOMMODATION_SETTLE, int(head[FILLED]))
     if m < FOLLOW_SAMPLES:
         return 0
     sw, ss, sd, lo, hi = _sent_and_delivered(ring, head, N, W, m, k)
@@ -527,12 +570,12 @@ def _follows_command(ring, head, N, W, post, k, spread):
 @njit(cache=True)
 def release(obs):
     """Drop the isolated joint's hypothesis (its bound is back at the limit)."""
-    obs[5] = 0.0
-    obs[6] = 0.0
-    obs[9] = 0.0
-    obs[10] = 0.0
-    obs[4] = 0.0
-    obs[11] = 0.0
+    obs[ISOLATED] = 0.0
+    obs[SINCE_ONSET] = 0.0
+    obs[ADDS] = 0.0
+    obs[ONSET_TO_ISOLATION] = 0.0
+    obs[ACCOMMODATED_AT] = 0.0
+    obs[F_AT_ISOLATION] = 0.0
 
 
 def hypothesis_fit(

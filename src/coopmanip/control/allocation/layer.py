@@ -15,6 +15,19 @@ from ...model.team import TeamModel, TeamQuantities, TeamState
 from ..base import Controller, ControllerInternal
 from ..compiled_law import CompiledLaw
 from .capacity import (
+    AC_BASELINE,
+    AC_CALIB_STEPS,
+    AC_DETECT,
+    AC_FRICTION_FRAC,
+    AC_FRICTION_SMOOTHING,
+    AC_MARGIN,
+    AC_MODE,
+    AC_N_SIGMA,
+    AC_OBSERVER_GAIN,
+    AC_RECOVER,
+    AC_TRACK_S,
+    AC_WINDOW,
+    ACONST_HEAD,
     calibration_steps,
     fuse_capacity,
     layer_state_size,
@@ -31,6 +44,11 @@ from .qp import (
 )
 from .settings import (
     MODE_CODES,
+    MODE_FUSED,
+    MODE_LIMITS,
+    MODE_NONE,
+    MODE_OBSERVED,
+    MODE_SENSED,
     AllocationSettings,
 )
 from .step import (
@@ -140,11 +158,15 @@ class AllocatedController(Controller):
 
     def compiled_allocation(self) -> tuple[list[float], Array | None, Array | None]:
         st = self.settings
-        head = [float(self.mode_code), st.detect_nm, st.recover_nm_per_s]
-        head += [float(self.calib_steps), st.n_sigma, st.track_s]
-        head += [st.friction_smoothing_rad_s if self.compensates else 0.0]
-        head += [float(self.window), st.isolation_margin, float(self.baseline_steps)]
-        head += [st.observer_gain_per_s, st.friction_frac]
+        head = [0.0] * ACONST_HEAD
+        head[AC_MODE] = float(self.mode_code)
+        head[AC_DETECT], head[AC_RECOVER] = st.detect_nm, st.recover_nm_per_s
+        head[AC_CALIB_STEPS], head[AC_N_SIGMA] = float(self.calib_steps), st.n_sigma
+        head[AC_TRACK_S] = st.track_s
+        head[AC_FRICTION_SMOOTHING] = st.friction_smoothing_rad_s if self.compensates else 0.0
+        head[AC_WINDOW], head[AC_MARGIN] = float(self.window), st.isolation_margin
+        head[AC_BASELINE] = float(self.baseline_steps)
+        head[AC_OBSERVER_GAIN], head[AC_FRICTION_FRAC] = st.observer_gain_per_s, st.friction_frac
         return head, self.capacity, self.sensors
 
     def compiled_friction(self) -> tuple[Array, Array]:
@@ -185,12 +207,12 @@ class AllocatedController(Controller):
         N = self.team.N
         fault = np.zeros(N)
         tau_in = tau_c.copy()  # what the allocation starts from (tau_c: logged as commanded)
-        if mode in (3, 4):
+        if mode in (MODE_OBSERVED, MODE_FUSED):
             st = self.settings
             A, Mt, bt = rigid_chain_terms(self.team.arm_offsets, q.M, q.b_L, q.G, q.J, q.dJ,
                                           q.B, q.b_R, q.r, s.v_L, s.dq)  # fmt: skip
             sent = np.zeros(N) if self.sent_prev is None else self.sent_prev
-            if mode == 3:
+            if mode == MODE_OBSERVED:
                 k, cancel = observe_capacity(
                     self.capacity, self.limits, layer_views(self.sensors, N, self.window)[1],
                     self.window, A, Mt, bt, s.v_L, sent, q.M, st.detect_nm,
@@ -213,7 +235,7 @@ class AllocatedController(Controller):
                 )  # fmt: skip
             if cancel:  # accommodation: the added torque cancelled, within the joint's limit
                 tau_in[k] = accommodate(tau_in[k], fault[k], self.limits[k])
-        elif mode == 2:
+        elif mode == MODE_SENSED:
             if s.tau_sensed is None:
                 raise ConfigError(
                     "controller.allocation",
@@ -228,10 +250,10 @@ class AllocatedController(Controller):
                     layer_views(self.sensors, N, self.window)[0], self.calib_steps, st.n_sigma,
                     st.track_s, np.zeros(N),
                 )  # fmt: skip
-        elif mode == 1:
+        elif mode == MODE_LIMITS:
             self.capacity[:] = self.limits
         h_int = cmd.h_c - q.G_pinv @ (q.G @ cmd.h_c)  # P_G h_c
-        if mode != 0 and breaks_bounds(tau_in, self.capacity):
+        if mode != MODE_NONE and breaks_bounds(tau_in, self.capacity):
             D = allocation_map(q.J, q.B, self.team.arm_offsets, q.r)
             res = solve_allocation(
                 tau_in, D, -self.capacity, self.capacity, self.limits, 6 * (self.team.n - 1)
@@ -252,9 +274,16 @@ class AllocatedController(Controller):
         return cmd, de_I, du
 
 
-# The compiled loop's view of "no layer": mode 0 with the ACONST_HEAD layout's neutral values (a
-# window of 1 sample, which the state's layout needs).
-NO_LAYER_HEAD = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0]
+def _no_layer_head() -> list[float]:
+    """The compiled loop's view of "no layer": MODE_NONE with neutral values where the state's
+    layout needs them (a window of 1 sample; a recovery rate, margin and gain of 1)."""
+    head = [0.0] * ACONST_HEAD
+    for key in (AC_RECOVER, AC_WINDOW, AC_MARGIN, AC_OBSERVER_GAIN):
+        head[key] = 1.0
+    return head
+
+
+NO_LAYER_HEAD = _no_layer_head()
 
 
 def compiled_layer(

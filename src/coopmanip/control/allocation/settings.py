@@ -16,9 +16,11 @@ from ...geometry import Array
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
 
 
+#: the allocation modes, written once: the scenario's choices, the codes the loops dispatch on
 ALLOCATION_MODES = ("none", "limits", "sensed", "observed", "fused")
-
-MODE_CODES = {"none": 0, "limits": 1, "sensed": 2, "observed": 3, "fused": 4}
+MODE_NONE, MODE_LIMITS, MODE_SENSED, MODE_OBSERVED, MODE_FUSED = range(len(ALLOCATION_MODES))
+MODE_CODES = {mode: code for code, mode in enumerate(ALLOCATION_MODES)}
+AllocationMode = Literal[ALLOCATION_MODES]  # type: ignore[valid-type]
 
 
 #: the allocation modes that read each of the layer's settings (the layer's step, layer.py)
@@ -40,7 +42,7 @@ APPLIES_TO: dict[str, tuple[str, ...]] = {
 class WithAllocation(Strict):
     """The allocation layer's keys, common to every controller kind's configuration."""
 
-    allocation: Literal["none", "limits", "sensed", "observed", "fused"] = Field(
+    allocation: AllocationMode = Field(
         "none",
         description="torque allocation after the controller (coopmanip.control.allocation): "
         "none; limits (the actuator limits as bounds); sensed (bounds from the joint torque "
