@@ -443,7 +443,11 @@ def test_the_strike_rule_at_its_thresholds():
     window's energy, the onset at the window's start and not steady for BY_MOTION; quiet
     hypotheses strike nothing; a team struck by force is not re-struck by motion."""
     from coopmanip.control.allocation.fault_observer import (
-        BY_FORCE, BY_MOTION, EXPLAINED, NOT_STRUCK, strike,
+        BY_FORCE,
+        BY_MOTION,
+        EXPLAINED,
+        NOT_STRUCK,
+        strike,
     )  # fmt: skip
 
     W, lim, thr = 20, 30.0, 2.0
@@ -501,3 +505,97 @@ def test_the_diagnosis_window_edges():
     d = fault_diagnosis(log, [{"t_s": late + 0.01, "joint": 1}], fault)
     assert d["false_alarm"] is True
     assert 0.02 <= FALSE_ALARM_GRACE_S <= 0.5
+
+
+def _phases(seed, sent_of, f_of, K=700, limit=20.0, layer=True):
+    """observe_capacity (layer=False: the estimator alone, observe_faults, which releases no
+    hypothesis) on synthetic residuals (M_t = I, a still load, random columns A, noise 0.05;
+    the commands sent_of(K + 1, N) and the joints' faults f_of(sent) given), the estimator's
+    phase after every step."""
+    from coopmanip.control.allocation.fault_observer import phase
+
+    rng = np.random.default_rng(seed)
+    N, W, calib = 12, 10, 300
+    A = rng.normal(size=(K + 1, 6, N))
+    sent = sent_of(K + 1, N)
+    f = f_of(sent)
+    limits = np.full(N, limit)
+    cap, fault, M = limits.copy(), np.zeros(N), np.eye(6)
+    obs = np.zeros(observer_state_size(N, W))
+    out = []
+    for k in range(K):
+        bt = A[k] @ sent[k + 1] + A[k] @ f[k + 1] + rng.normal(size=6) * 0.05
+        if layer:
+            observe_capacity(cap, limits, obs, W, A[k], M, bt, np.zeros(6), sent[k], M, 0.2,
+                             2000.0, 1e-3, calib, 4.0, 3.0, 0, fault)  # fmt: skip
+        else:
+            observe_faults(obs, W, A[k], M, bt, np.zeros(6), sent[k], limits, np.ones(6), 1e-3,
+                           calib, 60, 4.0, 0.2, 3.0, 0)  # fmt: skip
+        out.append(phase(obs, calib))
+    return out
+
+
+def _transitions(phases):
+    return [(a, b) for a, b in zip(phases, phases[1:], strict=False) if a != b]
+
+
+def test_every_transition_of_the_estimator_is_in_its_table_and_each_is_taken():
+    """Five synthetic runs (a shortfall that ends; a push no joint can deliver; a torque added
+    along the command; a bias against a command that then ramps; an accommodated joint that
+    then delivers 2.5 N m and a quarter of its command's swing, the estimator alone: the layer
+    would release it the same step, as it delivers more than a bound would let it) take every
+    transition of TRANSITIONS, and none that is not in it; each run the one its case names.
+    A joint that follows its command (the slope 1, BOUNDED 0.5 below) stays accommodated."""
+    from coopmanip.control.allocation.fault_observer import TRANSITIONS, Phase
+
+    P = Phase
+    steady = lambda K, N: np.tile(np.linspace(1.0, 3.0, N), (K, 1))  # noqa: E731
+
+    def on(a, b, j=5, of=lambda s: -0.5 * s):
+        def f(sent):
+            out = np.zeros_like(sent)
+            out[a:b, j] = of(sent[a:b, j])
+            return out
+
+        return f
+
+    runs = {}
+    runs["shortfall"] = _phases(150, steady, on(400, 450))
+    beyond = lambda s: -(np.abs(s) + 7.0) * np.sign(s)  # noqa: E731 (past a 5 N m limit)
+    runs["push"] = _phases(151, steady, on(400, 420, of=beyond), limit=5.0)
+    runs["added"] = _phases(152, steady, on(400, 500, of=lambda s: 0.5 * np.sign(s)))
+
+    def ramp(K, N):
+        s = steady(K, N)
+        s[401:, 5] += 0.2 * np.arange(K - 401)  # (from the isolation on)
+        return s
+
+    runs["ramped"] = _phases(153, ramp, on(400, 700, of=lambda s: -0.5 + 0 * s), K=520)
+
+    def wobble(K, N):
+        s = steady(K, N)
+        s[400:, 5] = 2.0 + 1.5 * np.sin(np.arange(K - 400) * 0.7)
+        return s
+
+    def added_then_stuck(sent):  # 0.6 N m added along the command, then 2.5 N m delivered
+        out = np.zeros_like(sent)  # and a quarter of the command's swing (a slope of 0.25)
+        out[400:430, 5] = 0.6
+        out[430:, 5] = 2.5 + 0.25 * (sent[430:, 5] - 2.0) - sent[430:, 5]
+        return out
+
+    runs["stuck"] = _phases(154, wobble, added_then_stuck, K=520, layer=False)
+    # the same torque added, the joint following its swinging command (a slope of 1): it
+    # stays accommodated
+    follows = _phases(154, wobble, on(400, 520, of=lambda s: 0.6 + 0 * s), K=520, layer=False)
+    assert (P.TESTING, P.ADDING) in _transitions(follows)
+    assert (P.ADDING, P.BOUNDING) not in _transitions(follows), _transitions(follows)
+    taken = {t for ph in runs.values() for t in _transitions(ph)}
+    assert taken <= set(TRANSITIONS), {k: _transitions(v) for k, v in runs.items()}
+    assert set(TRANSITIONS) <= taken, set(TRANSITIONS) - taken
+    assert _transitions(runs["shortfall"]) == [
+        (P.CALIBRATING, P.TESTING), (P.TESTING, P.BOUNDING), (P.BOUNDING, P.TESTING)
+    ], runs["shortfall"]  # fmt: skip
+    assert (P.TESTING, P.STRUCK) in _transitions(runs["push"])
+    assert (P.TESTING, P.ADDING) in _transitions(runs["added"])
+    assert (P.BOUNDING, P.ADDING) in _transitions(runs["ramped"])
+    assert (P.ADDING, P.BOUNDING) in _transitions(runs["stuck"])

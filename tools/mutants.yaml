@@ -257,7 +257,7 @@
   kind: off-by-one window
   why: a surplus is isolated the first period the bank finds it, not after W periods running (a weld's rebound is taken for a torque added)
   edits:
-    - {file: control/allocation/fault_observer.py, old: "            if head[SURPLUS_RUN] < W:\n", new: "            if head[SURPLUS_RUN] < 1:\n"}
+    - {file: control/allocation/fault_observer.py, old: "    return head[SURPLUS_RUN] >= W\n", new: "    return head[SURPLUS_RUN] >= 1\n"}
   tests: ["tests/test_fault_observer.py::test_the_bank_takes_a_shortfall_at_once_and_a_surplus_after_a_window"]
 - id: observer-released-still-reported
   kind: dropped statement
@@ -269,7 +269,7 @@
   kind: dropped term
   why: a bounded joint that delivers the other sign than it is sent (a bias against the command larger than it) is held at its bound, never accommodated
   edits:
-    - {file: control/allocation/fault_observer.py, old: "                or _reverses(ring, head, N, W, post, k_iso, thr)\n", new: "                or False\n"}
+    - {file: control/allocation/fault_observer.py, old: "            or _reverses(ring, head, N, W, post, k, thr)\n", new: "            or False\n"}
   tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_larger_than_it_is_cancelled_not_held"]
 - id: observer-struck-ignored
   kind: dropped term
@@ -306,7 +306,7 @@
   kind: wrong condition
   why: a struck team is never released, so a real fault after a collision is never found
   edits:
-    - {file: control/allocation/fault_observer.py, old: "        if head[QUIET] >= W:\n", new: "        if head[QUIET] >= 10 * W * W * W:\n"}
+    - {file: control/allocation/fault_observer.py, old: "    if head[QUIET] >= W:\n", new: "    if head[QUIET] >= 10 * W * W * W:\n"}
   tests: ["tests/test_fault_observer.py::test_a_force_no_joint_can_deliver_strikes_the_team"]
 - id: rigid-chain-terms-no-arm-inertia
   kind: dropped term
@@ -612,3 +612,21 @@
     - {file: analysis/metrics.py, old: "inside = [d for d in detections if t0 <= d[\"t_s\"] < t1]", new: "inside = [d for d in detections if t0 - 0.02 <= d[\"t_s\"] < t1]"}
     - {file: analysis/metrics.py, old: "return t0 <= d[\"t_s\"] < t1 + FALSE_ALARM_GRACE_S", new: "return t0 - 0.02 <= d[\"t_s\"] < t1 + FALSE_ALARM_GRACE_S"}
   tests: ["tests/test_fault_observer.py::test_the_diagnosis_window_edges"]
+- id: observer-bounded-tenfold-down
+  kind: changed threshold
+  why: the slope of delivered on sent below which an accommodated joint is bounded again, 0.5 -> 0.05 (a joint delivering a quarter of its command's swing stays accommodated)
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "BOUNDED = 0.5  #", new: "BOUNDED = 0.05  #"}
+  tests: ["tests/test_fault_observer.py::test_every_transition_of_the_estimator_is_in_its_table_and_each_is_taken"]
+- id: observer-bounded-tenfold-up
+  kind: changed threshold
+  why: the same slope 0.5 -> 5 (an accommodated joint that follows its command is bounded again)
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "BOUNDED = 0.5  #", new: "BOUNDED = 5.0  #"}
+  tests: ["tests/test_fault_observer.py::test_every_transition_of_the_estimator_is_in_its_table_and_each_is_taken"]
+- id: observer-keeps-offset-ignored
+  kind: dropped term
+  why: a bound whose fault keeps its offset as the command moves (a bias against the command) is never taken for an added torque
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "            _keeps_offset(ring, head, N, W, post, k, head[F_AT_ISOLATION])\n", new: "            False\n"}
+  tests: ["tests/test_fault_observer.py::test_every_transition_of_the_estimator_is_in_its_table_and_each_is_taken"]

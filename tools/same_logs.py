@@ -23,6 +23,7 @@ import numpy as np
 
 DEAD = "[{kind: joint_failure, mode: free, arm: 0, joint: 2, t_start_s: 4.0, t_end_s: 6.0}]"
 BIAS = "[{kind: torque_bias, arm: 1, joint: 1, bias_nm: -6.0, t_start_s: 4.0, t_end_s: 6.0}]"
+HIT = "[{kind: collision, arm: 0, joint: 3, t_start_s: 4.0, t_end_s: 6.0}]"
 RIGID = ["controller.kind=rigid_chain"]
 WRIST = ["plant.wrist_force_torque=true"]
 LAB = ["plant.realism=lab"]
@@ -31,7 +32,7 @@ PY = ["loop=python"]
 
 #: name -> (scene, --set overrides): the paper's law, the rigid-chain law with each mode of the
 #: allocation that reads sensors or the load's motion, on exact and on lab arms, 7-DoF, 3 arms;
-#: in the compiled loop and in the Python one
+#: collisions (the estimator struck) and a bias; in the compiled loop and in the Python one
 SCENES: dict[str, tuple[str, list[str]]] = {
     "paper": ("paper", []),
     "rigid-sensed": ("paper", [*RIGID, f"{MODE}sensed"]),
@@ -41,6 +42,9 @@ SCENES: dict[str, tuple[str, list[str]]] = {
     "lab-fused-dead": ("paper", [*RIGID, *LAB, *WRIST, f"{MODE}fused", f"disturbances={DEAD}"]),
     "panda-sensed": ("panda", [*RIGID, f"{MODE}sensed"]),
     "trio-observed-dead": ("trio", [*RIGID, f"{MODE}observed", f"disturbances={DEAD}"]),
+    "mixed-observed-collision": ("mixed", [*RIGID, f"{MODE}observed", f"disturbances={HIT}"]),
+    "paper-observed-collision": ("paper", [*RIGID, f"{MODE}observed", f"disturbances={HIT}"]),
+    "rigid-observed-bias": ("paper", [*RIGID, f"{MODE}observed", f"disturbances={BIAS}"]),
     # the Python loop's layer (layer.py), which the compiled one mirrors
     "python-observed-dead": ("paper", [*PY, *RIGID, f"{MODE}observed", f"disturbances={DEAD}"]),
     "python-fused-bias": ("paper", [*PY, *RIGID, *WRIST, f"{MODE}fused", f"disturbances={BIAS}"]),

@@ -445,8 +445,21 @@ def scenario_reference(docs: Path) -> str:
     return reference()
 
 
+def fault_states() -> str:
+    """The fault estimator's states and transitions (fault_observer.Phase, TRANSITIONS): the
+    theory page's table is the code's."""
+    from ..control.allocation.fault_observer import PHASE_MEANS, TRANSITIONS
+
+    lines = ["| state | what the estimator does |", "|---|---|"]
+    lines += [f"| {p.name} | {means} |" for p, means in PHASE_MEANS.items()]
+    lines += ["", "| from | to | when (where it is decided) |", "|---|---|---|"]
+    lines += [f"| {a.name} | {b.name} | {why} |" for (a, b), why in TRANSITIONS.items()]
+    return "\n".join(lines)
+
+
 RENDERERS: dict[str, Callable[[Path, str, str], str]] = {
     "schema": lambda docs, _, __: scenario_reference(docs),
+    "fault-states": lambda docs, _, __: fault_states(),
     "feasibility": feasibility_summary,
     "mutants": lambda docs, _, __: mutant_count(docs),
     "targets": targets_table,

@@ -131,11 +131,71 @@ redundant arms (A needs square J_i); wrist force/torque sensors are the ``fused`
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numpy as np
 from numba import njit
 
 # ruff: noqa: N803, N806  (the paper's upper-case matrix names)
+
+
+class Phase(IntEnum):
+    """The estimator's states (PHASE_MEANS; phase() reads one from a state; TRANSITIONS)."""
+
+    CALIBRATING = 0
+    TESTING = 1
+    STRUCK = 2
+    BOUNDING = 3
+    ADDING = 4
+
+
+PHASE_MEANS = {
+    Phase.CALIBRATING: "learns the statistic's noise, the team healthy; tests nothing",
+    Phase.TESTING: "the bank tests every joint's hypothesis each period",
+    Phase.STRUCK: "a force on the team: tests nothing until the residual has been free W "
+    "periods running",
+    Phase.BOUNDING: "a joint isolated as a bound: the layer holds it at the torque it delivers",
+    Phase.ADDING: "a joint isolated as an added torque: the layer cancels it from the command",
+}
+
+
+#: every transition of the estimator and where its condition is decided (the same table is in
+#: docs/theory.md, section 13); tests/test_fault_observer.py drives each one, and finds no other
+TRANSITIONS: dict[tuple[Phase, Phase], str] = {
+    (Phase.CALIBRATING, Phase.TESTING): "calibration_s of periods taken (observe_faults)",
+    (Phase.TESTING, Phase.STRUCK): "strike(): a loud hypothesis needs more than its joint's "
+    "limit (BY_FORCE), or a loud residual over the whole window that no joint explains "
+    "EXPLAINED of, and that is not steady (BY_MOTION)",
+    (Phase.STRUCK, Phase.TESTING): "struck_step(): the residual free W periods running (no "
+    "hypothesis loud; struck BY_MOTION, also steady or one joint's to isolate)",
+    (Phase.TESTING, Phase.BOUNDING): "a loud hypothesis above FLOOR of its joint's limit, "
+    "isolated by the margin test, a shortfall (isolate())",
+    (Phase.TESTING, Phase.ADDING): "the same, a surplus, the bank's finding W periods running "
+    "(surplus_confirmed(), isolate())",
+    (Phase.BOUNDING, Phase.ADDING): "virtual_sensor(): within W periods of the isolation the "
+    "fault kept its offset as the command moved (_keeps_offset) or the joint delivers the "
+    "other sign, and more (_reverses)",
+    (Phase.ADDING, Phase.BOUNDING): "virtual_sensor(): the joint's delivered torque does not "
+    "follow its command (_follows_command: a slope below BOUNDED)",
+    (Phase.BOUNDING, Phase.TESTING): "release(): its bound grew back to the limit, or the wrist "
+    "sensors contradict it (capacity.observe_capacity, fuse_capacity)",
+    (Phase.ADDING, Phase.TESTING): "release(): f^ within its threshold, or the wrist sensors "
+    "contradict it (capacity.observe_capacity, fuse_capacity)",
+}
+
+
+def phase(obs: np.ndarray, calib_steps: int) -> Phase:
+    """The phase the estimator's state ``obs`` (observe_faults') is in: the one its next step
+    runs in."""
+    head = obs[:HEAD]
+    if head[CALIBRATED] < calib_steps:
+        return Phase.CALIBRATING
+    if head[ISOLATED] > 0.0:
+        return Phase.ADDING if head[ADDS] > 0.0 else Phase.BOUNDING
+    if head[STRUCK_BY] != NOT_STRUCK:
+        return Phase.STRUCK
+    return Phase.TESTING
+
 
 # -- the estimator's state: the head's scalars by name (observer_views), and their values ----
 SEEN = 0  # 1 once a step has been taken (the next step has a period's residual)
@@ -266,9 +326,65 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     sent for one that adds a torque) and whether it adds a torque (accommodated: cancelled from
     the command)."""
     N = A.shape[1]
-    head, Ap, Mp, bp, vp, base, zs, ring = observer_views(obs, N, W)
+    head, _, _, _, _, _, zs, ring = observer_views(obs, N, W)
     none = (-1, 0.0, 0.0, 0.0, False)
-    if head[SEEN] > 0.0:  # the residual of the period that just ended
+    record_residual(obs, N, W, A, Mt, bt, v_L, sent_prev, weights, Tc, baseline_steps)
+    count = int(head[FILLED])
+    if count == 0:
+        return none
+    if head[CALIBRATED] < calib_steps:  # CALIBRATING: learning the statistic's noise
+        head[CALIBRATED] += 1.0
+        if head[CALIBRATED] > settle and count == W:
+            learn_noise(head, zs, ring, N, W)
+        return none
+    seen = max(head[NOISE_SAMPLES], 1.0)
+    k_iso = int(head[ISOLATED]) - 1
+    if k_iso >= 0:  # BOUNDING or ADDING: the virtual sensor of the isolated joint
+        return virtual_sensor(head, zs, ring, N, W, k_iso, count, seen, sent_prev, detect,
+                              n_sigma)  # fmt: skip
+    # TESTING or STRUCK: the bank
+    best_x, best_m, best_k, isolable, spread = bank(head, zs, ring, N, W, count, seen, n_sigma,
+                                                    margin)  # fmt: skip
+    C, G, E0, D = _window_sums(ring, head, N, W, best_m)
+    g = max(G[best_k], 1e-300)
+    d_hat = D[best_k] / g
+    thr = detect + n_sigma * math.sqrt(zs[best_m - 1] / seen / g)
+    best_E = C[best_k] * C[best_k] / g
+    steady = is_steady(spread, W, n_sigma, zs[0], seen)
+    loud = best_x > 0.0
+    hit = strike(head[STRUCK_BY], loud, d_hat, limits[best_k], thr, best_m, W, best_E, E0, steady)
+    if hit != NOT_STRUCK:
+        head[STRUCK_BY], head[QUIET] = hit, 0.0
+    if head[STRUCK_BY] != NOT_STRUCK:  # STRUCK: nothing is tested until the residual is free
+        struck_step(head, W, loud, steady, isolable)
+        return none
+    second = 0.0
+    for k in range(N):
+        if k != best_k:
+            second = max(second, C[k] * C[k] / max(G[k], 1e-300))
+    f_hat = C[best_k] / g
+    floor = max(detect, FLOOR * limits[best_k])
+    if loud and abs(f_hat) > floor and E0 - second >= margin * (E0 - best_E):  # isolated
+        tau_k = sent_prev[best_k]
+        adds = abs(tau_k + f_hat) >= abs(tau_k)  # more than it is sent: a torque added
+        if adds and not surplus_confirmed(head, best_k, W):
+            return none
+        isolate(head, best_k, best_m, f_hat, adds)
+        if adds:  # -> ADDING
+            return best_k, d_hat, thr, f_hat, True
+        return best_k, d_hat, thr, d_hat - tau_k, False  # -> BOUNDING
+    head[SURPLUS_JOINT], head[SURPLUS_RUN] = 0.0, 0.0
+    return none
+
+
+@njit(cache=True)
+def record_residual(obs, N, W, A, Mt, bt, v_L, sent_prev, weights, Tc, baseline_steps):
+    """The residual rho of the period that just ended (module docstring: from the terms stored
+    at the last step and the twist now) into the ring's next slot as its bank sample [c (N), g
+    (N), sent (N), e, the weighted rho (6)], the baseline's update; then this step's terms
+    A, M_t, b_t, v_L stored for the next. The first step stores only."""
+    head, Ap, Mp, bp, vp, base, _, ring = observer_views(obs, N, W)
+    if head[SEEN] > 0.0:
         dv = np.empty(6)
         for e in range(6):
             dv[e] = (v_L[e] - vp[e]) / Tc
@@ -310,61 +426,71 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     bp[:] = bt
     vp[:] = v_L
     head[SEEN] = 1.0
-    count = int(head[FILLED])
-    if count == 0:
-        return none
-    if head[CALIBRATED] < calib_steps:  # learning the statistic's noise (the team healthy)
-        head[CALIBRATED] += 1.0
-        if head[CALIBRATED] > settle and count == W:
-            C, G = np.zeros(N), np.zeros(N)
-            slot = int(head[NEXT])
-            for i in range(W):  # per onset m = i + 1: the mean of z_k(m)^2 over the joints
-                row = ring[(slot - 1 - i) % W]
-                acc = 0.0
-                for k in range(N):
-                    C[k] += row[k]
-                    G[k] += row[N + k]
-                    acc += C[k] * C[k] / max(G[k], 1e-300)
-                zs[i] += acc / N
-            head[NOISE_SAMPLES] += 1.0
-        return none
-    seen = max(head[NOISE_SAMPLES], 1.0)
-    k_iso = int(head[ISOLATED]) - 1
-    if k_iso >= 0:  # the virtual sensor of the isolated joint
-        m = int(min(head[SINCE_ONSET], float(count)))
-        m = max(m, 1)
-        C, G, _, D = _window_sums(ring, head, N, W, m)
-        g = max(G[k_iso], 1e-300)
-        d_hat = D[k_iso] / g
-        thr = detect + n_sigma * math.sqrt(zs[m - 1] / seen / g)
-        f_mean = C[k_iso] / g
-        if head[ADDS] == 0.0:
-            post = int(head[SINCE_ONSET] - head[ONSET_TO_ISOLATION])  # samples since the isolation
-            if post <= W and (
-                _keeps_offset(ring, head, N, W, post, k_iso, head[F_AT_ISOLATION])
-                or _reverses(ring, head, N, W, post, k_iso, thr)
-            ):
-                # its fault stayed while its command moved, or it delivers the other sign than
-                # it is sent (no dead or saturated joint does): it adds a torque
-                head[ADDS] = 1.0
-                head[ACCOMMODATED_AT] = head[SINCE_ONSET]
-        elif (
-            _follows_command(
-                ring, head, N, W, int(head[SINCE_ONSET] - head[ACCOMMODATED_AT]), k_iso, abs(f_mean)
-            )
-            == -1
+
+
+@njit(cache=True)
+def learn_noise(head, zs, ring, N, W):
+    """One calibration sample of the statistic's noise: per onset m = i + 1 of a full ring,
+    the mean over the joints of z_k(m)^2 = C_k(m)^2 / G_k(m) added to zs[i]."""
+    C, G = np.zeros(N), np.zeros(N)
+    slot = int(head[NEXT])
+    for i in range(W):
+        row = ring[(slot - 1 - i) % W]
+        acc = 0.0
+        for k in range(N):
+            C[k] += row[k]
+            G[k] += row[N + k]
+            acc += C[k] * C[k] / max(G[k], 1e-300)
+        zs[i] += acc / N
+    head[NOISE_SAMPLES] += 1.0
+
+
+@njit(cache=True)
+def virtual_sensor(head, zs, ring, N, W, k, count, seen, sent_prev, detect, n_sigma):
+    """The isolated joint k's step (BOUNDING or ADDING): the torque it delivered d^ over the
+    samples since the onset, its threshold, and the transitions between the two (a bound
+    becomes an added torque when its fault keeps its offset as the command moves, or the
+    joint reverses; an added torque becomes a bound when the joint does not follow its
+    command). Returns observe_faults' (joint, delivered, threshold, fault, adds)."""
+    m = int(min(head[SINCE_ONSET], float(count)))
+    m = max(m, 1)
+    C, G, _, D = _window_sums(ring, head, N, W, m)
+    g = max(G[k], 1e-300)
+    d_hat = D[k] / g
+    thr = detect + n_sigma * math.sqrt(zs[m - 1] / seen / g)
+    f_mean = C[k] / g
+    if head[ADDS] == 0.0:
+        post = int(head[SINCE_ONSET] - head[ONSET_TO_ISOLATION])  # samples since the isolation
+        if post <= W and (
+            _keeps_offset(ring, head, N, W, post, k, head[F_AT_ISOLATION])
+            or _reverses(ring, head, N, W, post, k, thr)
         ):
-            head[ADDS] = 0.0  # accommodated, it still does not deliver what it is sent: a bound
-        if head[ADDS] > 0.0:
-            return k_iso, d_hat, thr, f_mean, True
-        return k_iso, d_hat, thr, d_hat - sent_prev[k_iso], False
-    # the bank: the onset m whose best hypothesis exceeds its noise threshold the most
+            # its fault stayed while its command moved, or it delivers the other sign than
+            # it is sent (no dead or saturated joint does): it adds a torque (-> ADDING)
+            head[ADDS] = 1.0
+            head[ACCOMMODATED_AT] = head[SINCE_ONSET]
+    else:
+        post = int(head[SINCE_ONSET] - head[ACCOMMODATED_AT])  # since the accommodation
+        if _follows_command(ring, head, N, W, post, k, abs(f_mean)) == -1:
+            head[ADDS] = 0.0  # accommodated, it does not deliver what it is sent (-> BOUNDING)
+    if head[ADDS] > 0.0:
+        return k, d_hat, thr, f_mean, True
+    return k, d_hat, thr, d_hat - sent_prev[k], False
+
+
+@njit(cache=True)
+def bank(head, zs, ring, N, W, count, seen, n_sigma, margin):
+    """The bank over the ring's ``count`` newest samples: the onset m and joint k whose
+    hypothesis exceeds its noise threshold n_sigma^2 s_m^2 the most (by best_x: loud when > 0),
+    whether one joint could be isolated from the whole window (its hypothesis explains the
+    share 1 - 1/margin of the window's energy) and the residual's spread about the window's
+    mean (stored samples, before the baseline: a shift does not change it). Returns (best_x,
+    best_m, best_k, isolable, spread)."""
     best_x, best_m, best_k = -math.inf, 1, 0
     C, G = np.zeros(N), np.zeros(N)
     slot = int(head[NEXT])
     e0_all = 0.0
-    rs, spread = np.zeros(6), 0.0  # the weighted residual's sum and sum of squares (stored
-    #                                samples, before the baseline: a shift does not change it)
+    rs, spread = np.zeros(6), 0.0  # the weighted residual's sum and sum of squares
     for i in range(count):  # the sums over the newest m = i + 1 samples, grown one at a time
         row = ring[(slot - 1 - i) % W]
         bar = n_sigma * n_sigma * zs[i] / seen
@@ -379,61 +505,50 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
             x = C[k] * C[k] / max(G[k], 1e-300) - bar
             if x > best_x:
                 best_x, best_m, best_k = x, i + 1, k
-    # could one joint be isolated from the whole window (the margin test's necessary share)
     e_all = 0.0
     for k in range(N):
         e_all = max(e_all, C[k] * C[k] / max(G[k], 1e-300))
     isolable = e_all >= (1.0 - 1.0 / margin) * e0_all
-    C, G, E0, D = _window_sums(ring, head, N, W, best_m)
-    g = max(G[best_k], 1e-300)
-    d_hat = D[best_k] / g
-    thr = detect + n_sigma * math.sqrt(zs[best_m - 1] / seen / g)
-    best_E = C[best_k] * C[best_k] / g
-    # the residual's spread over the window, sum_j |rho_j - mean|^2, against the noise's (a
-    # steady residual is a constant wrench, whatever its size: a payload error, a steady push)
     for a in range(6):
         spread -= rs[a] * rs[a] / count
-    steady = is_steady(spread, W, n_sigma, zs[0], seen)
-    loud = best_x > 0.0
-    hit = strike(head[STRUCK_BY], loud, d_hat, limits[best_k], thr, best_m, W, best_E, E0, steady)
-    if hit != NOT_STRUCK:
-        head[STRUCK_BY], head[QUIET] = hit, 0.0
-    if head[STRUCK_BY] != NOT_STRUCK:  # struck: nothing is tested until the residual is free
-        free = not loud or (head[STRUCK_BY] == BY_MOTION and (steady or isolable))
-        head[QUIET] = head[QUIET] + 1.0 if free else 0.0
-        if head[QUIET] >= W:
-            head[STRUCK_BY], head[QUIET] = NOT_STRUCK, 0.0
-        return none
-    second = 0.0
-    for k in range(N):
-        if k != best_k:
-            second = max(second, C[k] * C[k] / max(G[k], 1e-300))
-    f_hat = C[best_k] / g
-    tau_k = sent_prev[best_k]
-    floor = max(detect, FLOOR * limits[best_k])
-    if best_x > 0.0 and abs(f_hat) > floor and E0 - second >= margin * (E0 - best_E):
-        adds = abs(tau_k + f_hat) >= abs(tau_k)  # more than it is sent: a torque added
-        if adds:  # found W periods running on the same joint
-            if head[SURPLUS_JOINT] == best_k + 1.0:
-                head[SURPLUS_RUN] += 1.0
-            else:
-                head[SURPLUS_JOINT], head[SURPLUS_RUN] = best_k + 1.0, 1.0
-            if head[SURPLUS_RUN] < W:
-                return none
-        head[SURPLUS_JOINT], head[SURPLUS_RUN] = 0.0, 0.0
-        head[ISOLATED] = float(best_k + 1)
-        head[SINCE_ONSET] = float(best_m)
-        head[ONSET_TO_ISOLATION] = float(best_m)
-        head[DETECTIONS] += 1.0
-        head[F_AT_ISOLATION] = f_hat
-        if adds:
-            head[ADDS] = 1.0
-            head[ACCOMMODATED_AT] = head[SINCE_ONSET]
-            return best_k, d_hat, thr, f_hat, True
-        head[ADDS] = 0.0
-        return best_k, d_hat, thr, d_hat - tau_k, False
+    return best_x, best_m, best_k, isolable, spread
+
+
+@njit(cache=True)
+def struck_step(head, W, loud, steady, isolable):
+    """A struck team's step: the residual is free when it is quiet (no hypothesis loud) or,
+    struck BY_MOTION, steady or one joint's to isolate; free W samples running, the team is
+    released (STRUCK -> TESTING)."""
+    free = not loud or (head[STRUCK_BY] == BY_MOTION and (steady or isolable))
+    head[QUIET] = head[QUIET] + 1.0 if free else 0.0
+    if head[QUIET] >= W:
+        head[STRUCK_BY], head[QUIET] = NOT_STRUCK, 0.0
+
+
+@njit(cache=True)
+def surplus_confirmed(head, k, W):
+    """A surplus of joint k found by the bank this period: whether it has been its finding W
+    periods running (only then is it isolated, as an added torque)."""
+    if head[SURPLUS_JOINT] == k + 1.0:
+        head[SURPLUS_RUN] += 1.0
+    else:
+        head[SURPLUS_JOINT], head[SURPLUS_RUN] = k + 1.0, 1.0
+    return head[SURPLUS_RUN] >= W
+
+
+@njit(cache=True)
+def isolate(head, k, onset, f_hat, adds):
+    """Joint k isolated (TESTING -> BOUNDING, or -> ADDING when its fault adds a torque), its
+    fault's onset ``onset`` samples ago and f^ = f_hat [N m] at the isolation."""
     head[SURPLUS_JOINT], head[SURPLUS_RUN] = 0.0, 0.0
-    return none
+    head[ISOLATED] = float(k + 1)
+    head[SINCE_ONSET] = float(onset)
+    head[ONSET_TO_ISOLATION] = float(onset)
+    head[DETECTIONS] += 1.0
+    head[F_AT_ISOLATION] = f_hat
+    head[ADDS] = 1.0 if adds else 0.0
+    if adds:
+        head[ACCOMMODATED_AT] = head[SINCE_ONSET]
 
 
 @njit(cache=True)
