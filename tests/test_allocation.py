@@ -274,9 +274,9 @@ def test_capacity_tightens_on_a_shortfall_and_recovers_at_its_rate():
     update([0.0, 0.0], [0.0, 0.0], mode=1)  # limits mode
     np.testing.assert_allclose(cap, limits)
     with pytest.raises(ConfigError, match="controller.allocation"):
-        AllocationSettings("always")
+        AllocationSettings.of("always")
     with pytest.raises(ConfigError, match="recover"):
-        AllocationSettings("sensed", recover_nm_per_s=0.0)
+        AllocationSettings.of("sensed", recover_nm_per_s=0.0)
 
 
 def test_a_constant_internal_wrench_leaves_the_load_on_its_trajectory():
@@ -337,3 +337,20 @@ def test_sensed_allocation_keeps_the_load_on_its_path_through_a_dead_joint(fault
     # the bound in force on the faulty joint: what it delivers, plus at most the detection
     # threshold (0.02 N m) that the recovery probes before the shortfall shows again
     assert abs(log["tau_hi"][k, 2]) <= (4.0 if "saturation" in fault else 0.0) + 0.03
+
+
+def test_the_layers_settings_are_the_scenarios_keys():
+    """AllocationSettings has no defaults or bounds of its own: each attribute is one key of
+    WithAllocation (its ``allocation_`` name, or the friction compensation's), every key is
+    one attribute, and AllocationSettings.of() gives WithAllocation's defaults."""
+    from dataclasses import fields
+
+    from coopmanip.control.allocation import WithAllocation
+
+    names = [f.name for f in fields(AllocationSettings)]
+    keys = {("allocation" if n == "mode" else n) for n in names}
+    keys = {k if k in WithAllocation.model_fields else f"allocation_{k}" for k in keys}
+    assert keys == set(WithAllocation.model_fields)
+    assert all(f.default is f.default_factory for f in fields(AllocationSettings))  # (MISSING)
+    assert AllocationSettings.of() == WithAllocation().allocation_settings()
+    assert AllocationSettings.of("sensed", n_sigma=4.0).n_sigma == 4.0

@@ -4,12 +4,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
-from ...config import Strict
+from ...config import Strict, config_error
 from ...errors import ConfigError
 from ...geometry import Array
 
@@ -184,11 +184,13 @@ def _per_joint(v: float | list[float]) -> tuple[float, ...]:
 
 @dataclass(frozen=True)
 class AllocationSettings:
-    """The allocation layer's configuration.
+    """The allocation layer's configuration as the layer reads it. Built from the scenario's
+    validated keys (WithAllocation.allocation_settings, or AllocationSettings.of), so its
+    defaults and bounds are WithAllocation's, written once.
 
-    Attributes:
-        mode: "none" (send tau_c), "limits" (bounds = actuator limits), "sensed" (bounds from
-            the joint torque sensors, see the module docstring).
+    Attributes (WithAllocation's keys without their ``allocation_`` prefix; mode is
+    ``allocation``):
+        mode: one of ALLOCATION_MODES.
         detect_nm: a joint that delivered less than commanded by more than this [N m] is taken
             as unable to deliver more (keep it above the sensor noise).
         recover_nm_per_s: rate [N m/s] at which a tightened capacity grows back to its limit.
@@ -205,20 +207,33 @@ class AllocationSettings:
             eps) + v dq per joint at the measured rates (one value: every joint).
     """
 
-    mode: str = "none"
-    detect_nm: float = 0.02
-    recover_nm_per_s: float = 10.0
-    calibration_s: float = 0.5
-    n_sigma: float = 6.0
-    track_s: float = 5.0
-    window_s: float = 0.01
-    isolation_margin: float = 3.0
-    baseline_s: float = 0.0
-    observer_gain_per_s: float = 200.0
-    friction_frac: float = 0.02
-    friction_coulomb_nm: tuple[float, ...] = (0.0,)
-    friction_viscous_nms: tuple[float, ...] = (0.0,)
-    friction_smoothing_rad_s: float = 0.05
+    mode: str
+    detect_nm: float
+    recover_nm_per_s: float
+    calibration_s: float
+    n_sigma: float
+    track_s: float
+    window_s: float
+    isolation_margin: float
+    baseline_s: float
+    observer_gain_per_s: float
+    friction_frac: float
+    friction_coulomb_nm: tuple[float, ...]
+    friction_viscous_nms: tuple[float, ...]
+    friction_smoothing_rad_s: float
+
+    @classmethod
+    def of(cls, mode: str = "none", **keys: Any) -> AllocationSettings:
+        """WithAllocation's defaults but for ``mode`` and ``keys`` (the attributes' names:
+        detect_nm for allocation_detect_nm); ConfigError naming the field for a value it
+        refuses."""
+        data: dict[str, Any] = {"allocation": mode}
+        for k, v in keys.items():  # (the friction compensation's keys have no prefix)
+            data[f"allocation_{k}" if f"allocation_{k}" in WithAllocation.model_fields else k] = v
+        try:
+            return WithAllocation(**data).allocation_settings()
+        except ValidationError as exc:
+            raise config_error(exc, data, "controller") from None
 
     @property
     def compensates(self) -> bool:
@@ -239,45 +254,3 @@ class AllocationSettings:
                 raise ConfigError(f"controller.{name}", list(vals), "finite values")
             out.append(a)
         return out[0], out[1]
-
-    def __post_init__(self) -> None:
-        if self.mode not in ALLOCATION_MODES:
-            raise ConfigError("controller.allocation", self.mode, f"one of {ALLOCATION_MODES}")
-        if not (np.isfinite(self.detect_nm) and self.detect_nm >= 0):
-            raise ConfigError(
-                "controller.allocation_detect_nm", self.detect_nm, "a finite torque >= 0 [N m]"
-            )
-        if not (np.isfinite(self.recover_nm_per_s) and self.recover_nm_per_s > 0):
-            raise ConfigError(
-                "controller.allocation_recover_nm_per_s",
-                self.recover_nm_per_s,
-                "a finite rate > 0 [N m/s]",
-            )
-        for name in ("calibration_s", "n_sigma", "track_s"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ConfigError(f"controller.allocation_{name}", v, "a finite value >= 0")
-        if not (np.isfinite(self.window_s) and 0 < self.window_s <= 1):
-            raise ConfigError(
-                "controller.allocation_window_s", self.window_s, "0 < window <= 1 [s]"
-            )
-        if not (np.isfinite(self.baseline_s) and 0 <= self.baseline_s <= 10):
-            raise ConfigError(
-                "controller.allocation_baseline_s", self.baseline_s, "0 <= value <= 10 [s]"
-            )
-        if not (np.isfinite(self.observer_gain_per_s) and 0 < self.observer_gain_per_s <= 1e4):
-            raise ConfigError(
-                "controller.allocation_observer_gain_per_s",
-                self.observer_gain_per_s,
-                "0 < gain <= 1e4 [1/s]",
-            )
-        if not (np.isfinite(self.friction_frac) and 0 <= self.friction_frac <= 0.2):
-            raise ConfigError(
-                "controller.allocation_friction_frac", self.friction_frac, "0 <= value <= 0.2"
-            )
-        if not (np.isfinite(self.isolation_margin) and self.isolation_margin >= 1):
-            raise ConfigError(
-                "controller.allocation_isolation_margin",
-                self.isolation_margin,
-                "a finite ratio >= 1",
-            )
