@@ -1,131 +1,50 @@
 """Joint faults without joint torque sensors: detect, isolate and estimate them from the load's
-measured motion (theory §13). The allocation layer's ``observed`` mode
-(coopmanip.control.allocation) bounds the isolated joint by the torque this estimator says it
-delivers, as the ``sensed`` mode bounds a joint by its sensor, and cancels a torque it adds.
+measured motion (theory §13; the rules' measurements: docs/faults-without-sensors.md, "How
+each rule was found"). The allocation layer's ``observed`` mode bounds the isolated joint by
+the torque this estimator says it delivers, as ``sensed`` bounds a joint by its sensor, and
+cancels a torque it adds.
 
-**The residual.** On the rigid chain (theory (11a)) M_t dv_L + b_t = A tau + w with w the
-load-space disturbance; a fault of joint k (it delivers tau_k + f_k instead of tau_k) gives
-w = a_k f_k, a_k the k-th column of A. Over each control period [t_{j-1}, t_j] the torque sent
-at t_{j-1} acted, so from the measurements alone (the load's twist, the joint state, the
-torque sent; no plant parameter, no disturbance)
+**The residual** (record_residual). On the rigid chain (theory (11a)) M_t dv_L + b_t = A tau
++ w; a fault of joint k (it delivers tau_k + f_k) gives w = a_k f_k, a_k the k-th column of A.
+Over each control period, from the measurements alone (the load's twist, the joint state, the
+torque sent; no plant parameter, no disturbance),
 
     rho_j = M_t (v_L(t_j) - v_L(t_{j-1})) / T_c + b_t - A tau_sent          (A, M_t, b_t at t_{j-1})
 
-is the disturbance averaged over the period: a momentum residual (summed over samples the
-twist's noise telescopes: the noise of a window's sum does not grow with its length). It reacts
-within one period; the rigid-chain law's composite estimate w^ follows w through its filter
-(measured offline on the paper scene: 2-4 ms later), and not every controller has one: this
-residual needs only the model. Wrenches are compared in the metric |w|^2 = |f|^2 + |m|^2 / l^2,
-l the load's radius of gyration (a force and a moment that accelerate the load alike count
-alike). The optional **baseline** (time constant ``baseline_steps`` periods; off by default)
-is the slow mean of the samples that have left the window, held while a joint is isolated:
-the model's slowly varying error (on lab arms, a few N m at a joint's scale, from the link
-masses and friction), taken out of every new sample. It cannot tell that error from a fault
-that goes undetected: it learns that too, and the fault's end is then seen as a fault of the
-same size (measured on exact arms, when a bias along the command was never isolated: a 3 N m
-bias along the command for 2 s, its end detected and accommodated as a -3 N m fault). Off,
-the lab arms' model error raises the learned noise instead (fewer detections, no false alarm
-measured).
+is the disturbance averaged over the period (a momentum residual: summed over samples the
+twist's noise telescopes). Wrenches are compared in the metric |w|^2 = |f|^2 + |m|^2 / l^2, l
+the load's radius of gyration (load_weights). An optional baseline (``baseline_steps``; off by
+default) is the slow mean of the samples that have left the window, held while a joint is
+isolated: the model's slowly varying error, taken out of every new sample (it also learns an
+undetected fault, whose end it then reports as one).
 
-**The bank.** Per sample j the estimator keeps c_kj = a_k . (rho_j - baseline), g_kj = |a_k|^2
-and e_j = |rho_j - baseline|^2 (weighted), in a ring of the last W samples. For each joint k
-and each onset m = 1..W samples ago (a change-point test: the fault is constant since its
-onset),
+**The bank** (bank). Per sample the ring keeps c_kj = a_k . (rho_j - baseline), g_kj = |a_k|^2
+and e_j = |rho_j - baseline|^2 (weighted), W samples. For each joint k and onset m = 1..W
+samples ago: f^_k(m) = C_k / G_k and E_k(m) = C_k^2 / G_k (C, G the sums over the newest m
+samples; held to the readable least squares, hypothesis_fit, by a test). Over the calibration
+(learn_noise) the estimator learns s_m^2, the mean of z_k(m)^2 = C_k^2 / G_k over the joints.
+The onset is the m whose best hypothesis exceeds n_sigma^2 s_m^2 the most.
 
-    f^_k(m) = C_k / G_k,  E_k(m) = C_k^2 / G_k  (the energy hypothesis k explains),
-    C_k = sum of c_kj, G_k = sum of g_kj over the last m samples,  E_0(m) = sum of e_j.
+**The states** (Phase, TRANSITIONS; the theory page's table is generated from them). A fault
+is isolated (isolate) when the best hypothesis is loud (E_best > n_sigma^2 s_m^2), above the
+floor (|f^| > max(detect_nm, FLOOR x its effort limit)) and isolated by the margin (the second
+best leaves ``margin`` times the best's unexplained energy: a load wrench or a payload error
+is tied to no one column); as a bound at once when it is a shortfall (|tau_k + f^_k| <
+|tau_k|: a dead, saturated or braked joint, a bias against the command), as an added torque
+when it is a surplus found W periods running (surplus_confirmed). The team is struck (strike,
+struck_step) when a loud hypothesis needs more than its joint's effort limit (a force on the
+links) or a loud, moving residual over the whole window is explained by no joint (EXPLAINED,
+is_steady): nothing is tested until the residual has been free W periods. After isolation the
+estimator is a virtual torque sensor of joint k (virtual_sensor): d^_k = sum (c + g tau) /
+sum g over the samples since the onset, its threshold detect_nm + n_sigma s_m / sqrt(G_k). A
+bound turns into an added torque when its fault keeps its offset as the command moves
+(_keeps_offset) or the joint delivers the other sign, and more (_reverses); an added torque
+turns into a bound when the joint does not follow its command (_follows_command). The layer
+(capacity) releases the hypothesis when the bound is back at the limit or the added torque
+has gone.
 
-(held to the readable least squares, :func:`hypothesis_fit`, by tests/test_fault_observer.py).
-The statistic z_k(m) = C_k / sqrt(G_k) has, for white noise, the same variance for every k;
-over the calibration (the allocation's ``calibration_s``, the team healthy) the estimator
-learns s_m^2, the mean of z_k(m)^2 over the joints, for each m (the twist's differentiated
-noise weighs on short windows more). The onset is the m at which the best hypothesis exceeds
-n_sigma^2 s_m^2 the most. A joint fault is **detected** there when
-  * E_best > n_sigma^2 s_m^2 (for Gaussian noise a false alarm per test and joint has
-    probability 2 Phi(-n_sigma)),
-  * |f^_best| > max(detect_nm, FLOOR x the joint's effort limit) (a floor in N m),
-  * it is **isolated**: the second-best hypothesis leaves at least ``margin`` times the
-    unexplained energy of the best, E_0 - E_2nd >= margin (E_0 - E_best) (an external wrench or
-    a payload error is not tied to one column of A: no joint explains it much better than the
-    next; measured, this is the test that refuses them, tests/test_fault_observer.py),
-  * and it is a shortfall: the joint delivers less than it was sent, |tau_k + f^_k| <
-    |tau_k| (what a dead, saturated or braked joint does, and a bias against the command);
-    isolated at once, as a bound;
-  * or a surplus: it delivers at least what it was sent, |tau_k + f^_k| >= |tau_k| (more
-    along the command, or the other sign and more: what no dead or saturated joint does, a
-    torque added), isolated once it has been the bank's finding on the same joint W periods
-    running, and accommodated from then on (below). Measured: accommodated at once, a dead
-    shoulder's 0.09 N m rebound at its released bound (the welds' compliance, 3 periods before
-    the command jumped) was taken for a torque added, and the accommodation sent ever more
-    until the run diverged (the campaign's draw 77, fused). The campaign's biases are found so
-    with a median of 11 ms and a p90 of 19 ms, and its faults of every kind with a p90 of 25
-    ms from their effect (56 ms when a surplus was never isolated: a bias along the command
-    waited for the command to reverse, up to 2.2 s).
-
-**A force no joint can deliver.** A joint's motor is clamped at its effort limit whatever the
-fault (dead: it delivers nothing; saturated: its limit; biased: its command plus the bias,
-clamped), so when the best hypothesis, above its noise threshold, would have its joint deliver
-|d^_k| > limit_k + its threshold (d^_k as below, over the best onset's samples), the residual
-is a force on the team's links (a collision, a push) and the team is taken as **struck**: no
-joint is tested until the residual has been quiet (no hypothesis above its threshold) W
-samples running. Measured on the paper's collision (a box on arm 1's fourth link): from its
-first period (4.000 s) the wrist joint's hypothesis needed 2.4x its 20 N m limit; the team
-stays struck until 6.334 s (the contact ends at 6.08 s). Before this rule, at 4.366 s, the
-shoulder's column explained the push to 98.4 % as a shortfall within its limit and was
-isolated: a false alarm. No best hypothesis came above its joint's limit on the observed
-targets' 69 scenes of dead and saturated joints (paper, trio, quad, mixed; counted at every
-loud period). The team is struck too (until the residual has been quiet, steady, or one
-joint's to isolate, W samples running: its best full-window hypothesis explains at least the
-share 1 - 1/margin that the isolation test needs) when the best
-hypothesis, loud, with its onset at the window's start (the residual has been there W
-samples), explains less than EXPLAINED of the window's energy and the residual is not steady
-(its spread about the window's mean above 6 W n_sigma^2 s_1^2, what no noise reaches): a
-residual no one joint's fault explains, and that moves, is a push on the team within the
-joints' limits. A steady one (a constant wrench: a payload error, a steady push) strikes
-nothing, so a fault under it is still found at once (tests/test_fault_observer.py).
-Measured on the 69 fault scenes and the 28 others of the observed targets (held-out ones
-included) at every such period before the first detection: a fault's best hypothesis
-explained 0.947 to 0.992 of it; the mixed team's collision (within every limit) 0.49 to 0.59
-in contact and down to 0.07 after it; a load wrench, 0.04. Before this rule the mixed team
-was not struck, and at 6.037 s, 29 ms after the box left, the other arm's shoulder, coming off
-its 40 N m limit while the team took back an 82 mm error, explained a one-period residual of
-the welds' ringing to 99.4 % as a 0.5 N m shortfall and was isolated: a false alarm (now
-struck from 4.731 to 6.078 s). A dead joint whose command is near zero has a residual its
-column does not explain either (the campaign's draw 6, 0.02 N m: struck 4.939 to 4.955 s,
-isolated at 4.989 s, as before the rule; released only when quiet or steady, it stayed struck
-for 1.3 s). At the onset itself (one sample) a dead joint's column explains
-as little as 0.11 (the welds' compliance), which is why only a full window is judged. Once
-released, the slowly decaying residual of that recovery (3e4 times the calibration's noise,
-94 % along the UR5 shoulder's column) was a 0.03 N m shortfall of a 150 N m joint: no fault
-below FLOOR of its joint's effort limit is reported (a motor's own torque resolution and
-ripple are of that order). A push along one column within the limits stays
-indistinguishable from a bias of that joint without wrist sensors (``fused``).
-
-**After isolation** the estimator is a virtual torque sensor of joint k: the torque it
-delivered, d^_k = sum_j (c_kj + g_kj tau_kj) / sum_j g_kj over the samples since the onset
-(at most W: the residual with joint k's own command left out, projected on a_k), and its
-threshold detect_nm + n_sigma s_m / sqrt(G_k). The allocation bounds joint k by |d^_k| while
-it delivers short of what it is sent and lets the bound grow back otherwise; when the bound is
-back at the limit the hypothesis is released and the bank tests again.
-
-**A fault that adds torque** (a bias) looks like a shortfall when it opposes the command; the
-bound then moves the joint's command by the fault's size, and the fault stays (at least KEEPS
-of its size, over the samples from SETTLE periods after the isolation on, within the first W),
-where a dead or saturated joint's shrinks as its command comes down to what it delivers; or the
-bounded joint delivers the other sign than it is sent, and more (over the samples from SETTLE
-periods after the isolation on, at least FOLLOW_SAMPLES: a dead joint delivers nothing, a
-saturated one its limit of the command's sign; a torque added against the command and larger
-than it does this, and the offset test cannot see it: the bound moved the command once, at
-the isolation, and holds it there). Such a fault is
-**accommodated**: its bound is lifted and f^ (the window's mean of delivered - sent) is
-cancelled from the joint's command, within its limit. While it is accommodated, a joint whose
-delivered torque does not follow its command (a slope of delivered on sent below BOUNDED: a
-dead joint mistaken for a bias would be sent ever more) is bounded again. It is released when
-|f^| falls within the threshold.
-
-Not covered (stated): a second fault while one is isolated (the others are not tested then),
-redundant arms (A needs square J_i); wrist force/torque sensors are the ``fused`` mode's
-(coopmanip.control.allocation.capacity).
+Not covered (stated): a second fault while one is isolated; redundant arms (A needs square
+J_i); wrist force/torque sensors are the ``fused`` mode's (capacity, joint_residual).
 """
 
 from __future__ import annotations
