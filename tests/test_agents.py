@@ -382,6 +382,14 @@ def test_a_frozen_agent_is_found_silent(tmp_path):
     assert not any(_alive(int(p)) for p in log.meta["agent_pids"].values())
 
 
+def _signal_state(pid: int) -> str:
+    try:
+        lines = open(f"/proc/{pid}/status").read().splitlines()
+    except OSError as exc:
+        return str(exc)
+    return ", ".join(ln for ln in lines if ln.startswith(("SigBlk", "SigIgn", "SigCgt")))
+
+
 def _children(pid: int) -> list[int]:
     out = subprocess.run(["ps", "-o", "pid=", "--ppid", str(pid)], capture_output=True, text=True)
     return [int(x) for x in out.stdout.split()]
@@ -424,9 +432,19 @@ def test_no_orphan_when_the_parent_is_killed(tmp_path):
             p.kill()
 
 
+#: the CLI as a terminal's foreground command starts it, SIGINT at its default (a test runner
+#: started in the background by a non-interactive shell, `nohup make test &`, has SIGINT
+#: ignored, its children inherit that, and Python then raises no KeyboardInterrupt: measured,
+#: /proc's SigIgn 0x1001007, this test's failure in two CI runs launched so)
+FOREGROUND_CLI = [sys.executable, "-c", "import runpy, signal; signal.signal(signal.SIGINT, "
+                  "signal.default_int_handler); runpy.run_module('coopmanip.cli', "
+                  "run_name='__main__')"]  # fmt: skip
+
+
 def test_ctrl_c_stops_every_process(tmp_path):
     p = subprocess.Popen(
-        [*CLI, "agents", "paper", "--out", str(tmp_path), *SHORT, "--set", "duration_s=5"],
+        [*FOREGROUND_CLI, "agents", "paper", "--out", str(tmp_path), *SHORT, "--set",
+         "duration_s=5"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
     )  # fmt: skip
     try:
@@ -436,8 +454,12 @@ def test_ctrl_c_stops_every_process(tmp_path):
             time.sleep(0.2)
             kids = _children(p.pid)
         assert len(kids) == 3
+        status = _signal_state(p.pid)  # (SigBlk, SigIgn, SigCgt: what a lost SIGINT hit)
         p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=30)
+        try:
+            _, err = p.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            raise AssertionError(f"no exit 30 s after SIGINT; its signals: {status}") from None
         assert p.returncode == 4 and "interrupted" in err and "Traceback" not in err
         time.sleep(0.5)
         assert not any(_alive(k) for k in kids)
