@@ -210,10 +210,11 @@ def test_packed_constants_round_trip(paper, case):
     np.testing.assert_array_equal(parent, pv.frame_parent)
     np.testing.assert_array_equal(eq, mv_.eq_ids)
     np.testing.assert_array_equal(sites, mv_.load_sites)
-    assert fp[3] == 0.002
+    assert fp[compiled.FP_TC] == 0.002
     S, U = c.integral_size, 6 * 2 + tm.N
-    assert list(ip[:6]) == [2, tm.N, S, U, 1, case == "b"]
-    assert list(ip[6:12]) == list(mv_.index)
+    assert list(ip[: compiled.IP_MODEL_INDEX]) == [2, tm.N, S, U, 1, case == "b"]
+    i = compiled.IP_MODEL_INDEX
+    assert list(ip[i : i + 6]) == list(mv_.index)
     got = c.compiled_law().params
     np.testing.assert_array_equal(got.K_I, c.case.K_I)
     np.testing.assert_array_equal(got.K_D, c.case.K_D)

@@ -114,3 +114,12 @@ def sense_state(qpos, qvel, q0, q1, d0, d1, resolution, noise, qpos_m, qvel_m):
     q, dq = sense_joints(qpos[q0:q1], qvel[d0:d1], resolution, noise)
     qpos_m[q0:q1] = q
     qvel_m[d0:d1] = dq
+
+
+# The sensors' errors of one control period, a row of MujocoPlant.sensor_noise_table, by block.
+@njit(cache=True)
+def noise_columns(N):
+    """The first column of each block of a sensor_noise_table row for N joints: (the torque
+    sensors' additive error (N), the measured twist's noise (6), the torque sensors' gain (N),
+    the joint rates' noise (N), the wrist wrenches' noise (6n)); the row is 3N + 6 + 6n wide."""
+    return 0, N, N + 6, 2 * N + 6, 3 * N + 6

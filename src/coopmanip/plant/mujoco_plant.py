@@ -33,7 +33,13 @@ from ..errors import DivergenceError, ModelError
 from ..geometry import Array, matrix_to_quat, rotation_log
 from ..model.team import TeamModel, TeamState
 from .base import PlantInput
-from .mujoco_kernels import guard_kernel, measure_kernel, sense_joints, weld_rows_kernel
+from .mujoco_kernels import (
+    guard_kernel,
+    measure_kernel,
+    noise_columns,
+    sense_joints,
+    weld_rows_kernel,
+)
 from .realism import REALISM_FIELDS, ArmErrors, Realism, draw_model_error, resolve
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
@@ -642,16 +648,17 @@ class MujocoPlant:
         # the times measure() sees: MuJoCo's clock after k periods of nsub steps
         times = self.data.time + np.arange(steps) * (nsub * self.timestep_s)
         gain, add = self._torque_sensor_errors(times, steps)
-        out = np.zeros((steps, 3 * N + 6 + 6 * n))
-        out[:, :N] = add
+        c_add, c_twist, c_gain, c_rate, c_wrench = noise_columns(N)
+        out = np.zeros((steps, c_wrench + 6 * n))
+        out[:, c_add : c_add + N] = add
         if self._twist_scale is not None:
-            out[:, N : N + 6] = self._twist_scale * self._twist_rng.standard_normal((steps, 6))
-        out[:, N + 6 : 2 * N + 6] = gain
-        out[:, 2 * N + 6 : 3 * N + 6] = self._rate_noise(steps)
+            noise = self._twist_scale * self._twist_rng.standard_normal((steps, 6))
+            out[:, c_twist : c_twist + 6] = noise
+        out[:, c_gain : c_gain + N] = gain
+        out[:, c_rate : c_rate + N] = self._rate_noise(steps)
         if self.settings.wrist_force_torque and self._wrench_scale is not None:
-            out[:, 3 * N + 6 :] = self._wrench_scale * self._wrench_rng.standard_normal(
-                (steps, 6 * n)
-            )
+            noise = self._wrench_scale * self._wrench_rng.standard_normal((steps, 6 * n))
+            out[:, c_wrench:] = noise
         return out
 
     def delay_command(self, ctrl: Array) -> None:

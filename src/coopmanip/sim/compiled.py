@@ -81,7 +81,13 @@ from ..linalg import symmetrize_upper
 from ..model.kinematics import grasp_kinematics, load_terms
 from ..model.rigid_chain import add_internal_wrench
 from ..model.team import GRAVITY_MPS2
-from ..plant.mujoco_kernels import guard_kernel, measure_kernel, sense_state, weld_rows_kernel
+from ..plant.mujoco_kernels import (
+    guard_kernel,
+    measure_kernel,
+    noise_columns,
+    sense_state,
+    weld_rows_kernel,
+)
 from ..runlog import RunLog
 from ..torque_rules import apply_torque_rules
 from .loop import ESTIMATE_BOUND, controller_divergence, log_shapes, run_meta, substeps
@@ -192,10 +198,52 @@ def _put(row, lo, f, v):
 # round-trip test). The controller's parameters are not among them: they travel as its own
 # named record (CompiledLaw.params), the last argument of control_step, whose type selects the
 # kernel (coopmanip.control.compiled_law).
-FP_SCALARS = 12  # mass, g, loop delay [periods], T_c, bound, max joint speed, max excursion,
-#                  p0 (3), encoder resolution, joint sensors on (1) / off (0); then r_b (3n),
-#                  inertia_b (9), frame_t (3n), q_nominal (N)
-IP_SCALARS = 15  # n N S U integrates lyap_dq q0 q1 d0 d1 la_q la_v nv eq bad
+REFERENCE_COLS = 18  # the table's first columns: x_r, dx_r, ddx_r (6 each); then the sensors'
+
+
+@njit(cache=True)
+def _noise_columns(N):
+    """The table's column of each sensor block (mujoco_kernels.noise_columns, after the
+    reference's REFERENCE_COLS): (torque error, twist noise, torque gain, rate noise, wrench
+    noise)."""
+    a, b, c, d, e = noise_columns(N)
+    return (REFERENCE_COLS + a, REFERENCE_COLS + b, REFERENCE_COLS + c, REFERENCE_COLS + d,
+            REFERENCE_COLS + e)  # fmt: skip
+
+
+# fp's scalars by name (pack_parameters writes them; after them r_b (3n), inertia_b (9),
+# frame_t (3n), q_nominal (N))
+FP_MASS = 0  # the load's mass [kg]
+FP_GRAVITY = 1  # g [m/s^2]
+FP_DELAY = 2  # the loop's delay [control periods]
+FP_TC = 3  # the control period T_c [s]
+FP_BOUND = 4  # the estimates' divergence bound
+FP_MAX_SPEED = 5  # the guard's largest joint speed [rad/s]
+FP_MAX_EXCURSION = 6  # the guard's largest load excursion [m]
+FP_P0 = 7  # the load's start position (3) [m]
+FP_ENCODER = 10  # the encoders' resolution [rad]
+FP_JOINT_SENSORS = 11  # the joint sensors are not exact (1) or are (0)
+FP_SCALARS = 12
+# ip's scalars by name (after them the arm offsets (n + 1), frame parents (n), weld ids (n),
+# load sites (n))
+IP_ARMS = 0  # n
+IP_JOINTS = 1  # N
+IP_S = 2  # the controller's integral state size
+IP_U = 3  # its estimate size
+IP_INTEGRATES = 4  # it integrates the error (1) or not
+IP_LYAP_DQ = 5  # its Lyapunov function includes dq (1) or not
+IP_MODEL_INDEX = 6  # MuJoCo's q0, q1, d0, d1, la_q, la_v (6): the arms' and load's slots
+IP_NV = 12  # MuJoCo's nv
+IP_EQ_TYPE = 13  # the welds' equality type
+IP_BADQACC = 14  # MuJoCo's bad-qacc warning number
+IP_SCALARS = 15
+
+
+@njit(cache=True)
+def _model_index(ip):
+    """MuJoCo's slots of the arms' and the load's coordinates (q0, q1, d0, d1, la_q, la_v)."""
+    i = IP_MODEL_INDEX
+    return ip[i], ip[i + 1], ip[i + 2], ip[i + 3], ip[i + 4], ip[i + 5]
 
 
 @njit(cache=True)
@@ -213,39 +261,32 @@ def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float, realism
     if controller.compiled_law() is None:
         raise ValueError(f"the controller {controller.no_compiled_form()}")
     S, U = controller.integral_size, controller.estimate_size
+    head = np.zeros(FP_SCALARS)
+    head[FP_MASS], head[FP_GRAVITY], head[FP_DELAY] = (
+        tm.mass_kg,
+        GRAVITY_MPS2,
+        realism.loop_delay_periods,
+    )
+    head[FP_TC], head[FP_BOUND] = Tc, ESTIMATE_BOUND
+    head[FP_MAX_SPEED], head[FP_MAX_EXCURSION] = mv.guard[0], mv.guard[1]
+    head[FP_P0 : FP_P0 + 3] = mv.load_p0
+    head[FP_ENCODER] = realism.encoder_resolution_rad
+    head[FP_JOINT_SENSORS] = 1.0 if realism.joint_sensors else 0.0
     fp = np.concatenate(
-        [
-            [
-                tm.mass_kg,
-                GRAVITY_MPS2,
-                float(realism.loop_delay_periods),
-                Tc,
-                ESTIMATE_BOUND,
-                mv.guard[0],
-                mv.guard[1],
-            ],  # fmt: skip
-            mv.load_p0,
-            [realism.encoder_resolution_rad, 1.0 if realism.joint_sensors else 0.0],
-            tm.r_b.ravel(),
-            tm.inertia_b.ravel(),
-            pv.frame_t.ravel(),
-            tm.q_nominal,
-        ]
+        [head, tm.r_b.ravel(), tm.inertia_b.ravel(), pv.frame_t.ravel(), tm.q_nominal]
     ).astype(float)
     nf, ni = loop_sizes(n, N)
     if fp.size != nf:
         raise ValueError(f"packed floats: {fp.size} values, _unpack reads {nf}")
-    ip = np.concatenate(
-        [
-            [n, N, S, U, controller.integrates_error, controller.lyapunov_includes_dq],
-            mv.index,
-            [mv.nv, mv.eq_type, mv.badqacc],
-            tm.arm_offsets,
-            pv.frame_parent,
-            mv.eq_ids,
-            mv.load_sites,
-        ]
-    ).astype(np.int64)
+    ihead = np.zeros(IP_SCALARS, np.int64)
+    ihead[IP_ARMS], ihead[IP_JOINTS], ihead[IP_S], ihead[IP_U] = n, N, S, U
+    ihead[IP_INTEGRATES] = controller.integrates_error
+    ihead[IP_LYAP_DQ] = controller.lyapunov_includes_dq
+    ihead[IP_MODEL_INDEX : IP_MODEL_INDEX + 6] = mv.index
+    ihead[IP_NV], ihead[IP_EQ_TYPE], ihead[IP_BADQACC] = mv.nv, mv.eq_type, mv.badqacc
+    ip = np.concatenate([ihead, tm.arm_offsets, pv.frame_parent, mv.eq_ids, mv.load_sites]).astype(
+        np.int64
+    )
     if ip.size != ni:
         raise ValueError(f"packed ints: {ip.size} values, _unpack reads {ni}")
     return fp, ip
@@ -254,7 +295,7 @@ def pack_parameters(controller: Controller, mv: Any, pv: Any, Tc: float, realism
 @njit(cache=True)
 def _unpack(fp, ip):
     """Named views of the packed constants (see pack_parameters)."""
-    n = ip[0]
+    n = ip[IP_ARMS]
     o = FP_SCALARS
     r_b = fp[o : o + 3 * n].reshape((n, 3))
     o += 3 * n
@@ -262,7 +303,7 @@ def _unpack(fp, ip):
     o += 9
     frame_t = fp[o : o + 3 * n].reshape((n, 3))
     o += 3 * n
-    q_nom = fp[o : o + ip[1]]
+    q_nom = fp[o : o + ip[IP_JOINTS]]
     j = IP_SCALARS
     offs = ip[j : j + n + 1]
     frame_parent = ip[j + n + 1 : j + 2 * n + 1]
@@ -282,7 +323,7 @@ def pack_run(fp: Array, ip: Any, aconst: Array, lo: Any) -> tuple:
 @njit(cache=True)
 def _views(consts, ints):
     """(aconst, lo): views of the run's packed arrays (pack_run)."""
-    n, N = ints[0], ints[1]
+    n, N = ints[IP_ARMS], ints[IP_JOINTS]
     f0, i0 = loop_sizes(n, N)
     return consts[f0 : f0 + ACONST_HEAD + 3 * N], ints[i0 : i0 + LOG_FIELDS]
 
@@ -324,23 +365,24 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
     fp, ip = consts, ints  # (their prefixes are the loop's fp, ip)
     r_b, inertia_b, frame_t, q_nom, offs, frame_parent, _, _ = _unpack(fp, ip)
     aconst, lo = _views(consts, ints)
-    N, S, U = ip[1], ip[2], ip[3]
+    N, S, U = ip[IP_JOINTS], ip[IP_S], ip[IP_U]
     W = int(aconst[AC_WINDOW])
     state, astate, scratch = _work(work, S, U, N, W)
-    lyap_dq = ip[5] != 0
-    q0, q1, d0, d1, la_q, la_v = ip[6], ip[7], ip[8], ip[9], ip[10], ip[11]
-    mass, grav, Tc, bound = fp[0], fp[1], fp[3], fp[4]
+    lyap_dq = ip[IP_LYAP_DQ] != 0
+    q0, q1, d0, d1, la_q, la_v = _model_index(ip)
+    mass, grav, Tc, bound = fp[FP_MASS], fp[FP_GRAVITY], fp[FP_TC], fp[FP_BOUND]
     e_I = state[:S]
     u_hat = state[S:]
     q, dq, p_L, eta, v_L = measure_kernel(qpos, qvel, q0, q1, d0, d1, la_q, la_v)
-    v_L += table[k, 18 + N : 24 + N]  # the twist sensor's noise (zero without)
+    c_add, c_twist, c_gain, _, c_wrench = _noise_columns(N)
+    v_L += table[k, c_twist : c_twist + 6]  # the twist sensor's noise (zero without)
     J, dJ, p = grasp_kinematics(Jw, dJw, oMi, frame_parent, frame_t, support, dq)
     B = symmetrize_upper(Mw)  # crba fills the upper triangle
     b_R = nle
     R, T, Ti, dT, deta, G, Gp, I_w, b_L, r = load_terms(
         eta, v_L[3:].copy(), r_b, mass, inertia_b, grav
     )
-    xr, dxr, ddxr = table[k, 0:6], table[k, 6:12], table[k, 12:18]  # (read-only views)
+    xr, dxr, ddxr = table[k, 0:6], table[k, 6:12], table[k, 12:REFERENCE_COLS]  # (views)
     # the rigid-chain terms, once, when the allocation layer needs them (the law reads them too)
     A, Mt, bt = layer_terms(aconst, offs, mass, I_w, b_L, G, J, dJ, B, b_R, r, v_L, dq)
     m = ModelQuantities(offs, mass, grav, r_b, R, T, Ti, dT, deta, I_w, b_L, G, Gp, J, dJ, B,
@@ -388,14 +430,14 @@ def control_step(k, t, table, qpos, qvel, ctrl, act, Jw, dJw, Mw, nle, oMi, supp
         row[o + i] = acc
     o = lo[F_TAU_SENSED]
     for i in range(N):  # the torque sensors: gain x delivered + additive error
-        row[o + i] = table[k, 24 + N + i] * act[i] + table[k, 18 + i]
+        row[o + i] = table[k, c_gain + i] * act[i] + table[k, c_add + i]
     sensed = row[o : o + N]
     o = lo[F_FAULT_EST]
     for i in range(N):
         row[o + i] = 0.0
     h = np.zeros(J.shape[0])  # the wrist wrenches measured over the last period, with noise
     if k > 0:
-        hm, c0 = lo[F_HMEAS], 24 + 3 * N
+        hm, c0 = lo[F_HMEAS], c_wrench
         for i in range(h.shape[0]):
             h[i] = log[k - 1, hm + i] + table[k, c0 + i]
     # the allocation layer (coopmanip.control.allocation): the bounds, the accommodation
@@ -428,7 +470,8 @@ def finish_step(k, t, tau, status, slack, e_P, du, ctrl, consts, ints, rules, wo
     MujocoPlant.delay_command), the log's tau_sent, effect and allocation status, and the
     Euler update of e_I (by e_P) and u^_d (by du) (not on a least-violation step: no
     wind-up)."""
-    N, S, U, integrates = ints[1], ints[2], ints[3], ints[4] != 0
+    N, S, U = ints[IP_JOINTS], ints[IP_S], ints[IP_U]
+    integrates = ints[IP_INTEGRATES] != 0
     Tc = consts[3]
     aconst, lo = _views(consts, ints)
     W = int(aconst[AC_WINDOW])
@@ -466,7 +509,7 @@ def allocation_problem(work, consts, ints, H, upper, lower):
     (tau_c, D): the cost H (allocation_hessian: 6(n-1) internal wrenches, then null-space
     torques) and the bounds on D z, upper = cap - tau_c, lower = -cap - tau_c, written in
     place; the same problem as solve_allocation's."""
-    n, N, S, U = ints[0], ints[1], ints[2], ints[3]
+    n, N, S, U = ints[IP_ARMS], ints[IP_JOINTS], ints[IP_S], ints[IP_U]
     aconst = _views(consts, ints)[0]
     _, astate, scratch = _work(work, S, U, N, int(aconst[AC_WINDOW]))
     m = H.shape[0]
@@ -483,7 +526,7 @@ def finish_allocation(k, t, z, status, slack, ctrl, consts, ints, rules, work, r
     """The rest of a NEEDS_QP step once the QP gave z: tau = tau_c + D z, the internal
     wrench N_G z added to the log's h_int_cmd, then finish_step (status, slack as
     coopmanip.control.allocation.AllocationResult)."""
-    n, N, S, U = ints[0], ints[1], ints[2], ints[3]
+    n, N, S, U = ints[IP_ARMS], ints[IP_JOINTS], ints[IP_S], ints[IP_U]
     aconst, lo = _views(consts, ints)
     _, _, scratch = _work(work, S, U, N, int(aconst[AC_WINDOW]))
     m = z.shape[0]
@@ -510,16 +553,19 @@ def after_step(k, qpos, qvel, actuator_force, warning_number, efc_J, efc_force, 
     fp, ip = consts, ints  # (their prefixes are the loop's fp, ip)
     _, _, _, _, _, _, eq_ids, load_sites = _unpack(fp, ip)
     lo = _views(consts, ints)[1]
-    N = ip[1]
-    d0, d1, la_q, la_v, nv, eq_type, badqacc = ip[8], ip[9], ip[10], ip[11], ip[12], ip[13], ip[14]
+    N = ip[IP_JOINTS]
+    q0, q1, d0, d1, la_q, la_v = _model_index(ip)
+    nv, eq_type, badqacc = ip[IP_NV], ip[IP_EQ_TYPE], ip[IP_BADQACC]
     if warning_number[badqacc] > 0:
         return 4, 0.0, -1, True
-    code, value, j = guard_kernel(qvel, qpos, d0, d1, la_q, fp[7:10], fp[5], fp[6])
+    p0 = fp[FP_P0 : FP_P0 + 3]
+    code, value, j = guard_kernel(qvel, qpos, d0, d1, la_q, p0, fp[FP_MAX_SPEED],
+                                  fp[FP_MAX_EXCURSION])  # fmt: skip
     if code != 0:
         return code, value, j, True
-    if fp[11] > 0 and k + 1 < table.shape[0]:
-        q0, q1 = ip[6], ip[7]
-        sense_state(qpos, qvel, q0, q1, d0, d1, fp[10], table[k + 1, 24 + 2 * N : 24 + 3 * N],
+    if fp[FP_JOINT_SENSORS] > 0 and k + 1 < table.shape[0]:
+        c_rate = _noise_columns(N)[3]
+        sense_state(qpos, qvel, q0, q1, d0, d1, fp[FP_ENCODER], table[k + 1, c_rate : c_rate + N],
                     qpos_m, qvel_m)  # fmt: skip
     row = log[k]
     _put(row, lo, F_TAU_APP, actuator_force[:N])
@@ -615,7 +661,8 @@ class CompiledLoop:
             (mv.qpos.copy(), mv.qvel.copy()) if self.sensed else (mv.qpos, mv.qvel)
         )
         self.sense_args = (q0, q1, d0, d1, realism.encoder_resolution_rad)
-        self.rate_cols = slice(24 + 2 * N, 24 + 3 * N)
+        c_rate = _noise_columns(N)[3]
+        self.rate_cols = slice(c_rate, c_rate + N)
         self.qv, self.dqv = self.qpos_m[q0:q1], self.qvel_m[d0:d1]
         # the commands on their way (the loop's delay, finish_step)
         self.ring = np.zeros((realism.loop_delay_periods + 1, N))
