@@ -227,7 +227,7 @@
   kind: dropped term
   why: the compiled loop's torque sensors ignore their scale error (the Python loop's do not)
   edits:
-    - {file: sim/compiled.py, old: "row[o + i] = table[k, 24 + N + i] * act[i] + table[k, 18 + i]", new: "row[o + i] = act[i] + table[k, 18 + i]"}
+    - {file: sim/compiled.py, old: "row[o + i] = table[k, c_gain + i] * act[i] + table[k, c_add + i]", new: "row[o + i] = act[i] + table[k, c_add + i]"}
   tests: ["tests/test_realism.py::test_both_loops_take_the_same_draws_on_lab_arms"]
 - id: friction-compensation-sign
   kind: flipped sign

@@ -166,8 +166,8 @@ def observer_views(obs, N, W):
     """(head (HEAD,), A (6, N), M_t (6, 6), b_t (6,), v_L (6,) of the previous step, the
     baseline (6,), the statistic's noise sums (W,: per onset m, the sum over the calibration's
     samples of the joints' mean z_k(m)^2), ring (W, 3N + 7) of [c (N), g (N), sent (N), e, the
-    weighted residual (6)] per sample): views of the state. The head's scalars are named
-    above (SEEN ... SURPLUS_RUN): read and written only through those names."""
+    weighted residual (6)] per sample, ring_blocks): views of the state. The head's scalars
+    are named above (SEEN ... SURPLUS_RUN): read and written only through those names."""
     o = HEAD
     A = obs[o : o + 6 * N].reshape((6, N))
     o += 6 * N
@@ -183,6 +183,14 @@ def observer_views(obs, N, W):
     o += W
     ring = obs[o : o + W * (3 * N + 7)].reshape((W, 3 * N + 7))
     return obs[:HEAD], A, Mt, bt, v, base, zs, ring
+
+
+@njit(cache=True)
+def ring_blocks(ring, N):
+    """The ring's blocks as views, each sample a row (observer_views): c (W, N), g (W, N), the
+    torque sent (W, N) [N m], e (W,) and the weighted residual (W, 6)."""
+    return (ring[:, :N], ring[:, N : 2 * N], ring[:, 2 * N : 3 * N], ring[:, 3 * N],
+            ring[:, 3 * N + 1 :])  # fmt: skip
 
 
 @njit(cache=True)
@@ -215,18 +223,19 @@ def load_weights(M):
 @njit(cache=True)
 def _window_sums(ring, head, N, W, m):
     """C (N), G (N), E_0 and D (N: sum of c + g tau) over the newest m samples of the ring."""
+    ring_c, ring_g, ring_sent, ring_e, _ = ring_blocks(ring, N)
     C = np.zeros(N)
     G = np.zeros(N)
     D = np.zeros(N)
     E0 = 0.0
     slot = int(head[NEXT])
     for i in range(m):
-        row = ring[(slot - 1 - i) % W]
+        j = (slot - 1 - i) % W
         for k in range(N):
-            C[k] += row[k]
-            G[k] += row[N + k]
-            D[k] += row[k] + row[N + k] * row[2 * N + k]
-        E0 += row[3 * N]
+            C[k] += ring_c[j, k]
+            G[k] += ring_g[j, k]
+            D[k] += ring_c[j, k] + ring_g[j, k] * ring_sent[j, k]
+        E0 += ring_e[j]
     return C, G, E0, D
 
 
@@ -303,6 +312,7 @@ def record_residual(obs, N, W, A, Mt, bt, v_L, sent_prev, weights, Tc, baseline_
     (N), sent (N), e, the weighted rho (6)], the baseline's update; then this step's terms
     A, M_t, b_t, v_L stored for the next. The first step stores only."""
     head, Ap, Mp, bp, vp, base, _, ring = observer_views(obs, N, W)
+    ring_c, ring_g, ring_sent, ring_e, ring_rho = ring_blocks(ring, N)
     if head[SEEN] > 0.0:
         dv = np.empty(6)
         for e in range(6):
@@ -315,15 +325,15 @@ def record_residual(obs, N, W, A, Mt, bt, v_L, sent_prev, weights, Tc, baseline_
             for k in range(N):
                 acc -= Ap[a, k] * sent_prev[k]
             rho[a] = weights[a] * acc
-        row = ring[int(head[NEXT])]
+        j = int(head[NEXT])
         if baseline_steps > 0 and head[FILLED] >= W and head[ISOLATED] == 0.0:
             # the sample leaving the window joins the baseline (the model's slowly varying
             # error); while a joint is isolated the baseline holds
             beta = 1.0 / baseline_steps
             for a in range(6):
-                base[a] += beta * (row[3 * N + 1 + a] - base[a])
+                base[a] += beta * (ring_rho[j, a] - base[a])
         for a in range(6):
-            row[3 * N + 1 + a] = rho[a]
+            ring_rho[j, a] = rho[a]
             rho[a] -= base[a]
         ee = 0.0
         for a in range(6):
@@ -334,8 +344,8 @@ def record_residual(obs, N, W, A, Mt, bt, v_L, sent_prev, weights, Tc, baseline_
                 ak = weights[a] * Ap[a, k]
                 c += ak * rho[a]
                 g += ak * ak
-            row[k], row[N + k], row[2 * N + k] = c, g, sent_prev[k]
-        row[3 * N] = ee
+            ring_c[j, k], ring_g[j, k], ring_sent[j, k] = c, g, sent_prev[k]
+        ring_e[j] = ee
         head[NEXT] = (head[NEXT] + 1.0) % W
         head[FILLED] = min(head[FILLED] + 1.0, float(W))
         if head[ISOLATED] > 0.0:
@@ -351,14 +361,15 @@ def record_residual(obs, N, W, A, Mt, bt, v_L, sent_prev, weights, Tc, baseline_
 def learn_noise(head, zs, ring, N, W):
     """One calibration sample of the statistic's noise: per onset m = i + 1 of a full ring,
     the mean over the joints of z_k(m)^2 = C_k(m)^2 / G_k(m) added to zs[i]."""
+    ring_c, ring_g, _, _, _ = ring_blocks(ring, N)
     C, G = np.zeros(N), np.zeros(N)
     slot = int(head[NEXT])
     for i in range(W):
-        row = ring[(slot - 1 - i) % W]
+        j = (slot - 1 - i) % W
         acc = 0.0
         for k in range(N):
-            C[k] += row[k]
-            G[k] += row[N + k]
+            C[k] += ring_c[j, k]
+            G[k] += ring_g[j, k]
             acc += C[k] * C[k] / max(G[k], 1e-300)
         zs[i] += acc / N
     head[NOISE_SAMPLES] += 1.0
@@ -405,22 +416,23 @@ def bank(head, zs, ring, N, W, count, seen, n_sigma, margin):
     share 1 - 1/margin of the window's energy) and the residual's spread about the window's
     mean (stored samples, before the baseline: a shift does not change it). Returns (best_x,
     best_m, best_k, isolable, spread)."""
+    ring_c, ring_g, _, ring_e, ring_rho = ring_blocks(ring, N)
     best_x, best_m, best_k = -math.inf, 1, 0
     C, G = np.zeros(N), np.zeros(N)
     slot = int(head[NEXT])
     e0_all = 0.0
     rs, spread = np.zeros(6), 0.0  # the weighted residual's sum and sum of squares
     for i in range(count):  # the sums over the newest m = i + 1 samples, grown one at a time
-        row = ring[(slot - 1 - i) % W]
+        j = (slot - 1 - i) % W
         bar = n_sigma * n_sigma * zs[i] / seen
-        e0_all += row[3 * N]
+        e0_all += ring_e[j]
         for a in range(6):
-            r = row[3 * N + 1 + a]
+            r = ring_rho[j, a]
             rs[a] += r
             spread += r * r
         for k in range(N):
-            C[k] += row[k]
-            G[k] += row[N + k]
+            C[k] += ring_c[j, k]
+            G[k] += ring_g[j, k]
             x = C[k] * C[k] / max(G[k], 1e-300) - bar
             if x > best_x:
                 best_x, best_m, best_k = x, i + 1, k
@@ -503,6 +515,7 @@ def _keeps_offset(ring, head, N, W, post, k, f0):
     command comes down to what it delivers (and on MuJoCo's soft welds, the residual of a
     dead joint decays with the grasp's stored torque, with the bound following it: a slope of
     delivered on sent cannot tell the two apart, the offset can)."""
+    ring_c, ring_g, ring_sent, _, _ = ring_blocks(ring, N)
     slot = int(head[NEXT])
     m = min(post - SETTLE, int(head[FILLED]))
     if m < FOLLOW_SAMPLES or f0 == 0.0:
@@ -510,12 +523,12 @@ def _keeps_offset(ring, head, N, W, post, k, f0):
     c_sum, g_sum = 0.0, 0.0
     lo, hi = math.inf, -math.inf
     for i in range(min(post, int(head[FILLED]))):
-        row = ring[(slot - 1 - i) % W]
-        sent = row[2 * N + k]
+        j = (slot - 1 - i) % W
+        sent = ring_sent[j, k]
         lo, hi = min(lo, sent), max(hi, sent)
         if i < m:
-            c_sum += row[k]
-            g_sum += row[N + k]
+            c_sum += ring_c[j, k]
+            g_sum += ring_g[j, k]
     if g_sum <= 0.0 or hi - lo < MOVED * abs(f0):
         return False
     f = c_sum / g_sum
@@ -526,15 +539,16 @@ def _keeps_offset(ring, head, N, W, post, k, f0):
 def _sent_and_delivered(ring, head, N, W, m, k):
     """Over the newest m samples of the ring, joint k's sums (sum g, sum g sent, sum g
     delivered) and the smallest and largest torque sent (g = |a_k|^2, the sample's weight)."""
+    ring_c, ring_g, ring_sent, _, _ = ring_blocks(ring, N)
     slot = int(head[NEXT])
     sw, ss, sd = 0.0, 0.0, 0.0
     lo, hi = math.inf, -math.inf
     for i in range(m):
-        row = ring[(slot - 1 - i) % W]
-        g, sent = row[N + k], row[2 * N + k]
+        j = (slot - 1 - i) % W
+        g, sent = ring_g[j, k], ring_sent[j, k]
         sw += g
         ss += g * sent
-        sd += row[k] + g * sent  # g x delivered
+        sd += ring_c[j, k] + g * sent  # g x delivered
         lo, hi = min(lo, sent), max(hi, sent)
     return sw, ss, sd, lo, hi
 
@@ -581,6 +595,7 @@ def _follows_command(ring, head, N, W, post, k, spread):
     them (the grasp's compliance: after the accommodation's jump of the command the residual
     takes longer to show the torque the joint delivers), at most the ring's; at least
     FOLLOW_SAMPLES."""
+    ring_c, ring_g, ring_sent, _, _ = ring_blocks(ring, N)
     slot = int(head[NEXT])
     m = min(post - ACCOMMODATION_SETTLE, int(head[FILLED]))
     if m < FOLLOW_SAMPLES:
@@ -591,9 +606,9 @@ def _follows_command(ring, head, N, W, post, k, spread):
     s_bar, d_bar = ss / sw, sd / sw
     sxx, sxy = 0.0, 0.0
     for i in range(m):
-        row = ring[(slot - 1 - i) % W]
-        g, sent = row[N + k], row[2 * N + k]
-        delivered = (row[k] + g * sent) / max(g, 1e-300)
+        j = (slot - 1 - i) % W
+        g, sent = ring_g[j, k], ring_sent[j, k]
+        delivered = (ring_c[j, k] + g * sent) / max(g, 1e-300)
         sxx += g * (sent - s_bar) ** 2
         sxy += g * (sent - s_bar) * (delivered - d_bar)
     if sxx <= 0.0:
