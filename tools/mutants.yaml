@@ -630,3 +630,9 @@
   edits:
     - {file: control/allocation/fault_observer.py, old: "            _keeps_offset(ring, head, N, W, post, k, head[F_AT_ISOLATION])\n", new: "            False\n"}
   tests: ["tests/test_fault_observer.py::test_every_transition_of_the_estimator_is_in_its_table_and_each_is_taken"]
+- id: fused-residual-settle-tenfold
+  kind: changed threshold
+  why: the fused residual's findings count only after 50 time constants 1/K, not 5 (an added torque it should cancel is left)
+  edits:
+    - {file: control/allocation/capacity.py, old: "RESIDUAL_SETTLE = 5.0  #", new: "RESIDUAL_SETTLE = 50.0  #"}
+  tests: ["tests/test_joint_residual.py::test_the_residual_alone_finds_a_bias_along_the_command"]

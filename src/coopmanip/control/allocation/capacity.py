@@ -275,6 +275,8 @@ def struck_arms(struck, dev, thr, margin, busy):
                 struck[j] = 0.0
 
 
+RESIDUAL_SETTLE = 5.0  # fused mode: time constants 1/K of the residual's low-pass after which it
+#                        is within 1 % (e^-5) of a step: its findings count from then on
 CONFIRM = 3  # fused mode: periods a joint's residual must show a shortfall (the estimator not
 #             isolating it) before its bound is used (the estimator's own, on the load's motion,
 #             comes first: measured, a bound from the residual one period after the onset moves
@@ -372,7 +374,7 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
                            sens, calib_steps, n_sigma, RESIDUAL_TRACK_S, allow)  # fmt: skip
     off, sig, count, _, pred, _, _ = _sensor_views(sens, N)
     calibrated = count[0] >= calib_steps
-    settled = 5.0 / (gain * dt)  # periods for the residual's filter to settle within 1 %
+    settled = RESIDUAL_SETTLE / (gain * dt)  # periods for the residual's filter to settle
     dev = delivered - off - pred[best]  # each joint's deviation from what it was expected to
     band = detect + n_sigma * sig + allow  # and the test's threshold
     if calibrated:
