@@ -437,9 +437,9 @@ def feasibility_summary(docs: Path, names: str, link: str = "docs/") -> str:
     return "\n".join(lines)
 
 
-def scenario_reference(docs: Path) -> str:
-    """Every field of a scenario, section by section (coopmanip.scenario.fields.reference):
-    generated from the schema, so the manual's page is never behind it."""
+def scenario_reference() -> str:
+    """Every field of a scenario, section by section: the schema's own reference
+    (coopmanip.scenario.fields.reference), so the manual's page is never behind it."""
     from ..scenario.fields import reference
 
     return reference()
@@ -458,7 +458,7 @@ def fault_states() -> str:
 
 
 RENDERERS: dict[str, Callable[[Path, str, str], str]] = {
-    "schema": lambda docs, _, __: scenario_reference(docs),
+    "schema": lambda docs, _, __: scenario_reference(),
     "fault-states": lambda docs, _, __: fault_states(),
     "feasibility": feasibility_summary,
     "mutants": lambda docs, _, __: mutant_count(docs),

@@ -249,8 +249,6 @@ class AllocationSettings:
                 raise ConfigError(
                     f"controller.{name}", list(vals), f"one value or one per joint ({N})"
                 )
-            a = np.full(N, vals[0]) if len(vals) == 1 else np.asarray(vals, float)
-            if not np.all(np.isfinite(a)):
-                raise ConfigError(f"controller.{name}", list(vals), "finite values")
-            out.append(a)
+            # (finite and >= 0: WithAllocation's validator, which every instance comes through)
+            out.append(np.full(N, vals[0]) if len(vals) == 1 else np.asarray(vals, float))
         return out[0], out[1]
