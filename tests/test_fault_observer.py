@@ -10,11 +10,20 @@ import pytest
 
 from coopmanip.control.allocation.capacity import observe_capacity
 from coopmanip.control.allocation.fault_observer import (
+    F_AT_ISOLATION,
+    FILLED,
+    ISOLATED,
+    NEXT,
+    SETTLE,
+    _reverses,
     _window_sums,
     hypothesis_fit,
+    isolated_by_margin,
     observe_faults,
     observer_state_size,
     observer_views,
+    ring_blocks,
+    summed_fit,
 )
 from coopmanip.experiments.job import run_scenario
 from coopmanip.model.rigid_chain import rigid_chain, rigid_chain_terms
@@ -67,6 +76,88 @@ def test_the_bank_equals_the_readable_least_squares():
         np.testing.assert_allclose(C / G, f_ref, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(C * C / G, E_ref, rtol=1e-10, atol=1e-12)
         assert abs(E0 - float(np.sum((R[-m:] * w) ** 2))) <= 1e-10 * E0
+
+
+def test_the_summed_fit_equals_the_readable_least_squares():
+    """summed_fit's energies are np.linalg.lstsq's fits of the window's summed residual by each
+    joint's summed column (weighted; A random at every step), for every m, to 1e-10;
+    isolated_by_margin is its margin rule, checked on both sides of the margin."""
+    rng = np.random.default_rng(144)
+    N, W = 12, 7
+    w = np.array([1.0, 1.0, 1.0, 8.0, 8.0, 8.0])
+    obs = np.zeros(observer_state_size(N, W))
+    rhos, As = [], []
+    for _ in range(W + 4):  # the ring wraps
+        A = rng.normal(size=(6, N))
+        rho = rng.normal(size=6)
+        observe_faults(obs, W, A, np.eye(6), rho, np.zeros(6), np.zeros(N), np.full(N, 1e9), w,
+                       1e-3, 10**9, 0, 6.0, 0.0, 3.0, 0)  # fmt: skip
+        rhos.append(rho)
+        As.append(A)
+    for m in range(1, W + 1):  # samples 0..len-2 entered the ring, each with its own A
+        R = np.sum(np.array(rhos[-1 - m : -1]) * w, axis=0)
+        S = np.sum(np.array(As[-1 - m : -1]), axis=0) * w[:, None]
+        total, E = summed_fit(obs, N, W, m)
+        assert abs(total - R @ R) <= 1e-10 * (R @ R)
+        for col in range(N):
+            x, *_ = np.linalg.lstsq(S[:, col : col + 1], R, rcond=None)
+            left = float(np.sum((R - S[:, col] * x[0]) ** 2))
+            assert abs((total - E[col]) - left) <= 1e-10 * total
+        k = int(np.argmax(E))
+        ratio = (total - np.max(np.delete(E, k))) / (total - E[k])
+        assert isolated_by_margin(obs, N, W, m, k, 0.99 * ratio)
+        assert not isolated_by_margin(obs, N, W, m, k, 1.01 * ratio)
+
+
+def test_a_fault_under_a_loud_twist_noise_is_isolated_to_its_joint():
+    """The margin is judged on the window's summed residual: under a differentiated twist
+    noise whose per-sample energy is 25 times the fault's (the load's twist measured with a
+    noise of 2e-3, M_t = I, T_c = 1 ms), a 1 N m shortfall of joint 3 is isolated to joint 3
+    within a window of its onset, and no joint is isolated before it. Judged on the samples'
+    energies (the noise leaves every hypothesis the same unexplained part) it never is."""
+    rng = np.random.default_rng(145)
+    N, W, calib, K, onset = 6, 10, 300, 420, 350
+    obs = np.zeros(observer_state_size(N, W))
+    A = rng.normal(size=(6, N))
+    sent = np.full(N, -2.0)
+    found = []
+    for k in range(K):
+        f = np.zeros(N)
+        if k + 1 > onset:
+            f[3] = 1.0
+        v = rng.normal(size=6) * 2e-3
+        j, *_ = observe_faults(obs, W, A, np.eye(6), A @ (sent + f), v, sent, np.full(N, 20.0),
+                               np.ones(6), 1e-3, calib, 60, 6.0, 0.02, 3.0, 0)  # fmt: skip
+        if j >= 0:
+            found.append((k, j))
+    assert found, "the fault was never isolated"
+    assert found[0][1] == 3 and onset <= found[0][0] <= onset + W, found[:3]
+
+
+def test_a_reversal_shorter_than_a_window_does_not_turn_a_bound_into_an_added_torque():
+    """_reverses needs a full window of samples (after SETTLE) that deliver the other sign: a
+    dead joint whose residual shows the other sign for 5 samples after its isolation (the
+    grasp's and the loop's transient after the bound's jump: measured 5-8 N m against a 0.2
+    N m command on lab arms, 1 ms loop delay) is not taken for a torque added; one that lasts
+    the window is."""
+    N, W = 3, 10
+    for lasting, want in ((5, False), (W, True)):
+        obs = np.zeros(observer_state_size(N, W))
+        head, _, _, _, _, _, zs, ring = observer_views(obs, N, W)
+        head[FILLED], head[NEXT], head[ISOLATED], head[F_AT_ISOLATION] = W, 0, 1.0, 4.0
+        zs[:] = 1e-6  # a quiet residual: the noise threshold is thr alone
+        seen = 1.0
+        c, g, sent, _, _ = ring_blocks(ring, N)
+        verdicts = []
+        for post in range(1, SETTLE + lasting + W):
+            slot = int(head[NEXT])
+            rebound = SETTLE <= post < SETTLE + lasting
+            delivered = 2.0 if rebound else 0.0  # the other sign than the -0.2 sent
+            g[slot, 0], sent[slot, 0] = 1.0, -0.2
+            c[slot, 0] = delivered - sent[slot, 0]
+            head[NEXT] = (slot + 1) % W
+            verdicts.append(_reverses(ring, head, N, W, post, 0, 0.5, zs, seen, 6.0))
+        assert any(verdicts) is want, (lasting, verdicts)
 
 
 def _columns_and_commands(rng, N, K):
@@ -146,15 +237,17 @@ def test_a_force_no_joint_can_deliver_strikes_the_team():
     assert first[5.0][1] == 5 and 500 <= first[5.0][0] < 505, first
 
 
-def _first_isolation(seed, wrench, f, limit=20.0, K=560):
+def _first_isolation(seed, wrench, f, limit=20.0, K=560, moving=1.0):
     """observe_faults on synthetic residuals (M_t = I, random columns, noise 0.05, constant
     commands of 1-3 N m, effort limits ``limit``): wrench(k, rng) the load-space wrench of
-    period k, f (K + 1, N) the joints' faults. Returns the first (step, joint) isolated, or
-    None."""
+    period k, f (K + 1, N) the joints' faults. ``moving``: the share of each period's columns
+    drawn anew (1: a random A every period; below 1, A moves about a fixed one, as a plant's
+    does with its configuration). Returns the first (step, joint) isolated, or None."""
     rng = np.random.default_rng(seed)
     N, W, calib = 12, 10, 300
     obs = np.zeros(observer_state_size(N, W))
     A, sent = _columns_and_commands(rng, N, K)
+    A = A[0] + moving * (A - A[0])
     faults = f(sent)
     for k in range(K):
         bt = A[k] @ sent[k + 1] + A[k] @ faults[k + 1] + wrench(k + 1, rng)
@@ -211,14 +304,16 @@ def test_a_moving_residual_no_joint_explains_strikes_the_team():
 def test_a_steady_wrench_does_not_hide_a_joint_fault():
     """A constant wrench on the load from period 350 on (size 1, 20x the noise: a payload error
     or a steady push; no joint explains it) strikes nothing: a shortfall of joint 5 at period
-    450 is still isolated at once, as without the wrench."""
+    450 is still isolated at once, as without the wrench. The columns move by 5 % a period
+    about fixed ones, as a plant's do (drawn anew every period, the window's summed columns
+    are random sums, one of which explains a constant wrench by chance)."""
     for size in (0.0, 1.0):
 
         def wrench(k, rng, size=size):
             p = np.array([0.6, -0.3, 0.5, 0.2, -0.4, 0.3])
             return size * p / np.linalg.norm(p) if k >= 350 else np.zeros(6)
 
-        found = _first_isolation(146, wrench, _shortfalls((450, 601)), K=600)
+        found = _first_isolation(146, wrench, _shortfalls((450, 601)), K=600, moving=0.05)
         assert found is not None and found[1] == 5 and 450 <= found[0] < 453, (size, found)
 
 
@@ -373,9 +468,11 @@ def test_a_bias_against_the_command_larger_than_it_is_cancelled_not_held():
     N m command: the joint delivers -3.9 N m where it is sent +8.1, a shortfall at once, which
     the bound (|d^| = 3.9) then holds at +3.9 while the joint delivers -8.1: the other sign, no
     dead or saturated joint's behaviour. Detected 1 ms after the onset on that joint only, then
-    accommodated once SETTLE + FOLLOW_SAMPLES periods show the reversal: from 8 periods on the
-    torque sent is the command plus 12 N m (within 2 %), the bound at the limit; the load's
-    RMS error over [0.3, 0.4) s <= 0.6 mm (0.36 measured; held at the bound instead: 3.2)."""
+    accommodated once SETTLE + W periods show the reversal (a full window: a shorter reversal
+    is the grasp's and the loop's transient after the bound's jump, measured on lab arms):
+    from SETTLE + W + 1 periods on the torque sent is the command plus 12 N m (within 2 %), the
+    bound at the limit; the load's RMS error over [0.3, 0.4) s <= 0.8 mm (0.36 measured
+    with 4 periods' evidence, 0.62 with a window's; held at the bound instead: 3.2)."""
     log, m = _run(
         "paper",
         [
@@ -393,13 +490,13 @@ def test_a_bias_against_the_command_larger_than_it_is_cancelled_not_held():
     det = m["fault_detections"]
     assert [d["joint"] for d in det] == [2] and det[0]["t_s"] <= 0.3 + 0.0011
     k = int(np.searchsorted(t, det[0]["t_s"] - 1e-9))
-    late = slice(k + 8, len(t))
+    late = slice(k + SETTLE + 10 + 1, len(t))  # W = 10 periods (allocation_window_s 0.01)
     cancel = log["tau_sent"][late, 2] - log["tau_cmd"][late, 2]
     assert np.abs(cancel - 12.0).max() <= 0.02 * 12.0
     limit = float(log.meta["torque_limits"][2])
     assert np.abs(log["tau_hi"][late, 2] - limit).max() == 0.0
     e = np.linalg.norm(log["x_L"][k0:, :3] - log["x_r"][k0:, :3], axis=1)
-    assert float(np.sqrt(np.mean(e**2))) <= 0.6e-3
+    assert float(np.sqrt(np.mean(e**2))) <= 0.8e-3
 
 
 def test_the_diagnosis_scores_detections_against_the_fault():

@@ -416,15 +416,18 @@ def test_the_fused_mode_needs_the_wrist_sensors():
         load_scenario("paper", [FUSED])
 
 
-def test_the_residual_overrules_an_isolation_on_the_wrong_joint_of_an_arm():
+def test_two_alike_columns_of_an_arm_give_one_detection_on_the_right_joint():
     """MuJoCo, fused, the trio (a held-out scene of ``targets fused-heldout``): arm 3's shoulder
     dead from 4 s, with a command of 0.1 N m. Its column of A and the fourth joint's are within
-    1.4 % there, and the load-space estimator's first isolation (4.001 s, one sample) was the
-    fourth joint's; the unfiltered residual says that one delivers what it is expected to and
-    the shoulder does not, so the isolation is dropped the same step (capacity.contradicts) and
-    the residual's own test finds the shoulder at 4.004 s: one detection, the right joint."""
+    1.4 % there. One detection, the shoulder, within 6 ms: the estimator's margin, judged on
+    the window's summed residual, isolates the shoulder itself (4.005 s; judged on the
+    samples' energies its first isolation was the fourth joint's, which the unfiltered
+    residual then overruled, capacity.contradicts), and the residual's own test does not
+    confirm the fourth joint in the transient of the shoulder's bound (it did, 2 periods after
+    it, before that rule)."""
     log, m = _fault_on("trio", "{kind: joint_failure, mode: free, arm: 2, joint: 0}", 4.0, 4.1)
-    assert [(d["joint"], round(d["t_s"], 3)) for d in m["fault_detections"]] == [(12, 4.004)]
+    found = [(d["joint"], d["t_s"]) for d in m["fault_detections"]]
+    assert len(found) == 1 and found[0][0] == 12 and found[0][1] <= 4.006 + 1e-9, found
 
 
 def _fault_on(scenario, fault, t0, t1):

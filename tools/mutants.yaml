@@ -245,8 +245,20 @@
   kind: dropped term
   why: the bank isolates whichever joint explains most, however close the next one comes
   edits:
-    - {file: control/allocation/fault_observer.py, old: "and E0 - second >= margin * (E0 - best_E)", new: "and True"}
+    - {file: control/allocation/fault_observer.py, old: "    return total - second >= margin * (total - E[k])\n", new: "    return True\n"}
   tests: ["tests/test_fault_observer.py::test_a_load_wrench_or_a_payload_error_is_not_a_joint_fault"]
+- id: observer-margin-on-newest-column
+  kind: wrong operand
+  why: the margin fits the window's summed residual by the newest sample's columns alone, not by the columns summed over the same samples
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "                S[a, k] += cols[j, a * N + k]\n", new: "                S[a, k] = cols[(slot - 1) % W, a * N + k]\n"}
+  tests: ["tests/test_fault_observer.py::test_the_summed_fit_equals_the_readable_least_squares"]
+- id: observer-reversal-short
+  kind: off-by-one window
+  why: a bound becomes an added torque on FOLLOW_SAMPLES of reversal, not a full window (a lab arm's transient after the bound's jump is taken for a bias)
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "    if m < W:  # a full window", new: "    if m < FOLLOW_SAMPLES:  # a full window"}
+  tests: ["tests/test_fault_observer.py::test_a_reversal_shorter_than_a_window_does_not_turn_a_bound_into_an_added_torque"]
 - id: observer-surplus-as-bound
   kind: dropped rule
   why: a joint that delivers more than it is sent (a torque added) is taken as a shortfall to bound, never accommodated
@@ -269,7 +281,7 @@
   kind: dropped term
   why: a bounded joint that delivers the other sign than it is sent (a bias against the command larger than it) is held at its bound, never accommodated
   edits:
-    - {file: control/allocation/fault_observer.py, old: "            or _reverses(ring, head, N, W, post, k, thr)\n", new: "            or False\n"}
+    - {file: control/allocation/fault_observer.py, old: "and _reverses(ring, head, N, W, post, k, thr, zs, seen, n_sigma)\n", new: "and False\n"}
   tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_larger_than_it_is_cancelled_not_held"]
 - id: observer-struck-ignored
   kind: dropped term
@@ -362,18 +374,18 @@
   edits:
     - {file: control/allocation/capacity.py, old: "            capacity[j] = min(cap_o[j], cap_s[j])\n            fault[j] = r_j", new: "            capacity[j] = cap_o[j]\n            fault[j] = r_j"}
   tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_dead_joint_is_found_by_the_residual"]
-- id: fused-no-veto
+- id: fused-confirmed-in-the-transient
   kind: dropped rule
-  why: the fused mode keeps the estimator's isolation of a joint that the unfiltered residual says delivers what it is expected to, while another joint of its arm is short (the trio's arm 3, joints 1 and 4 alike in A)
+  why: the fused residual's test confirms another joint of the isolated joint's arm in the transient of its bound (the trio's arm 3 fourth joint, 2 periods after the shoulder's bound)
   edits:
-    - {file: control/allocation/capacity.py, old: "            and contradicts(k, sent_prev, raw, off, pred[best], band))\n", new: "            and False)\n"}
-  tests: ["tests/test_joint_residual.py::test_the_residual_overrules_an_isolation_on_the_wrong_joint_of_an_arm"]
+    - {file: control/allocation/capacity.py, old: "                and not (k >= 0 and k // 6 == j // 6\n", new: "                and not (False and k // 6 == j // 6\n"}
+  tests: ["tests/test_joint_residual.py::test_two_alike_columns_of_an_arm_give_one_detection_on_the_right_joint"]
 - id: fused-veto-inverted
   kind: wrong test
   why: the contradiction looks at the isolated joint's own sign of shortfall the wrong way (a joint short of what it is expected to taken as delivering it)
   edits:
     - {file: control/allocation/capacity.py, old: "    if abs(sent_prev[k] + raw[k] - off[k] - expected[k]) > band[k]:\n        return False\n", new: "    if abs(sent_prev[k] + raw[k] - off[k] - expected[k]) <= band[k]:\n        return False\n"}
-  tests: ["tests/test_joint_residual.py::test_the_residual_overrules_an_isolation_on_the_wrong_joint_of_an_arm", "tests/test_joint_residual.py::test_contradicts_by_hand"]
+  tests: ["tests/test_joint_residual.py::test_contradicts_by_hand"]
 - id: fused-no-flipped
   kind: dropped term
   why: the fused mode's test of a joint delivering the other sign than its command (a bias larger than the command) removed
@@ -628,7 +640,7 @@
   kind: dropped term
   why: a bound whose fault keeps its offset as the command moves (a bias against the command) is never taken for an added torque
   edits:
-    - {file: control/allocation/fault_observer.py, old: "            _keeps_offset(ring, head, N, W, post, k, head[F_AT_ISOLATION])\n", new: "            False\n"}
+    - {file: control/allocation/fault_observer.py, old: "            and _keeps_offset(ring, head, N, W, post, k, head[F_AT_ISOLATION], zs, seen, n_sigma)\n", new: "            and False\n"}
   tests: ["tests/test_fault_observer.py::test_every_transition_of_the_estimator_is_in_its_table_and_each_is_taken"]
 - id: fused-residual-settle-tenfold
   kind: changed threshold

@@ -428,7 +428,13 @@ def fuse_capacity(capacity, limits, state, W, A, Mt, bt, v_L, sent_prev, M, B, b
             if hold[j] > CONFIRM and not cancel:  # both found it: the tighter bound
                 capacity[j] = min(cap_o[j], cap_s[j])
             continue
-        if hold[j] > CONFIRM - 0.5 and calibrated:
+        # (not while the estimator's isolation of another joint of the arm is newer than the
+        # residual's settling: its bound's jump moved this joint's command, and the residual's
+        # test shows the move as a shortfall for a few periods; measured, the trio's arm 3
+        # shoulder dead, its fourth joint confirmed 2 periods after the shoulder's bound)
+        if (hold[j] > CONFIRM - 0.5 and calibrated
+                and not (k >= 0 and k // 6 == j // 6
+                         and samples_since_onset(obs, N, W) < settled)):  # fmt: skip
             hold[j] = CONFIRM + 1.0
             capacity[j] = min(cap_o[j], cap_s[j])
             fault[j] = r_j

@@ -25,23 +25,24 @@ samples; held to the readable least squares, hypothesis_fit, by a test). Over th
 (learn_noise) the estimator learns s_m^2, the mean of z_k(m)^2 = C_k^2 / G_k over the joints.
 The onset is the m whose best hypothesis exceeds n_sigma^2 s_m^2 the most.
 
-**The states** (Phase, TRANSITIONS; the theory page's table is generated from them). A fault
-is isolated (isolate) when the best hypothesis is loud (E_best > n_sigma^2 s_m^2), above the
-floor (|f^| > max(detect_nm, FLOOR x its effort limit)) and isolated by the margin (the second
-best leaves ``margin`` times the best's unexplained energy: a load wrench or a payload error
-is tied to no one column); as a bound at once when it is a shortfall (|tau_k + f^_k| <
-|tau_k|: a dead, saturated or braked joint, a bias against the command), as an added torque
-when it is a surplus found W periods running (surplus_confirmed). The team is struck (strike,
-struck_step) when a loud hypothesis needs more than its joint's effort limit (a force on the
-links) or a loud, moving residual over the whole window is explained by no joint (EXPLAINED,
-is_steady): nothing is tested until the residual has been free W periods. After isolation the
-estimator is a virtual torque sensor of joint k (virtual_sensor): d^_k = sum (c + g tau) /
-sum g over the samples since the onset, its threshold detect_nm + n_sigma s_m / sqrt(G_k). A
-bound turns into an added torque when its fault keeps its offset as the command moves
-(_keeps_offset) or the joint delivers the other sign, and more (_reverses); an added torque
-turns into a bound when the joint does not follow its command (_follows_command). The layer
-(capacity) releases the hypothesis when the bound is back at the limit or the added torque
-has gone.
+**The states** (Phase, TRANSITIONS; the theory page's table is generated from them). A fault is
+isolated (isolate) when the best hypothesis is loud (E_best > n_sigma^2 s_m^2), above the floor
+(|f^| > max(detect_nm, FLOOR x its effort limit)) and isolated by the margin
+(isolated_by_margin: fitted to the window's summed residual, in which the twist's noise
+telescopes, the second best column leaves ``margin`` times the best's unexplained energy; a load
+wrench or a payload error is tied to no one column); as a bound at once when it is a shortfall
+(|tau_k + f^_k| < |tau_k|: a dead, saturated or braked joint, a bias against the command), as an
+added torque when it is a surplus found W periods running (surplus_confirmed). The team is
+struck (strike, struck_step) when a loud hypothesis needs more than its joint's effort limit (a
+force on the links) or a loud, moving residual over the whole window is explained by no joint
+(EXPLAINED, is_steady): nothing is tested until the residual has been free W periods. After
+isolation the estimator is a virtual torque sensor of joint k (virtual_sensor): d^_k = sum (c +
+g tau) / sum g over the samples since the onset, its threshold detect_nm + n_sigma s_m /
+sqrt(G_k). A bound turns into an added torque when its fault keeps its offset as the command
+moves (_keeps_offset) or the joint delivers the other sign, and more, over a full window
+(_reverses), each beyond its estimate's noise; an added torque turns into a bound when the joint
+does not follow its command (_follows_command). The layer (capacity) releases the hypothesis
+when the bound is back at the limit or the added torque has gone.
 
 Not covered (stated): a second fault while one is isolated; redundant arms (A needs square
 J_i); wrist force/torque sensors are the ``fused`` mode's (capacity, joint_residual).
@@ -156,18 +157,26 @@ MOVED = 0.5  # the offset test needs the command moved by this share of the faul
 
 
 @njit(cache=True)
+def ring_width(N):
+    """A ring sample's width: c, g, sent (N each), e, the weighted residual (6), the weighted
+    columns of A (6 N)."""
+    return 3 * N + 7 + 6 * N
+
+
+@njit(cache=True)
 def observer_state_size(N, W):
     """Size of the estimator's state for N joints and a window of W samples."""
-    return HEAD + 6 * N + 36 + 6 + 6 + 6 + W + W * (3 * N + 7)
+    return HEAD + 6 * N + 36 + 6 + 6 + 6 + W + W * ring_width(N)
 
 
 @njit(cache=True)
 def observer_views(obs, N, W):
     """(head (HEAD,), A (6, N), M_t (6, 6), b_t (6,), v_L (6,) of the previous step, the
     baseline (6,), the statistic's noise sums (W,: per onset m, the sum over the calibration's
-    samples of the joints' mean z_k(m)^2), ring (W, 3N + 7) of [c (N), g (N), sent (N), e, the
-    weighted residual (6)] per sample, ring_blocks): views of the state. The head's scalars
-    are named above (SEEN ... SURPLUS_RUN): read and written only through those names."""
+    samples of the joints' mean z_k(m)^2), ring (W, ring_width(N)) of [c (N), g (N), sent (N),
+    e, the weighted residual (6), the weighted columns (6 N)] per sample, ring_blocks,
+    ring_columns): views of the state. The head's scalars are named above (SEEN ...
+    SURPLUS_RUN): read and written only through those names."""
     o = HEAD
     A = obs[o : o + 6 * N].reshape((6, N))
     o += 6 * N
@@ -181,7 +190,7 @@ def observer_views(obs, N, W):
     o += 6
     zs = obs[o : o + W]
     o += W
-    ring = obs[o : o + W * (3 * N + 7)].reshape((W, 3 * N + 7))
+    ring = obs[o : o + W * ring_width(N)].reshape((W, ring_width(N)))
     return obs[:HEAD], A, Mt, bt, v, base, zs, ring
 
 
@@ -190,7 +199,13 @@ def ring_blocks(ring, N):
     """The ring's blocks as views, each sample a row (observer_views): c (W, N), g (W, N), the
     torque sent (W, N) [N m], e (W,) and the weighted residual (W, 6)."""
     return (ring[:, :N], ring[:, N : 2 * N], ring[:, 2 * N : 3 * N], ring[:, 3 * N],
-            ring[:, 3 * N + 1 :])  # fmt: skip
+            ring[:, 3 * N + 1 : 3 * N + 7])  # fmt: skip
+
+
+@njit(cache=True)
+def ring_columns(ring, N):
+    """The ring's weighted columns of A, (W, 6 N): sample j's a_k's row a is [j, a N + k]."""
+    return ring[:, 3 * N + 7 :]
 
 
 @njit(cache=True)
@@ -286,13 +301,9 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     if head[STRUCK_BY] != NOT_STRUCK:  # STRUCK: nothing is tested until the residual is free
         struck_step(head, W, loud, steady, isolable)
         return none
-    second = 0.0
-    for k in range(N):
-        if k != best_k:
-            second = max(second, C[k] * C[k] / max(G[k], 1e-300))
     f_hat = C[best_k] / g
     floor = max(detect, FLOOR * limits[best_k])
-    if loud and abs(f_hat) > floor and E0 - second >= margin * (E0 - best_E):  # isolated
+    if loud and abs(f_hat) > floor and isolated_by_margin(obs, N, W, best_m, best_k, margin):
         tau_k = sent_prev[best_k]
         adds = abs(tau_k + f_hat) >= abs(tau_k)  # more than it is sent: a torque added
         if adds and not surplus_confirmed(head, best_k, W):
@@ -345,6 +356,10 @@ def record_residual(obs, N, W, A, Mt, bt, v_L, sent_prev, weights, Tc, baseline_
                 c += ak * rho[a]
                 g += ak * ak
             ring_c[j, k], ring_g[j, k], ring_sent[j, k] = c, g, sent_prev[k]
+        cols = ring_columns(ring, N)
+        for a in range(6):
+            for k in range(N):
+                cols[j, a * N + k] = weights[a] * Ap[a, k]
         ring_e[j] = ee
         head[NEXT] = (head[NEXT] + 1.0) % W
         head[FILLED] = min(head[FILLED] + 1.0, float(W))
@@ -391,10 +406,12 @@ def virtual_sensor(head, zs, ring, N, W, k, count, seen, sent_prev, detect, n_si
     f_mean = C[k] / g
     if head[ADDS] == 0.0:
         post = int(head[SINCE_ONSET] - head[ONSET_TO_ISOLATION])  # samples since the isolation
-        if post <= W and (
-            _keeps_offset(ring, head, N, W, post, k, head[F_AT_ISOLATION])
-            or _reverses(ring, head, N, W, post, k, thr)
-        ):
+        if (
+            post <= W
+            and _keeps_offset(ring, head, N, W, post, k, head[F_AT_ISOLATION], zs, seen, n_sigma)
+        ) or (
+            post <= SETTLE + 2 * W and _reverses(ring, head, N, W, post, k, thr, zs, seen, n_sigma)
+        ):  # (a reversal needs a full window after SETTLE: W periods more to be seen in)
             # its fault stayed while its command moved, or it delivers the other sign than
             # it is sent (no dead or saturated joint does): it adds a torque (-> ADDING)
             head[ADDS] = 1.0
@@ -443,6 +460,55 @@ def bank(head, zs, ring, N, W, count, seen, n_sigma, margin):
     for a in range(6):
         spread -= rs[a] * rs[a] / count
     return best_x, best_m, best_k, isolable, spread
+
+
+@njit(cache=True)
+def summed_fit(obs, N, W, m):
+    """The one-column fits of the window's summed residual: R = sum over the newest m samples
+    of (rho_j - baseline) (weighted), fitted by each joint l's summed column S_l = sum of a_lj
+    (weighted) over the same samples (the fault of joint l constant since its onset: R = S_l
+    f + noise). Returns (|R|^2, E (N,)), E_l = (S_l . R)^2 / |S_l|^2 the energy S_l explains
+    (held to np.linalg.lstsq by a test)."""
+    head, _, _, _, _, base, _, ring = observer_views(obs, N, W)
+    ring_rho = ring_blocks(ring, N)[4]
+    cols = ring_columns(ring, N)
+    R = np.zeros(6)
+    S = np.zeros((6, N))
+    slot = int(head[NEXT])
+    for i in range(m):
+        j = (slot - 1 - i) % W
+        for a in range(6):
+            R[a] += ring_rho[j, a] - base[a]
+            for k in range(N):
+                S[a, k] += cols[j, a * N + k]
+    total = 0.0
+    for a in range(6):
+        total += R[a] * R[a]
+    E = np.zeros(N)
+    for col in range(N):
+        c, g = 0.0, 0.0
+        for a in range(6):
+            c += S[a, col] * R[a]
+            g += S[a, col] * S[a, col]
+        E[col] = c * c / max(g, 1e-300)
+    return total, E
+
+
+@njit(cache=True)
+def isolated_by_margin(obs, N, W, m, k, margin):
+    """Whether joint k's hypothesis over the newest m samples is isolated by the margin: the
+    window's summed residual (summed_fit), fitted by one column at a time, leaves for every
+    other joint l at least ``margin`` times what it leaves for k: |R|^2 - E_l >= margin
+    (|R|^2 - E_k). The sum, not the samples: the twist's differentiated noise telescopes in
+    it, where in the samples' energies it leaves every hypothesis the same large unexplained
+    part (on arms that differ from their model no two columns were told apart); a load wrench
+    or a payload error is tied to no one column."""
+    total, E = summed_fit(obs, N, W, m)
+    second = 0.0
+    for col in range(N):
+        if col != k:
+            second = max(second, E[col])
+    return total - second >= margin * (total - E[k])
 
 
 @njit(cache=True)
@@ -507,12 +573,14 @@ def strike(struck, loud, delivered, limit, thr, onset, W, explained, energy, ste
 
 
 @njit(cache=True)
-def _keeps_offset(ring, head, N, W, post, k, f0):
+def _keeps_offset(ring, head, N, W, post, k, f0, zs, seen, n_sigma):
     """Whether joint k's fault is a torque added to its command: the bound set at the
     isolation moved the command by at least half the fault found then (f0), and the fault over
     the newest ``post`` samples less the first SETTLE (at least FOLLOW_SAMPLES) kept the sign
-    and at least KEEPS of the size of f0. A dead or saturated joint's fault shrinks as its
-    command comes down to what it delivers (and on MuJoCo's soft welds, the residual of a
+    and at least KEEPS of the size of f0 beyond its own threshold (n_sigma s_m / sqrt(G):
+    a few samples of a lab arm's residual are noisy). A dead or saturated joint's fault
+    shrinks as its command comes down to what it delivers (and on MuJoCo's soft welds, the
+    residual of a
     dead joint decays with the grasp's stored torque, with the bound following it: a slope of
     delivered on sent cannot tell the two apart, the offset can)."""
     ring_c, ring_g, ring_sent, _, _ = ring_blocks(ring, N)
@@ -532,7 +600,8 @@ def _keeps_offset(ring, head, N, W, post, k, f0):
     if g_sum <= 0.0 or hi - lo < MOVED * abs(f0):
         return False
     f = c_sum / g_sum
-    return f * f0 > 0.0 and abs(f) >= KEEPS * abs(f0)
+    noise = n_sigma * math.sqrt(zs[m - 1] / seen / g_sum)  # the m-sample estimate's threshold
+    return f * f0 > 0.0 and abs(f) - noise >= KEEPS * abs(f0)
 
 
 @njit(cache=True)
@@ -554,12 +623,13 @@ def _sent_and_delivered(ring, head, N, W, m, k):
 
 
 @njit(cache=True)
-def _reverses(ring, head, N, W, post, k, thr):
+def _reverses(ring, head, N, W, post, k, thr, zs, seen, n_sigma):
     """Whether bounded joint k delivers the other sign than it is sent, and more than it is
     sent: over the newest ``post`` samples (those since the isolation) less the first SETTLE
-    (the grasp's compliance after the bound's jump), at least FOLLOW_SAMPLES, the g-weighted
-    means of the sent and of the delivered torque have opposite signs, |delivered| > |sent| +
-    thr and |delivered| >= REVERSAL_SHARE |f0| (f0 the fault found at the isolation). A dead
+    (the grasp's compliance after the bound's jump), a full window of W, the g-weighted means
+    of the sent and of the delivered torque have opposite signs, |delivered| > |sent| +
+    max(thr, n_sigma s_m / sqrt(G), the m-sample mean's own threshold) and |delivered| >=
+    REVERSAL_SHARE |f0| (f0 the fault found at the isolation). A dead
     joint delivers nothing and a saturated one its limit, of the command's sign. A torque b
     added against a command s0 that the shortfall test isolated (|b| < 2 |s0|) and that is
     larger than it: the bound holds the joint at |b| - |s0|, where it delivers -|s0|, more
@@ -568,17 +638,21 @@ def _reverses(ring, head, N, W, post, k, thr):
     |delivered| / |f0| 0.67-1.15). Measured: without the share, dead joints were taken for
     added torques (the weld's rebound after the bound's jump shows the other sign at a few %
     of the fault, 0.21 N m of 3.6 on the paper team's joint 3 of arm 2, just above |sent| +
-    thr: 4-9 target scenes, up to 115 mm)."""
+    thr: 4-9 target scenes, up to 115 mm). On lab arms (1 period's loop delay, a motor lag)
+    the redistributed joints' lag shows the other sign for 5-8 periods after each jump of the
+    bound, 5-8 N m against a 0.2 N m command (a dead shoulder, 74-130 mm when taken for a
+    torque added): FOLLOW_SAMPLES were not enough, a window is."""
     m = min(post - SETTLE, int(head[FILLED]))
-    if m < FOLLOW_SAMPLES:
+    if m < W:  # a full window: one shorter is the grasp's and the loop's transient
         return False
     sw, ss, sd, _, _ = _sent_and_delivered(ring, head, N, W, m, k)
     if sw <= 0.0:
         return False
     s_bar, d_bar = ss / sw, sd / sw
+    noise = n_sigma * math.sqrt(zs[m - 1] / seen / sw)  # the m-sample mean's threshold
     return (
         s_bar * d_bar < 0.0
-        and abs(d_bar) > abs(s_bar) + thr
+        and abs(d_bar) > abs(s_bar) + max(thr, noise)
         and abs(d_bar) >= REVERSAL_SHARE * abs(head[F_AT_ISOLATION])
     )
 
