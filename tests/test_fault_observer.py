@@ -317,6 +317,37 @@ def test_a_steady_wrench_does_not_hide_a_joint_fault():
         assert found is not None and found[1] == 5 and 450 <= found[0] < 453, (size, found)
 
 
+def test_the_baseline_learns_a_slow_error_and_not_a_push():
+    """The baseline (50 periods) takes a slow load-space error out (a wrench drifting with a
+    10 s period, amplitude 2, 40x the noise: a lab arm's model error) and holds while the bank
+    is loud or the team struck: a push that moves (size 30 in a direction that varies about a
+    fixed one, 50 periods) leaves it where the drift alone takes it (within 0.3); nothing is
+    isolated. Learning from every sample leaving the window, the push moves it past that (the
+    mutant observer-baseline-learns-the-loud)."""
+    rng = np.random.default_rng(147)
+    N, W, calib, K = 12, 10, 300, 520
+    obs = np.zeros(observer_state_size(N, W))
+    A = rng.normal(size=(6, N))
+    sent = np.full(N, 2.0)
+    drift_dir = np.array([0.2, 0.5, -0.4, 0.1, 0.3, -0.6])
+    push_dir = np.array([0.6, -0.3, 0.5, 0.2, -0.4, 0.3])
+    found, bases = [], {}
+    for k in range(K):
+        w = 2.0 * np.sin(2 * np.pi * k * 1e-3 / 10.0) * drift_dir
+        if 400 <= k < 450:
+            d = push_dir + 0.5 * rng.normal(size=6)
+            w = w + 30.0 * d / np.linalg.norm(d)
+        bt = A @ sent + w + rng.normal(size=6) * 0.05
+        j = observe_faults(obs, W, A, np.eye(6), bt, np.zeros(6), sent, np.full(N, 1e3),
+                           np.ones(6), 1e-3, calib, 60, 6.0, 0.02, 3.0, 50)[0]  # fmt: skip
+        found += [(k, j)] if j >= 0 else []
+        bases[k] = observer_views(obs, N, W)[5].copy()
+    assert not found, found[:3]
+    drift = 2.0 * (np.sin(2 * np.pi * 0.5 / 10.0) - np.sin(2 * np.pi * 0.399 / 10.0)) * drift_dir
+    moved = bases[500] - bases[399]
+    assert np.linalg.norm(moved - drift) <= 0.3, (moved, drift)
+
+
 def test_a_fault_below_a_thousandth_of_its_limit_is_not_reported():
     """The same shortfall (half of a 1-3 N m command) is isolated at once on joints with 20 N m
     limits and never on joints with 5000 N m limits (FLOOR: a thousandth, 5 N m, above every
@@ -468,11 +499,12 @@ def test_a_bias_against_the_command_larger_than_it_is_cancelled_not_held():
     N m command: the joint delivers -3.9 N m where it is sent +8.1, a shortfall at once, which
     the bound (|d^| = 3.9) then holds at +3.9 while the joint delivers -8.1: the other sign, no
     dead or saturated joint's behaviour. Detected 1 ms after the onset on that joint only, then
-    accommodated once SETTLE + W periods show the reversal (a full window: a shorter reversal
-    is the grasp's and the loop's transient after the bound's jump, measured on lab arms):
-    from SETTLE + W + 1 periods on the torque sent is the command plus 12 N m (within 2 %), the
-    bound at the limit; the load's RMS error over [0.3, 0.4) s <= 0.8 mm (0.36 measured
-    with 4 periods' evidence, 0.62 with a window's; held at the bound instead: 3.2)."""
+    accommodated once a window of the reversal (after SETTLE) has been found W periods running
+    (a shorter reversal is the grasp's and the loop's transient after the bound's jump,
+    measured on lab arms, or its ringing, on xArm7s): from SETTLE + 2 W + 1 periods on the
+    torque sent is the command plus 12 N m (within 2 %), the bound at the limit; the load's RMS
+    error over [0.3, 0.4) s <= 1.2 mm (1.0 measured; 0.36 with 4 periods' evidence, 0.62 with
+    one window's; held at the bound instead: 3.2)."""
     log, m = _run(
         "paper",
         [
@@ -490,13 +522,38 @@ def test_a_bias_against_the_command_larger_than_it_is_cancelled_not_held():
     det = m["fault_detections"]
     assert [d["joint"] for d in det] == [2] and det[0]["t_s"] <= 0.3 + 0.0011
     k = int(np.searchsorted(t, det[0]["t_s"] - 1e-9))
-    late = slice(k + SETTLE + 10 + 1, len(t))  # W = 10 periods (allocation_window_s 0.01)
+    late = slice(k + SETTLE + 2 * 10 + 1, len(t))  # W = 10 periods (allocation_window_s 0.01)
     cancel = log["tau_sent"][late, 2] - log["tau_cmd"][late, 2]
     assert np.abs(cancel - 12.0).max() <= 0.02 * 12.0
     limit = float(log.meta["torque_limits"][2])
     assert np.abs(log["tau_hi"][late, 2] - limit).max() == 0.0
     e = np.linalg.norm(log["x_L"][k0:, :3] - log["x_r"][k0:, :3], axis=1)
-    assert float(np.sqrt(np.mean(e**2))) <= 0.8e-3
+    assert float(np.sqrt(np.mean(e**2))) <= 1.2e-3
+
+
+def test_on_redundant_arms_a_dead_shoulder_is_bounded_not_taken_for_a_bias():
+    """MuJoCo, two xArm7s (7-DoF: A = G Jbar^T, theory §14), exact arms, observed: arm 1's
+    shoulder (joint 2) dead from 4 s. One detection, that joint, within 5 ms; the load's RMS
+    error over [4, 4.5) s <= 0.3 mm (0.04 measured). After the bound's jump the grasp rings
+    (the joint's residual swings -14..+20 N m, a period of ~10 ms) and a window's mean reverses
+    for a few periods: taken for a torque added, the shoulder was accommodated to its limit
+    and the load moved 5.6 mm RMS over [4, 7) s (reversal_confirmed: W periods running)."""
+    log, m = _run(
+        "xarm7",
+        [
+            "controller={kind: rigid_chain, allocation: observed}",
+            "duration_s=4.5",
+            "windows={}",
+            "disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 1, "
+            "t_start_s: 4.0, t_end_s: 4.5}]",
+        ],
+    )
+    det = [(d["joint"], d["t_s"]) for d in m["fault_detections"]]
+    assert len(det) == 1 and det[0][0] == 1 and det[0][1] <= 4.005 + 1e-9, det
+    t = log["t"]
+    k0 = int(np.searchsorted(t, 4.0 - 1e-9))
+    e = np.linalg.norm(log["x_L"][k0:, :3] - log["x_r"][k0:, :3], axis=1)
+    assert float(np.sqrt(np.mean(e**2))) <= 0.3e-3
 
 
 def test_the_diagnosis_scores_detections_against_the_fault():

@@ -171,6 +171,7 @@ def test_the_builtin_scene_sets_are_labelled_and_share_no_run():
                      "rigid-chain-heldout": "held-out", "rigid-chain-lab": "selection",
                      "rigid-chain-lab-heldout": "held-out", "observed": "selection",
                      "observed-heldout": "held-out", "observed-lab": "selection",
+                     "observed-redundant": "selection",
                      "fused": "selection", "fused-heldout": "held-out", "redundant": "selection",
                      "redundant-heldout": "held-out"}  # fmt: skip
     keys: dict[str, str] = {}

@@ -259,6 +259,18 @@
   edits:
     - {file: control/allocation/fault_observer.py, old: "    if m < W:  # a full window", new: "    if m < FOLLOW_SAMPLES:  # a full window"}
   tests: ["tests/test_fault_observer.py::test_a_reversal_shorter_than_a_window_does_not_turn_a_bound_into_an_added_torque"]
+- id: observer-reversal-at-once
+  kind: off-by-one window
+  why: a bound becomes an added torque the first period a window's reversal is found, not W periods running (a grasp's ringing after the bound's jump is taken for a bias)
+  edits:
+    - {file: control/allocation/fault_observer.py, old: "    return head[REVERSAL_RUN] >= W\n", new: "    return head[REVERSAL_RUN] >= 1\n"}
+  tests: ["tests/test_fault_observer.py::test_on_redundant_arms_a_dead_shoulder_is_bounded_not_taken_for_a_bias"]
+- id: observer-baseline-learns-the-loud
+  kind: dropped term
+  why: the residual's baseline learns from every sample leaving the window, a push on the team or a loud residual too (whose end is then a step the bank finds)
+  edits:
+    - {file: control/allocation/fault_observer.py, old: " and head[STRUCK_BY] == NOT_STRUCK and head[LOUD] == 0.0)", new: ")"}
+  tests: ["tests/test_fault_observer.py::test_the_baseline_learns_a_slow_error_and_not_a_push"]
 - id: observer-surplus-as-bound
   kind: dropped rule
   why: a joint that delivers more than it is sent (a torque added) is taken as a shortfall to bound, never accommodated
@@ -281,7 +293,7 @@
   kind: dropped term
   why: a bounded joint that delivers the other sign than it is sent (a bias against the command larger than it) is held at its bound, never accommodated
   edits:
-    - {file: control/allocation/fault_observer.py, old: "and _reverses(ring, head, N, W, post, k, thr, zs, seen, n_sigma)\n", new: "and False\n"}
+    - {file: control/allocation/fault_observer.py, old: "head, W, _reverses(ring, head, N, W, post, k, thr, zs, seen, n_sigma))", new: "head, W, False)"}
   tests: ["tests/test_fault_observer.py::test_a_bias_against_the_command_larger_than_it_is_cancelled_not_held"]
 - id: observer-struck-ignored
   kind: dropped term
@@ -640,7 +652,7 @@
   kind: dropped term
   why: a bound whose fault keeps its offset as the command moves (a bias against the command) is never taken for an added torque
   edits:
-    - {file: control/allocation/fault_observer.py, old: "            and _keeps_offset(ring, head, N, W, post, k, head[F_AT_ISOLATION], zs, seen, n_sigma)\n", new: "            and False\n"}
+    - {file: control/allocation/fault_observer.py, old: "keeps = post <= W and _keeps_offset(", new: "keeps = False and _keeps_offset("}
   tests: ["tests/test_fault_observer.py::test_every_transition_of_the_estimator_is_in_its_table_and_each_is_taken"]
 - id: fused-residual-settle-tenfold
   kind: changed threshold

@@ -219,11 +219,11 @@ class Scenario(Strict):
                 f"quantities need each arm's grasp Jacobian of full row rank; the team's arms "
                 f"have {joints})"
             )
-        if allocation in ("observed", "fused") and any(nj != 6 for nj in joints):
+        if allocation == "fused" and any(nj != 6 for nj in joints):
             raise ValueError(
-                f"controller.allocation = {allocation}: arms of 6 joints (the fault estimator "
-                f"works on the square rigid chain; the team's arms have {joints}); use sensed "
-                "or limits with redundant arms"
+                f"controller.allocation = {allocation}: arms of 6 joints (the joint residual "
+                f"is sized for square arms; the team's arms have {joints}); use observed, "
+                "sensed or limits with redundant arms"
             )
         if allocation != "none" and any(nj < 6 for nj in joints):
             raise ValueError(

@@ -13,10 +13,11 @@ torque sent; no plant parameter, no disturbance),
 
 is the disturbance averaged over the period (a momentum residual: summed over samples the
 twist's noise telescopes). Wrenches are compared in the metric |w|^2 = |f|^2 + |m|^2 / l^2, l
-the load's radius of gyration (load_weights). An optional baseline (``baseline_steps``; off by
-default) is the slow mean of the samples that have left the window, held while a joint is
-isolated: the model's slowly varying error, taken out of every new sample (it also learns an
-undetected fault, whose end it then reports as one).
+the load's radius of gyration (load_weights). The baseline (``baseline_steps``, 50 periods by
+default; 0: none) is the slow mean of the samples that have left the window, held while a
+joint is isolated, the team struck or the bank loud (LOUD): the model's slowly varying error
+(a lab arm's link masses and friction), taken out of every new sample. It also learns a fault
+too small to be loud, whose end it may then report as one.
 
 **The bank** (bank). Per sample the ring keeps c_kj = a_k . (rho_j - baseline), g_kj = |a_k|^2
 and e_j = |rho_j - baseline|^2 (weighted), W samples. For each joint k and onset m = 1..W
@@ -44,8 +45,9 @@ moves (_keeps_offset) or the joint delivers the other sign, and more, over a ful
 does not follow its command (_follows_command). The layer (capacity) releases the hypothesis
 when the bound is back at the limit or the added torque has gone.
 
-Not covered (stated): a second fault while one is isolated; redundant arms (A needs square
-J_i); wrist force/torque sensors are the ``fused`` mode's (capacity, joint_residual).
+Redundant arms: A = G Jbar^T, M_t and b_t of (14a) (rigid_chain_terms), the same residual.
+Not covered (stated): a second fault while one is isolated; wrist force/torque sensors are the
+``fused`` mode's (capacity, joint_residual; 6-DoF arms only).
 """
 
 from __future__ import annotations
@@ -93,8 +95,9 @@ TRANSITIONS: dict[tuple[Phase, Phase], str] = {
     (Phase.TESTING, Phase.ADDING): "the same, a surplus, the bank's finding W periods running "
     "(surplus_confirmed(), isolate())",
     (Phase.BOUNDING, Phase.ADDING): "virtual_sensor(): within W periods of the isolation the "
-    "fault kept its offset as the command moved (_keeps_offset) or the joint delivers the "
-    "other sign, and more (_reverses)",
+    "fault kept its offset as the command moved (_keeps_offset), or within SETTLE + 3 W the "
+    "joint delivered the other sign, and more, over a window, W periods running (_reverses, "
+    "reversal_confirmed)",
     (Phase.ADDING, Phase.BOUNDING): "virtual_sensor(): the joint's delivered torque does not "
     "follow its command (_follows_command: a slope below BOUNDED)",
     (Phase.BOUNDING, Phase.TESTING): "release(): its bound grew back to the limit, or the wrist "
@@ -134,7 +137,9 @@ STRUCK_BY = 12  # NOT_STRUCK, BY_FORCE or BY_MOTION
 QUIET = 13  # samples running the struck team's residual has been free (quiet, or steady...)
 SURPLUS_JOINT = 14  # the joint + 1 of the surplus the bank found last (0: none)
 SURPLUS_RUN = 15  # the periods running the bank has found it
-HEAD = 16  # the head's size; a zero state is a fresh one
+REVERSAL_RUN = 16  # the periods running a bounded joint has been found to reverse (_reverses)
+LOUD = 17  # 1 when the bank's best hypothesis was loud at the last step (the baseline holds)
+HEAD = 18  # the head's size; a zero state is a fresh one
 NOT_STRUCK = 0.0
 BY_FORCE = 1.0  # a hypothesis that needs more than its joint's limit: a force on the links
 BY_MOTION = 2.0  # a loud, moving residual over the window that no joint explains
@@ -176,7 +181,7 @@ def observer_views(obs, N, W):
     samples of the joints' mean z_k(m)^2), ring (W, ring_width(N)) of [c (N), g (N), sent (N),
     e, the weighted residual (6), the weighted columns (6 N)] per sample, ring_blocks,
     ring_columns): views of the state. The head's scalars are named above (SEEN ...
-    SURPLUS_RUN): read and written only through those names."""
+    LOUD): read and written only through those names."""
     o = HEAD
     A = obs[o : o + 6 * N].reshape((6, N))
     o += 6 * N
@@ -295,6 +300,7 @@ def observe_faults(obs, W, A, Mt, bt, v_L, sent_prev, limits, weights, Tc, calib
     best_E = C[best_k] * C[best_k] / g
     steady = is_steady(spread, W, n_sigma, zs[0], seen)
     loud = best_x > 0.0
+    head[LOUD] = 1.0 if loud else 0.0
     hit = strike(head[STRUCK_BY], loud, d_hat, limits[best_k], thr, best_m, W, best_E, E0, steady)
     if hit != NOT_STRUCK:
         head[STRUCK_BY], head[QUIET] = hit, 0.0
@@ -337,9 +343,11 @@ def record_residual(obs, N, W, A, Mt, bt, v_L, sent_prev, weights, Tc, baseline_
                 acc -= Ap[a, k] * sent_prev[k]
             rho[a] = weights[a] * acc
         j = int(head[NEXT])
-        if baseline_steps > 0 and head[FILLED] >= W and head[ISOLATED] == 0.0:
+        if (baseline_steps > 0 and head[FILLED] >= W and head[ISOLATED] == 0.0
+                and head[STRUCK_BY] == NOT_STRUCK and head[LOUD] == 0.0):  # fmt: skip
             # the sample leaving the window joins the baseline (the model's slowly varying
-            # error); while a joint is isolated the baseline holds
+            # error); while a joint is isolated, the team struck or the bank loud (what is
+            # in the window is no slow error) the baseline holds
             beta = 1.0 / baseline_steps
             for a in range(6):
                 base[a] += beta * (ring_rho[j, a] - base[a])
@@ -406,12 +414,12 @@ def virtual_sensor(head, zs, ring, N, W, k, count, seen, sent_prev, detect, n_si
     f_mean = C[k] / g
     if head[ADDS] == 0.0:
         post = int(head[SINCE_ONSET] - head[ONSET_TO_ISOLATION])  # samples since the isolation
-        if (
-            post <= W
-            and _keeps_offset(ring, head, N, W, post, k, head[F_AT_ISOLATION], zs, seen, n_sigma)
-        ) or (
-            post <= SETTLE + 2 * W and _reverses(ring, head, N, W, post, k, thr, zs, seen, n_sigma)
-        ):  # (a reversal needs a full window after SETTLE: W periods more to be seen in)
+        keeps = post <= W and _keeps_offset(ring, head, N, W, post, k, head[F_AT_ISOLATION],
+                                            zs, seen, n_sigma)  # fmt: skip
+        # a reversal: over a full window after SETTLE, found W periods running
+        reverses = post <= SETTLE + 3 * W and reversal_confirmed(
+            head, W, _reverses(ring, head, N, W, post, k, thr, zs, seen, n_sigma))  # fmt: skip
+        if keeps or reverses:
             # its fault stayed while its command moved, or it delivers the other sign than
             # it is sent (no dead or saturated joint does): it adds a torque (-> ADDING)
             head[ADDS] = 1.0
@@ -534,10 +542,20 @@ def surplus_confirmed(head, k, W):
 
 
 @njit(cache=True)
+def reversal_confirmed(head, W, reverses):
+    """A bounded joint found to reverse this period (``reverses``, _reverses): whether it has
+    been found W periods running (a grasp's ringing after the bound's jump reverses the
+    window's mean for a few periods, then not: measured on two xArm7s, a dead shoulder's
+    residual swings -14..+20 N m with a period of ~10 ms; a bias keeps it)."""
+    head[REVERSAL_RUN] = head[REVERSAL_RUN] + 1.0 if reverses else 0.0
+    return head[REVERSAL_RUN] >= W
+
+
+@njit(cache=True)
 def isolate(head, k, onset, f_hat, adds):
     """Joint k isolated (TESTING -> BOUNDING, or -> ADDING when its fault adds a torque), its
     fault's onset ``onset`` samples ago and f^ = f_hat [N m] at the isolation."""
-    head[SURPLUS_JOINT], head[SURPLUS_RUN] = 0.0, 0.0
+    head[SURPLUS_JOINT], head[SURPLUS_RUN], head[REVERSAL_RUN] = 0.0, 0.0, 0.0
     head[ISOLATED] = float(k + 1)
     head[SINCE_ONSET] = float(onset)
     head[ONSET_TO_ISOLATION] = float(onset)
@@ -699,6 +717,7 @@ def release(obs):
     obs[ONSET_TO_ISOLATION] = 0.0
     obs[ACCOMMODATED_AT] = 0.0
     obs[F_AT_ISOLATION] = 0.0
+    obs[REVERSAL_RUN] = 0.0
 
 
 def hypothesis_fit(

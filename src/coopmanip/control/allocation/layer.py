@@ -115,13 +115,12 @@ class AllocatedController(Controller):
         self.coulomb, self.viscous = settings.friction(self.team.N)
         self.compensates = settings.compensates
         self.sensors: Array = np.zeros(layer_state_size(self.team.N, self.window))
-        if settings.mode in ("observed", "fused") and any(
-            sl.stop - sl.start != 6 for sl in self.team.arm_slices
-        ):
+        if settings.mode == "fused" and any(sl.stop - sl.start != 6 for sl in self.team.arm_slices):
             raise ConfigError(
                 "controller.allocation",
                 settings.mode,
-                "a team of 6-DoF arms (the fault estimator works on the rigid chain, theory §11)",
+                "a team of 6-DoF arms (the joint residual is sized for square arms; observed "
+                "runs on redundant arms)",
             )
 
     # -- the wrapped controller's interface --------------------------------------------

@@ -86,13 +86,14 @@ class WithAllocation(Strict):
         description="observed mode: the fault estimator's window [s] (onsets within it are tested)",
     )
     allocation_baseline_s: float = Field(
-        0.0,
+        0.05,
         ge=0,
         le=10.0,
         allow_inf_nan=False,
-        description="observed mode: time constant [s] of the residual's baseline (the model's "
-        "slowly varying error, learned from the samples leaving the window; 0: none). It also "
-        "learns a fault that goes undetected, whose end is then seen as one",
+        description="observed and fused modes: time constant [s] of the residual's baseline "
+        "(the model's slowly varying error, learned from the samples leaving the window while "
+        "no joint is isolated, the team is not struck and the bank is quiet; 0: none). It "
+        "also learns a fault too small to be loud, whose end is then seen as one",
     )
     allocation_isolation_margin: float = Field(
         3.0,

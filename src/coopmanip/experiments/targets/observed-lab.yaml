@@ -27,3 +27,15 @@ rows:
     windows: [during]
     max_pos_m: 1.0e-3
     max_wrong_detections: 0
+  - label: "harsh arms (twice lab's errors), every built-in team undisturbed: no detection"
+    scenes:
+      - {scenario: paper-nominal, label: "paper-nominal", set: ["plant.realism=harsh"]}
+      - {scenario: trio, label: "trio", set: ["plant.realism=harsh"]}
+      - {scenario: quad, label: "quad", set: ["plant.realism=harsh"]}
+      - {scenario: mixed, label: "mixed", set: ["plant.realism=harsh"]}
+      - {scenario: panda, label: "panda", set: ["plant.realism=harsh", "disturbances=[]"]}
+      - {scenario: panda-jaco2, label: "panda-jaco2", set: ["plant.realism=harsh", "disturbances=[]"]}
+      - {scenario: xarm7, label: "xarm7", set: ["plant.realism=harsh", "disturbances=[]"]}
+    windows: [every]
+    max_pos_m: 5.0e-3
+    max_detections: 0
