@@ -210,17 +210,17 @@ def test_controller_options_are_validated_before_any_run(tmp_path, sets, needles
     assert not (tmp_path / "o").exists()
 
 
-def test_a_redundant_arm_under_a_fault_estimator_is_refused_by_name(tmp_path):
+def test_a_redundant_arm_under_the_fused_estimator_is_refused_by_name(tmp_path):
     """A user's Panda URDF (its finger joints locked: 7 joints on the grasp chain) runs under
-    the rigid-chain law and the sensed allocation (tests/test_redundant.py); the fault
-    estimators without torque sensors need 6-DoF arms and are refused by name at load."""
+    the rigid-chain law with the sensed or the observed allocation (tests/test_redundant.py,
+    targets observed-redundant); the fused mode's joint residual needs 6-DoF arms, and it is
+    refused by name at load."""
     urdf = _panda_urdf()
     arms = f"team.arms=[{{urdf: {urdf}, grasp_frame: panda_hand}}, {{arm: jaco2}}]"
-    for ctrl in ("controller={kind: rigid_chain, allocation: observed}",
-                 "controller={kind: rigid_chain, allocation: fused}"):  # fmt: skip
-        res = cli("run", "paper", "--out", tmp_path / "o", "--set", arms, "--set", ctrl,
-                  "--set", "plant.wrist_force_torque=true")  # fmt: skip
-        _refused(res, 2, "controller.allocation", "6 joints", "[7, 6]")
+    ctrl = "controller={kind: rigid_chain, allocation: fused}"
+    res = cli("run", "paper", "--out", tmp_path / "o", "--set", arms, "--set", ctrl,
+              "--set", "plant.wrist_force_torque=true")  # fmt: skip
+    _refused(res, 2, "controller.allocation", "6 joints", "[7, 6]")
 
 
 @pytest.mark.parametrize(
