@@ -229,12 +229,14 @@ def test_a_load_space_disturbance_is_no_joint_fault(dist):
 
 
 def test_on_lab_arms_a_dead_joint_is_found_by_the_residual():
-    """Lab arms (model errors, friction, lag, delay, noisy sensors), fused: joint 3 of arm 1
-    dead from 0.8 s. One detection, of that joint, within 10 ms, and the load within 0.5 mm RMS
-    over the fault (the load-space estimator alone, the observed mode, finds nothing there:
-    7 mm, measured)."""
+    """Lab arms (model errors, friction, lag, delay, noisy sensors), fused, the load-space
+    estimator's isolation refused (a margin of 1e9: what it cannot isolate, two hypotheses
+    alike): joint 3 of arm 1 dead from 0.8 s. One detection, of that joint, within 10 ms, and
+    the load within 0.5 mm RMS over the fault: the residual's own test bounds it (before the
+    estimator judged its margin on the summed residual, it found nothing there, 7 mm
+    measured; now it finds it itself, so it is kept out here)."""
     log, m = _run(
-        [*LAB, "duration_s=1.2",
+        [*LAB, "controller.allocation_isolation_margin=1e9", "duration_s=1.2",
          "windows={during: {t0: 0.8, t1: 1.2}}",
          "disturbances=[{kind: joint_failure, mode: free, arm: 0, joint: 2, t_start_s: 0.8, "
          "t_end_s: 1.2}]"],

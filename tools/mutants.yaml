@@ -433,7 +433,7 @@
   why: an arm with a bounded joint can be taken as struck (its neighbours' deviations after the bound)
   edits:
     - {file: control/allocation/capacity.py, old: "            if busy[j]:\n                free = False", new: "            if busy[j]:\n                free = True"}
-  tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_joint_dead_while_it_sticks_is_still_found"]
+  tests: ["tests/test_joint_residual.py::test_on_lab_arms_a_joint_dead_while_it_sticks_is_still_found", "tests/test_joint_residual.py::test_an_arm_is_struck_when_two_of_its_joints_leave_their_bands_unexplained"]
 - id: fused-struck-explained
   kind: dropped term
   why: two joints outside their bands strike the arm even when one of them explains it
