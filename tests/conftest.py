@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import atexit
+import gc
 import os
 
 import numpy as np
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# a test process's exit skips the interpreter's last walk of every object for cycles, as the
+# command line's does (coopmanip.cli.main): about a second a process, each mutant's included
+atexit.register(gc.freeze)
 
 from coopmanip.model.arms import builtin_arm  # noqa: E402
 from coopmanip.model.ik import solve_initial_configuration  # noqa: E402

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import atexit
+import gc
 import json
 import os
 import sys
@@ -897,6 +899,11 @@ def main() -> None:
     from .kernelcache import announce_compiles
 
     hold_on()  # (a child of `coopmanip agents` dies with it)
+    # at exit, the interpreter's last collections walk every object of numba, LLVM, Pinocchio
+    # and zenoh for cycles: 0.6-1.7 s a process, measured. Frozen objects are skipped (nothing
+    # is left unwritten: every file is closed and atexit still runs; the process is ending)
+    atexit.unregister(gc.freeze)  # (once, however often main runs in one process)
+    atexit.register(gc.freeze)
     announce_compiles(lambda text: typer.secho(text, fg=typer.colors.CYAN, err=True))
     try:
         rc = app(standalone_mode=False)  # returns a command's typer.Exit code
