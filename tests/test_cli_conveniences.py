@@ -1,6 +1,6 @@
 """The command line's conveniences: ``--duration`` clips a scenario's disturbances and windows
 (each change noted) where ``--set duration_s`` refuses them; ``--list`` names the built-in
-campaign and targets files; each through the real command line."""
+campaign and targets files; each through the command line's entry point."""
 
 from __future__ import annotations
 

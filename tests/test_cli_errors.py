@@ -1,27 +1,56 @@
-"""Bad input, faults and resumes through the real command line (a subprocess each): every
-refusal exits with its documented code (2 bad input, 3 diverged, 4 incomplete), names the field
-and its value, and shows no traceback; interrupted or re-pointed work never reports a stale
-result and leaves no temporary file."""
+"""Bad input, faults and resumes through the command line's entry point: every refusal exits
+with its documented code (2 bad input, 3 diverged, 4 incomplete), names the field and its value,
+and shows no traceback; interrupted or re-pointed work never reports a stale result and leaves
+no temporary file. ``cli`` runs ``coopmanip.cli.main`` (what the installed script calls) in this
+process; what only a real process shows (its exit status, a kill, a signal) runs through
+``subprocess_cli`` or a Popen."""
 
 import csv
 import errno
+import io
 import os
 import random
 import signal
 import subprocess
 import sys
 import time
+import traceback
+from contextlib import redirect_stderr, redirect_stdout
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from coopmanip.cli import main
+
 CLI = [sys.executable, "-m", "coopmanip.cli"]
 SHORT = ["--set", "duration_s=0.2", "--set", "windows={}", "--set", "disturbances=[]"]
 
 
-def cli(*args, timeout=300):
+def subprocess_cli(*args, timeout=300):
+    """The command line in a process of its own, as a user runs it."""
     return subprocess.run([*CLI, *map(str, args)], capture_output=True, text=True, timeout=timeout)
+
+
+def cli(*args):
+    """The command line's entry point in this process, reported as subprocess.run reports a
+    process: exit code, stdout, stderr (an exception main() lets through is a traceback on
+    stderr and code 1, as in a process). It skips a process's start and imports, 1.6 s a call."""
+    argv, out, err = sys.argv, io.StringIO(), io.StringIO()
+    sys.argv = ["coopmanip", *map(str, args)]
+    code = 0
+    try:
+        with redirect_stdout(out), redirect_stderr(err):
+            try:
+                main()
+            except SystemExit as exc:
+                code = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+            except Exception:
+                traceback.print_exc()
+                code = 1
+    finally:
+        sys.argv = argv
+    return subprocess.CompletedProcess(list(args), code, out.getvalue(), err.getvalue())
 
 
 def _refused(res, code, *needles):

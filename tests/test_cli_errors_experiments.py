@@ -1,5 +1,5 @@
 """Bad input and faults of the newer commands (campaign, targets, tune, run --gains and the
-rigid-chain options) through the real command line, class by class: every refusal exits 2
+rigid-chain options) through the CLI's entry point, class by class: every refusal exits 2
 before any simulation, names the field and its value, and shows no traceback; a resume never
 reuses a result of other settings and survives a torn run file."""
 

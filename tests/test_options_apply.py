@@ -1,5 +1,5 @@
 """Options that do not apply, fields beyond their physical bounds and campaign draws that
-their scenario refuses: each an error through the real command line (exit 2, the field and its
+their scenario refuses: each an error through the CLI's entry point (exit 2, the field and its
 value named, before any simulation), never ignored or run; and a plant that does not move is
 not scored as tracking."""
 
@@ -97,7 +97,7 @@ def test_a_campaign_draw_its_scenario_refuses_is_named_before_any_run(tmp_path):
     f = _campaign_file(
         tmp_path, controllers={"obs": ["controller={kind: rigid_chain, allocation: observed}"]}
     )
-    res = cli("campaign", f, "--runs", "2", "--out", tmp_path / "out", timeout=120)
+    res = cli("campaign", f, "--runs", "2", "--out", tmp_path / "out")
     _refused(res, 2, "faults.onset_s = [0.2, 0.5]", "calibration", "controller 'obs'")
     assert not (tmp_path / "out").exists()
     res = cli("campaign", f, "--runs", "2", "--out", tmp_path / "out", "--seed", 2**63)

@@ -1,5 +1,5 @@
 """Saved results read through their guards (coopmanip.saved, coopmanip.analysis.runfolder),
-through the real command line: a cut, corrupted, foreign, partial, empty or inconsistent file
+through the CLI's entry point: a cut, corrupted, foreign, partial, empty or inconsistent file
 given to plot, video, report, publish or identify-friction exits 2 naming the file and what is
 wrong, never with a traceback and never with a page or figure made from it."""
 
