@@ -25,6 +25,8 @@ from coopmanip.scenario.schema import load_scenario
 from coopmanip.sim.build import build_controller_side, build_team
 from coopmanip.sim.runner import controller_period
 
+from .test_cli_errors import cli
+
 CLI = [sys.executable, "-m", "coopmanip.cli"]
 SHORT = ["--set", "disturbances=[]", "--set", "windows={}", "--set", "loop=python"]
 
@@ -236,6 +238,12 @@ def test_a_state_lost_before_the_peer_subscribed_is_sent_again():
 
 
 def _cli(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
+    """``run`` and ``agents`` through the command line's entry point in this process (its plant
+    server and agents are processes of their own all the same: the launcher's waits have their
+    own timeouts); ``agent`` and ``plant-server``, which open a zenoh session and serve, in a
+    process of their own, within ``timeout``."""
+    if args[0] in ("run", "agents"):
+        return cli(*args)
     return subprocess.run(
         [*CLI, *args], capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL
     )
@@ -598,22 +606,18 @@ def test_the_plant_refuses_a_second_agent_and_another_model(tmp_path):
             stdout=subprocess.DEVNULL, stderr=first_err, stdin=subprocess.DEVNULL,
         )  # fmt: skip
         procs.append(first)
-        time.sleep(3.0)  # (its HELLO first)
+        other = subprocess.Popen(  # (refused whenever it comes: started beside the first)
+            [*CLI, "agent", "paper", "--arm", "1", "--connect", ep, *SHORT, "--set",
+             "duration_s=0.2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            stdin=subprocess.DEVNULL,
+        )  # fmt: skip
+        procs.append(other)
+        time.sleep(3.0)  # (the first's HELLO first)
         second = _cli("agent", "paper", "--arm", "0", "--connect", ep, *common, timeout=120)
         _one_line_error(second, "another agent already drives this arm")
-        other = _cli(
-            "agent",
-            "paper",
-            "--arm",
-            "1",
-            "--connect",
-            ep,
-            *SHORT,
-            "--set",
-            "duration_s=0.2",
-            timeout=120,
-        )
-        _one_line_error(other, "another model, reference or settings")
+        out, err = other.communicate(timeout=120)
+        refused = subprocess.CompletedProcess(other.args, other.returncode, out, err)
+        _one_line_error(refused, "another model, reference or settings")
         good = _cli("agent", "paper", "--arm", "1", "--connect", ep, *common, timeout=120)
         assert good.returncode == 0, good.stderr
         assert first.wait(timeout=60) == 0, (tmp_path / "first.err").read_text()
@@ -750,9 +754,11 @@ def test_agents_stop_when_the_plant_server_dies(tmp_path):
         s_.bind(("127.0.0.1", 0))
         ep = f"tcp/127.0.0.1:{s_.getsockname()[1]}"
     common = [*SHORT, "--set", "duration_s=30"]
+    log = open(tmp_path / "server.log", "w")  # noqa: SIM115 (closed below)
     server = subprocess.Popen(
         [*CLI, "plant-server", "paper", "--listen", ep, "--out", str(tmp_path), *common],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+        stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+        env=dict(os.environ, PYTHONUNBUFFERED="1"),
     )  # fmt: skip
     agents = []
     try:
@@ -765,7 +771,10 @@ def test_agents_stop_when_the_plant_server_dies(tmp_path):
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                 stdin=subprocess.DEVNULL,
             ))  # fmt: skip
-        time.sleep(12.0)  # (both started and running)
+        while "running:" not in (tmp_path / "server.log").read_text():  # (both connected)
+            assert time.monotonic() < deadline and server.poll() is None, "no run started"
+            time.sleep(0.1)
+        time.sleep(1.0)  # (well into the periods)
         assert all(a.poll() is None for a in agents)
         server.kill()
         t0 = time.monotonic()
@@ -775,6 +784,7 @@ def test_agents_stop_when_the_plant_server_dies(tmp_path):
             assert "plant server's connection closed" in err and "Traceback" not in err
         assert time.monotonic() - t0 < 30
     finally:
+        log.close()
         for p in [server, *agents]:
             if p.poll() is None:
                 p.kill()

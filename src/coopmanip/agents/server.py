@@ -202,6 +202,7 @@ def serve(
         if ready is not None:
             ready(listen)
         pids, nonces = _handshake(bus, inbox, rid, hexd, team.n, settings, net, echo)
+        echo(f"running: an agent for each of the {team.n} arms (pids {sorted(pids.values())})")
         start = encode(Kind.START, 0, -1, rid, start_payload(layout))
         bus.put("team", start)
         hello = (start, nonces)
