@@ -10,7 +10,7 @@ OUT ?= out
 # recompiles exactly the kernels that can see it and a changed kernel never runs stale, from
 # make, scripts, the CLI, campaign workers and the mutants alike.
 
-.PHONY: install demo test mutants docs bench lint clean clean-cache
+.PHONY: install demo test mutants docs bench lint wheel clean clean-cache
 
 $(BIN)/python:
 	@command -v $(PY) >/dev/null 2>&1 || { echo "need $(PY) on PATH (set PY=...)"; exit 1; }
@@ -57,6 +57,13 @@ docs: install
 bench: install
 	$(BIN)/coopmanip bench --out $(OUT)/bench.json
 
+# a wheel in dist/ that ships the kernels of the built-in runs (tools/kernel_pack.py compiles
+# them, about 10 minutes): a fresh install's first `coopmanip run` loads them instead of
+# compiling, on a machine of the same CPU and versions (elsewhere they compile, as without)
+wheel: install
+	$(BIN)/python tools/kernel_pack.py
+	$(BIN)/python -m pip wheel --quiet --no-deps --wheel-dir dist .
+
 lint: install
 	$(BIN)/ruff check src tests examples tools
 	$(BIN)/ruff format --check src tests examples tools
@@ -70,3 +77,4 @@ clean: clean-cache
 clean-cache:
 	rm -rf $${XDG_CACHE_HOME:-$$HOME/.cache}/coopmanip/numba $${XDG_CACHE_HOME:-$$HOME/.cache}/coopmanip/kernels .numba-cache
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
+	rm -rf src/coopmanip/_kernels

@@ -19,7 +19,10 @@ from coopmanip.codehash import module_closure, source_hash
 
 
 def _env(tmp_path, **extra):
-    drop = {"NUMBA_CACHE_DIR", "NUMBA_CACHE_LOCATOR_CLASSES", kernelcache.ENV_HOME}
+    # (and numba's default optimisation: at NUMBA_OPT=0, as tools/mutants.py runs these tests,
+    # numba does not save a kernel that calls another, so the probes' caller is never cached)
+    drop = {"NUMBA_CACHE_DIR", "NUMBA_CACHE_LOCATOR_CLASSES", kernelcache.ENV_HOME,
+            kernelcache.ENV_PACK, "NUMBA_OPT"}  # fmt: skip
     env = {k: v for k, v in os.environ.items() if k not in drop}
     env["XDG_CACHE_HOME"] = str(tmp_path / "xdg")
     env.update(extra)
@@ -105,7 +108,7 @@ RUN = (
 def _copy_with_probes(tmp_path):
     src = tmp_path / "src"
     shutil.copytree(Path(coopmanip.__file__).parent, src / "coopmanip",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.nb?"))  # fmt: skip
+                    ignore=shutil.ignore_patterns("__pycache__", "*.nb?", "_kernels"))  # fmt: skip
     for name, text in PROBES.items():
         (src / "coopmanip" / name).write_text(text)
     return src
@@ -134,6 +137,34 @@ def test_an_edit_recompiles_its_dependents_and_nothing_else(tmp_path):
     # and back: the first version's kernels are still there (a key per version, not a stamp)
     callee.write_text(callee.read_text().replace("return 5.0", "return 1.0"))
     assert _run(src, env) == (2.0, 3.0, 1, 1)
+
+
+PACK = (
+    "import sys\nfrom pathlib import Path\nfrom coopmanip.kernelcache import build_pack\n"
+    "print(' '.join(build_pack(Path(sys.argv[1]), Path(sys.argv[2]))))\n"
+)
+
+
+def test_a_shipped_pack_is_loaded_not_compiled_and_never_serves_other_sources(tmp_path):
+    """A wheel's kernel pack (kernelcache.seed, tools/kernel_pack.py): an empty cache beside a
+    pack of the same sources loads every kernel from it (numba's hit counters: nothing compiled);
+    after an edit of the callee, the pack's caller is not used (it compiles and returns the
+    edited value) while the unrelated kernel still comes from the pack."""
+    src = _copy_with_probes(tmp_path)
+    built = tmp_path / "built"
+    assert _run(src, _env(tmp_path, COOPMANIP_KERNEL_CACHE=str(built))) == (2.0, 3.0, 0, 0)
+    pack = src / "coopmanip" / kernelcache.PACK_NAME  # (where a wheel has it)
+    out = subprocess.run([sys.executable, "-c", PACK, str(pack), str(built)],
+                         env={**_env(tmp_path), "PYTHONPATH": str(src)}, capture_output=True,
+                         text=True, check=True, timeout=120).stdout.split()  # fmt: skip
+    assert {"coopmanip._probe_caller", "coopmanip._probe_other"} <= set(out)
+    fresh = tmp_path / "fresh"
+    assert _run(src, _env(tmp_path, COOPMANIP_KERNEL_CACHE=str(fresh))) == (2.0, 3.0, 1, 1)
+    assert (fresh / "coopmanip._probe_caller").is_dir()  # (seeded: the cache's own copy)
+    callee = src / "coopmanip" / "_probe_callee.py"
+    callee.write_text(callee.read_text().replace("return 1.0", "return 5.0"))
+    other = _env(tmp_path, COOPMANIP_KERNEL_CACHE=str(tmp_path / "other"))
+    assert _run(src, other) == (6.0, 3.0, 0, 1)
 
 
 def test_numbas_own_stamp_would_run_the_stale_callee(tmp_path):
@@ -271,3 +302,4 @@ def test_the_compile_timer_runs_a_command_and_reports_its_compile_time():
                          text=True, timeout=120)  # fmt: skip
     assert out.returncode == 0 and out.stdout.startswith("coopmanip ")
     assert "wall" in out.stderr and "inside numba's compile" in out.stderr
+

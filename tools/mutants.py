@@ -74,9 +74,8 @@ def load(path: Path = CATALOGUE) -> list[Mutant]:
 
 def _copy(dest: Path) -> Path:
     src = dest / "src"
-    shutil.copytree(
-        PACKAGE, src / "coopmanip", ignore=shutil.ignore_patterns("__pycache__", "*.nb?")
-    )
+    skip = shutil.ignore_patterns("__pycache__", "*.nb?", "_kernels")  # (a wheel's pack)
+    shutil.copytree(PACKAGE, src / "coopmanip", ignore=skip)
     return src
 
 

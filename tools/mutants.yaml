@@ -660,3 +660,9 @@
   edits:
     - {file: control/allocation/capacity.py, old: "RESIDUAL_SETTLE = 5.0  #", new: "RESIDUAL_SETTLE = 50.0  #"}
   tests: ["tests/test_joint_residual.py::test_the_residual_alone_finds_a_bias_along_the_command"]
+- id: kernel-pack-never-seeds
+  kind: dropped step
+  why: a wheel's kernel pack is never copied into an empty cache (a fresh install's first run compiles every kernel again)
+  edits:
+    - {file: kernelcache.py, old: "    if pack is None or where.exists():", new: "    if True or pack is None or where.exists():"}
+  tests: ["tests/test_codehash.py::test_a_shipped_pack_is_loaded_not_compiled_and_never_serves_other_sources"]

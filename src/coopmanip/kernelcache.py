@@ -9,6 +9,12 @@ edited one, directly or not, and nothing else; a cache shared between checkouts,
 versions of the sources never mixes them (the mutants of tools/mutants.py share it with the suite).
 
 ``<home>`` is ``$COOPMANIP_KERNEL_CACHE``, else ``<cache home>/coopmanip/kernels``.
+A wheel built by ``make wheel`` ships the kernels of the built-in runs (its pack, ``<package>/
+_kernels``, laid out as ``<home>``; tools/kernel_pack.py): a module folder the cache lacks is
+first copied from the pack when the pack has it under the same closure hash (:func:`seed`), so
+that a fresh install's first run loads instead of compiling. numba's own key inside a folder
+still holds the machine (CPU name and features) and the Python bytecode: on another machine a
+shipped kernel is a miss, and compiled as before.
 Kernels outside the package (a user's own, calling ours) keep numba's own locators; so that
 they too are rebuilt when the package changes, ``NUMBA_CACHE_DIR`` is pointed (when unset and
 numba not yet imported) at ``<home>/outside/<source_hash()>``.
@@ -19,7 +25,9 @@ from __future__ import annotations
 import atexit
 import functools
 import os
+import shutil
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -28,6 +36,8 @@ from typing import Any
 from .codehash import ROOT, cache_root, closure_hash, module_name, source_hash
 
 ENV_HOME = "COOPMANIP_KERNEL_CACHE"
+ENV_PACK = "COOPMANIP_KERNEL_PACK"  # the shipped kernels' folder ("" for none)
+PACK_NAME = "_kernels"
 
 
 def home() -> Path:
@@ -43,6 +53,55 @@ def folder(py_file: str | Path) -> Path | None:
         return None
     name = module_name(path)
     return home() / name / closure_hash(name)
+
+
+def pack_home() -> Path | None:
+    """The kernels shipped with the package: ``$COOPMANIP_KERNEL_PACK`` ("" for none), else
+    ``<package>/_kernels`` (present in a wheel of ``make wheel``); None when there is none."""
+    given = os.environ.get(ENV_PACK)
+    path = Path(given) if given else ROOT / PACK_NAME
+    return path if given != "" and path.is_dir() else None
+
+
+def seed(where: Path) -> bool:
+    """Copy the pack's folder of ``where`` (``<module>/<closure hash>``) into the cache when the
+    cache has no such folder yet; True if it did. The copy is made beside it and renamed into
+    place, so a process seeding at the same time sees one whole folder or none."""
+    pack = pack_home()
+    if pack is None or where.exists():
+        return False
+    shipped = pack / where.parent.name / where.name
+    if not shipped.is_dir():
+        return False
+    where.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{where.name}-", dir=where.parent))
+    try:
+        shutil.copytree(shipped, staging, dirs_exist_ok=True)
+        staging.rename(where)
+    except OSError:  # (another process renamed its copy first, or the cache is not writable)
+        shutil.rmtree(staging, ignore_errors=True)
+        return False
+    return True
+
+
+def build_pack(out: Path, cache: Path | None = None) -> list[str]:
+    """Copy into ``out`` (emptied first) every module folder of ``cache`` (default home())
+    compiled for today's sources, i.e. whose name is the module's closure hash: the pack a
+    wheel ships (tools/kernel_pack.py). Returns the modules packed, sorted."""
+    cache = home() if cache is None else cache
+    if out.exists():
+        shutil.rmtree(out)
+    packed = []
+    for module in sorted(p for p in cache.iterdir() if p.is_dir() and p.name != "outside"):
+        try:
+            current = closure_hash(module.name)
+        except KeyError:  # (a module that no longer exists)
+            continue
+        src = module / current
+        if src.is_dir() and any(src.glob("*.nbi")):
+            shutil.copytree(src, out / module.name / current)
+            packed.append(module.name)
+    return packed
 
 
 NUMBA_DEFAULT_LOCATORS = (
@@ -158,6 +217,7 @@ def _locator_class() -> type:
             where = folder(py_file)
             if where is None:
                 return None
+            seed(where)
             self = cls(py_func, py_file, where)
             try:
                 self.ensure_cache_path()
