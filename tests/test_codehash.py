@@ -303,3 +303,89 @@ def test_the_compile_timer_runs_a_command_and_reports_its_compile_time():
     assert out.returncode == 0 and out.stdout.startswith("coopmanip ")
     assert "wall" in out.stderr and "inside numba's compile" in out.stderr
 
+
+SLOW = (
+    "import time\nfrom numba import njit\nfrom numba.extending import overload\n\n\n"
+    "def slow():\n    pass\n\n\n@overload(slow)\ndef _slow():\n"
+    "    time.sleep(2.0)  # (typing this call takes 2 s: a long compile)\n"
+    "    return lambda: 1.0\n\n\n@njit(cache=True)\ndef kernel():\n    return slow() + 1.0\n"
+)
+RACE = (
+    "import coopmanip, sys\nfrom coopmanip._probe_slow import kernel\n"
+    "print(kernel(), sum(kernel.stats.cache_misses.values()),"
+    " coopmanip.__file__.startswith(sys.argv[1]))\n"
+)
+
+
+def test_processes_that_need_one_kernel_at_once_compile_it_once(tmp_path):
+    """Two processes started together on an empty cache, each needing the same kernel (its
+    compile takes 2 s): one compiles it, the other waits on kernelcache.compile_lock and loads
+    it (numba's miss counters: one compile between them, where each would compile it)."""
+    src = _copy_with_probes(tmp_path)
+    (src / "coopmanip" / "_probe_slow.py").write_text(SLOW)
+    env = {**_env(tmp_path, COOPMANIP_KERNEL_CACHE=str(tmp_path / "k")), "PYTHONPATH": str(src)}
+    procs = [subprocess.Popen([sys.executable, "-c", RACE, str(src)], env=env, cwd=src,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]  # fmt: skip
+    outs = [p.communicate(timeout=300) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [e for _, e in outs]
+    rows = [o.split() for o, _ in outs]
+    assert [r[0] for r in rows] == ["2.0", "2.0"] and all(r[2] == "True" for r in rows)
+    assert sorted(int(r[1]) for r in rows) == [0, 1]
+
+
+def test_the_compile_lock_is_reentrant_and_gives_up_after_its_wait(tmp_path):
+    import fcntl
+    import time
+
+    path = tmp_path / "k.lock"
+    with kernelcache.compile_lock(path) as outer, kernelcache.compile_lock(path) as inner:
+        assert outer and inner  # (a kernel whose compile needs itself: recursion)
+    fd = os.open(path, os.O_RDWR)  # another holder (its own open file: as another process)
+    fcntl.flock(fd, fcntl.LOCK_EX)
+    try:
+        t0 = time.monotonic()
+        with kernelcache.compile_lock(path, wait_s=0.3) as got:
+            waited = time.monotonic() - t0
+        assert not got and 0.3 <= waited < 5.0
+    finally:
+        os.close(fd)
+    with kernelcache.compile_lock(path, wait_s=0.3) as got:
+        assert got
+
+
+SIGS = (
+    "import time\nfrom numba import njit\nfrom numba.extending import overload\n\n\n"
+    "def slow():\n    pass\n\n\n@overload(slow)\ndef _slow():\n    time.sleep(1.0)\n"
+    "    return lambda: 0\n\n\n@njit(cache=True)\ndef twice(x):\n    return x + x + slow()\n"
+)
+SAVE = (  # (numba's index write made slow: two saves at once would both read it empty)
+    "import sys, time, coopmanip\nimport numba.core.caching as c\n"
+    "plain = c.IndexDataCacheFile._save_index\n"
+    "c.IndexDataCacheFile._save_index = lambda s, o: (time.sleep(1.5), plain(s, o))\n"
+    "from coopmanip._probe_sigs import twice\n"
+    "print(twice(int(sys.argv[1]) if sys.argv[1] == '3' else float(sys.argv[1])))\n"
+)
+BOTH = (
+    "from coopmanip._probe_sigs import twice\n"
+    "print(twice(3), twice(1.5), sum(twice.stats.cache_hits.values()),"
+    " sum(twice.stats.cache_misses.values()))\n"
+)
+
+
+def test_two_signatures_saved_at_once_keep_their_own_entries(tmp_path):
+    """Two processes compile one kernel for two signatures at once and save them together
+    (numba's index write slowed to widen the window): the kernel's index lock keeps both
+    entries, each naming its own code, where both took the same data file and one signature
+    then ran the other's code (a third process loads both from the cache and gets each right)."""
+    src = _copy_with_probes(tmp_path)
+    (src / "coopmanip" / "_probe_sigs.py").write_text(SIGS)
+    env = {**_env(tmp_path, COOPMANIP_KERNEL_CACHE=str(tmp_path / "k")), "PYTHONPATH": str(src)}
+    procs = [subprocess.Popen([sys.executable, "-c", SAVE, x], env=env, cwd=src,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for x in ("3", "1.5")]  # fmt: skip
+    outs = [p.communicate(timeout=300) for p in procs]
+    assert [o.strip() for o, _ in outs] == ["6", "3.0"], [e for _, e in outs]
+    both = subprocess.run([sys.executable, "-c", BOTH], env=env, cwd=src, capture_output=True,
+                          text=True, timeout=300)  # fmt: skip
+    assert both.stdout.split() == ["6", "3.0", "2", "0"], both.stdout + both.stderr

@@ -3,13 +3,14 @@ cache, the kernels of every built-in scenario's run and of each controller kind 
 mode on the paper's team, then copy that cache's folders of today's sources into the package's
 ``_kernels`` folder (``make wheel`` runs this, then builds the wheel with it inside).
 
-    python tools/kernel_pack.py [--out src/coopmanip/_kernels]
+    python tools/kernel_pack.py [--out src/coopmanip/_kernels] [--jobs 2]
 
 A run here lasts 0.05 s: a kernel is compiled for its argument types, not for the scene's
-length, so a short run compiles what a full one does. The runs are made one after the other:
-two processes compiling signatures of one function at once can cross numba's index entries,
-which a pack must never ship. Prints each command, the modules packed and the pack's size;
-exits non-zero if a command fails or nothing was packed.
+length, so a short run compiles what a full one does. The runs are made two at a time
+(``--jobs``): the cache's locks (coopmanip.kernelcache.compile_lock) have one process compile a
+kernel's signature while the other waits for it, and keep both signatures of a kernel saved at
+once in its index. Prints each command, the modules packed and the pack's size; exits non-zero
+if a command fails or nothing was packed.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -54,6 +56,7 @@ def commands(scratch: Path) -> list[list[str]]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "src" / "coopmanip" / "_kernels")
+    ap.add_argument("--jobs", type=int, default=2, help="runs at a time")
     args = ap.parse_args()
     from coopmanip.kernelcache import ENV_HOME, ENV_PACK, build_pack
 
@@ -72,7 +75,8 @@ def main() -> int:
                 print(r.stderr[-2000:], file=sys.stderr)
             return r.returncode
 
-        codes = [one(c) for c in commands(Path(tmp) / "runs")]
+        with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+            codes = list(pool.map(one, commands(Path(tmp) / "runs")))
         if any(codes):
             print("kernel pack: a command failed; nothing written", file=sys.stderr)
             return 1

@@ -666,3 +666,15 @@
   edits:
     - {file: kernelcache.py, old: "    if pack is None or where.exists():", new: "    if True or pack is None or where.exists():"}
   tests: ["tests/test_codehash.py::test_a_shipped_pack_is_loaded_not_compiled_and_never_serves_other_sources"]
+- id: compile-lock-never-taken
+  kind: dropped step
+  why: processes that need one kernel at once each compile it (a cold agents run or campaign compiles everything once per process, on the same cores)
+  edits:
+    - {file: kernelcache.py, old: "    _lock_compiles(ClosureLocator)\n", new: "\n"}
+  tests: ["tests/test_codehash.py::test_processes_that_need_one_kernel_at_once_compile_it_once"]
+- id: kernel-index-unlocked
+  kind: dropped step
+  why: two processes saving two signatures of one kernel at once each rewrite its index from the same read (one entry lost, or naming the other's code)
+  edits:
+    - {file: kernelcache.py, old: "    setattr(Cache, \"save_overload\", save_overload)  # noqa: B010\n", new: "\n"}
+  tests: ["tests/test_codehash.py::test_two_signatures_saved_at_once_keep_their_own_entries"]

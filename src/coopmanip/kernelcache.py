@@ -15,6 +15,13 @@ first copied from the pack when the pack has it under the same closure hash (:fu
 that a fresh install's first run loads instead of compiling. numba's own key inside a folder
 still holds the machine (CPU name and features) and the Python bytecode: on another machine a
 shipped kernel is a miss, and compiled as before.
+Processes that need the same kernel at once (the plant server and its agents, campaign workers,
+the suite's workers, all on a cold cache) take turns: the compile of a kernel for one signature
+holds a lock file beside its cache entry (:func:`compile_lock`), so the others wait and then load
+what the first compiled, where each compiled it again on the same cores; and the writes of a
+kernel's index hold one for the kernel, since numba's index (every signature of a function in
+one file) is read, extended and written back, and two processes saving two signatures at once
+could each take the same data file, one kernel's entry then naming the other's code.
 Kernels outside the package (a user's own, calling ours) keep numba's own locators; so that
 they too are rebuilt when the package changes, ``NUMBA_CACHE_DIR`` is pointed (when unset and
 numba not yet imported) at ``<home>/outside/<source_hash()>``.
@@ -23,13 +30,17 @@ numba not yet imported) at ``<home>/outside/<source_hash()>``.
 from __future__ import annotations
 
 import atexit
+import contextlib
+import fcntl
 import functools
+import hashlib
 import os
 import shutil
 import sys
 import tempfile
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +49,7 @@ from .codehash import ROOT, cache_root, closure_hash, module_name, source_hash
 ENV_HOME = "COOPMANIP_KERNEL_CACHE"
 ENV_PACK = "COOPMANIP_KERNEL_PACK"  # the shipped kernels' folder ("" for none)
 PACK_NAME = "_kernels"
+COMPILE_WAIT_S = 600.0  # the longest a process waits for another's compile before its own
 
 
 def home() -> Path:
@@ -84,6 +96,9 @@ def seed(where: Path) -> bool:
     return True
 
 
+_LOCKS = shutil.ignore_patterns("*.lock")  # (a cache's lock files: not kernels)
+
+
 def build_pack(out: Path, cache: Path | None = None) -> list[str]:
     """Copy into ``out`` (emptied first) every module folder of ``cache`` (default home())
     compiled for today's sources, i.e. whose name is the module's closure hash: the pack a
@@ -99,7 +114,7 @@ def build_pack(out: Path, cache: Path | None = None) -> list[str]:
             continue
         src = module / current
         if src.is_dir() and any(src.glob("*.nbi")):
-            shutil.copytree(src, out / module.name / current)
+            shutil.copytree(src, out / module.name / current, ignore=_LOCKS)
             packed.append(module.name)
     return packed
 
@@ -188,6 +203,89 @@ def _listen() -> None:
     event.register("numba:compile", listener)
 
 
+_HELD = threading.local()  # .paths: the lock files this thread holds (re-entrant: recursion)
+
+
+@contextlib.contextmanager
+def compile_lock(path: Path, wait_s: float = COMPILE_WAIT_S) -> Iterator[bool]:
+    """Hold an exclusive lock on the file ``path`` (made if absent) for the block; yields
+    whether it is held. Re-entrant in a thread; after ``wait_s`` s, or when the file cannot be
+    made, the block runs without it (a stuck holder costs a second compile, never a hang). The
+    kernel releases it when its process dies, however it dies."""
+    held: set[str] = _HELD.__dict__.setdefault("paths", set())
+    key = str(path)
+    if key in held:
+        yield True
+        return
+    try:
+        fd: int | None = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError:
+        fd = None
+    deadline = time.monotonic() + wait_s
+    while fd is not None:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            break
+        except BlockingIOError:
+            if time.monotonic() > deadline:
+                os.close(fd)
+                fd = None
+            else:
+                time.sleep(0.02)
+    held.add(key)
+    try:
+        yield fd is not None
+    finally:
+        held.discard(key)
+        if fd is not None:
+            os.close(fd)  # (releases the lock)
+
+
+def _lock_compiles(locator: type) -> None:
+    """Make numba's ``Dispatcher.compile`` (a lookup in memory, then the disk cache, then a
+    compile and its save) hold the :func:`compile_lock` of the kernel and signature, and its
+    cache's ``save_overload`` the kernel's index lock, when the cache is ``locator``'s (module
+    docstring). The compile lock is taken inside numba's own compiler lock (one thread of a
+    process compiles at a time, so locks are waited on only across processes) and nests along
+    the call graph (a caller's compile waits for its callee's, never the reverse), and the
+    index lock is taken last and holds nothing else: no two processes wait on each other."""
+    from numba.core import sigutils
+    from numba.core.caching import Cache
+    from numba.core.compiler_lock import global_compiler_lock
+    from numba.core.dispatcher import Dispatcher
+
+    plain, plain_save = Dispatcher.compile, Cache.save_overload
+    if getattr(plain, "locked_by", None) == __name__:
+        return
+
+    def ours(cache: Any) -> Any:
+        impl = getattr(cache, "_impl", None)
+        return impl if isinstance(getattr(impl, "locator", None), locator) else None
+
+    def compile(self: Any, sig: Any) -> Any:
+        impl = ours(self._cache)
+        if impl is None:
+            return plain(self, sig)
+        args, _ = sigutils.normalize_signature(sig)
+        key = hashlib.sha256(str(tuple(args)).encode()).hexdigest()[:16]
+        where = Path(impl.locator.get_cache_path()) / f"{impl.filename_base}.{key}.lock"
+        with global_compiler_lock, compile_lock(where):
+            return plain(self, sig)
+
+    def save_overload(self: Any, sig: Any, data: Any) -> Any:
+        impl = ours(self)
+        if impl is None:
+            return plain_save(self, sig, data)
+        with compile_lock(Path(impl.locator.get_cache_path()) / f"{impl.filename_base}.lock"):
+            return plain_save(self, sig, data)
+
+    for fn, was in ((compile, plain), (save_overload, plain_save)):
+        functools.update_wrapper(fn, was)
+        fn.locked_by = __name__  # type: ignore[union-attr]
+    setattr(Dispatcher, "compile", compile)  # noqa: B010 (mypy: assigning to a method)
+    setattr(Cache, "save_overload", save_overload)  # noqa: B010
+
+
 @functools.lru_cache(maxsize=1)
 def _locator_class() -> type:
     from numba.core.caching import _CacheLocator
@@ -226,6 +324,7 @@ def _locator_class() -> type:
             return self
 
     ClosureLocator.__module__ = __name__
+    _lock_compiles(ClosureLocator)
     return ClosureLocator
 
 
