@@ -58,8 +58,8 @@ bench: install
 	$(BIN)/coopmanip bench --out $(OUT)/bench.json
 
 # a wheel in dist/ that ships the kernels of the built-in runs (tools/kernel_pack.py compiles
-# them, about 10 minutes): a fresh install's first `coopmanip run` loads them instead of
-# compiling, on a machine of the same CPU and versions (elsewhere they compile, as without)
+# them, about 5 minutes on 2 cores): a fresh install's first `coopmanip run` loads them instead
+# of compiling, on a machine of the same CPU and versions (elsewhere they compile, as without)
 wheel: install
 	$(BIN)/python tools/kernel_pack.py
 	$(BIN)/python -m pip wheel --quiet --no-deps --wheel-dir dist .

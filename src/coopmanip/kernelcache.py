@@ -210,8 +210,9 @@ _HELD = threading.local()  # .paths: the lock files this thread holds (re-entran
 def compile_lock(path: Path, wait_s: float = COMPILE_WAIT_S) -> Iterator[bool]:
     """Hold an exclusive lock on the file ``path`` (made if absent) for the block; yields
     whether it is held. Re-entrant in a thread; after ``wait_s`` s, or when the file cannot be
-    made, the block runs without it (a stuck holder costs a second compile, never a hang). The
-    kernel releases it when its process dies, however it dies."""
+    made, the block runs without it (a stuck holder, e.g. a process stopped with SIGSTOP, costs
+    that wait and a second compile, never a hang). The kernel releases it when its process
+    dies, however it dies."""
     held: set[str] = _HELD.__dict__.setdefault("paths", set())
     key = str(path)
     if key in held:
