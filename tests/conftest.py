@@ -73,3 +73,15 @@ def random_state(team: Team, rng: np.random.Generator, spread: float = 0.3) -> T
         eta_L=rng.uniform(-0.5, 0.5, size=3),
         v_L=rng.normal(scale=0.5, size=6),
     )
+
+
+# the files whose tests run whole command lines, campaigns and agents (most of a cold run's
+# compiling, and the longest single tests) go first: a long test the scheduler hands out last
+# keeps one worker busy while the other has nothing left to do
+FIRST = ("test_faults_distributed.py", "test_agents.py", "test_beyond.py", "test_campaign.py",
+         "test_published.py", "test_compiled.py", "test_tune.py", "test_report.py")  # fmt: skip
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    rank = {name: i for i, name in enumerate(FIRST)}
+    items.sort(key=lambda it: rank.get(it.path.name, len(FIRST)))
