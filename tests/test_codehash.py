@@ -304,25 +304,20 @@ def test_the_compile_timer_runs_a_command_and_reports_its_compile_time():
     assert "wall" in out.stderr and "inside numba's compile" in out.stderr
 
 
-SLOW = (
-    "import time\nfrom numba import njit\nfrom numba.extending import overload\n\n\n"
-    "def slow():\n    pass\n\n\n@overload(slow)\ndef _slow():\n"
-    "    time.sleep(2.0)  # (typing this call takes 2 s: a long compile)\n"
-    "    return lambda: 1.0\n\n\n@njit(cache=True)\ndef kernel():\n    return slow() + 1.0\n"
-)
 RACE = (
-    "import coopmanip, sys\nfrom coopmanip._probe_slow import kernel\n"
-    "print(kernel(), sum(kernel.stats.cache_misses.values()),"
+    "import coopmanip, sys\nfrom coopmanip._probe_sigs import twice\n"
+    "print(twice(3), sum(twice.stats.cache_misses.values()),"
     " coopmanip.__file__.startswith(sys.argv[1]))\n"
 )
 
 
 def test_processes_that_need_one_kernel_at_once_compile_it_once(tmp_path):
-    """Two processes started together on an empty cache, each needing the same kernel (its
-    compile takes 2 s): one compiles it, the other waits on kernelcache.compile_lock and loads
-    it (numba's miss counters: one compile between them, where each would compile it)."""
+    """Two processes started together on an empty cache, each needing the same kernel for the
+    same signature (its compile takes over 1 s: SIGS): one compiles it, the other waits on
+    kernelcache.compile_lock and loads it (numba's miss counters: one compile between them,
+    where each would compile it)."""
     src = _copy_with_probes(tmp_path)
-    (src / "coopmanip" / "_probe_slow.py").write_text(SLOW)
+    (src / "coopmanip" / "_probe_sigs.py").write_text(SIGS)
     env = {**_env(tmp_path, COOPMANIP_KERNEL_CACHE=str(tmp_path / "k")), "PYTHONPATH": str(src)}
     procs = [subprocess.Popen([sys.executable, "-c", RACE, str(src)], env=env, cwd=src,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -330,7 +325,7 @@ def test_processes_that_need_one_kernel_at_once_compile_it_once(tmp_path):
     outs = [p.communicate(timeout=300) for p in procs]
     assert all(p.returncode == 0 for p in procs), [e for _, e in outs]
     rows = [o.split() for o, _ in outs]
-    assert [r[0] for r in rows] == ["2.0", "2.0"] and all(r[2] == "True" for r in rows)
+    assert [r[0] for r in rows] == ["6", "6"] and all(r[2] == "True" for r in rows)
     assert sorted(int(r[1]) for r in rows) == [0, 1]
 
 
@@ -354,7 +349,7 @@ def test_the_compile_lock_is_reentrant_and_gives_up_after_its_wait(tmp_path):
         assert got
 
 
-SIGS = (
+SIGS = (  # (a probe kernel whose compile takes over a second: its typing sleeps)
     "import time\nfrom numba import njit\nfrom numba.extending import overload\n\n\n"
     "def slow():\n    pass\n\n\n@overload(slow)\ndef _slow():\n    time.sleep(1.0)\n"
     "    return lambda: 0\n\n\n@njit(cache=True)\ndef twice(x):\n    return x + x + slow()\n"
